@@ -1,0 +1,23 @@
+"""The runtime: scene -> renderer -> Frame -> census.
+
+Public surface::
+
+    from renderers import Scene, render, SceneError
+    frame = render(Scene.default(), 256, method="numeric")
+"""
+
+from . import numeric as _numeric
+from ._render import methods, register_method, render
+from .camera import pixel_centres, pixel_grid
+from .chambers import PALETTE_2x2, chamber_colours, light_bit, lit_of, surface_bits, surface_of
+from .frame import Frame
+from .scene import Effects, Light, Scene, SceneError, Shading, Sphere, Violation, check_assumptions
+
+register_method("numeric-loop")(_numeric.render_loop)
+register_method("numeric")(_numeric.render_vectorized)
+
+__all__ = [
+    "Effects", "Frame", "Light", "PALETTE_2x2", "Scene", "SceneError", "Shading", "Sphere", "Violation",
+    "chamber_colours", "check_assumptions", "light_bit", "lit_of", "methods", "pixel_centres", "pixel_grid",
+    "register_method", "render", "surface_bits", "surface_of",
+]

@@ -1,0 +1,115 @@
+"""Hypothesis strategies for valid scenes, built directly (no filtering).
+
+Every scene drawn here satisfies the standing assumptions *by construction*:
+
+* sphere 0 (which fixes the field of view) has radius R0 < e and sits fully in
+  front of the camera;
+* every other sphere is placed on an "onion" around the camera: its shell of
+  distances from E, [|E - C| - r, |E - C| + r], is disjoint from every other
+  sphere's shell, so no two spheres can meet; at most one sphere sits in the
+  gap between the camera and sphere 0 (like the chapter's blocker B);
+* every light is placed at a distance from E that falls in a gap between the
+  shells, so it is outside every sphere.
+
+Magnitudes are drawn log-uniformly (exponent, then mantissa) and every draw
+shrinks towards the simple case: offsets to 0, directions to the optical axis,
+radii to mid-range.
+"""
+
+from __future__ import annotations
+
+import math
+
+from hypothesis import strategies as st
+
+from .scene import Effects, Light, Scene, Shading, Sphere
+
+
+def log_uniform(lo: float, hi: float) -> st.SearchStrategy[float]:
+    """Floats spread evenly in log10 between ``lo`` and ``hi`` (both > 0).
+
+    Shrinks towards the geometric middle of the range.
+    """
+    if not 0 < lo <= hi:
+        raise ValueError(f"log_uniform needs 0 < lo <= hi, got {lo}, {hi}")
+    a, b = math.log10(lo), math.log10(hi)
+    mid = 0.5 * (a + b)
+    # one draw in [-1, 1] that shrinks to 0, mapped onto [a, b] around the middle
+    return st.floats(-1.0, 1.0, allow_nan=False).map(lambda u: 10.0 ** (mid + u * 0.5 * (b - a)))
+
+
+def _unit(v: tuple[float, float, float]) -> tuple[float, float, float]:
+    n = math.sqrt(sum(c * c for c in v))
+    return (v[0] / n, v[1] / n, v[2] / n)
+
+
+def _colour() -> st.SearchStrategy[tuple[float, float, float]]:
+    c = st.floats(0.0, 1.0, allow_nan=False)
+    return st.tuples(c, c, c)
+
+
+@st.composite
+def scenes(draw, *, min_spheres: int = 1, max_spheres: int = 3, max_lights: int = 2,
+           min_rel_radius: float = 1e-3, max_rel_radius: float = 1e3,
+           model: str | None = None) -> Scene:
+    """Valid scenes with 1..max_spheres spheres and 0..max_lights lights.
+
+    Radii of the spheres after the first are ``e * [min_rel_radius, max_rel_radius]``.
+    """
+    if not 1 <= min_spheres <= max_spheres:
+        raise ValueError(f"need 1 <= min_spheres <= max_spheres, got {min_spheres}, {max_spheres}")
+    if max_lights < 0:
+        raise ValueError(f"max_lights must be >= 0, got {max_lights}")
+    e = draw(log_uniform(1e-2, 1e2))
+    eye = (0.0, 0.0, e)
+    # -- sphere 0: defines the field of view ----------------------------------------------
+    r0 = e * draw(log_uniform(1e-3, 0.9))
+    off = st.floats(-1.0, 1.0, allow_nan=False)
+    c0 = (draw(off) * r0, draw(off) * r0, draw(st.floats(-3.0, 0.95, allow_nan=False)) * (e - r0))
+    spheres = [(c0, r0)]
+    h_over_e = 1.25 * r0 / math.sqrt(e * e - r0 * r0)
+    view = st.floats(-1.2 * h_over_e, 1.2 * h_over_e, allow_nan=False)
+    n = draw(st.integers(min_spheres, max_spheres))
+    d0 = math.dist(eye, c0)
+    inner_used = False
+    for _ in range(1, n):
+        direction = _unit((draw(view), draw(view), -1.0))
+        cos = -direction[2]
+        if not inner_used and d0 - r0 > 0 and draw(st.booleans()):
+            # between the camera and sphere 0, like the chapter's blocker
+            inner_used = True
+            avail = d0 - r0
+            d = avail * draw(st.floats(0.5, 0.95))
+            r = min(d * cos, avail - d) * draw(st.floats(0.05, 0.99))
+        else:
+            r = e * draw(log_uniform(min_rel_radius, max_rel_radius))
+            outer = max(math.dist(eye, c) + rr for c, rr in spheres)
+            gap = r * draw(log_uniform(1e-6, 1.0))
+            d = max(outer + r + gap, r / cos * (1.0 + draw(log_uniform(1e-6, 1.0))))
+        spheres.append(((eye[0] + d * direction[0], eye[1] + d * direction[1], eye[2] + d * direction[2]), r))
+    # -- lights, each in a radial gap between the spheres' shells ------------------------
+    shells = sorted((math.dist(eye, c) - r, math.dist(eye, c) + r) for c, r in spheres)
+    gaps = [(0.0, shells[0][0])] + [(a[1], b[0]) for a, b in zip(shells, shells[1:]) if b[0] > a[1]]
+    gaps.append((shells[-1][1], shells[-1][1] * 4.0 + e))
+    lights = []
+    comp = st.floats(-1.0, 1.0, allow_nan=False)
+    for k in range(draw(st.integers(0, max_lights))):
+        lo, hi = gaps[draw(st.integers(0, len(gaps) - 1))]
+        rho = lo + (hi - lo) * draw(st.floats(0.05, 0.95))
+        u = _unit((draw(comp) + 0.5, draw(comp) + 0.5, draw(comp) + 1.0 + 1e-3))
+        pos = (eye[0] + rho * u[0], eye[1] + rho * u[1], eye[2] + rho * u[2])
+        lights.append(Light(pos, draw(_colour()), f"L{k + 1}"))
+    shading = Shading(
+        ambient=draw(_colour()),
+        ka=draw(st.floats(0.0, 1.0)), kd=draw(st.floats(0.0, 1.0)), ks=draw(st.floats(0.0, 1.0)),
+        shininess=draw(st.sampled_from([32.0, 1.0, 8.0, 100.0])),
+        model=model or draw(st.sampled_from(["blinn", "phong"])),
+    )
+    names = [chr(ord("A") + k) for k in range(n)]
+    return Scene(
+        e=e,
+        spheres=tuple(Sphere(nm, c, r, draw(_colour())) for nm, (c, r) in zip(names, spheres)),
+        lights=tuple(lights),
+        shading=shading,
+        effects=Effects(shadows=draw(st.booleans().map(lambda b: not b))),
+    )

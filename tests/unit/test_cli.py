@@ -1,0 +1,76 @@
+"""``symrender``: exit codes, messages, and no file on failure."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from reports.cli import main
+
+ROOT = Path(__file__).resolve().parents[2]
+CHAPTER3 = (ROOT / "scenes" / "chapter3.toml").read_text()
+
+
+def run(args, capsys):
+    code = main(args)
+    out = capsys.readouterr()
+    return code, out.out, out.err
+
+
+def test_render_writes_the_image_and_the_chamber_map(tmp_path, capsys):
+    img, cham = tmp_path / "a.png", tmp_path / "c.png"
+    code, out, _ = run(["render", "--size", "16", "--out", str(img), "--chambers", str(cham)], capsys)
+    assert code == 0
+    assert img.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert cham.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert "16x16" in out
+
+
+@pytest.mark.parametrize("edit, words", [
+    (("center = [0.5, 0.5, 1.3]", "center = [0.5, 0.5, 0.7]"), "spheres A and B intersect"),
+    (("radius = 0.32", "raduis = 0.32"), "unknown key 'raduis'"),
+    (("[camera]", "[camera"), "is not valid TOML"),
+    (('model = "blinn"', 'model = "gouraud"'), "shading model 'gouraud' is unknown"),
+])
+def test_a_bad_scene_exits_2_with_a_message_and_writes_no_file(tmp_path, capsys, edit, words):
+    scene = tmp_path / "s.toml"
+    scene.write_text(CHAPTER3.replace(*edit, 1))
+    out = tmp_path / "out.png"
+    code, _, err = run(["render", "--scene", str(scene), "--size", "8", "--out", str(out)], capsys)
+    assert code == 2
+    assert words in err
+    assert "Traceback" not in err
+    assert list(tmp_path.iterdir()) == [scene], "a failed run left a file behind"
+
+
+@pytest.mark.parametrize("args, words", [
+    (["render", "--size", "0"], "must be positive"),
+    (["render", "--size", "8", "--width", "8", "--height", "8"], "not both"),
+    (["render", "--width", "8"], "go together"),
+    (["render", "--scene", "no/such/file.toml"], "does not exist"),
+    (["render", "--size", "8", "--out", "no/such/dir/x.png"], "does not exist"),
+])
+def test_a_bad_option_exits_2_with_a_message(tmp_path, capsys, monkeypatch, args, words):
+    monkeypatch.chdir(tmp_path)
+    code, _, err = run(args, capsys)
+    assert code == 2 and words in err and "Traceback" not in err
+    assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize("args", [["render", "--method", "magic"], ["render", "--size", "ten"], ["frobnicate"]])
+def test_argparse_rejections_exit_2_in_one_paragraph(args, capsys):
+    with pytest.raises(SystemExit) as info:
+        main(args)
+    err = capsys.readouterr().err
+    assert info.value.code == 2 and "symrender: error:" in err and "Traceback" not in err
+
+
+def test_the_installed_command_runs_as_a_module(tmp_path):
+    out = tmp_path / "x.png"
+    proc = subprocess.run([sys.executable, "-m", "reports", "render", "--size", "4", "--out", str(out)],
+                          capture_output=True, text=True, cwd=ROOT, check=False)
+    assert proc.returncode == 0, proc.stderr
+    assert out.exists()

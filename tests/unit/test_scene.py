@@ -1,0 +1,132 @@
+"""The standing assumptions: each broken one is named; the default passes."""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from pathlib import Path
+
+import pytest
+
+from renderers import Scene, SceneError, render
+
+ROOT = Path(__file__).resolve().parents[2]
+CHAPTER3 = (ROOT / "scenes" / "chapter3.toml").read_text()
+
+
+def write(tmp_path: Path, text: str) -> Path:
+    p = tmp_path / "scene.toml"
+    p.write_text(text)
+    return p
+
+
+def test_the_default_scene_file_is_the_default_scene():
+    assert Scene.from_toml(ROOT / "scenes" / "chapter3.toml") == Scene.default()
+
+
+def test_the_default_scene_breaks_no_assumption():
+    assert Scene.default().violations() == []
+
+
+def test_a_scene_round_trips_through_its_toml_text(tmp_path):
+    s = Scene.default().scaled(3.0)
+    assert Scene.from_toml(write(tmp_path, s.to_toml())) == s
+
+
+# (edit applied to the chapter-3 file, words the message must contain)
+BROKEN = {
+    "spheres-intersect": (("center = [0.5, 0.5, 1.3]", "center = [0.5, 0.5, 0.7]"),
+                          ["spheres A and B intersect", "|C_A - C_B| = 0.994987", "r_A + r_B = 1.32"]),
+    "sphere-contains": (("center = [0.5, 0.5, 1.3]", "center = [0.1, 0.1, 0.1]"), ["sphere A contains sphere B"]),
+    "camera-inside": (("e = 4.0", "e = 0.5"), ["camera", "not outside sphere A"]),
+    "light-inside": (("position = [5.0, 5.0, 10.0]", "position = [0.1, 0.0, 0.0]"), ["light L1", "inside sphere A"]),
+    "light-on-skin": (("position = [5.0, 5.0, 10.0]", "position = [1.0, 0.0, 0.0]"), ["light L1", "on sphere A"]),
+    "not-in-front": (("center = [0.5, 0.5, 1.3]", "center = [0.5, 0.5, 3.9]"),
+                     ["sphere B is not fully in front of the camera"]),
+    "radius-zero": (("radius = 0.32", "radius = 0.0"), ["sphere B radius 0 is not > 0"]),
+    "radius-negative": (("radius = 0.32", "radius = -1.0"), ["sphere B radius -1 is not > 0"]),
+    "not-finite": (("radius = 0.32", "radius = nan"), ["sphere B radius nan is not finite"]),
+    "inf-center": (("center = [0.5, 0.5, 1.3]", "center = [inf, 0.5, 1.3]"), ["sphere B center", "not finite"]),
+    "two-components": (("center = [0.5, 0.5, 1.3]", "center = [0.5, 0.5]"), ["sphere B center", "3 numbers"]),
+    "negative-colour": (("color = [1.0, 1.0, 1.0]", "color = [1.0, -1.0, 1.0]"), ["light L1 color", "negative"]),
+    "negative-material": (("material = [0.63, 0.19, 0.16]", "material = [-0.63, 0.19, 0.16]"),
+                          ["sphere A material", "negative"]),
+    "typo-key": (("radius = 0.32", "raduis = 0.32"), ["unknown key 'raduis'", "missing the key 'radius'"]),
+    "missing-key": (("ka = 0.1\n", ""), ["[shading] is missing the key 'ka'"]),
+    "unknown-model": (('model = "blinn"', 'model = "cook-torrance"'), ["shading model 'cook-torrance' is unknown"]),
+    "unknown-table": (("[effects]", "[effect]"), ["unknown key 'effect'"]),
+    "string-for-number": (("ks = 0.5", 'ks = "half"'), ["[shading] ks must be a number"]),
+}
+
+
+@pytest.mark.parametrize("case", sorted(BROKEN))
+def test_a_scene_breaking_an_assumption_is_rejected_with_a_message_naming_it(tmp_path, case):
+    (old, new), words = BROKEN[case]
+    assert old in CHAPTER3, f"the edit for {case} no longer applies to scenes/chapter3.toml"
+    path = write(tmp_path, CHAPTER3.replace(old, new, 1))
+    with pytest.raises(SceneError) as info:
+        Scene.from_toml(path)
+    for w in words:
+        assert w in str(info.value), f"{w!r} not in {info.value}"
+
+
+def test_the_field_of_view_needs_e_greater_than_the_first_radius():
+    s = Scene.default()
+    from dataclasses import replace
+    bad = replace(s, spheres=(replace(s.spheres[0], center=(0.0, 0.0, -10.0), radius=5.0), s.spheres[1]))
+    messages = [v.message for v in bad.violations()]
+    assert any("is not > R = 5 of the first sphere A" in m for m in messages), messages
+
+
+def test_every_violation_of_a_scene_is_reported_together(tmp_path):
+    text = CHAPTER3.replace("radius = 0.32", "radius = -1.0").replace('model = "blinn"', 'model = "x"')
+    with pytest.raises(SceneError) as info:
+        Scene.from_toml(write(tmp_path, text))
+    assert len(info.value.violations) == 2
+    assert "2 problems" in str(info.value)
+
+
+def test_non_strict_loading_returns_the_scene_and_its_violations(tmp_path):
+    text = CHAPTER3.replace("center = [0.5, 0.5, 1.3]", "center = [0.5, 0.5, 0.7]")
+    scene, violations = Scene.from_toml(write(tmp_path, text), strict=False)
+    assert scene is not None and scene.spheres[1].center == (0.5, 0.5, 0.7)
+    assert [v.assumption for v in violations] == ["disjoint"]
+
+
+def test_malformed_toml_is_a_scene_error_naming_the_file(tmp_path):
+    path = write(tmp_path, "[camera\ne = 4")
+    with pytest.raises(SceneError, match="is not valid TOML"):
+        Scene.from_toml(path)
+    with pytest.raises(tomllib.TOMLDecodeError):  # the stdlib error is what we translate
+        tomllib.loads("[camera\ne = 4")
+
+
+def test_a_missing_file_is_a_scene_error(tmp_path):
+    with pytest.raises(SceneError, match="does not exist"):
+        Scene.from_toml(tmp_path / "nope.toml")
+
+
+def test_render_refuses_a_scene_that_breaks_an_assumption():
+    from dataclasses import replace
+    s = Scene.default()
+    bad = replace(s, spheres=(s.spheres[0], replace(s.spheres[1], center=(0.5, 0.5, 0.7))))
+    with pytest.raises(SceneError, match="intersect"):
+        render(bad, 8, method="numeric")
+
+
+@pytest.mark.parametrize("size", [0, -4, 2.5, True])
+def test_render_refuses_a_size_that_is_not_a_positive_whole_number(size):
+    with pytest.raises(SceneError, match="width"):
+        render(Scene.default(), size)
+
+
+def test_render_refuses_an_unknown_method_or_option():
+    with pytest.raises(SceneError, match="unknown render method 'nmeric'"):
+        render(Scene.default(), 8, method="nmeric")
+    with pytest.raises(SceneError, match="takes no option"):
+        render(Scene.default(), 8, method="numeric", assembly="raw")
+
+
+def test_half_width_follows_the_chapter_formula():
+    s = Scene.default()
+    assert s.half_width == 1.25 * 4.0 * 1.0 / math.sqrt(15.0)
