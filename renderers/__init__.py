@@ -6,8 +6,11 @@ Public surface::
     frame = render(Scene.default(), 256, method="numeric")
 """
 
+from . import exact as _exact
 from . import numeric as _numeric
+from . import symbolic as _symbolic
 from ._render import methods, register_method, render
+from .census import Census, OracleComparison, against_oracle, boundary_label, census
 from .camera import pixel_centres, pixel_grid
 from .chambers import PALETTE_2x2, chamber_colours, light_bit, lit_of, surface_bits, surface_of
 from .frame import Frame
@@ -15,9 +18,11 @@ from .scene import Effects, Light, Scene, SceneError, Shading, Sphere, Violation
 
 register_method("numeric-loop")(_numeric.render_loop)
 register_method("numeric")(_numeric.render_vectorized)
+register_method("symbolic", ("assembly", "plan"))(_symbolic.render_symbolic)
+register_method("exact", ("progress",))(_exact.render_exact)
 
 __all__ = [
-    "Effects", "Frame", "Light", "PALETTE_2x2", "Scene", "SceneError", "Shading", "Sphere", "Violation",
+    "Census", "Effects", "Frame", "OracleComparison", "against_oracle", "boundary_label", "census", "Light", "PALETTE_2x2", "Scene", "SceneError", "Shading", "Sphere", "Violation",
     "chamber_colours", "check_assumptions", "light_bit", "lit_of", "methods", "pixel_centres", "pixel_grid",
     "register_method", "render", "surface_bits", "surface_of",
 ]

@@ -19,6 +19,7 @@ radii to mid-range.
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 from hypothesis import strategies as st
 
@@ -113,3 +114,116 @@ def scenes(draw, *, min_spheres: int = 1, max_spheres: int = 3, max_lights: int 
         shading=shading,
         effects=Effects(shadows=draw(st.booleans().map(lambda b: not b))),
     )
+
+
+# ---------------------------------------------------------------------------------------
+# Scenes with a boundary through a chosen pixel
+# ---------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class BoundaryPixel:
+    """A scene, an image size and a pixel that a chamber boundary passes through."""
+
+    scene: Scene
+    width: int
+    height: int
+    pixel: tuple[int, int]  # (row, column)
+    boundary: str           # "silhouette" or "shadow"
+
+
+def _orthonormal(d: tuple[float, float, float]) -> tuple[tuple[float, ...], tuple[float, ...]]:
+    dn = _unit(d)
+    a = (1.0, 0.0, 0.0) if abs(dn[0]) < 0.9 else (0.0, 1.0, 0.0)
+    u = _unit(_cross(dn, a))
+    v = _cross(dn, u)
+    return u, v
+
+
+def _cross(a, b):
+    return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
+
+
+def _chapter_base(e: float) -> Scene:
+    base = Scene.default()
+    return Scene(e=e, spheres=(base.spheres[0],), lights=base.lights, shading=base.shading)
+
+
+@st.composite
+def silhouette_pixel_scenes(draw, *, min_size: int = 8, max_size: int = 16) -> BoundaryPixel:
+    """Sphere B sized so that its silhouette passes through a pixel centre.
+
+    A is the chapter's unit sphere; B's centre sits a distance rho off the
+    pixel's ray, a fraction t0 of the way from the camera, and its radius is
+    that distance computed in float64, so Delta_B at that pixel is zero up to
+    rounding.  Valid by construction for e > 3 (see the bounds in the code).
+    """
+    from .camera import pixel_x, pixel_y
+
+    e = draw(st.floats(3.2, 6.0))
+    w = draw(st.integers(min_size, max_size))
+    h = draw(st.integers(min_size, max_size))
+    base = _chapter_base(e)
+    j, i = draw(st.integers(0, h - 1)), draw(st.integers(0, w - 1))
+    x, y = pixel_x(base.half_width, i, w), pixel_y(base.half_width, j, h)
+    d = (x, y, -e)
+    t0 = draw(st.floats(0.2, 0.4))
+    rho = draw(st.floats(0.02, 0.3))
+    phi = draw(st.floats(0.0, 2.0 * math.pi))
+    u, v = _orthonormal(d)
+    off = tuple(rho * (math.cos(phi) * u[k] + math.sin(phi) * v[k]) for k in range(3))
+    q = (t0 * x, t0 * y, e - t0 * e)
+    c = tuple(q[k] + off[k] for k in range(3))
+    f = (c[0], c[1], c[2] - e)  # C - E
+    cr = _cross(f, d)
+    r = math.sqrt(sum(z * z for z in cr)) / math.sqrt(x * x + y * y + e * e)
+    b = Sphere("B", c, r, (0.33, 0.44, 0.62))
+    scene = Scene(e=e, spheres=(base.spheres[0], b), lights=base.lights, shading=base.shading)
+    return BoundaryPixel(scene, w, h, (j, i), "silhouette")
+
+
+@st.composite
+def shadow_pixel_scenes(draw, *, min_size: int = 8, max_size: int = 16) -> BoundaryPixel:
+    """A light placed so the shadow segment from a pixel's hit point on A grazes B.
+
+    B floats above the hit point P (its direction m has m.N >= 0.3, its radius
+    is at most a quarter of its distance d), and the light lies on a tangent
+    from P to B, beyond the tangent point: Delta_s = 0 up to rounding.  The
+    bounds in the code make the scene valid by construction.
+    """
+    from .camera import pixel_x, pixel_y
+
+    e = draw(st.floats(3.2, 6.0))
+    n = draw(st.integers(min_size, max_size))
+    base = _chapter_base(e)
+    hw = base.half_width
+    rho_a = e / math.sqrt(e * e - 1.0)
+    inside = [(j, i) for j in range(n) for i in range(n)
+              if pixel_x(hw, i, n) ** 2 + pixel_y(hw, j, n) ** 2 < (0.7 * rho_a) ** 2]
+    j, i = draw(st.sampled_from(inside))
+    x, y = pixel_x(hw, i, n), pixel_y(hw, j, n)
+    aq = x * x + y * y + e * e
+    delta = e * e - (e * e - 1.0) * (x * x + y * y)  # the chapter's Delta_A with R = 1
+    t = (e * e - math.sqrt(delta)) / aq
+    p = (t * x, t * y, e - t * e)
+    nrm = _unit(p)
+    tu, tv = _orthonormal(nrm)
+    # a direction m in the upper hemisphere over P, at least 0.3 up
+    up = draw(st.floats(0.3, 1.0))
+    ang = draw(st.floats(0.0, 2.0 * math.pi))
+    side = math.sqrt(1.0 - up * up)
+    m = _unit(tuple(up * nrm[k] + side * (math.cos(ang) * tu[k] + math.sin(ang) * tv[k]) for k in range(3)))
+    dist = draw(st.floats(0.5, 1.5))
+    r = dist * draw(st.floats(0.05, 0.25))
+    c = tuple(p[k] + dist * m[k] for k in range(3))
+    alpha = math.asin(r / dist)
+    ku, kv = _orthonormal(m)
+    beta = draw(st.floats(0.0, 2.0 * math.pi))
+    kdir = tuple(math.cos(beta) * ku[k] + math.sin(beta) * kv[k] for k in range(3))
+    tau = tuple(math.cos(alpha) * m[k] + math.sin(alpha) * kdir[k] for k in range(3))
+    lam = dist * draw(st.floats(3.0, 10.0))
+    light_pos = tuple(p[k] + lam * tau[k] for k in range(3))
+    lights = (Light(light_pos, (1.0, 1.0, 1.0), "L1"),)
+    b = Sphere("B", c, r, (0.33, 0.44, 0.62))
+    scene = Scene(e=e, spheres=(base.spheres[0], b), lights=lights, shading=base.shading)
+    return BoundaryPixel(scene, n, n, (j, i), "shadow")

@@ -8,12 +8,13 @@ stderr with no traceback and no output file written.
 from __future__ import annotations
 
 import argparse
+import json
 import sys
 import traceback
 from collections.abc import Sequence
 from pathlib import Path
 
-from renderers import Scene, SceneError, chamber_colours, methods, render
+from renderers import Scene, SceneError, census, chamber_colours, methods, render
 
 from ._files import OutputError, atomic_outputs, png_bytes, to_uint8
 
@@ -58,6 +59,72 @@ def cmd_render(args: argparse.Namespace) -> int:
     return 0
 
 
+def _methods_pair(text: str) -> tuple[str, str]:
+    parts = [m.strip() for m in text.split(",") if m.strip()]
+    if len(parts) != 2:
+        raise UsageError(f"--methods takes two renderer names separated by a comma, not {text!r}")
+    for m in parts:
+        if m not in methods():
+            raise UsageError(f"unknown method {m!r} in --methods; choose from {', '.join(methods())}")
+    return parts[0], parts[1]
+
+
+def census_ledger(scene: Scene, sizes: Sequence[int], pair: tuple[str, str], *, arbiter: str | None = "exact",
+                  label: str = "scene") -> dict:
+    """Render ``scene`` with both methods at each size and return the ledger as plain data."""
+    rows = []
+    for n in sizes:
+        a = render(scene, n, method=pair[0])
+        b = render(scene, n, method=pair[1])
+        c = census(a, b, arbiter=arbiter)
+        row = c.as_dict()
+        if "symbolic" in pair:  # the pitfall, counted for real (seed Cell 7 hides it with nan_to_num)
+            raw = render(scene, n, method="symbolic", assembly="raw")
+            row["raw_assembly"] = dict(raw.stats)
+        rows.append(row)
+    return {"scene": label, "methods": list(pair), "rows": rows}
+
+
+def format_ledger(ledger: dict) -> str:
+    a, b = ledger["methods"]
+    lines = [f"{ledger['scene']}: {a} (a) vs {b} (b)",
+             f"  {'size':>6} {'interior max |dI|':>18} {'(eps)':>8} {'flips':>6}  arbitration a/b/neither/tie"
+             "   flips by boundary"]
+    for r in ledger["rows"]:
+        arb = r["arbitration"]
+        arb_s = "-" if arb is None else f"{arb['a_right']}/{arb['b_right']}/{arb['neither']}/{arb['tie']}"
+        by = ", ".join(f"{k}: {v}" for k, v in r["flips_by_boundary"].items()) or "none"
+        lines.append(f"  {r['size'][0]:>6} {r['interior_max']:>18.3e} {r['interior_max_eps']:>8.1f} "
+                     f"{r['flips']:>6}  {arb_s:<28} {by}")
+        if "raw_assembly" in r:
+            raw = r["raw_assembly"]
+            lines.append(f"  {'':>6} raw assembly: {raw['nan_pixels']} NaN pixels, {raw['nan_on_surface']} of them on a sphere")
+        if r["interior_nan"]:
+            lines.append(f"  {'':>6} NaN on {r['interior_nan']} interior pixels")
+    return "\n".join(lines)
+
+
+def cmd_census(args: argparse.Namespace) -> int:
+    pair = _methods_pair(args.methods)
+    sizes = args.size or [256]
+    for n in sizes:
+        if n <= 0:
+            raise UsageError(f"--size must be positive, not {n}")
+    scenes = args.scene or [None]
+    outputs = [Path(args.json)] if args.json else []
+    with atomic_outputs(outputs) as write:
+        ledgers = []
+        for path in scenes:
+            scene = load_scene(path)
+            ledger = census_ledger(scene, sizes, pair, arbiter=None if args.arbiter == "none" else "exact",
+                                   label=path or "chapter-3 default scene")
+            print(format_ledger(ledger), flush=True)
+            ledgers.append(ledger)
+        if args.json:
+            write(Path(args.json), (json.dumps({"census": ledgers}, indent=2) + "\n").encode())
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = _Parser(prog="symrender", description="Chapter 3 of Symbolic Rendering, proved by testing.")
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
@@ -71,6 +138,14 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--out", default="render.png", metavar="FILE.png", help="image output (default render.png)")
     r.add_argument("--chambers", metavar="FILE.png", help="also write the chamber map (seed's 9-colour palette)")
     r.set_defaults(run=cmd_render)
+
+    c = sub.add_parser("census", help="interior agreement, flip census and arbitration of two renderers")
+    c.add_argument("--scene", metavar="FILE", action="append", help="scene file (repeatable; default chapter 3)")
+    c.add_argument("--size", type=int, metavar="N", action="append", help="square size (repeatable; default 256)")
+    c.add_argument("--methods", default="numeric,symbolic", metavar="A,B", help="the two renderers compared")
+    c.add_argument("--arbiter", default="exact", choices=("exact", "none"), help="who decides each flip")
+    c.add_argument("--json", metavar="FILE", help="write the ledger as JSON")
+    c.set_defaults(run=cmd_census)
     return p
 
 

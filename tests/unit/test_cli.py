@@ -74,3 +74,28 @@ def test_the_installed_command_runs_as_a_module(tmp_path):
                           capture_output=True, text=True, cwd=ROOT, check=False)
     assert proc.returncode == 0, proc.stderr
     assert out.exists()
+
+
+def test_census_prints_the_ledger_and_writes_json(tmp_path, capsys):
+    out = tmp_path / "ledger.json"
+    code, text, _ = run(["census", "--size", "24", "--json", str(out)], capsys)
+    assert code == 0
+    assert "interior max" in text and "arbitration" in text and "raw assembly" in text
+    import json
+
+    data = json.loads(out.read_text())
+    row = data["census"][0]["rows"][0]
+    assert row["size"] == [24, 24] and row["methods"] == ["numeric", "symbolic"]
+    assert row["raw_assembly"]["nan_on_surface"] > 0
+    assert sum(row["arbitration"].values()) == row["flips"]
+
+
+@pytest.mark.parametrize("args, words", [
+    (["census", "--methods", "numeric"], "two renderer names"),
+    (["census", "--methods", "numeric,magic"], "unknown method 'magic'"),
+    (["census", "--size", "0"], "must be positive"),
+])
+def test_census_rejects_bad_options_with_exit_2(tmp_path, capsys, monkeypatch, args, words):
+    monkeypatch.chdir(tmp_path)
+    code, _, err = run(args, capsys)
+    assert code == 2 and words in err

@@ -1,0 +1,195 @@
+"""A priori rounding radii: how far a float64 evaluation may stray from the truth.
+
+Every tolerance the suite uses to compare renderers is computed here, from
+the chapter's formulas and the standard model of floating-point arithmetic
+(Higham, *Accuracy and Stability of Numerical Algorithms*, §2-3): each
+operation returns ``op(a, b) (1 + d)`` with ``|d| <= u = 2^-53``, so a sum or
+dot product of ``n`` terms has error at most ``gamma(n) * sum |terms|`` with
+``gamma(n) = n u / (1 - n u)``.
+
+The radii below are first-order; every use multiplies by ``SAFETY`` once.
+They bound *any* renderer that evaluates the same formulas in a
+different but comparable order (the numeric renderer's hand-written loops,
+sympy's expression trees), which is why the operation counts below are
+generous (``OPS``) and a safety factor ``SAFETY`` multiplies the first-order
+result.  Where a radius feeds a test, the test states which.
+
+* camera ray, per sphere: ``rho(Delta) = gamma(OPS) (b^2 + A_q (|f|^2 + r^2))``
+  with f = E - C; ``rho(sqrt Delta) = min(rho(Delta) / (2 sqrt Delta), sqrt(rho(Delta)))``;
+  ``rho(t) = (rho(b) + rho(sqrt Delta)) / A_q + gamma(OPS) t``;
+* hit point: ``rho(P) = rho(t) |D| + gamma(OPS) (t |D| + e)``;
+* shadow quadratic (P carries rho(P)): first-order sensitivities of
+  a2 = |L-P|^2, b2 = (P-C).(L-P), c2 = |P-C|^2 - r^2 and Delta_s = b2^2 - a2 c2 to
+  P, plus their own evaluation error;
+* shading: the Lipschitz constants of mu, the specular cosine and the power
+  applied to the errors of N, w and V (see :func:`shading_radius`).
+
+A quantity whose exact value is within its radius of zero is *within
+rounding of a boundary*: a renderer may legitimately take either side.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .scene import Scene
+
+U = 2.0**-53
+#: operations counted per quantity (generous: several orders of evaluation)
+OPS = 16
+#: multiplies a first-order radius once, where it is used, for the second-order terms it drops
+SAFETY = 4.0
+
+
+def gamma(n: int) -> float:
+    return n * U / (1.0 - n * U)
+
+
+G = gamma(OPS)
+
+
+def _norm(v: np.ndarray) -> np.ndarray:
+    return np.sqrt(np.sum(v * v, axis=-1))
+
+
+@dataclass(frozen=True)
+class CameraRadii:
+    """Float values and rounding radii of the camera-ray quantities for one sphere."""
+
+    b: np.ndarray
+    delta: np.ndarray
+    rho_delta: np.ndarray
+    t: np.ndarray
+    rho_t: np.ndarray
+
+
+def camera_radii(scene: Scene, k: int, x: np.ndarray, y: np.ndarray) -> CameraRadii:
+    e = scene.e
+    s = scene.spheres[k]
+    c, r = np.asarray(s.center), s.radius
+    f = np.array([-c[0], -c[1], e - c[2]])
+    aq = x * x + y * y + e * e
+    b = f[0] * x + f[1] * y - f[2] * e
+    cc = f @ f - r * r
+    delta = b * b - aq * cc
+    fn2 = float(f @ f)
+    rho_b = G * (abs(f[0] * x) + abs(f[1] * y) + abs(f[2] * e))
+    rho_delta = G * (b * b + aq * (fn2 + r * r))
+    with np.errstate(invalid="ignore", divide="ignore"):
+        sq = np.sqrt(np.maximum(delta, 0.0))
+        rho_sq = np.minimum(np.where(sq > 0, rho_delta / (2.0 * sq), np.inf), np.sqrt(rho_delta)) + U * sq
+    t = (-b - sq) / aq
+    rho_t = (rho_b + rho_sq) / aq + G * np.abs(t)
+    return CameraRadii(b, delta, rho_delta, t, rho_t)
+
+
+@dataclass(frozen=True)
+class ShadowRadii:
+    a2: np.ndarray
+    b2: np.ndarray
+    c2: np.ndarray
+    delta_s: np.ndarray
+    rho_a2: np.ndarray
+    rho_b2: np.ndarray
+    rho_c2: np.ndarray
+    rho_delta_s: np.ndarray
+
+    @property
+    def rho_ab(self) -> np.ndarray:
+        return self.rho_a2 + self.rho_b2
+
+
+def shadow_radii(p: np.ndarray, rho_p: np.ndarray, l: np.ndarray, c: np.ndarray, r: float) -> ShadowRadii:
+    """Radii of the shadow quadratic's coefficients for points ``p`` (shape (..., 3))."""
+    w = l - p
+    f = p - c
+    wn, fn = _norm(w), _norm(f)
+    a2 = np.sum(w * w, axis=-1)
+    b2 = np.sum(f * w, axis=-1)
+    c2 = np.sum(f * f, axis=-1) - r * r
+    scale_w = wn + _norm(l) + _norm(p)      # |L - P| and the cancellation in forming it
+    scale_f = fn + _norm(c) + _norm(p)
+    rho_a2 = 2.0 * wn * rho_p + G * scale_w * scale_w
+    rho_b2 = (wn + fn) * rho_p + G * scale_w * scale_f
+    rho_c2 = 2.0 * fn * rho_p + G * (scale_f * scale_f + r * r)
+    rho_ds = 2.0 * np.abs(b2) * rho_b2 + a2 * rho_c2 + np.abs(c2) * rho_a2 + G * (b2 * b2 + a2 * np.abs(c2))
+    return ShadowRadii(a2, b2, c2, b2 * b2 - a2 * c2, rho_a2, rho_b2, rho_c2, rho_ds)
+
+
+def hit_point_radius(scene: Scene, x: np.ndarray, y: np.ndarray, cam: CameraRadii) -> tuple[np.ndarray, np.ndarray]:
+    """Hit points P = E + t D and their rounding radius."""
+    e = scene.e
+    dn = np.sqrt(x * x + y * y + e * e)
+    t = cam.t
+    p = np.stack([t * x, t * y, e - t * e], axis=-1)
+    rho_p = cam.rho_t * dn + G * (np.abs(t) * dn + e)
+    return p, rho_p
+
+
+def shading_radius(scene: Scene, x: np.ndarray, y: np.ndarray, owner: np.ndarray, lit: np.ndarray) -> np.ndarray:
+    """A bound on |I_float - I_exact| per pixel, for pixels whose chamber is right.
+
+    ``owner`` (-1 background) and ``lit`` (bool, shape (..., K)) give the chamber.
+    With N, w, V the unit normal, light and view vectors and dN, dw, dV their
+    errors: d(mu) <= dN + dw; Blinn's cos = N.H/|H| moves by at most
+    dN + 2 (dw + dV) / |H|; Phong's R.V by 2 d(mu) + 2 dN + dw + dV;
+    max(0, cos)^n by n max(0, cos + d)^(n - 1) d; the pixel by
+    sum_l |c_l| (kd m d(mu) + ks d(spec)) plus the sum's own rounding.
+    """
+    sh = scene.shading
+    out = np.zeros(x.shape)
+    e = scene.e
+    eye = np.array([0.0, 0.0, e])
+    for k, s in enumerate(scene.spheres):
+        sel = owner == k
+        if not sel.any():
+            continue
+        xs, ys = x[sel], y[sel]
+        cam = camera_radii(scene, k, xs, ys)
+        p, rho_p = hit_point_radius(scene, xs, ys, cam)
+        c = np.asarray(s.center)
+        dn_ = (rho_p + G * (_norm(p) + _norm(c))) / s.radius + G
+        v = eye - p
+        vn = _norm(v)
+        dv = (rho_p + G * (_norm(p) + e)) / vn + G
+        bound = np.zeros(xs.shape)
+        total = np.full(xs.shape, sh.ka * max(sh.ambient))
+        nrm = (p - c) / s.radius
+        vh = v / vn[:, None]
+        for l, light in enumerate(scene.lights):
+            if not light.enabled:
+                continue
+            on = lit[sel][:, l]
+            lp = np.asarray(light.position)
+            w = lp - p
+            wn = _norm(w)
+            wh = w / wn[:, None]
+            dw = (rho_p + G * (_norm(lp) + _norm(p))) / wn + G
+            dmu = dn_ + dw + G
+            mu = np.sum(nrm * wh, axis=-1)
+            if sh.model == "phong":
+                cos = np.sum((2.0 * mu[:, None] * nrm - wh) * vh, axis=-1)
+                dcos = 2.0 * dmu + 2.0 * dn_ + dw + dv + G
+            else:
+                hv = wh + vh
+                hn = _norm(hv)
+                with np.errstate(divide="ignore"):
+                    cos = np.sum(nrm * hv, axis=-1) / hn
+                    dcos = dn_ + 2.0 * (dw + dv) / hn + G
+            n = sh.shininess
+            with np.errstate(invalid="ignore", over="ignore"):
+                if n >= 1.0:  # Lipschitz on [0, 1 + d]
+                    top = np.minimum(np.maximum(0.0, cos + dcos), 1.0 + dcos)
+                    dspec = n * top ** (n - 1.0) * dcos + G
+                elif n > 0.0:  # Hoelder: |a^n - b^n| <= |a - b|^n
+                    dspec = dcos**n + G
+                else:  # cos^0 = 1 exactly
+                    dspec = np.zeros_like(dcos)
+            cmax = max(light.color)
+            mmax = max(s.material)
+            bound += np.where(on, cmax * (sh.kd * mmax * dmu + sh.ks * dspec), 0.0)
+            total += np.where(on, cmax * (sh.kd * mmax + sh.ks), 0.0)
+        out[sel] = SAFETY * (bound + gamma(4 * (len(scene.lights) + 2)) * total)
+    return out

@@ -1,0 +1,225 @@
+"""The symbolic chamber renderer (seed §3 "The chamber system", Cells 3 and 7).
+
+The image is a disjoint union of chambers, surface x lit-masks plus the
+background, and the renderer never branches per pixel:
+
+    I = sum_k on_k * I_k,
+    I_k = ka*ambient + sum_l lambda_kl * c_l * (kd*m_k*max(0, mu_kl) + ks*spec_kl),
+    lambda_kl = prod_{j != k} (1 - shadowed_klj)           (the for-all is a product)
+
+``on_k`` is a sign condition on Delta_k and the t's (nearest hit, first listed
+wins ties) and ``shadowed_klj`` is the Shadow Predicate's three signs.  Every
+expression comes from :mod:`renderers.expressions`, compiled with sympy's
+``lambdify(..., cse=True)`` following the seed's advice "compile the chamber
+decomposition, not the monolith": per sphere one function for the camera hit,
+per surface one for its masks and one for its ungated per-light terms; the
+assembly is numpy.  Compiled functions are cached per scene *structure*
+(number of spheres and lights, shading model, which terms exist), so a new
+frame or a moved sphere reuses them: scene numbers are arguments.
+
+Assembly modes (option ``assembly``):
+
+* ``"select"`` (default): where-semantics, ``np.where(on_k, I_k, ...)``; the
+  unselected expression may be NaN and is discarded;
+* ``"regularized"``: every sqrt is sqrt(max(v, 0)) and chambers are selected by
+  multiplying by 0/1 masks: total and NaN-free;
+* ``"raw"``: raw sqrt and multiply-by-mask: reproduces seed Cell 7a, where
+  0 * NaN from the other surface's expression poisons pixels this surface
+  owns.  The NaNs are kept in the image and counted in ``Frame.stats``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from functools import lru_cache
+from typing import Any
+
+import numpy as np
+import sympy as sp
+
+from . import expressions as ex
+from .camera import pixel_centres
+from .chambers import light_bit
+from .frame import Frame
+from .scene import Scene, SceneError
+
+ASSEMBLIES = ("select", "regularized", "raw")
+
+
+@dataclass(frozen=True)
+class Plan:
+    """What the compiled code simulates: the structure a cache entry is keyed by.
+
+    ``shadow_tests`` lists the (receiver, light, blocker) triples whose Shadow
+    Predicate is evaluated; a triple absent from it has lit mask 1.
+    ``lights`` are the lights whose terms exist.  ``order`` is ``None`` (decide
+    the nearest surface per pixel) or a tuple of sphere indices nearest-first
+    fixed for the frame.
+    """
+
+    n_spheres: int
+    n_lights: int
+    model: str
+    lights: frozenset[int]
+    shadow_tests: frozenset[tuple[int, int, int]]
+    specular: bool = True
+    order: tuple[int, ...] | None = None
+
+    @classmethod
+    def full(cls, scene: Scene) -> Plan:
+        n, k = len(scene.spheres), len(scene.lights)
+        lights = frozenset(l for l, li in enumerate(scene.lights) if li.enabled)
+        tests = frozenset(
+            (r, l, b) for r in range(n) for l in lights for b in range(n) if b != r and scene.effects.shadows
+        )
+        return cls(n, k, scene.shading.model, lights, tests)
+
+
+def parameters(n_spheres: int, n_lights: int) -> tuple[sp.Symbol, ...]:
+    """The argument order of every compiled function after (x, y)."""
+    out: list[sp.Symbol] = [ex.e, ex.shininess]
+    for k in range(n_spheres):
+        out += ex.sphere(k).params
+    for l in range(n_lights):
+        out += ex.light(l).params
+    return tuple(out)
+
+
+def parameter_values(scene: Scene) -> tuple[float, ...]:
+    out = [scene.e, scene.shading.shininess]
+    for s in scene.spheres:
+        out += [*s.center, s.radius]
+    for li in scene.lights:
+        out += list(li.position)
+    return tuple(float(v) for v in out)
+
+
+@dataclass(frozen=True)
+class Compiled:
+    """The compiled chamber decomposition of one :class:`Plan`."""
+
+    plan: Plan
+    hit: tuple[Callable[..., Any], ...]          # per sphere: (delta, t)
+    masks: tuple[Callable[..., Any] | None, ...]  # per surface: [shadowed for each listed test]
+    mask_index: tuple[tuple[tuple[int, int], ...], ...]  # per surface: (light, blocker) of each output
+    terms: tuple[Callable[..., Any] | None, ...]  # per surface: [mu_l, spec_l for each light]
+    term_lights: tuple[int, ...]
+    expressions: dict[str, Any]
+
+
+def derive(plan: Plan, root: ex.Root) -> dict[str, Any]:
+    """The sympy expressions the plan needs, by name (for inspection and tests)."""
+    out: dict[str, Any] = {}
+    lights = sorted(plan.lights)
+    for k in range(plan.n_spheres):
+        hit = ex.camera_hit(ex.sphere(k), root)
+        out[f"delta_{k}"], out[f"t_{k}"] = hit.delta, hit.t
+        for l in lights:
+            lt = ex.light_terms(hit, ex.light(l).position, plan.model)
+            out[f"mu_{k}_{l}"] = lt.mu
+            out[f"spec_{k}_{l}"] = lt.spec if plan.specular else sp.Integer(0)
+            for j in range(plan.n_spheres):
+                if (k, l, j) in plan.shadow_tests:
+                    blocker = ex.sphere(j)
+                    q = ex.shadow_quadratic(hit.point, ex.light(l).position, blocker.center, blocker.radius)
+                    out[f"shadowed_{k}_{l}_{j}"] = ex.shadow_predicate(q)
+    return out
+
+
+@lru_cache(maxsize=64)
+def compile_plan(plan: Plan, root_name: str) -> Compiled:
+    """lambdify the plan's chamber decomposition (cached per structure)."""
+    root = ex.regularized_root if root_name == "regularized" else ex.raw_root
+    exprs = derive(plan, root)
+    args = (ex.x, ex.y, *parameters(plan.n_spheres, plan.n_lights))
+    lights = tuple(sorted(plan.lights))
+
+    def lam(outputs: Sequence[Any]) -> Callable[..., Any]:
+        return sp.lambdify(args, list(outputs), modules="numpy", cse=True)
+
+    hit = tuple(lam([exprs[f"delta_{k}"], exprs[f"t_{k}"]]) for k in range(plan.n_spheres))
+    masks, index, terms = [], [], []
+    for k in range(plan.n_spheres):
+        idx = tuple((l, j) for l in lights for j in range(plan.n_spheres) if (k, l, j) in plan.shadow_tests)
+        index.append(idx)
+        masks.append(lam([exprs[f"shadowed_{k}_{l}_{j}"] for l, j in idx]) if idx else None)
+        outs = []
+        for l in lights:
+            outs += [exprs[f"mu_{k}_{l}"], exprs[f"spec_{k}_{l}"]]
+        terms.append(lam(outs) if outs else None)
+    return Compiled(plan, hit, tuple(masks), tuple(index), tuple(terms), lights, exprs)
+
+
+def _owner(deltas: list[np.ndarray], ts: list[np.ndarray], order: tuple[int, ...] | None) -> np.ndarray:
+    """Nearest hit; the first listed sphere wins ties (the seed's t_A <= t_B)."""
+    owner = np.full(deltas[0].shape, -1, dtype=np.int32)
+    if order is not None:  # a constant order, nearest first: the first hit sphere owns the pixel
+        for k in reversed(order):
+            owner[deltas[k] >= 0] = k
+        return owner
+    best = np.full(deltas[0].shape, np.inf)
+    for k, (d, t) in enumerate(zip(deltas, ts, strict=True)):
+        take = (d >= 0) & (t < best)
+        owner[take] = k
+        best[take] = t[take]
+    return owner
+
+
+def assemble(scene: Scene, compiled: Compiled, x: np.ndarray, y: np.ndarray,
+             assembly: str) -> tuple[np.ndarray, np.ndarray, dict[str, Any]]:
+    """Evaluate the compiled chambers on pixel arrays and assemble image and codes."""
+    plan = compiled.plan
+    sh = scene.shading
+    params = parameter_values(scene)
+    n = plan.n_spheres
+    with np.errstate(invalid="ignore", divide="ignore"):
+        hits = [f(x, y, *params) for f in compiled.hit]
+        deltas = [np.broadcast_to(np.asarray(h[0], dtype=np.float64), x.shape) for h in hits]
+        ts = [np.broadcast_to(np.asarray(h[1], dtype=np.float64), x.shape) for h in hits]
+        owner = _owner(deltas, ts, plan.order)
+        code = np.where(owner >= 0, owner + 1, 0).astype(np.int32)
+        image = np.zeros(x.shape + (3,))
+        ambient = sh.ka * np.asarray(sh.ambient)
+        for k, sphere in enumerate(scene.spheres):
+            on = owner == k
+            lit = {l: np.ones(x.shape, dtype=bool) for l in compiled.term_lights}
+            if compiled.masks[k] is not None:
+                for (l, _j), shadowed in zip(compiled.mask_index[k], compiled.masks[k](x, y, *params), strict=True):
+                    lit[l] = lit[l] & ~np.asarray(shadowed, dtype=bool)
+            colour = np.broadcast_to(ambient, x.shape + (3,)).copy()
+            if compiled.terms[k] is not None:
+                vals = compiled.terms[k](x, y, *params)
+                mat = np.asarray(sphere.material)
+                for i, l in enumerate(compiled.term_lights):
+                    mu = np.asarray(vals[2 * i], dtype=np.float64)
+                    spec = np.asarray(vals[2 * i + 1], dtype=np.float64)
+                    term = np.asarray(scene.lights[l].color) * (
+                        sh.kd * mat * np.maximum(0.0, mu)[..., None] + sh.ks * np.broadcast_to(spec, x.shape)[..., None])
+                    if assembly == "select":
+                        colour += np.where(lit[l][..., None], term, 0.0)
+                    else:
+                        colour += lit[l].astype(np.float64)[..., None] * term
+                    code[on & lit[l]] |= light_bit(n, l)
+            if assembly == "select":
+                image = np.where(on[..., None], colour, image)
+            else:
+                image += on.astype(np.float64)[..., None] * colour
+    nan_px = np.isnan(image).any(axis=-1)
+    stats = {"nan_pixels": int(nan_px.sum()), "nan_on_surface": int((nan_px & (owner >= 0)).sum())}
+    return image, code, stats
+
+
+def render_symbolic(scene: Scene, width: int, height: int, *, assembly: str = "select",
+                    plan: Plan | None = None) -> Frame:
+    """The chamber renderer: see the module docstring."""
+    if assembly not in ASSEMBLIES:
+        raise SceneError(f"unknown assembly {assembly!r}; choose one of {', '.join(ASSEMBLIES)}")
+    plan = plan or Plan.full(scene)
+    compiled = compile_plan(plan, "regularized" if assembly == "regularized" else "raw")
+    xs, ys = pixel_centres(scene, width, height)
+    x, y = np.meshgrid(xs, ys)
+    image, code, stats = assemble(scene, compiled, x, y, assembly)
+    with np.errstate(invalid="ignore"):
+        image = np.clip(image, 0.0, 1.0)
+    return Frame(image, code, scene, "symbolic", {"assembly": assembly}, stats)
