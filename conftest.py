@@ -1,6 +1,6 @@
 """Suite-wide configuration: Hypothesis profiles, mpmath hygiene, the report header.
 
-Profiles (choose with ``--hypothesis-profile NAME``):
+Profiles (defined in ``theorems/profiles.py``; choose with ``--hypothesis-profile NAME``):
 
 * ``dev`` (default on a workstation): fast feedback, 100 examples per property;
 * ``ci`` (default when the CI environment variable is set): derandomized, so
@@ -14,19 +14,16 @@ profile's count (see ``tests/_budget.py``), so ``deep`` scales them too.
 
 from __future__ import annotations
 
-import os
-
 import mpmath
 import numpy
 import pytest
 import sympy
-from hypothesis import HealthCheck, settings
+from hypothesis import settings
 
-_COMMON = dict(deadline=None, suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
-settings.register_profile("dev", max_examples=100, **_COMMON)
-settings.register_profile("ci", max_examples=1_000, derandomize=True, print_blob=True, **_COMMON)
-settings.register_profile("deep", max_examples=100_000, **_COMMON)
-settings.load_profile("ci" if os.environ.get("CI") else "dev")
+from theorems import profiles
+
+profiles.register()
+settings.load_profile(profiles.default_profile())
 
 
 def pytest_report_header(config: pytest.Config) -> list[str]:

@@ -136,10 +136,10 @@ class Oracle:
         self.e = fr(scene.e)
         self.spheres = [(tuple(fr(c) for c in s.center), fr(s.radius)) for s in scene.spheres]
         self.lights = [tuple(fr(c) for c in li.position) for li in scene.lights]
-        self.h = scene.half_width
 
     def pixel_centre(self, i: int, j: int, width: int, height: int) -> tuple[float, float]:
-        return float(pixel_x(self.h, i, width)), float(pixel_y(self.h, j, height))
+        h = self.scene.half_width
+        return float(pixel_x(h, i, width)), float(pixel_y(h, j, height))
 
     # -- the camera ray -------------------------------------------------------------------
     def _camera(self, x: Fraction, y: Fraction):

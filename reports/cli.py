@@ -125,6 +125,85 @@ def cmd_census(args: argparse.Namespace) -> int:
     return 0
 
 
+def verify_theorems(theorem_id: str | None, profile: str, *, progress: bool = True) -> dict:
+    """Prove, check and search necessity for each theorem; the ``verify`` JSON document."""
+    import theorems
+    from theorems import profiles
+
+    if profile not in profiles.EXAMPLES:
+        raise UsageError(f"unknown profile {profile!r}; choose one of {', '.join(profiles.EXAMPLES)}")
+    from hypothesis import settings
+
+    profiles.register()
+    settings.load_profile(profile)  # ci derandomizes: the same commit gives the same numbers
+    chosen = theorems.registry()
+    if theorem_id is not None:
+        try:
+            chosen = (theorems.get(theorem_id),)
+        except KeyError as exc:
+            raise UsageError(str(exc.args[0])) from None
+    out = []
+    for t in chosen:
+        if progress:
+            print(f"  verifying {t.id} {t.title} ...", file=sys.stderr, flush=True)
+        proof = t.prove()
+        evidence = t.verify(max_examples=profiles.EXAMPLES[profile])
+        necessity = t.necessity()
+        out.append({
+            "id": t.id, "title": t.title, "statement": t.statement,
+            "hypotheses": [{"name": h.name, "statement": h.statement} for h in t.hypotheses],
+            "reference": t.reference,
+            "proof": proof.as_dict(),
+            "evidence": evidence.as_dict(),
+            "necessity": [n.as_dict() for n in necessity],
+            "findings": list(t.findings),
+        })
+    return {"profile": profile, "theorems": out}
+
+
+def verify_failed(doc: dict) -> list[str]:
+    bad = []
+    for t in doc["theorems"]:
+        if t["proof"]["status"] != "proved":
+            bad.append(f"{t['id']}: proof {t['proof']['status']} ({t['proof']['error']})")
+        if t["evidence"]["failures"]:
+            bad.append(f"{t['id']}: {t['evidence']['failures']} failing examples, first {t['evidence']['failure_example']}")
+        for n in t["necessity"]:
+            if n["counterexample"] is None:
+                bad.append(f"{t['id']}: no counterexample without hypothesis {n['hypothesis']}")
+    return bad
+
+
+def format_verify(doc: dict) -> str:
+    lines = [f"{'theorem':<8} {'proof':<7} {'examples':>9} {'hard':>6} {'failures':>9}  necessity   title",
+             "-" * 96]
+    for t in doc["theorems"]:
+        nec = t["necessity"]
+        found = sum(n["counterexample"] is not None for n in nec)
+        ev = t["evidence"]
+        lines.append(f"{t['id']:<8} {t['proof']['status']:<7} {ev['examples']:>9} {ev['hard_examples']:>6} "
+                     f"{ev['failures']:>9}  {found}/{len(nec)} found   {t['title']}")
+    n_find = sum(len(t["findings"]) for t in doc["theorems"])
+    lines.append(f"profile {doc['profile']}; {n_find} corrections to the seed's statements (see --json 'findings')")
+    return "\n".join(lines)
+
+
+def cmd_verify(args: argparse.Namespace) -> int:
+    from theorems import profiles
+
+    args.profile = args.profile or profiles.default_profile()
+    outputs = [Path(args.json)] if args.json else []
+    with atomic_outputs(outputs) as write:
+        doc = verify_theorems(args.theorem, args.profile)
+        print(format_verify(doc))
+        if args.json:
+            write(Path(args.json), (json.dumps(doc, indent=2, default=str) + "\n").encode())
+    bad = verify_failed(doc)
+    for b in bad:
+        print(f"FAILED {b}", file=sys.stderr)
+    return 1 if bad else 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = _Parser(prog="symrender", description="Chapter 3 of Symbolic Rendering, proved by testing.")
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
@@ -146,6 +225,12 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("--arbiter", default="exact", choices=("exact", "none"), help="who decides each flip")
     c.add_argument("--json", metavar="FILE", help="write the ledger as JSON")
     c.set_defaults(run=cmd_census)
+
+    v = sub.add_parser("verify", help="prove and check the theorems (the pytest checks, outside pytest)")
+    v.add_argument("--theorem", metavar="ID", help="one theorem, e.g. 3.1 (default: all)")
+    v.add_argument("--profile", default=None, metavar="P", help="dev, ci or deep (default: ci when CI is set)")
+    v.add_argument("--json", metavar="FILE", help="write the results as JSON")
+    v.set_defaults(run=cmd_verify)
     return p
 
 

@@ -99,3 +99,22 @@ def test_census_rejects_bad_options_with_exit_2(tmp_path, capsys, monkeypatch, a
     monkeypatch.chdir(tmp_path)
     code, _, err = run(args, capsys)
     assert code == 2 and words in err
+
+
+def test_verify_one_theorem_writes_the_documented_json(tmp_path, capsys):
+    out = tmp_path / "v.json"
+    code, text, _ = run(["verify", "--theorem", "3.4", "--profile", "dev", "--json", str(out)], capsys)
+    assert code == 0 and "3.4" in text and "proved" in text
+    import json
+
+    doc = json.loads(out.read_text())
+    (t,) = doc["theorems"]
+    assert set(t) >= {"id", "title", "proof", "evidence", "necessity", "findings"}
+    assert t["proof"]["status"] == "proved" and t["proof"]["steps"]
+    assert set(t["evidence"]) >= {"examples", "hard_examples", "failures", "oracle"}
+    assert all(set(n) >= {"hypothesis", "counterexample"} for n in t["necessity"])
+
+
+def test_verify_rejects_an_unknown_theorem_or_profile(capsys):
+    assert run(["verify", "--theorem", "9.9"], capsys)[0] == 2
+    assert run(["verify", "--profile", "fast"], capsys)[0] == 2

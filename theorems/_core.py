@@ -1,0 +1,217 @@
+"""What a theorem module provides, and the records its checks return.
+
+A theorem is a claim the renderers rely on.  Its module holds, in this order:
+the statement (docstring), the symbolic proof steps, the Hypothesis
+strategies, the high-precision check and the necessity searches.  It exports
+one :class:`Theorem`, registered in :mod:`theorems` in reading order.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import asdict, dataclass, field
+from typing import Any
+
+from hypothesis import HealthCheck, Phase, find, given, settings
+from hypothesis import strategies as st
+from hypothesis.errors import NoSuchExample
+
+# ---------------------------------------------------------------------------------------
+# Records
+# ---------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class Hypothesis:
+    """One named hypothesis of a theorem."""
+
+    name: str
+    statement: str
+
+
+@dataclass(frozen=True)
+class ProofStep:
+    """What a step establishes, and how: a sympy identity, a factorization, ..."""
+
+    establishes: str
+    method: str
+    detail: str = ""
+    seconds: float = 0.0
+
+
+@dataclass(frozen=True)
+class ProofRecord:
+    status: str  # "proved" or "failed"
+    steps: tuple[ProofStep, ...]
+    error: str = ""
+
+    def as_dict(self) -> dict[str, Any]:
+        return {"status": self.status, "steps": [asdict(s) for s in self.steps], "error": self.error}
+
+
+@dataclass(frozen=True)
+class Evidence:
+    """What the property check saw."""
+
+    examples: int
+    hard_examples: int
+    failures: int
+    oracle: str
+    precision: str
+    failure_example: str | None = None
+    notes: dict[str, Any] = field(default_factory=dict)
+
+    def as_dict(self) -> dict[str, Any]:
+        return asdict(self)
+
+
+@dataclass(frozen=True)
+class Necessity:
+    """A hypothesis and the counterexample found once it is dropped (None if none)."""
+
+    hypothesis: str
+    counterexample: str | None
+    examples_tried: int
+
+    def as_dict(self) -> dict[str, Any]:
+        return {"hypothesis": self.hypothesis, "counterexample": self.counterexample,
+                "examples_tried": self.examples_tried}
+
+
+@dataclass(frozen=True)
+class NecessityCase:
+    """Drop one hypothesis: a strategy without it, the claim, and the pinned counterexample."""
+
+    hypothesis: str
+    strategy: st.SearchStrategy
+    holds: Callable[[Any], bool]
+    pinned: Any
+    describe: Callable[[Any], str] = repr
+    max_examples: int = 2_000
+
+
+def search_necessity(cases: list[NecessityCase]) -> list[Necessity]:
+    out = []
+    for case in cases:
+        found, tried = find_counterexample(case.strategy, case.holds, max_examples=case.max_examples,
+                                           describe=case.describe)
+        out.append(Necessity(case.hypothesis, found, tried))
+    return out
+
+
+@dataclass(frozen=True)
+class Theorem:
+    id: str
+    title: str
+    statement: str
+    hypotheses: tuple[Hypothesis, ...]
+    reference: str
+    prove: Callable[[], ProofRecord]
+    verify: Callable[..., Evidence]
+    necessity_cases: Callable[[], list[NecessityCase]]
+    findings: tuple[str, ...] = ()
+
+    def necessity(self) -> list[Necessity]:
+        """For each hypothesis, the counterexample Hypothesis finds once it is dropped."""
+        return search_necessity(self.necessity_cases())
+
+
+# ---------------------------------------------------------------------------------------
+# Running proofs
+# ---------------------------------------------------------------------------------------
+
+
+def run_steps(steps: list[Callable[[], ProofStep]]) -> ProofRecord:
+    """Run each proof step; a step raises AssertionError when its identity fails."""
+    done: list[ProofStep] = []
+    for step in steps:
+        t0 = time.perf_counter()
+        try:
+            rec = step()
+        except AssertionError as exc:
+            return ProofRecord("failed", tuple(done), f"{step.__name__}: {exc}")
+        done.append(ProofStep(rec.establishes, rec.method, rec.detail, time.perf_counter() - t0))
+    return ProofRecord("proved", tuple(done))
+
+
+def step(establishes: str, method: str, detail: str = "") -> ProofStep:
+    return ProofStep(establishes, method, detail)
+
+
+def check(condition: bool, message: str) -> None:
+    """Assert inside a proof step (kept when Python runs with -O)."""
+    if not condition:
+        raise AssertionError(message)
+
+
+# ---------------------------------------------------------------------------------------
+# Running property checks and necessity searches with Hypothesis
+# ---------------------------------------------------------------------------------------
+
+
+@dataclass
+class _Tally:
+    examples: int = 0
+    hard: int = 0
+    failures: int = 0
+    first_failure: str | None = None
+
+
+def run_property(strategy: st.SearchStrategy, check_one: Callable[[Any], tuple[bool, bool]],
+                 max_examples: int, *, describe: Callable[[Any], str] = repr,
+                 explicit: tuple[Any, ...] = ()) -> _Tally:
+    """Run ``check_one`` on ``max_examples`` draws; it returns (ok, hard).
+
+    Every failure is counted (not only the first), so the evidence says how
+    many examples broke the claim; Hypothesis then shrinks the first one.
+    ``explicit`` examples (pinned hard cases) always run first.
+    """
+    tally = _Tally()
+
+    def record(value: Any) -> bool:
+        ok, hard = check_one(value)
+        tally.examples += 1
+        tally.hard += bool(hard)
+        if not ok:
+            tally.failures += 1
+            if tally.first_failure is None:
+                tally.first_failure = describe(value)
+        return ok
+
+    for value in explicit:
+        record(value)
+
+    @settings(max_examples=max_examples, database=None, deadline=None,
+              phases=(Phase.explicit, Phase.reuse, Phase.generate),
+              suppress_health_check=list(HealthCheck))
+    @given(strategy)
+    def body(value: Any) -> None:
+        record(value)
+
+    body()
+    return tally
+
+
+def find_counterexample(strategy: st.SearchStrategy, holds: Callable[[Any], bool], *,
+                        max_examples: int, describe: Callable[[Any], str] = repr) -> tuple[str | None, int]:
+    """Search ``strategy`` for a value where the claim fails and shrink it (hypothesis.find).
+
+    Derandomized, so the same code finds the same shrunk counterexample; the
+    tests pin it (each module's ``NECESSITY`` cases carry it as ``pinned``).
+    """
+    tried = 0
+
+    def fails(value: Any) -> bool:
+        nonlocal tried
+        tried += 1
+        return not holds(value)
+
+    try:
+        value = find(strategy, fails, settings=settings(
+            max_examples=max_examples, database=None, deadline=None, derandomize=True,
+            phases=(Phase.explicit, Phase.reuse, Phase.generate, Phase.target, Phase.shrink),
+            suppress_health_check=list(HealthCheck)))
+    except NoSuchExample:
+        return None, tried
+    return describe(value), tried

@@ -1,0 +1,28 @@
+"""The Hypothesis profiles, shared by pytest (conftest.py) and ``symrender verify``.
+
+* ``dev``: fast feedback, 100 examples per property (the default on a workstation);
+* ``ci``: derandomized, so a commit gives the same examples and numbers every run;
+  1,000 examples per property;
+* ``deep``: 100,000 examples per property, for long runs.
+
+No profile has a deadline: the machines are shared and timing is noise.
+"""
+
+from __future__ import annotations
+
+import os
+
+from hypothesis import HealthCheck, settings
+
+EXAMPLES = {"dev": 100, "ci": 1_000, "deep": 100_000}
+_COMMON = dict(deadline=None, suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
+
+
+def register() -> None:
+    settings.register_profile("dev", max_examples=EXAMPLES["dev"], **_COMMON)
+    settings.register_profile("ci", max_examples=EXAMPLES["ci"], derandomize=True, print_blob=True, **_COMMON)
+    settings.register_profile("deep", max_examples=EXAMPLES["deep"], **_COMMON)
+
+
+def default_profile() -> str:
+    return "ci" if os.environ.get("CI") else "dev"

@@ -1,0 +1,285 @@
+"""Theorem 3.2, the self-shadow equivalence: the diffuse clamp is the self-occlusion test.
+
+Statement
+    For a point P on a sphere (C, r) and a light L strictly outside it, the
+    open segment from P to L meets the sphere again iff mu < 0, where
+    mu = N . (L - P)/|L - P| and N = (P - C)/r.  So the renderers' diffuse
+    clamp max(0, mu) already is the self-shadow test, and no sphere is ever
+    tested against itself.
+
+Hypotheses
+    light-outside: |L - C| > r.
+
+    (P on the sphere is the setting, not a hypothesis: it makes c2 = 0.)
+
+    Correction to the seed.  The seed writes "self-shadowed <=> mu < 0 <=>
+    max(0, mu) = 0".  The second equivalence fails on the terminator: at
+    mu = 0, max(0, mu) = 0 but the point is not self-shadowed.  Nothing renders
+    differently there (the diffuse term is 0 either way), but the clamp covers
+    only the diffuse term: the specular term max(0, N.H)^n is not gated by mu
+    in the chapter's shading, so self-shadowed points (mu < 0) still receive a
+    highlight where N.H > 0.  The check counts those pixels on the chapter
+    scene (``Evidence.notes``).
+
+Notation
+    With c2 = |P - C|^2 - r^2 = 0: f(s) = a2 s^2 + 2 b2 s, a2 = |L - P|^2,
+    b2 = (P - C).(L - P) (:func:`renderers.expressions.shadow_quadratic` with
+    the sphere as its own blocker); mu from :func:`renderers.expressions.light_terms`.
+
+Reference
+    Chapter 3, §3 Theorem 3.2; §7 pitfall 3; Cell 5(d).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from fractions import Fraction
+
+import numpy as np
+import sympy as sp
+import z3
+from hypothesis import strategies as st
+
+from renderers import Scene
+from renderers import expressions as ex
+from renderers.strategies import log_uniform
+
+from ._core import (Evidence, Hypothesis, NecessityCase, ProofRecord, ProofStep, Theorem, check, run_property,
+                    run_steps, step)
+from .shadow_predicate import quadratic_root_in_open_interval
+
+s, a2, b2 = sp.symbols("s a_2 b_2", real=True)
+
+# ---------------------------------------------------------------------------------------
+# Proof
+# ---------------------------------------------------------------------------------------
+
+
+def _symbols():
+    p = sp.Matrix(sp.symbols("p_x p_y p_z", real=True))
+    lv = sp.Matrix(sp.symbols("l_x l_y l_z", real=True))
+    c = sp.Matrix(sp.symbols("c_x c_y c_z", real=True))
+    return p, lv, c, sp.Symbol("r", positive=True)
+
+
+def roots_are_zero_and_minus_two_b_over_a() -> ProofStep:
+    roots = sp.solve(sp.Eq(a2 * s**2 + 2 * b2 * s, 0), s)
+    check(set(roots) == {0, -2 * b2 / a2}, f"roots {roots}")
+    return step("with c2 = 0 the roots of f are s = 0 and s = -2 b2 / a2", "sympy solve")
+
+
+def far_end_value_is_the_light_power() -> ProofStep:
+    p, lv, c, r = _symbols()
+    q = ex.shadow_quadratic(p, lv, c, r)
+    light_power = (lv - c).dot(lv - c) - r**2
+    check(sp.expand(q.f(1) - light_power) == 0, "f(1) != |L - C|^2 - r^2")
+    return step("f(1) = a2 + 2 b2 + c2 = |L - C|^2 - r^2, so a2 + 2 b2 > 0 when c2 = 0 and L is outside",
+                "sympy identity")
+
+
+def b2_is_r_times_length_times_mu() -> ProofStep:
+    # the renderer's mu at its own hit point, against the self-quadratic's b2
+    sphere = ex.sphere(0)
+    hit = ex.camera_hit(sphere)
+    lv = ex.light(0).position
+    mu = ex.light_terms(hit, lv, "blinn").mu
+    q = ex.shadow_quadratic(hit.point, lv, sphere.center, sphere.radius)
+    check(sp.simplify(q.b2 - sphere.radius * sp.sqrt(q.a2) * mu) == 0, "b2 != r |L - P| mu")
+    return step("b2 = r |L - P| mu, so sign(b2) = sign(mu) (for the renderer's own mu)", "sympy identity",
+                "simplify(b2 - r sqrt(a2) mu) == 0 at the camera hit point of renderers.expressions")
+
+
+def z3_decides_the_reduced_statement() -> ProofStep:
+    A, B, S = z3.Reals("a2 b2 s")
+    solver = z3.Solver()
+    exists = z3.Exists([S], z3.And(S > 0, S < 1, A * S * S + 2 * B * S == 0))
+    solver.add(A > 0, A + 2 * B > 0, z3.Not(exists == (B < 0)))
+    res = solver.check()
+    check(res == z3.unsat, f"z3: {res}")
+    return step("for all a2 > 0, b2 with a2 + 2 b2 > 0: (exists s in (0,1), a2 s^2 + 2 b2 s = 0) <=> b2 < 0",
+                "decision procedure (z3 nonlinear real arithmetic)", "negation unsat")
+
+
+def z3_finds_the_terminator_gap() -> ProofStep:
+    A, B, S = z3.Reals("a2 b2 s")
+    solver = z3.Solver()
+    exists = z3.Exists([S], z3.And(S > 0, S < 1, A * S * S + 2 * B * S == 0))
+    # "self-shadowed <=> max(0, mu) = 0", i.e. <=> b2 <= 0
+    solver.add(A > 0, A + 2 * B > 0, z3.Not(exists == (B <= 0)))
+    check(solver.check() == z3.sat, "expected the terminator counterexample")
+    m = solver.model()
+    check(m[B] is not None and m.eval(B).as_fraction() == 0, f"unexpected model {m}")
+    return step("'self-shadowed <=> max(0, mu) = 0' fails exactly on the terminator b2 = 0 (mu = 0)",
+                "decision procedure (z3)", f"model {m}")
+
+
+def prove() -> ProofRecord:
+    return run_steps([
+        roots_are_zero_and_minus_two_b_over_a,
+        far_end_value_is_the_light_power,
+        b2_is_r_times_length_times_mu,
+        z3_decides_the_reduced_statement,
+        z3_finds_the_terminator_gap,
+    ])
+
+
+# ---------------------------------------------------------------------------------------
+# Strategies
+# ---------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class SurfaceLight:
+    """A point on a sphere and a light."""
+
+    p: tuple[float, float, float]
+    l: tuple[float, float, float]
+    c: tuple[float, float, float]
+    r: float
+    kind: str = "generic"
+
+
+_COMP = st.floats(-1.0, 1.0, allow_nan=False)
+
+
+def _unit(v):
+    n = float(np.sqrt(sum(x * x for x in v)))
+    return tuple(x / n for x in v)
+
+
+_DIRECTIONS = st.tuples(_COMP, _COMP, _COMP.map(lambda z: 1.0 - 2.0 * abs(z) + 1e-3)).map(_unit)
+
+
+@st.composite
+def surface_lights(draw, *, min_scale: float = 1e-6, max_scale: float = 1e6, light: str = "outside") -> SurfaceLight:
+    """A point on a sphere (as float, see :func:`check_surface_light`) and a light.
+
+    ``light``: "outside" (|L - C| > r, with a branch of terminator cases, mu
+    near 0 down to 1e-16) or "inside".
+    """
+    if light not in ("outside", "inside"):
+        raise ValueError(f"unknown light kind {light!r}")
+    scale = draw(log_uniform(min_scale, max_scale))
+    c = tuple(draw(st.floats(-10.0, 10.0, allow_nan=False)) * scale for _ in range(3))
+    r = scale * draw(log_uniform(1e-3, 1.0))
+    n = draw(_DIRECTIONS)
+    p = tuple(c[k] + r * n[k] for k in range(3))
+    if light == "inside":
+        v = draw(_DIRECTIONS)
+        rho = r * draw(st.floats(0.0, 0.999))
+        return SurfaceLight(p, tuple(c[k] + rho * v[k] for k in range(3)), c, r, "light inside")
+    if draw(st.booleans()):
+        # terminator: L in the tangent plane at P, tilted by eta above or below it
+        helper = (1.0, 0.0, 0.0) if abs(n[0]) < 0.9 else (0.0, 1.0, 0.0)
+        t = _unit(tuple(np.cross(n, helper)))
+        eta = draw(st.sampled_from([-1.0, 1.0])) * 10.0 ** draw(st.floats(-16.0, -1.0))
+        # |L - C|^2 - |P - C|^2 = lam (lam + 2 (P - C).dir) >= lam (lam - 2 r |eta|): outside when lam > 2 r |eta|
+        lam = r * (2.0 * abs(eta) + draw(log_uniform(1e-2, 1e4)))
+        dirn = _unit(tuple(t[k] + eta * n[k] for k in range(3)))
+        l = tuple(p[k] + lam * dirn[k] for k in range(3))
+        return SurfaceLight(p, l, c, r, "terminator")
+    v = draw(_DIRECTIONS)
+    rho = r * (1.0 + draw(log_uniform(1e-6, 1e4)))
+    return SurfaceLight(p, tuple(c[k] + rho * v[k] for k in range(3)), c, r)
+
+
+# ---------------------------------------------------------------------------------------
+# Check
+# ---------------------------------------------------------------------------------------
+
+
+def check_surface_light(case: SurfaceLight) -> tuple[bool, bool, dict]:
+    """mu < 0 (exactly) against the explicit roots of the self-quadratic.
+
+    A float point is not exactly on the float sphere.  The check takes P as
+    given and the sphere to be the one through P with centre C, radius
+    |P - C| (irrational in general): then c2 = 0 exactly, the theorem's
+    setting.  The renderer's N = (P - C)/r uses the nominal r > 0, which scales
+    mu by |P - C|/r and cannot change its sign.  The light must be strictly
+    outside *that* sphere; a terminator light within rounding of it is
+    counted as hard.
+    """
+    P, L, C = ([Fraction(v) for v in x] for x in (case.p, case.l, case.c))
+    d = [L[i] - P[i] for i in range(3)]
+    f = [P[i] - C[i] for i in range(3)]
+    A = sum(v * v for v in d)
+    B = sum(f[i] * d[i] for i in range(3))
+    light_outside = sum((L[i] - C[i]) ** 2 for i in range(3)) > sum(v * v for v in f)
+    truth, _digits = quadratic_root_in_open_interval(A, B, Fraction(0))
+    mu_negative = B < 0  # sign(mu) = sign(N.d) = sign(f.d) = sign(B), decided exactly
+    # the renderer's float mu: its sign may differ only within rounding of the terminator
+    fd = np.array(case.p) - np.array(case.c)
+    dd = np.array(case.l) - np.array(case.p)
+    mu_float = float(np.dot(fd / case.r, dd / np.sqrt(np.dot(dd, dd))))
+    mu_bound = 8 * 2.0**-53 * (np.abs(fd / case.r) @ np.abs(dd / np.sqrt(dd @ dd)) + 1.0)
+    float_ok = (mu_float < 0) == mu_negative or abs(mu_float) <= mu_bound
+    hard = case.kind == "terminator" or abs(mu_float) <= 1e-8
+    return (mu_negative == truth) and float_ok, hard, {"light_outside": light_outside}
+
+
+def _check(case: SurfaceLight) -> tuple[bool, bool]:
+    ok, hard, info = check_surface_light(case)
+    # a light the strategy failed to keep outside counts as a failure: nothing is skipped
+    return ok and info["light_outside"], hard
+
+
+def highlights_on_self_shadowed_points(size: int = 128) -> dict:
+    """Pixels of the chapter scene where mu < 0 but the specular term is > 0 (computed)."""
+    from renderers import pixel_grid
+    from renderers.symbolic import Plan, compile_plan, parameter_values
+
+    scene = Scene.default()
+    compiled = compile_plan(Plan.full(scene), "raw")
+    x, y = pixel_grid(scene, size, size)
+    params = parameter_values(scene)
+    with np.errstate(invalid="ignore"):
+        delta, t = compiled.hit[0](x, y, *params)
+        vals = compiled.terms[0](x, y, *params)
+    on = np.asarray(delta) >= 0
+    out = {}
+    for i, l in enumerate(compiled.term_lights):
+        mu, spec = np.asarray(vals[2 * i]), np.asarray(vals[2 * i + 1])
+        out[scene.light_name(l)] = int((on & (mu < 0) & (spec > 0)).sum())
+    return {"size": size, "sphere": scene.spheres[0].name, "pixels_mu_negative_with_highlight": out}
+
+
+def verify(max_examples: int = 1000) -> Evidence:
+    tally = run_property(surface_lights(), _check, max_examples)
+    return Evidence(tally.examples, tally.hard, tally.failures,
+                    "explicit roots of a2 s^2 + 2 b2 s (0 and -2 b2/a2) in exact rationals; sign(mu) exactly",
+                    "exact", tally.first_failure, {"specular_on_self_shadow": highlights_on_self_shadowed_points()})
+
+
+# ---------------------------------------------------------------------------------------
+# Necessity
+# ---------------------------------------------------------------------------------------
+
+
+def _claim(case: SurfaceLight) -> bool:
+    return check_surface_light(case)[0]
+
+
+def necessity_cases() -> list[NecessityCase]:
+    return [
+        NecessityCase("light-outside", surface_lights(light="inside"), _claim,
+                      pinned=SurfaceLight((0.0, 0.0, 1.0), (0.0, 0.0, 0.0), (0.0, 0.0, 0.0), 1.0, "light inside")),
+    ]
+
+
+THEOREM = Theorem(
+    id="3.2",
+    title="The self-shadow was already there (the diffuse clamp)",
+    statement="For P on a sphere and a light strictly outside it, the open segment P->L meets the sphere again "
+              "iff mu = N.w < 0: self-occlusion is the diffuse clamp max(0, mu).",
+    hypotheses=(Hypothesis("light-outside", "|L - C| > r"),),
+    reference="Chapter 3 §3, Theorem 3.2; §7 pitfall 3; Cell 5(d)",
+    prove=prove,
+    verify=verify,
+    necessity_cases=necessity_cases,
+    findings=(
+        "'mu < 0 <=> max(0, mu) = 0' fails on the terminator (mu = 0): not self-shadowed, yet the clamp is 0; "
+        "the rendered diffuse term is 0 either way.",
+        "The clamp gates only the diffuse term: the chapter's specular term is not gated by mu, so self-shadowed "
+        "points can carry a highlight (counted on the chapter scene in the evidence notes).",
+    ),
+)
