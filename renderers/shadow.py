@@ -11,7 +11,8 @@ With f = P - C, d = L - P, g = L - C::
 * ``"naive"``: the Shadow Predicate's three signs exactly as the seed prints
   them, Delta_s >= 0 and b2 < 0 and a2 + b2 > 0, with Delta_s = b2^2 - a2 c2;
 * ``"stable"``: the same three signs from forms without cancellation between
-  large terms, by Lagrange's identity |f|^2 |d|^2 - (f.d)^2 = |f x d|^2::
+  large terms, by Lagrange's identity |f|^2 |d|^2 - (f.d)^2 = |f x d|^2
+  (proved in :mod:`theorems.shadow_predicate`)::
 
       Delta_s = r^2 a2 - |f x d|^2,     a2 + b2 = g.d
 
@@ -26,23 +27,30 @@ n u / (1 - n u); the inputs are exact floats):
 
 * each difference d_i, f_i, g_i carries relative error <= u;
 * a cross component X = f_y d_z - f_z d_y: |X~ - X| <= gamma(4) X_abs with
-  X_abs = |f_y d_z| + |f_z d_y|; its square adds 2 gamma(4) + gamma(4)^2 + u
-  relative to X_abs^2 <= gamma(6) X_abs^2; the sum of three squares gamma(8);
-* r^2 a2 = r r (d.d): gamma(7) r^2 a2;
-* the final subtraction u: in all |Delta~ - Delta| <= gamma(10) (r^2 a2 + sum X_abs^2);
+  X_abs = |f_y d_z| + |f_z d_y|; its square: (2 gamma(4) + gamma(4)^2 + u)
+  X_abs^2 <= gamma(9) X_abs^2; the sum of three squares adds 2u: gamma(11);
+* r^2 a2 = (r r)(d.d): gamma(7) r^2 a2;
+* the final subtraction u: in all |Delta~ - Delta| <= gamma(12) (r^2 a2 + sum X_abs^2);
 * b2 = f.d and a2 + b2 = g.d: |err| <= gamma(6) sum |f_i d_i| (resp. |g_i d_i|).
 
-The bound itself is computed in float64, so ``FILTER_GAMMA = gamma(12)`` is
-used (two orders more than the derivation needs, covering the rounding of the
-bound's own sum).  The derivation assumes no underflow or overflow: elements
-whose nonzero differences fall outside [2^-250, 2^250] (so a degree-4 term
-could leave the normal range) skip the filter and go exact.
+The bound is itself computed in float64 from the rounded terms, which can
+undershoot the exact magnitudes by a relative gamma(4); ``FILTER_GAMMA =
+gamma(16)`` covers the derivation and that.  A test checks the bound against
+exact arithmetic on every hard family (``tests/property/test_shadow_methods.py``).
+The derivation assumes no underflow or overflow: elements whose nonzero
+differences fall outside [2^-250, 2^250] (so a degree-4 term could leave the
+normal range) skip the filter and go exact.
+
+The loops are compiled with numba (one pass per element, no temporaries), the
+field's standard tool for such kernels; every method uses the same machinery so
+their timings compare like with like.
 """
 
 from __future__ import annotations
 
 from fractions import Fraction
 
+import numba
 import numpy as np
 
 METHODS = ("roots", "naive", "stable", "certified")
@@ -54,84 +62,125 @@ def gamma(n: int) -> float:
     return n * U / (1.0 - n * U)
 
 
-FILTER_GAMMA = gamma(12)
-#: differences outside [2^-250, 2^250] skip the float filter (no underflow or overflow of degree-4 terms)
-SAFE_MIN, SAFE_MAX = 2.0**-250, 2.0**250
+FILTER_GAMMA = gamma(16)
+#: inputs whose differences exceed 2^250 skip the filter: every intermediate stays below 2^1003, no overflow
+SAFE_MAX = 2.0**250
+#: absolute error of gradual underflow (each product off by <= 2^-1075, amplified by factors <= 2^503)
+TINY_DELTA, TINY_DOT = 2.0**-560, 2.0**-1072
+
+_JIT = dict(nopython=True, cache=True, nogil=True)
 
 
-def _arrays(p, l, c, r):
-    p, l, c = (np.asarray(v) for v in (p, l, c))
-    dtype = np.result_type(p, l, c, np.asarray(r), np.float32)
-    p, l, c = (v.astype(dtype, copy=False) for v in (p, l, c))
-    r = np.asarray(r, dtype=dtype)
+def _flat(p, l, c, r):
+    """Broadcast to (n, 3) and (n,) contiguous arrays of one float dtype; return the shape too."""
+    p, l, c, r = (np.asarray(v) for v in (p, l, c, r))
+    dtype = np.result_type(p, l, c, r, np.float32)
     shape = np.broadcast_shapes(p.shape[:-1], l.shape[:-1], c.shape[:-1], r.shape)
-    return (np.broadcast_to(p, shape + (3,)), np.broadcast_to(l, shape + (3,)),
-            np.broadcast_to(c, shape + (3,)), np.broadcast_to(r, shape))
+    n = int(np.prod(shape, dtype=np.int64))
+
+    def vec(v):
+        return np.ascontiguousarray(np.broadcast_to(v.astype(dtype, copy=False), shape + (3,)).reshape(n, 3))
+
+    rr = np.ascontiguousarray(np.broadcast_to(r.astype(dtype, copy=False), shape).reshape(n))
+    return vec(p), vec(l), vec(c), rr, shape
 
 
-def _dot(u: np.ndarray, v: np.ndarray) -> np.ndarray:
-    return u[..., 0] * v[..., 0] + u[..., 1] * v[..., 1] + u[..., 2] * v[..., 2]
+# ---------------------------------------------------------------------------------------
+# Kernels
+# ---------------------------------------------------------------------------------------
 
 
-def coefficients(p, l, c, r):
-    """a2, b2, c2 of the shadow quadratic (float, in the inputs' precision)."""
-    p, l, c, r = _arrays(p, l, c, r)
-    d = l - p
-    f = p - c
-    return _dot(d, d), _dot(f, d), _dot(f, f) - r * r
+@numba.jit(**_JIT)
+def _roots_kernel(P, L, C, R, out):
+    for i in range(P.shape[0]):
+        dx, dy, dz = L[i, 0] - P[i, 0], L[i, 1] - P[i, 1], L[i, 2] - P[i, 2]
+        fx, fy, fz = P[i, 0] - C[i, 0], P[i, 1] - C[i, 1], P[i, 2] - C[i, 2]
+        a2 = dx * dx + dy * dy + dz * dz
+        b2 = fx * dx + fy * dy + fz * dz
+        c2 = fx * fx + fy * fy + fz * fz - R[i] * R[i]
+        dsc = b2 * b2 - a2 * c2
+        hit = False
+        if dsc >= 0:
+            sq = np.sqrt(dsc)
+            s1 = (-b2 - sq) / a2
+            s2 = (-b2 + sq) / a2
+            hit = (s1 > 0 and s1 < 1) or (s2 > 0 and s2 < 1)
+        out[i] = hit
 
 
-def _roots(p, l, c, r) -> np.ndarray:
-    a2, b2, c2 = coefficients(p, l, c, r)
-    dsc = b2 * b2 - a2 * c2
-    real = dsc >= 0
-    with np.errstate(invalid="ignore", divide="ignore"):
-        sq = np.sqrt(np.where(real, dsc, 0))
-        s1 = (-b2 - sq) / a2
-        s2 = (-b2 + sq) / a2
-    return real & (((s1 > 0) & (s1 < 1)) | ((s2 > 0) & (s2 < 1)))
+@numba.jit(**_JIT)
+def _naive_kernel(P, L, C, R, out):
+    for i in range(P.shape[0]):
+        dx, dy, dz = L[i, 0] - P[i, 0], L[i, 1] - P[i, 1], L[i, 2] - P[i, 2]
+        fx, fy, fz = P[i, 0] - C[i, 0], P[i, 1] - C[i, 1], P[i, 2] - C[i, 2]
+        a2 = dx * dx + dy * dy + dz * dz
+        b2 = fx * dx + fy * dy + fz * dz
+        c2 = fx * fx + fy * fy + fz * fz - R[i] * R[i]
+        out[i] = (b2 * b2 - a2 * c2 >= 0) and (b2 < 0) and (a2 + b2 > 0)
 
 
-def _naive(p, l, c, r) -> np.ndarray:
-    a2, b2, c2 = coefficients(p, l, c, r)
-    return (b2 * b2 - a2 * c2 >= 0) & (b2 < 0) & (a2 + b2 > 0)
+@numba.jit(**_JIT)
+def _stable_one(P, L, C, R, i):
+    """Stable Delta_s, b2, a2 + b2 and their error bounds for element i."""
+    dx, dy, dz = L[i, 0] - P[i, 0], L[i, 1] - P[i, 1], L[i, 2] - P[i, 2]
+    fx, fy, fz = P[i, 0] - C[i, 0], P[i, 1] - C[i, 1], P[i, 2] - C[i, 2]
+    gx, gy, gz = L[i, 0] - C[i, 0], L[i, 1] - C[i, 1], L[i, 2] - C[i, 2]
+    r = R[i]
+    a2 = dx * dx + dy * dy + dz * dz
+    x1, x2 = fy * dz, fz * dy
+    y1, y2 = fz * dx, fx * dz
+    z1, z2 = fx * dy, fy * dx
+    cx, cy, cz = x1 - x2, y1 - y2, z1 - z2
+    ra = r * r * a2
+    delta = ra - (cx * cx + cy * cy + cz * cz)
+    b2 = fx * dx + fy * dy + fz * dz
+    ab = gx * dx + gy * dy + gz * dz
+    xa, ya, za = abs(x1) + abs(x2), abs(y1) + abs(y2), abs(z1) + abs(z2)
+    e_d = ra + xa * xa + ya * ya + za * za
+    e_b = abs(fx * dx) + abs(fy * dy) + abs(fz * dz)
+    e_ab = abs(gx * dx) + abs(gy * dy) + abs(gz * dz)
+    return delta, b2, ab, e_d, e_b, e_ab
 
 
-def _cross(f: np.ndarray, d: np.ndarray):
-    x = f[..., 1] * d[..., 2] - f[..., 2] * d[..., 1]
-    y = f[..., 2] * d[..., 0] - f[..., 0] * d[..., 2]
-    z = f[..., 0] * d[..., 1] - f[..., 1] * d[..., 0]
-    return x, y, z
+@numba.jit(**_JIT)
+def _stable_kernel(P, L, C, R, out):
+    for i in range(P.shape[0]):
+        delta, b2, ab, _e1, _e2, _e3 = _stable_one(P, L, C, R, i)
+        out[i] = (delta >= 0) and (b2 < 0) and (ab > 0)
 
 
-def stable_terms(p, l, c, r):
-    """The stable forms and their forward error bounds (see the module docstring)."""
-    p, l, c, r = _arrays(p, l, c, r)
-    d = l - p
-    f = p - c
-    g = l - c
-    a2 = _dot(d, d)
-    x, y, z = _cross(f, d)
-    delta = r * r * a2 - (x * x + y * y + z * z)
-    b2 = _dot(f, d)
-    ab = _dot(g, d)
-    fd = np.abs(f * d)
-    gd = np.abs(g * d)
-    xa = np.abs(f[..., 1] * d[..., 2]) + np.abs(f[..., 2] * d[..., 1])
-    ya = np.abs(f[..., 2] * d[..., 0]) + np.abs(f[..., 0] * d[..., 2])
-    za = np.abs(f[..., 0] * d[..., 1]) + np.abs(f[..., 1] * d[..., 0])
-    err_delta = FILTER_GAMMA * (r * r * a2 + xa * xa + ya * ya + za * za)
-    err_b2 = FILTER_GAMMA * fd.sum(axis=-1)
-    err_ab = FILTER_GAMMA * gd.sum(axis=-1)
-    diffs = np.abs(np.concatenate([d, f, g], axis=-1))
-    safe = np.all((diffs == 0) | ((diffs >= SAFE_MIN) & (diffs <= SAFE_MAX)), axis=-1)
-    safe &= (r >= SAFE_MIN) & (r <= SAFE_MAX)
-    return delta, b2, ab, err_delta, err_b2, err_ab, safe
+@numba.jit(**_JIT)
+def _bounds_kernel(P, L, C, R, g, vals, errs):
+    for i in range(P.shape[0]):
+        delta, b2, ab, e_d, e_b, e_ab = _stable_one(P, L, C, R, i)
+        vals[i, 0], vals[i, 1], vals[i, 2] = delta, b2, ab
+        errs[i, 0], errs[i, 1], errs[i, 2] = g * e_d + TINY_DELTA, g * e_b + TINY_DOT, g * e_ab + TINY_DOT
 
 
-def _stable(p, l, c, r) -> np.ndarray:
-    delta, b2, ab, *_ = stable_terms(p, l, c, r)
-    return (delta >= 0) & (b2 < 0) & (ab > 0)
+@numba.jit(**_JIT)
+def _certified_kernel(P, L, C, R, g, hi, tiny_delta, tiny_dot, out, undecided):
+    """out[i] is the verdict where the filter decides; the indices it cannot decide go to
+    ``undecided`` (their count is returned) for the caller to decide exactly."""
+    n_undecided = 0
+    for i in range(P.shape[0]):
+        delta, b2, ab, e_d, e_b, e_ab = _stable_one(P, L, C, R, i)
+        m = max(abs(R[i]), abs(L[i, 0] - P[i, 0]), abs(L[i, 1] - P[i, 1]), abs(L[i, 2] - P[i, 2]),
+                abs(P[i, 0] - C[i, 0]), abs(P[i, 1] - C[i, 1]), abs(P[i, 2] - C[i, 2]))
+        e_d = g * e_d + tiny_delta
+        e_b = g * e_b + tiny_dot
+        e_ab = g * e_ab + tiny_dot
+        sure_true = (delta > e_d) & (b2 < -e_b) & (ab > e_ab)
+        sure_false = (delta < -e_d) | (b2 > e_b) | (ab < -e_ab)
+        out[i] = sure_true
+        if not ((sure_true or sure_false) and m <= hi):
+            undecided[n_undecided] = i
+            n_undecided += 1
+    return n_undecided
+
+
+# ---------------------------------------------------------------------------------------
+# Public functions
+# ---------------------------------------------------------------------------------------
 
 
 def exact_blocked(p, l, c, r) -> bool:
@@ -148,25 +197,32 @@ def exact_blocked(p, l, c, r) -> bool:
     return b2 * b2 - a2 * c2 >= 0 and b2 < 0 and a2 + b2 > 0
 
 
+def stable_terms(p, l, c, r) -> tuple[np.ndarray, np.ndarray]:
+    """The certified filter's values (Delta_s, b2, a2 + b2) and error bounds, shape (..., 3) each."""
+    P, L, C, R, shape = _flat(np.asarray(p, dtype=np.float64), l, c, r)
+    vals = np.empty((P.shape[0], 3))
+    errs = np.empty((P.shape[0], 3))
+    _bounds_kernel(P, L, C, R, FILTER_GAMMA, vals, errs)
+    return vals.reshape(shape + (3,)), errs.reshape(shape + (3,))
+
+
 def certified(p, l, c, r, *, stats: dict | None = None) -> np.ndarray:
-    """The filtered predicate; ``stats`` (if given) receives the fallback count."""
-    p, l, c, r = _arrays(np.asarray(p, dtype=np.float64), np.asarray(l, dtype=np.float64),
-                         np.asarray(c, dtype=np.float64), np.asarray(r, dtype=np.float64))
-    delta, b2, ab, e_d, e_b, e_ab, safe = stable_terms(p, l, c, r)
-    d_pos, d_neg = delta > e_d, delta < -e_d
-    b_neg, b_pos = b2 < -e_b, b2 > e_b
-    ab_pos, ab_neg = ab > e_ab, ab < -e_ab
-    sure_true = np.array(d_pos & b_neg & ab_pos, dtype=bool)
-    sure_false = np.array(d_neg | b_pos | ab_neg, dtype=bool)
-    out = sure_true.copy()
-    undecided = ~(sure_true | sure_false) | ~np.asarray(safe)
-    idx = np.argwhere(undecided)
-    for k in map(tuple, idx):
-        out[k] = exact_blocked(p[k], l[k], c[k], r[k])
+    """The filtered predicate; ``stats`` (if given) receives the exact-fallback count."""
+    f64 = np.float64
+    P, L, C, R, shape = _flat(np.asarray(p, dtype=f64), np.asarray(l, dtype=f64), np.asarray(c, dtype=f64),
+                              np.asarray(r, dtype=f64))
+    out = np.empty(P.shape[0], dtype=np.bool_)
+    undecided = np.empty(P.shape[0], dtype=np.int64)
+    n_undecided = _certified_kernel(P, L, C, R, FILTER_GAMMA, SAFE_MAX, TINY_DELTA, TINY_DOT, out, undecided)
+    for i in undecided[:n_undecided]:
+        out[i] = exact_blocked(P[i], L[i], C[i], R[i])
     if stats is not None:
-        stats["evaluated"] = stats.get("evaluated", 0) + int(out.size)
-        stats["exact_fallbacks"] = stats.get("exact_fallbacks", 0) + len(idx)
-    return out
+        stats["evaluated"] = stats.get("evaluated", 0) + int(P.shape[0])
+        stats["exact_fallbacks"] = stats.get("exact_fallbacks", 0) + int(n_undecided)
+    return out.reshape(shape)
+
+
+_KERNELS = {"roots": _roots_kernel, "naive": _naive_kernel, "stable": _stable_kernel}
 
 
 def blocked(p, l, c, r, *, method: str = "certified") -> np.ndarray:
@@ -175,14 +231,21 @@ def blocked(p, l, c, r, *, method: str = "certified") -> np.ndarray:
     ``roots``, ``naive`` and ``stable`` compute in the inputs' precision
     (float32 inputs stay float32); ``certified`` is exact for float64 inputs.
     """
-    if method == "roots":
-        return _roots(p, l, c, r)
-    if method == "naive":
-        return _naive(p, l, c, r)
-    if method == "stable":
-        return _stable(p, l, c, r)
     if method == "certified":
         return certified(p, l, c, r)
-    from .scene import SceneError
+    if method not in _KERNELS:
+        from .scene import SceneError
 
-    raise SceneError(f"unknown shadow method {method!r}; choose one of {', '.join(METHODS)}")
+        raise SceneError(f"unknown shadow method {method!r}; choose one of {', '.join(METHODS)}")
+    P, L, C, R, shape = _flat(p, l, c, r)
+    out = np.empty(P.shape[0], dtype=np.bool_)
+    _KERNELS[method](P, L, C, R, out)
+    return out.reshape(shape)
+
+
+def coefficients(p, l, c, r):
+    """a2, b2, c2 of the shadow quadratic with numpy (in the inputs' precision)."""
+    p, l, c, r = (np.asarray(v) for v in (p, l, c, r))
+    d = l - p
+    f = p - c
+    return (d * d).sum(-1), (f * d).sum(-1), (f * f).sum(-1) - r * r
