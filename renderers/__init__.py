@@ -17,8 +17,8 @@ from .frame import Frame
 from .scene import Effects, Light, Scene, SceneError, Shading, Sphere, Violation, check_assumptions
 
 register_method("numeric-loop")(_numeric.render_loop)
-register_method("numeric")(_numeric.render_vectorized)
-register_method("symbolic", ("assembly", "plan"))(_symbolic.render_symbolic)
+register_method("numeric", ("shadow",))(_numeric.render_vectorized)
+register_method("symbolic", ("assembly", "shadow", "plan"))(_symbolic.render_symbolic)
 register_method("exact", ("progress",))(_exact.render_exact)
 
 __all__ = [

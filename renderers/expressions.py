@@ -144,6 +144,15 @@ def shadow_predicate(q: ShadowQuadratic) -> sp.Boolean:
     return sp.And(sp.Ge(q.delta_s, 0), sp.Lt(q.b2, 0), sp.Gt(q.a2 + q.b2, 0))
 
 
+def shadow_predicate_stable(p: sp.Matrix, l: sp.Matrix, c: sp.Matrix, r: sp.Expr) -> sp.Boolean:
+    """The same three signs from Lagrange's forms (Theorem 3.1's last proof step):
+    Delta_s = r^2 a2 - |(P - C) x (L - P)|^2 and a2 + b2 = (L - C).(L - P)."""
+    d = l - p
+    f = p - c
+    cr = f.cross(d)
+    return sp.And(sp.Ge(r**2 * d.dot(d) - cr.dot(cr), 0), sp.Lt(f.dot(d), 0), sp.Gt((l - c).dot(d), 0))
+
+
 @dataclass(frozen=True)
 class LightTerms:
     """The ungated per-light terms: mu = N.w and the specular cosine."""

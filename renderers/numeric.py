@@ -29,7 +29,9 @@ import numpy as np
 from .camera import pixel_centres, pixel_x, pixel_y
 from .chambers import light_bit
 from .frame import Frame
-from .scene import Scene
+from .scene import Scene, SceneError
+from .shadow import METHODS as shadow_methods
+from .shadow import blocked
 
 # ---------------------------------------------------------------------------------------
 # One pixel at a time
@@ -149,20 +151,14 @@ def nearest_surface(scene: Scene, x: np.ndarray, y: np.ndarray) -> tuple[np.ndar
     return owner, best
 
 
-def _blocked_by_roots(px, py, pz, sx, sy, sz, a2, c, r) -> np.ndarray:
-    fx, fy, fz = px - c[0], py - c[1], pz - c[2]
-    b2 = fx * sx + fy * sy + fz * sz
-    c2 = fx * fx + fy * fy + fz * fz - r * r
-    dsc = b2 * b2 - a2 * c2
-    real = dsc >= 0.0
-    sq = np.sqrt(np.where(real, dsc, 0.0))
-    s1 = (-b2 - sq) / a2
-    s2 = (-b2 + sq) / a2
-    return real & (((0.0 < s1) & (s1 < 1.0)) | ((0.0 < s2) & (s2 < 1.0)))
+def render_vectorized(scene: Scene, width: int, height: int, *, shadow: str = "roots") -> Frame:
+    """Seed Cell 4, generalised: the loop's arithmetic on arrays.
 
-
-def render_vectorized(scene: Scene, width: int, height: int) -> Frame:
-    """Seed Cell 4, generalised: the loop's arithmetic on arrays."""
+    ``shadow`` is the shadow test's formulation (:func:`renderers.shadow.blocked`):
+    "roots" (explicit roots, the baseline), "naive", "stable" or "certified".
+    """
+    if shadow not in shadow_methods:
+        raise SceneError(f"unknown shadow test {shadow!r}; choose one of {', '.join(shadow_methods)}")
     e = scene.e
     sh = scene.shading
     n = len(scene.spheres)
@@ -193,9 +189,10 @@ def render_vectorized(scene: Scene, width: int, height: int) -> Frame:
             a2 = sx * sx + sy * sy + sz * sz
             lit = np.ones(idx.size, dtype=bool)
             if scene.effects.shadows:
+                p = np.stack([px, py, pz], axis=-1)
                 for b, blocker in enumerate(scene.spheres):
                     if b != k:
-                        lit &= ~_blocked_by_roots(px, py, pz, sx, sy, sz, a2, blocker.center, blocker.radius)
+                        lit &= ~blocked(p, np.asarray(pos), np.asarray(blocker.center), blocker.radius, method=shadow)
             code[idx[lit]] |= light_bit(n, li)
             wn = np.sqrt(a2)
             wx, wy, wz = sx / wn, sy / wn, sz / wn
@@ -212,4 +209,4 @@ def render_vectorized(scene: Scene, width: int, height: int) -> Frame:
             col[lit] += term[lit]
         img[idx] = col
     image = np.clip(img.reshape(height, width, 3), 0.0, 1.0)
-    return Frame(image, code.reshape(height, width), scene, "numeric")
+    return Frame(image, code.reshape(height, width), scene, "numeric", {"shadow": shadow})

@@ -178,6 +178,34 @@ def _certified_kernel(P, L, C, R, g, hi, tiny_delta, tiny_dot, out, undecided):
     return n_undecided
 
 
+@numba.jit(**_JIT)
+def _delta_sign_kernel(P, L, C, R, mode, g, hi, tiny, out, undecided):
+    """sign(Delta_s): mode 0 naive, 1 stable, 2 certified (undecided indices returned for exact)."""
+    n_undecided = 0
+    for i in range(P.shape[0]):
+        if mode == 0:
+            dx, dy, dz = L[i, 0] - P[i, 0], L[i, 1] - P[i, 1], L[i, 2] - P[i, 2]
+            fx, fy, fz = P[i, 0] - C[i, 0], P[i, 1] - C[i, 1], P[i, 2] - C[i, 2]
+            a2 = dx * dx + dy * dy + dz * dz
+            b2 = fx * dx + fy * dy + fz * dz
+            c2 = fx * fx + fy * fy + fz * fz - R[i] * R[i]
+            v = b2 * b2 - a2 * c2
+            out[i] = (v > 0) - (v < 0)
+            continue
+        delta, _b2, _ab, e_d, _eb, _eab = _stable_one(P, L, C, R, i)
+        if mode == 1:
+            out[i] = (delta > 0) - (delta < 0)
+            continue
+        m = max(abs(R[i]), abs(L[i, 0] - P[i, 0]), abs(L[i, 1] - P[i, 1]), abs(L[i, 2] - P[i, 2]),
+                abs(P[i, 0] - C[i, 0]), abs(P[i, 1] - C[i, 1]), abs(P[i, 2] - C[i, 2]))
+        e_d = g * e_d + tiny
+        out[i] = (delta > e_d) * 1 - (delta < -e_d) * 1
+        if out[i] == 0 or m > hi:
+            undecided[n_undecided] = i
+            n_undecided += 1
+    return n_undecided
+
+
 # ---------------------------------------------------------------------------------------
 # Public functions
 # ---------------------------------------------------------------------------------------
@@ -195,6 +223,46 @@ def exact_blocked(p, l, c, r) -> bool:
     b2 = sum(f[i] * d[i] for i in range(3))
     c2 = sum(v * v for v in f) - R * R
     return b2 * b2 - a2 * c2 >= 0 and b2 < 0 and a2 + b2 > 0
+
+
+def exact_delta_sign(p, l, c, r) -> int:
+    """sign(Delta_s) in exact rational arithmetic, for one configuration."""
+    P = [Fraction(float(v)) for v in p]
+    L = [Fraction(float(v)) for v in l]
+    C = [Fraction(float(v)) for v in c]
+    R = Fraction(float(r))
+    d = [L[i] - P[i] for i in range(3)]
+    f = [P[i] - C[i] for i in range(3)]
+    v = sum(f[i] * d[i] for i in range(3)) ** 2 - sum(x * x for x in d) * (sum(x * x for x in f) - R * R)
+    return (v > 0) - (v < 0)
+
+
+DELTA_MODES = {"naive": 0, "stable": 1, "certified": 2}
+
+
+def delta_sign(p, l, c, r, *, method: str = "certified", stats: dict | None = None) -> np.ndarray:
+    """sign(Delta_s) as int8: the tangency test alone (the camera's hit test is this with P = E).
+
+    ``naive`` and ``stable`` compute in the inputs' precision; ``certified`` is
+    exact for float64 inputs (undecided elements, a zero included, go exact).
+    """
+    if method not in DELTA_MODES:
+        from .scene import SceneError
+
+        raise SceneError(f"unknown discriminant method {method!r}; choose one of {', '.join(DELTA_MODES)}")
+    mode = DELTA_MODES[method]
+    if mode == 2:
+        p, l, c, r = (np.asarray(v, dtype=np.float64) for v in (p, l, c, r))
+    P, L, C, R, shape = _flat(p, l, c, r)
+    out = np.empty(P.shape[0], dtype=np.int8)
+    undecided = np.empty(P.shape[0] if mode == 2 else 0, dtype=np.int64)
+    n = _delta_sign_kernel(P, L, C, R, mode, FILTER_GAMMA, SAFE_MAX, TINY_DELTA, out, undecided)
+    for i in undecided[:n]:
+        out[i] = exact_delta_sign(P[i], L[i], C[i], R[i])
+    if stats is not None:
+        stats["evaluated"] = stats.get("evaluated", 0) + int(P.shape[0])
+        stats["exact_fallbacks"] = stats.get("exact_fallbacks", 0) + int(n)
+    return out.reshape(shape)
 
 
 def stable_terms(p, l, c, r) -> tuple[np.ndarray, np.ndarray]:

@@ -45,6 +45,7 @@ from .frame import Frame
 from .scene import Scene, SceneError
 
 ASSEMBLIES = ("select", "regularized", "raw")
+SHADOW_TESTS = ("naive", "stable", "certified")
 
 
 @dataclass(frozen=True)
@@ -102,19 +103,21 @@ class Compiled:
     plan: Plan
     hit: tuple[Callable[..., Any], ...]          # per sphere: (delta, t)
     masks: tuple[Callable[..., Any] | None, ...]  # per surface: [shadowed for each listed test]
+    points: tuple[Callable[..., Any], ...]        # per surface: the hit point (for the certified test)
     mask_index: tuple[tuple[tuple[int, int], ...], ...]  # per surface: (light, blocker) of each output
     terms: tuple[Callable[..., Any] | None, ...]  # per surface: [mu_l, spec_l for each light]
     term_lights: tuple[int, ...]
     expressions: dict[str, Any]
 
 
-def derive(plan: Plan, root: ex.Root) -> dict[str, Any]:
+def derive(plan: Plan, root: ex.Root, shadow_test: str = "naive") -> dict[str, Any]:
     """The sympy expressions the plan needs, by name (for inspection and tests)."""
     out: dict[str, Any] = {}
     lights = sorted(plan.lights)
     for k in range(plan.n_spheres):
         hit = ex.camera_hit(ex.sphere(k), root)
         out[f"delta_{k}"], out[f"t_{k}"] = hit.delta, hit.t
+        out[f"point_{k}"] = list(hit.point)
         for l in lights:
             lt = ex.light_terms(hit, ex.light(l).position, plan.model)
             out[f"mu_{k}_{l}"] = lt.mu
@@ -122,16 +125,25 @@ def derive(plan: Plan, root: ex.Root) -> dict[str, Any]:
             for j in range(plan.n_spheres):
                 if (k, l, j) in plan.shadow_tests:
                     blocker = ex.sphere(j)
-                    q = ex.shadow_quadratic(hit.point, ex.light(l).position, blocker.center, blocker.radius)
-                    out[f"shadowed_{k}_{l}_{j}"] = ex.shadow_predicate(q)
+                    lpos = ex.light(l).position
+                    if shadow_test == "stable":
+                        pred = ex.shadow_predicate_stable(hit.point, lpos, blocker.center, blocker.radius)
+                    else:
+                        pred = ex.shadow_predicate(ex.shadow_quadratic(hit.point, lpos, blocker.center, blocker.radius))
+                    out[f"shadowed_{k}_{l}_{j}"] = pred
     return out
 
 
 @lru_cache(maxsize=64)
-def compile_plan(plan: Plan, root_name: str) -> Compiled:
-    """lambdify the plan's chamber decomposition (cached per structure)."""
+def compile_plan(plan: Plan, root_name: str, shadow_test: str = "naive") -> Compiled:
+    """lambdify the plan's chamber decomposition (cached per structure).
+
+    ``shadow_test`` "naive" and "stable" compile the predicate's signs;
+    "certified" compiles only the hit points and leaves the signs to
+    :func:`renderers.shadow.certified`.
+    """
     root = ex.regularized_root if root_name == "regularized" else ex.raw_root
-    exprs = derive(plan, root)
+    exprs = derive(plan, root, "stable" if shadow_test == "stable" else "naive")
     args = (ex.x, ex.y, *parameters(plan.n_spheres, plan.n_lights))
     lights = tuple(sorted(plan.lights))
 
@@ -143,12 +155,16 @@ def compile_plan(plan: Plan, root_name: str) -> Compiled:
     for k in range(plan.n_spheres):
         idx = tuple((l, j) for l in lights for j in range(plan.n_spheres) if (k, l, j) in plan.shadow_tests)
         index.append(idx)
-        masks.append(lam([exprs[f"shadowed_{k}_{l}_{j}"] for l, j in idx]) if idx else None)
+        if shadow_test == "certified":
+            masks.append(None)
+        else:
+            masks.append(lam([exprs[f"shadowed_{k}_{l}_{j}"] for l, j in idx]) if idx else None)
         outs = []
         for l in lights:
             outs += [exprs[f"mu_{k}_{l}"], exprs[f"spec_{k}_{l}"]]
         terms.append(lam(outs) if outs else None)
-    return Compiled(plan, hit, tuple(masks), tuple(index), tuple(terms), lights, exprs)
+    points = tuple(lam(exprs[f"point_{k}"]) for k in range(plan.n_spheres))
+    return Compiled(plan, hit, tuple(masks), points, tuple(index), tuple(terms), lights, exprs)
 
 
 def _owner(deltas: list[np.ndarray], ts: list[np.ndarray], order: tuple[int, ...] | None) -> np.ndarray:
@@ -166,13 +182,33 @@ def _owner(deltas: list[np.ndarray], ts: list[np.ndarray], order: tuple[int, ...
     return owner
 
 
+def _certified_masks(scene: Scene, compiled: Compiled, k: int, x: np.ndarray, y: np.ndarray,
+                     params: tuple[float, ...], on: np.ndarray, stats: dict) -> list[np.ndarray]:
+    """The certified Shadow Predicate on the compiled hit points of surface k (its own pixels)."""
+    from .shadow import certified
+
+    out = []
+    sel = on
+    px, py, pz = (np.broadcast_to(np.asarray(v, dtype=np.float64), x.shape) for v in compiled.points[k](x, y, *params))
+    p = np.stack([px[sel], py[sel], pz[sel]], axis=-1)
+    for l, j in compiled.mask_index[k]:
+        blocked = np.zeros(x.shape, dtype=bool)
+        blocker = scene.spheres[j]
+        if p.size:
+            blocked[sel] = certified(p, np.asarray(scene.lights[l].position), np.asarray(blocker.center),
+                                     blocker.radius, stats=stats)
+        out.append(blocked)
+    return out
+
+
 def assemble(scene: Scene, compiled: Compiled, x: np.ndarray, y: np.ndarray,
-             assembly: str) -> tuple[np.ndarray, np.ndarray, dict[str, Any]]:
+             assembly: str, shadow_test: str = "naive") -> tuple[np.ndarray, np.ndarray, dict[str, Any]]:
     """Evaluate the compiled chambers on pixel arrays and assemble image and codes."""
     plan = compiled.plan
     sh = scene.shading
     params = parameter_values(scene)
     n = plan.n_spheres
+    filter_stats: dict[str, int] = {}
     with np.errstate(invalid="ignore", divide="ignore"):
         hits = [f(x, y, *params) for f in compiled.hit]
         deltas = [np.broadcast_to(np.asarray(h[0], dtype=np.float64), x.shape) for h in hits]
@@ -184,8 +220,12 @@ def assemble(scene: Scene, compiled: Compiled, x: np.ndarray, y: np.ndarray,
         for k, sphere in enumerate(scene.spheres):
             on = owner == k
             lit = {l: np.ones(x.shape, dtype=bool) for l in compiled.term_lights}
-            if compiled.masks[k] is not None:
-                for (l, _j), shadowed in zip(compiled.mask_index[k], compiled.masks[k](x, y, *params), strict=True):
+            if compiled.mask_index[k]:
+                if shadow_test == "certified":
+                    masks = _certified_masks(scene, compiled, k, x, y, params, on, filter_stats)
+                else:
+                    masks = compiled.masks[k](x, y, *params)
+                for (l, _j), shadowed in zip(compiled.mask_index[k], masks, strict=True):
                     lit[l] = lit[l] & ~np.asarray(shadowed, dtype=bool)
             colour = np.broadcast_to(ambient, x.shape + (3,)).copy()
             if compiled.terms[k] is not None:
@@ -207,19 +247,31 @@ def assemble(scene: Scene, compiled: Compiled, x: np.ndarray, y: np.ndarray,
                 image += on.astype(np.float64)[..., None] * colour
     nan_px = np.isnan(image).any(axis=-1)
     stats = {"nan_pixels": int(nan_px.sum()), "nan_on_surface": int((nan_px & (owner >= 0)).sum())}
+    if filter_stats:
+        stats["shadow_tests"] = filter_stats.get("evaluated", 0)
+        stats["exact_fallbacks"] = filter_stats.get("exact_fallbacks", 0)
     return image, code, stats
 
 
 def render_symbolic(scene: Scene, width: int, height: int, *, assembly: str = "select",
-                    plan: Plan | None = None) -> Frame:
-    """The chamber renderer: see the module docstring."""
+                    shadow: str = "certified", plan: Plan | None = None) -> Frame:
+    """The chamber renderer: see the module docstring.
+
+    ``shadow`` chooses the Shadow Predicate's formulation (renderers.shadow):
+    "naive" (the seed's signs, compiled), "stable" (Lagrange's forms, compiled)
+    or "certified" (the default: exact for the computed hit points, and measured
+    no slower than the compiled signs, since it runs only on each surface's own
+    pixels; see ``symrender accuracy``).
+    """
     if assembly not in ASSEMBLIES:
         raise SceneError(f"unknown assembly {assembly!r}; choose one of {', '.join(ASSEMBLIES)}")
+    if shadow not in SHADOW_TESTS:
+        raise SceneError(f"unknown shadow test {shadow!r}; choose one of {', '.join(SHADOW_TESTS)}")
     plan = plan or Plan.full(scene)
-    compiled = compile_plan(plan, "regularized" if assembly == "regularized" else "raw")
+    compiled = compile_plan(plan, "regularized" if assembly == "regularized" else "raw", shadow)
     xs, ys = pixel_centres(scene, width, height)
     x, y = np.meshgrid(xs, ys)
-    image, code, stats = assemble(scene, compiled, x, y, assembly)
+    image, code, stats = assemble(scene, compiled, x, y, assembly, shadow)
     with np.errstate(invalid="ignore"):
         image = np.clip(image, 0.0, 1.0)
-    return Frame(image, code, scene, "symbolic", {"assembly": assembly}, stats)
+    return Frame(image, code, scene, "symbolic", {"assembly": assembly, "shadow": shadow}, stats)

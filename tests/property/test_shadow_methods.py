@@ -1,0 +1,179 @@
+"""The shadow and hit tests in their formulations, against exact arithmetic on every hard family.
+
+* ``certified`` is never wrong, on Hypothesis draws (steered by ``target``
+  towards the boundary) and on the fixed populations the accuracy table uses;
+* ``stable`` is wrong only where a value lies inside its stated error bound;
+* the certified filter's error bound holds, checked in exact rationals;
+* ``naive`` is measurably wrong on grazing segments (the demonstration stays true);
+* power-of-two scaling changes no answer of any method;
+* the camera's hit test and ordering sign, and the stable near root within its bound.
+"""
+
+from __future__ import annotations
+
+import math
+from fractions import Fraction
+
+import numpy as np
+import pytest
+from hypothesis import example, given, settings, target
+
+from renderers import families, shadow, visibility
+from renderers.families import RTG_DISTANCES, SHADOW_FAMILIES, population, shadow_cases
+from tests._budget import examples
+
+
+def exact_values(p, l, c, r):
+    P, L, C = ([Fraction(float(v)) for v in x] for x in (p, l, c))
+    R = Fraction(float(r))
+    d = [L[i] - P[i] for i in range(3)]
+    f = [P[i] - C[i] for i in range(3)]
+    g = [L[i] - C[i] for i in range(3)]
+    a2 = sum(v * v for v in d)
+    b2 = sum(f[i] * d[i] for i in range(3))
+    c2 = sum(v * v for v in f) - R * R
+    return b2 * b2 - a2 * c2, b2, sum(g[i] * d[i] for i in range(3))
+
+
+def closeness(p, l, c, r) -> float:
+    """-log10 of |Delta_s| relative to its scale: large near the boundary (for hypothesis.target)."""
+    delta, _b, _ab = exact_values(p, l, c, r)
+    _vals, errs = shadow.stable_terms(np.asarray(p), l, c, r)
+    scale = float(errs[0]) / shadow.FILTER_GAMMA
+    if delta == 0 or scale == 0:
+        return 20.0
+    return min(20.0, -math.log10(abs(float(delta)) / scale + 1e-300))
+
+
+@pytest.mark.parametrize("family", sorted(SHADOW_FAMILIES))
+def test_certified_is_never_wrong_on_any_family(family):
+    @settings(max_examples=examples(0.2, 20))
+    @given(shadow_cases(family))
+    def prop(case):
+        p, l, c, r = case
+        target(closeness(p, l, c, r), label="closeness to the boundary")
+        assert bool(shadow.blocked(p, l, c, r, method="certified")) == shadow.exact_blocked(p, l, c, r)
+
+    prop()
+    batch = population(family, 400, seed=11)
+    got = shadow.blocked(batch.p, batch.l, batch.c, batch.r, method="certified")
+    truth = np.array([shadow.exact_blocked(*batch.row(i)) for i in range(len(batch))])
+    np.testing.assert_array_equal(got, truth)
+
+
+@pytest.mark.parametrize("family", sorted(SHADOW_FAMILIES))
+def test_the_certified_error_bound_holds_in_exact_arithmetic(family):
+    batch = population(family, 300, seed=12)
+    vals, errs = shadow.stable_terms(batch.p, batch.l, batch.c, batch.r)
+    for i in range(len(batch)):
+        exact = exact_values(*batch.row(i))
+        for k in range(3):
+            if not np.isfinite(vals[i, k]):
+                continue
+            assert abs(Fraction(float(vals[i, k])) - exact[k]) <= Fraction(float(errs[i, k])), (family, i, k)
+
+
+@pytest.mark.parametrize("family", sorted(SHADOW_FAMILIES))
+def test_stable_is_wrong_only_inside_its_error_bound(family):
+    batch = population(family, 2000, seed=13)
+    got = shadow.blocked(batch.p, batch.l, batch.c, batch.r, method="stable")
+    truth = shadow.blocked(batch.p, batch.l, batch.c, batch.r, method="certified")
+    vals, errs = shadow.stable_terms(batch.p, batch.l, batch.c, batch.r)
+    wrong = np.flatnonzero(got != truth)
+    inside = (np.abs(vals) <= errs).any(axis=-1)
+    assert inside[wrong].all(), f"stable wrong outside its bound at rows {wrong[~inside[wrong]][:5]}"
+
+
+def test_naive_is_measurably_wrong_on_grazing_segments():
+    batch = population("grazing", 4000, seed=14)
+    truth = shadow.blocked(batch.p, batch.l, batch.c, batch.r, method="certified")
+    naive = shadow.blocked(batch.p, batch.l, batch.c, batch.r, method="naive")
+    stable = shadow.blocked(batch.p, batch.l, batch.c, batch.r, method="stable")
+    naive_wrong, stable_wrong = int((naive != truth).sum()), int((stable != truth).sum())
+    assert naive_wrong > 0, "the naive three signs no longer fail on grazing segments"
+    assert stable_wrong < naive_wrong
+
+
+@pytest.mark.parametrize("method", shadow.METHODS)
+def test_power_of_two_scaling_changes_no_answer(method):
+    batch = population("generic", 3000, seed=15)
+    base = shadow.blocked(batch.p, batch.l, batch.c, batch.r, method=method)
+    for k in (-60, -17, 1, 33, 60):
+        f = 2.0**k
+        scaled = shadow.blocked(batch.p * f, batch.l * f, batch.c * f, batch.r * f, method=method)
+        np.testing.assert_array_equal(base, scaled)
+
+
+@pytest.mark.parametrize("family", sorted(families.CAMERA_FAMILIES))
+def test_the_certified_hit_test_is_exact_on_camera_families(family):
+    batch = population(family, 1500, seed=16)
+    got = shadow.delta_sign(batch.p, batch.l, batch.c, batch.r, method="certified")
+    truth = np.array([shadow.exact_delta_sign(*batch.row(i)) for i in range(len(batch))])
+    np.testing.assert_array_equal(got, truth)
+
+
+@settings(max_examples=examples(0.1, 20))
+@given(families.camera_cases("camera-tiny-far"))
+@example(families.build("camera-tiny-far", [[0.1, 0, 0.5, 0.5, 0, 0, 0, 0, 0, 0]]).row(0))  # 100 radii
+@example(families.build("camera-tiny-far", [[0.3, 0, 0.5, 0.5, 0, 0, 0, 0, 0, 0]]).row(0))  # 200 radii
+@example(families.build("camera-tiny-far", [[0.5, 0, 0.5, 0.5, 0, 0, 0, 0, 0, 0]]).row(0))  # 2000 radii
+@example(families.build("camera-tiny-far", [[0.7, 0, 0.5, 0.5, 0, 0, 0, 0, 0, 0]]).row(0))  # 4100 radii (RTG ch. 7)
+def test_a_unit_sphere_far_down_the_ray_is_seen_exactly(case):
+    p, l, c, r = case
+    assert int(shadow.delta_sign(p, l, c, r, method="certified")) == shadow.exact_delta_sign(p, l, c, r)
+
+
+def test_float32_naive_loses_a_unit_sphere_4100_radii_away():
+    """Ray Tracing Gems ch. 7: in float32 the far sphere's discriminant is rounding noise."""
+    u = np.random.default_rng(17).random((400, families.K))
+    u[:, 0] = 0.7  # the 4100-radii distance
+    u[:, 4] = u[:, 4] * 0.25  # rays within half a radius of the centre: all true hits
+    b = families.build("camera-tiny-far", u)
+    truth = shadow.delta_sign(b.p, b.l, b.c, b.r, method="certified")
+    assert (truth > 0).all()
+    f32 = [a.astype(np.float32) for a in (b.p, b.l, b.c, b.r)]
+    naive32 = shadow.delta_sign(*f32, method="naive")
+    stable32 = shadow.delta_sign(*f32, method="stable")
+    assert (naive32 != truth).mean() > 0.2
+    assert (stable32 != truth).mean() < (naive32 != truth).mean()
+    assert RTG_DISTANCES[3] == 4100.0
+
+
+@pytest.mark.parametrize("family", ["camera-generic", "camera-tiny-far"])
+def test_the_stable_near_root_is_within_its_stated_bound(family):
+    import mpmath
+
+    b = population(family, 300, seed=18)
+    e, x, y = b.p[:, 2], b.l[:, 0], b.l[:, 1]
+    hits = shadow.delta_sign(b.p, b.l, b.c, b.r) > 0
+    assert hits.sum() > 50
+    t = visibility.near_root(e, x, y, b.c, b.r)
+    bound = visibility.near_root_error_bound(e, x, y, b.c, b.r)
+    with mpmath.workdps(60):
+        for i in np.flatnonzero(hits):
+            E, X, Y = (mpmath.mpf(float(v)) for v in (e[i], x[i], y[i]))
+            C = [mpmath.mpf(float(v)) for v in b.c[i]]
+            f = [-C[0], -C[1], E - C[2]]
+            d = [X, Y, -E]
+            aq = sum(v * v for v in d)
+            bb = sum(f[k] * d[k] for k in range(3))
+            cc = sum(v * v for v in f) - mpmath.mpf(float(b.r[i])) ** 2
+            t_true = (-bb - mpmath.sqrt(bb * bb - aq * cc)) / aq
+            assert abs(t[i] - t_true) <= 2 * bound[i] * abs(t_true), (family, i)
+
+
+def test_the_certified_order_matches_the_exact_order_on_nearly_touching_spheres():
+    rng = np.random.default_rng(19)
+    e = 6.0
+    # two unit spheres one behind the other on the optical axis, 1e-12 apart: every pixel near the axis
+    # sees both, and the order is the exact one
+    c1, c2 = np.array([0.0, 0.0, 0.0]), np.array([0.0, 0.0, -2.0 - 1e-12])
+    x = rng.uniform(-0.3, 0.3, 300)
+    y = rng.uniform(-0.3, 0.3, 300)
+    both = (visibility.hit_sign(e, x, y, c1, 1.0) > 0) & (visibility.hit_sign(e, x, y, c2, 1.0) > 0)
+    assert both.sum() > 100
+    stats: dict = {}
+    got = visibility.order_sign(e, x[both], y[both], c1, 1.0, c2, 1.0, stats=stats)
+    truth = [visibility.exact_order_sign(e, xi, yi, c1, 1.0, c2, 1.0) for xi, yi in zip(x[both], y[both], strict=True)]
+    np.testing.assert_array_equal(got, truth)
+    assert (got == -1).all() and stats["evaluated"] == both.sum()
