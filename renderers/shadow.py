@@ -20,7 +20,9 @@ With f = P - C, d = L - P, g = L - C::
   numbers.  The stable forms are evaluated in float64 with a forward error
   bound; every sign the bound decides is accepted, and only the undecided
   elements fall back to exact rational arithmetic (Shewchuk 1997's adaptive
-  predicates, CGAL's filtered kernels).
+  predicates, CGAL's filtered kernels).  Three stages: a branch-free pass with
+  a cheap bound (:func:`_filter_kernel`, which vectorizes), the tight bound
+  below on what it flags, then exact rationals on what is left.
 
 Error bound of the certified filter (standard model, u = 2^-53, gamma(n) =
 n u / (1 - n u); the inputs are exact floats):
@@ -158,24 +160,55 @@ def _bounds_kernel(P, L, C, R, g, vals, errs):
 
 
 @numba.jit(**_JIT)
-def _certified_kernel(P, L, C, R, g, hi, tiny_delta, tiny_dot, out, undecided):
-    """out[i] is the verdict where the filter decides; the indices it cannot decide go to
-    ``undecided`` (their count is returned) for the caller to decide exactly."""
-    n_undecided = 0
+def _filter_kernel(P, L, C, R, g, hi2, tiny_delta, tiny_dot, out, flag):
+    """Stage 1, branch-free so it vectorizes: the stable Delta_s with a cheap bound.
+
+    Sum_i X_abs,i^2 <= 2 |f|^2 |d|^2, so e_d = g (r^2 a2 + 2 |f|^2 a2) bounds the
+    error of Delta_s; a2 + b2 is formed as a2 + b2, bounded by g (a2 + sum|f_i d_i|).
+    ``flag`` marks what this stage cannot decide (or any |f|^2, a2, r^2 above 2^500).
+    """
     for i in range(P.shape[0]):
+        dx, dy, dz = L[i, 0] - P[i, 0], L[i, 1] - P[i, 1], L[i, 2] - P[i, 2]
+        fx, fy, fz = P[i, 0] - C[i, 0], P[i, 1] - C[i, 1], P[i, 2] - C[i, 2]
+        r = R[i]
+        rr = r * r
+        a2 = dx * dx + dy * dy + dz * dz
+        ff = fx * fx + fy * fy + fz * fz
+        p0, p1, p2 = fx * dx, fy * dy, fz * dz
+        b2 = p0 + p1 + p2
+        babs = abs(p0) + abs(p1) + abs(p2)
+        e_b = g * babs + tiny_dot
+        ab = a2 + b2
+        e_ab = e_b + g * a2
+        cx, cy, cz = fy * dz - fz * dy, fz * dx - fx * dz, fx * dy - fy * dx
+        ra = rr * a2
+        delta = ra - (cx * cx + cy * cy + cz * cz)
+        e_d = g * (ra + 2.0 * ff * a2) + tiny_delta
+        sure_true = (delta > e_d) & (b2 < -e_b) & (ab > e_ab)
+        sure_false = (delta < -e_d) | (b2 > e_b) | (ab < -e_ab)
+        out[i] = sure_true
+        flag[i] = (not (sure_true | sure_false)) | (max(max(ff, a2), rr) > hi2)
+
+
+@numba.jit(**_JIT)
+def _refine_kernel(P, L, C, R, idx, g, hi, tiny_delta, tiny_dot, out, left):
+    """Stage 2 on the flagged indices: the tight bounds of the module docstring."""
+    n_left = 0
+    for j in range(idx.shape[0]):
+        i = idx[j]
         delta, b2, ab, e_d, e_b, e_ab = _stable_one(P, L, C, R, i)
         m = max(abs(R[i]), abs(L[i, 0] - P[i, 0]), abs(L[i, 1] - P[i, 1]), abs(L[i, 2] - P[i, 2]),
                 abs(P[i, 0] - C[i, 0]), abs(P[i, 1] - C[i, 1]), abs(P[i, 2] - C[i, 2]))
         e_d = g * e_d + tiny_delta
         e_b = g * e_b + tiny_dot
         e_ab = g * e_ab + tiny_dot
-        sure_true = (delta > e_d) & (b2 < -e_b) & (ab > e_ab)
-        sure_false = (delta < -e_d) | (b2 > e_b) | (ab < -e_ab)
+        sure_true = (delta > e_d) and (b2 < -e_b) and (ab > e_ab)
+        sure_false = (delta < -e_d) or (b2 > e_b) or (ab < -e_ab)
         out[i] = sure_true
-        if not ((sure_true or sure_false) and m <= hi):
-            undecided[n_undecided] = i
-            n_undecided += 1
-    return n_undecided
+        if m > hi or not (sure_true or sure_false):
+            left[n_left] = i
+            n_left += 1
+    return n_left
 
 
 @numba.jit(**_JIT)
@@ -280,13 +313,18 @@ def certified(p, l, c, r, *, stats: dict | None = None) -> np.ndarray:
     P, L, C, R, shape = _flat(np.asarray(p, dtype=f64), np.asarray(l, dtype=f64), np.asarray(c, dtype=f64),
                               np.asarray(r, dtype=f64))
     out = np.empty(P.shape[0], dtype=np.bool_)
-    undecided = np.empty(P.shape[0], dtype=np.int64)
-    n_undecided = _certified_kernel(P, L, C, R, FILTER_GAMMA, SAFE_MAX, TINY_DELTA, TINY_DOT, out, undecided)
-    for i in undecided[:n_undecided]:
+    flag = np.empty(P.shape[0], dtype=np.bool_)
+    _filter_kernel(P, L, C, R, FILTER_GAMMA, SAFE_MAX * SAFE_MAX, TINY_DELTA, TINY_DOT, out, flag)
+    flagged = np.flatnonzero(flag)
+    left = np.empty(flagged.shape[0], dtype=np.int64)
+    n_left = _refine_kernel(P, L, C, R, flagged, FILTER_GAMMA, SAFE_MAX, TINY_DELTA, TINY_DOT, out, left) \
+        if flagged.size else 0
+    for i in left[:n_left]:
         out[i] = exact_blocked(P[i], L[i], C[i], R[i])
     if stats is not None:
         stats["evaluated"] = stats.get("evaluated", 0) + int(P.shape[0])
-        stats["exact_fallbacks"] = stats.get("exact_fallbacks", 0) + int(n_undecided)
+        stats["refined"] = stats.get("refined", 0) + int(flagged.size)
+        stats["exact_fallbacks"] = stats.get("exact_fallbacks", 0) + int(n_left)
     return out.reshape(shape)
 
 

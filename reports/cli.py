@@ -204,6 +204,24 @@ def cmd_verify(args: argparse.Namespace) -> int:
     return 1 if bad else 0
 
 
+def cmd_accuracy(args: argparse.Namespace) -> int:
+    from . import accuracy
+    from ._progress import Progress
+
+    outputs = [Path(args.plot)] + ([Path(args.json)] if args.json else [])
+    with atomic_outputs(outputs) as write:
+        cfg = accuracy.Config.quick() if args.quick else accuracy.Config()
+        scenes = accuracy.default_scenes()
+        with Progress(accuracy.steps(scenes), "accuracy") as bar:
+            doc = accuracy.measure(scenes, cfg, bar.step)
+        print(accuracy.format_tables(doc))
+        write(Path(args.plot), accuracy.plot(doc))
+        if args.json:
+            write(Path(args.json), (json.dumps(doc, indent=2) + "\n").encode())
+    print(f"wrote {args.plot}" + (f" and {args.json}" if args.json else ""))
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = _Parser(prog="symrender", description="Chapter 3 of Symbolic Rendering, proved by testing.")
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
@@ -231,6 +249,12 @@ def build_parser() -> argparse.ArgumentParser:
     v.add_argument("--profile", default=None, metavar="P", help="dev, ci or deep (default: ci when CI is set)")
     v.add_argument("--json", metavar="FILE", help="write the results as JSON")
     v.set_defaults(run=cmd_verify)
+
+    a = sub.add_parser("accuracy", help="what accuracy costs in time: every formulation on the same inputs")
+    a.add_argument("--json", metavar="FILE", help="write the tables as JSON")
+    a.add_argument("--plot", default="accuracy.png", metavar="FILE.png", help="accuracy-versus-time plot")
+    a.add_argument("--quick", action="store_true", help="smaller populations and frames (about a minute)")
+    a.set_defaults(run=cmd_accuracy)
     return p
 
 
