@@ -70,7 +70,7 @@ SAFE_MAX = 2.0**250
 #: absolute error of gradual underflow (each product off by <= 2^-1075, amplified by factors <= 2^503)
 TINY_DELTA, TINY_DOT = 2.0**-560, 2.0**-1072
 
-_JIT = dict(nopython=True, cache=True, nogil=True)
+_JIT = dict(nopython=True, cache=True, nogil=True, error_model="numpy")  # IEEE division, as numpy
 
 
 def _flat(p, l, c, r):

@@ -222,6 +222,40 @@ def cmd_accuracy(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_report(args: argparse.Namespace) -> int:
+    from . import report
+    from ._progress import Progress
+    from .accuracy import default_scenes
+
+    if args.scene:
+        scenes = [(Path(p).stem, load_scene(p)) for p in args.scene]
+        labels = [label for label, _ in scenes]
+        if len(set(labels)) != len(labels):
+            raise UsageError(f"two --scene files share a name: {labels}")
+    else:
+        scenes = default_scenes()
+    out = Path(args.out)
+    if out.exists() and not out.is_dir():
+        raise UsageError(f"--out {str(out)!r} exists and is not a folder")
+    plan = report.Plan.make(args.quick)
+    steps = 1 + len(scenes) * (len(plan.sizes) + 1) + 40 + 2
+    with Progress(steps, "report") as bar:
+        doc = report.write(scenes, out, quick=args.quick, progress=bar.step)
+    th = doc["theorems"]["theorems"]
+    proved = sum(t["proof"]["status"] == "proved" for t in th)
+    failures = doc["theorems"]["failures"]
+    chapter = doc["scenes"][0]["census"][-1]
+    perf = doc["performance"]["benchmarks"]
+    ratio = f", certified/naive {perf['certified_over_naive']:.2f}x" if perf.get("ran") else ""
+    print(f"report: {out}/index.html - {proved}/{len(th)} theorems proved, "
+          f"{sum(t['evidence']['examples'] for t in th)} examples, {len(failures)} failures; "
+          f"{doc['scenes'][0]['scene']} at {chapter['size'][0]}^2: interior max {chapter['interior_max']:.2e}, "
+          f"{chapter['flips']} flips{ratio}; {doc['environment']['seconds']} s")
+    for f in failures:
+        print(f"FAILED {f}", file=sys.stderr)
+    return 1 if failures else 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = _Parser(prog="symrender", description="Chapter 3 of Symbolic Rendering, proved by testing.")
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
@@ -255,6 +289,13 @@ def build_parser() -> argparse.ArgumentParser:
     a.add_argument("--plot", default="accuracy.png", metavar="FILE.png", help="accuracy-versus-time plot")
     a.add_argument("--quick", action="store_true", help="smaller populations and frames (about a minute)")
     a.set_defaults(run=cmd_accuracy)
+
+    rp = sub.add_parser("report", help="the main job: theorems, ledger, effects, accuracy, performance as a report")
+    rp.add_argument("--scene", metavar="FILE", action="append", help="scene file (repeatable; default: the chapter "
+                    "scene and the hard scenes in scenes/)")
+    rp.add_argument("--out", default="reports/latest", metavar="DIR", help="output folder (default reports/latest)")
+    rp.add_argument("--quick", action="store_true", help="small sizes, ci profile: at most about 3 minutes")
+    rp.set_defaults(run=cmd_report)
     return p
 
 
