@@ -18,7 +18,7 @@ from .scene import Effects, Light, Scene, SceneError, Shading, Sphere, Violation
 
 register_method("numeric-loop")(_numeric.render_loop)
 register_method("numeric", ("shadow",))(_numeric.render_vectorized)
-register_method("symbolic", ("assembly", "shadow", "plan"))(_symbolic.render_symbolic)
+register_method("symbolic", ("assembly", "shadow", "plan", "cull", "backend"))(_symbolic.render_symbolic)
 register_method("exact", ("progress",))(_exact.render_exact)
 
 __all__ = [

@@ -50,3 +50,14 @@ def pixel_grid(scene: Scene, width: int, height: int) -> tuple[np.ndarray, np.nd
     """2-D arrays ``X, Y`` of shape (H, W)."""
     xs, ys = pixel_centres(scene, width, height)
     return np.meshgrid(xs, ys)
+
+
+#: pixels per tile of the array renderers: bounds their temporaries (about 100 arrays of a tile each)
+TILE_PIXELS = 1 << 18
+
+
+def tiles(width: int, height: int, pixels: int = TILE_PIXELS):
+    """Row ranges (j0, j1) covering the image, each of at most ``pixels`` pixels (at least one row)."""
+    rows = max(1, pixels // max(width, 1))
+    for j0 in range(0, height, rows):
+        yield j0, min(height, j0 + rows)

@@ -26,7 +26,7 @@ import math
 
 import numpy as np
 
-from .camera import pixel_centres, pixel_x, pixel_y
+from .camera import pixel_centres, pixel_x, pixel_y, tiles
 from .chambers import light_bit
 from .frame import Frame
 from .scene import Scene, SceneError
@@ -159,10 +159,20 @@ def render_vectorized(scene: Scene, width: int, height: int, *, shadow: str = "r
     """
     if shadow not in shadow_methods:
         raise SceneError(f"unknown shadow test {shadow!r}; choose one of {', '.join(shadow_methods)}")
+    xs, ys = pixel_centres(scene, width, height)
+    image = np.empty((height, width, 3))
+    code = np.empty((height, width), dtype=np.int32)
+    for j0, j1 in tiles(width, height):
+        image[j0:j1], code[j0:j1] = _rows(scene, xs, ys[j0:j1], shadow)
+    return Frame(image, code, scene, "numeric", {"shadow": shadow})
+
+
+def _rows(scene: Scene, xs: np.ndarray, ys: np.ndarray, shadow: str) -> tuple[np.ndarray, np.ndarray]:
+    """One tile of rows: the vectorized renderer proper."""
+    width, height = xs.size, ys.size
     e = scene.e
     sh = scene.shading
     n = len(scene.spheres)
-    xs, ys = pixel_centres(scene, width, height)
     x, y = (a.ravel() for a in np.meshgrid(xs, ys))
     owner, t_all = nearest_surface(scene, x, y)
     img = np.zeros((x.size, 3))
@@ -208,5 +218,4 @@ def render_vectorized(scene: Scene, width: int, height: int, *, shadow: str = "r
             term = np.asarray(light.color) * (sh.kd * mat * diffuse[:, None] + sh.ks * spec[:, None])
             col[lit] += term[lit]
         img[idx] = col
-    image = np.clip(img.reshape(height, width, 3), 0.0, 1.0)
-    return Frame(image, code.reshape(height, width), scene, "numeric", {"shadow": shadow})
+    return np.clip(img.reshape(height, width, 3), 0.0, 1.0), code.reshape(height, width)

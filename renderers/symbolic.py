@@ -39,7 +39,7 @@ import numpy as np
 import sympy as sp
 
 from . import expressions as ex
-from .camera import pixel_centres
+from .camera import pixel_centres, tiles
 from .chambers import light_bit
 from .frame import Frame
 from .scene import Scene, SceneError
@@ -66,6 +66,8 @@ class Plan:
     shadow_tests: frozenset[tuple[int, int, int]]
     specular: bool = True
     order: tuple[int, ...] | None = None
+    shaded: frozenset[int] | None = None   # lights whose terms are compiled (default: all of ``lights``)
+    visible: frozenset[int] | None = None  # spheres evaluated as surfaces (default: all)
 
     @classmethod
     def full(cls, scene: Scene) -> Plan:
@@ -75,6 +77,14 @@ class Plan:
             (r, l, b) for r in range(n) for l in lights for b in range(n) if b != r and scene.effects.shadows
         )
         return cls(n, k, scene.shading.model, lights, tests)
+
+    @property
+    def shaded_lights(self) -> frozenset[int]:
+        return self.lights if self.shaded is None else self.shaded
+
+    @property
+    def surfaces(self) -> frozenset[int]:
+        return frozenset(range(self.n_spheres)) if self.visible is None else self.visible
 
 
 def parameters(n_spheres: int, n_lights: int) -> tuple[sp.Symbol, ...]:
@@ -101,12 +111,12 @@ class Compiled:
     """The compiled chamber decomposition of one :class:`Plan`."""
 
     plan: Plan
-    hit: tuple[Callable[..., Any], ...]          # per sphere: (delta, t)
+    hit: tuple[Callable[..., Any] | None, ...]   # per sphere: (delta, t); None when not visible
     masks: tuple[Callable[..., Any] | None, ...]  # per surface: [shadowed for each listed test]
-    points: tuple[Callable[..., Any], ...]        # per surface: the hit point (for the certified test)
+    points: tuple[Callable[..., Any] | None, ...]  # per surface: the hit point (for the certified test)
     mask_index: tuple[tuple[tuple[int, int], ...], ...]  # per surface: (light, blocker) of each output
     terms: tuple[Callable[..., Any] | None, ...]  # per surface: [mu_l, spec_l for each light]
-    term_lights: tuple[int, ...]
+    term_lights: tuple[int, ...]                 # the shaded lights, in the order of ``terms``
     expressions: dict[str, Any]
 
 
@@ -114,14 +124,15 @@ def derive(plan: Plan, root: ex.Root, shadow_test: str = "naive") -> dict[str, A
     """The sympy expressions the plan needs, by name (for inspection and tests)."""
     out: dict[str, Any] = {}
     lights = sorted(plan.lights)
-    for k in range(plan.n_spheres):
+    for k in sorted(plan.surfaces):
         hit = ex.camera_hit(ex.sphere(k), root)
         out[f"delta_{k}"], out[f"t_{k}"] = hit.delta, hit.t
         out[f"point_{k}"] = list(hit.point)
         for l in lights:
-            lt = ex.light_terms(hit, ex.light(l).position, plan.model)
-            out[f"mu_{k}_{l}"] = lt.mu
-            out[f"spec_{k}_{l}"] = lt.spec if plan.specular else sp.Integer(0)
+            if l in plan.shaded_lights:
+                lt = ex.light_terms(hit, ex.light(l).position, plan.model)
+                out[f"mu_{k}_{l}"] = lt.mu
+                out[f"spec_{k}_{l}"] = lt.spec if plan.specular else sp.Integer(0)
             for j in range(plan.n_spheres):
                 if (k, l, j) in plan.shadow_tests:
                     blocker = ex.sphere(j)
@@ -150,9 +161,17 @@ def compile_plan(plan: Plan, root_name: str, shadow_test: str = "naive") -> Comp
     def lam(outputs: Sequence[Any]) -> Callable[..., Any]:
         return sp.lambdify(args, list(outputs), modules="numpy", cse=True)
 
-    hit = tuple(lam([exprs[f"delta_{k}"], exprs[f"t_{k}"]]) for k in range(plan.n_spheres))
+    visible = plan.surfaces
+    hit = tuple(lam([exprs[f"delta_{k}"], exprs[f"t_{k}"]]) if k in visible else None
+                for k in range(plan.n_spheres))
+    shaded = tuple(sorted(plan.shaded_lights))
     masks, index, terms = [], [], []
     for k in range(plan.n_spheres):
+        if k not in visible:
+            masks.append(None)
+            index.append(())
+            terms.append(None)
+            continue
         idx = tuple((l, j) for l in lights for j in range(plan.n_spheres) if (k, l, j) in plan.shadow_tests)
         index.append(idx)
         if shadow_test == "certified":
@@ -160,11 +179,11 @@ def compile_plan(plan: Plan, root_name: str, shadow_test: str = "naive") -> Comp
         else:
             masks.append(lam([exprs[f"shadowed_{k}_{l}_{j}"] for l, j in idx]) if idx else None)
         outs = []
-        for l in lights:
+        for l in shaded:
             outs += [exprs[f"mu_{k}_{l}"], exprs[f"spec_{k}_{l}"]]
         terms.append(lam(outs) if outs else None)
-    points = tuple(lam(exprs[f"point_{k}"]) for k in range(plan.n_spheres))
-    return Compiled(plan, hit, tuple(masks), points, tuple(index), tuple(terms), lights, exprs)
+    points = tuple(lam(exprs[f"point_{k}"]) if k in visible else None for k in range(plan.n_spheres))
+    return Compiled(plan, hit, tuple(masks), points, tuple(index), tuple(terms), shaded, exprs)
 
 
 def _owner(deltas: list[np.ndarray], ts: list[np.ndarray], order: tuple[int, ...] | None) -> np.ndarray:
@@ -210,7 +229,8 @@ def assemble(scene: Scene, compiled: Compiled, x: np.ndarray, y: np.ndarray,
     n = plan.n_spheres
     filter_stats: dict[str, int] = {}
     with np.errstate(invalid="ignore", divide="ignore"):
-        hits = [f(x, y, *params) for f in compiled.hit]
+        missed = np.full(x.shape, -np.inf)
+        hits = [f(x, y, *params) if f is not None else (missed, missed) for f in compiled.hit]
         deltas = [np.broadcast_to(np.asarray(h[0], dtype=np.float64), x.shape) for h in hits]
         ts = [np.broadcast_to(np.asarray(h[1], dtype=np.float64), x.shape) for h in hits]
         owner = _owner(deltas, ts, plan.order)
@@ -218,8 +238,10 @@ def assemble(scene: Scene, compiled: Compiled, x: np.ndarray, y: np.ndarray,
         image = np.zeros(x.shape + (3,))
         ambient = sh.ka * np.asarray(sh.ambient)
         for k, sphere in enumerate(scene.spheres):
+            if compiled.hit[k] is None:
+                continue
             on = owner == k
-            lit = {l: np.ones(x.shape, dtype=bool) for l in compiled.term_lights}
+            lit = {l: np.ones(x.shape, dtype=bool) for l in sorted(plan.lights)}
             if compiled.mask_index[k]:
                 if shadow_test == "certified":
                     masks = _certified_masks(scene, compiled, k, x, y, params, on, filter_stats)
@@ -240,7 +262,8 @@ def assemble(scene: Scene, compiled: Compiled, x: np.ndarray, y: np.ndarray,
                         colour += np.where(lit[l][..., None], term, 0.0)
                     else:
                         colour += lit[l].astype(np.float64)[..., None] * term
-                    code[on & lit[l]] |= light_bit(n, l)
+            for l, mask in lit.items():
+                code[on & mask] |= light_bit(n, l)
             if assembly == "select":
                 image = np.where(on[..., None], colour, image)
             else:
@@ -254,7 +277,8 @@ def assemble(scene: Scene, compiled: Compiled, x: np.ndarray, y: np.ndarray,
 
 
 def render_symbolic(scene: Scene, width: int, height: int, *, assembly: str = "select",
-                    shadow: str = "certified", plan: Plan | None = None) -> Frame:
+                    shadow: str = "certified", plan: Plan | None = None, cull: bool = True,
+                    backend: str = "numpy") -> Frame:
     """The chamber renderer: see the module docstring.
 
     ``shadow`` chooses the Shadow Predicate's formulation (renderers.shadow):
@@ -262,16 +286,54 @@ def render_symbolic(scene: Scene, width: int, height: int, *, assembly: str = "s
     or "certified" (the default: exact for the computed hit points, and measured
     no slower than the compiled signs, since it runs only on each surface's own
     pixels; see ``symrender accuracy``).
+
+    ``cull`` (default) runs the effects analysis (:mod:`renderers.effects`) and
+    compiles only what it simulates; ``cull=False`` compiles everything.
+
+    ``backend``: "numpy" (lambdify, the reference) or "fused" (one numba pass
+    per pixel, :mod:`renderers.fused`; select assembly and the certified test).
     """
+    if backend not in ("numpy", "fused"):
+        raise SceneError(f"unknown backend {backend!r}; choose 'numpy' or 'fused'")
+    if backend == "fused" and (assembly != "select" or shadow != "certified"):
+        raise SceneError("the fused backend implements select assembly with the certified shadow test only")
     if assembly not in ASSEMBLIES:
         raise SceneError(f"unknown assembly {assembly!r}; choose one of {', '.join(ASSEMBLIES)}")
     if shadow not in SHADOW_TESTS:
         raise SceneError(f"unknown shadow test {shadow!r}; choose one of {', '.join(SHADOW_TESTS)}")
+    effects = None
+    if plan is None and cull:
+        from .effects import analyse
+
+        effects = analyse(scene)
+        plan = effects.plan
     plan = plan or Plan.full(scene)
     compiled = compile_plan(plan, "regularized" if assembly == "regularized" else "raw", shadow)
     xs, ys = pixel_centres(scene, width, height)
-    x, y = np.meshgrid(xs, ys)
-    image, code, stats = assemble(scene, compiled, x, y, assembly, shadow)
+    if backend == "fused":
+        from . import fused
+
+        image = np.empty((height, width, 3))
+        code = np.empty((height, width), dtype=np.int32)
+        flag = np.empty((height, width), dtype=np.bool_)
+        compile_s = fused.run(scene, plan, xs, ys, image, code, flag)
+        jj, ii = np.nonzero(flag)
+        if jj.size:  # the certified filter could not decide: the reference path decides exactly
+            img_f, code_f, _st = assemble(scene, compiled, xs[ii], ys[jj], "select", "certified")
+            image[jj, ii] = np.clip(img_f, 0.0, 1.0)
+            code[jj, ii] = code_f
+        stats = {"nan_pixels": 0, "nan_on_surface": 0, "compile_seconds": compile_s, "reference_pixels": int(jj.size)}
+        return Frame(image, code, scene, "symbolic", {"assembly": assembly, "shadow": shadow, "cull": cull,
+                                                      "backend": backend}, stats, effects)
+    image = np.empty((height, width, 3))
+    code = np.empty((height, width), dtype=np.int32)
+    stats: dict[str, Any] = {}
+    for j0, j1 in tiles(width, height):
+        x, y = np.meshgrid(xs, ys[j0:j1])
+        image[j0:j1], code[j0:j1], st = assemble(scene, compiled, x, y, assembly, shadow)
+        for key, value in st.items():
+            stats[key] = stats.get(key, 0) + value
     with np.errstate(invalid="ignore"):
-        image = np.clip(image, 0.0, 1.0)
-    return Frame(image, code, scene, "symbolic", {"assembly": assembly, "shadow": shadow}, stats)
+        np.clip(image, 0.0, 1.0, out=image)
+    return Frame(image, code, scene, "symbolic", {"assembly": assembly, "shadow": shadow, "cull": cull}, stats,
+                 effects)

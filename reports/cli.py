@@ -56,6 +56,14 @@ def cmd_render(args: argparse.Namespace) -> int:
             write(Path(args.chambers), png_bytes(pic))
     print(f"wrote {args.out} ({width}x{height}, method {args.method})"
           + (f" and {args.chambers}" if args.chambers else ""))
+    if args.verbose:
+        from renderers.effects import analyse
+
+        report = frame.effects or analyse(scene)
+        uses = "compiled only what is simulated" if frame.effects is not None else \
+            "per-pixel branching: honours the declared toggles, evaluates the rest (the baseline)"
+        print(f"effects ({args.method}: {uses})")
+        print(report.describe())
     return 0
 
 
@@ -268,6 +276,7 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--method", default="numeric", choices=methods())
     r.add_argument("--out", default="render.png", metavar="FILE.png", help="image output (default render.png)")
     r.add_argument("--chambers", metavar="FILE.png", help="also write the chamber map (seed's 9-colour palette)")
+    r.add_argument("--verbose", action="store_true", help="say which effects were simulated and why others were culled")
     r.set_defaults(run=cmd_render)
 
     c = sub.add_parser("census", help="interior agreement, flip census and arbitration of two renderers")
