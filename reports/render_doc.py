@@ -72,6 +72,16 @@ def _perf_rows(perf: dict) -> list[list]:
             for r in b["rows"]]
 
 
+def _targets(b: dict) -> str:
+    def f(v):
+        return "not measured" if v is None else f"{v:.2f}x"
+
+    return (f"Targets, measured in this run: certified / naive on 10^6 generic cases {f(b.get('certified_over_naive'))} "
+            f"(target <= 1.5x); fused symbolic over numeric at 1024^2 {f(b.get('fused_speedup_over_numeric_1024'))} "
+            f"faster (target >= 15x); culled over full at 1024^2 (fused) {f(b.get('culled_speedup_over_full_1024'))} "
+            "faster (target >= 1.3x).")
+
+
 PERF_HEAD = ["group", "benchmark", "min ms", "median ms", "rounds", "ratio", "baseline"]
 
 
@@ -129,9 +139,7 @@ def to_markdown(doc: dict) -> str:
               f"![accuracy]({acc['figure']})", "", "## Performance", ""]
     perf = doc["performance"]
     if perf["benchmarks"].get("ran"):
-        lines += [_md_table(PERF_HEAD, _perf_rows(perf)), "",
-                  f"certified / naive on 10^6 generic cases: {perf['benchmarks']['certified_over_naive']:.2f}x "
-                  "(target <= 1.5x)", ""]
+        lines += [_md_table(PERF_HEAD, _perf_rows(perf)), "", _targets(perf["benchmarks"]), ""]
     else:
         lines += [f"Benchmarks not run: {perf['benchmarks']['reason']}", ""]
     for m, v in perf["compile_and_memory"]["by_method"].items():
@@ -200,14 +208,13 @@ def to_html(doc: dict) -> str:
               "<h2>Performance</h2>"]
     perf = doc["performance"]
     if perf["benchmarks"].get("ran"):
-        parts += [_html_table(PERF_HEAD, _perf_rows(perf)),
-                  f"<p>certified / naive on 10<sup>6</sup> generic cases: "
-                  f"{perf['benchmarks']['certified_over_naive']:.2f}x (target &le; 1.5x)</p>"]
+        parts += [_html_table(PERF_HEAD, _perf_rows(perf)), f"<p>{_e(_targets(perf['benchmarks']))}</p>"]
     else:
         parts.append(f"<p>Benchmarks not run: {_e(perf['benchmarks']['reason'])}</p>")
     mem = perf["compile_and_memory"]
-    parts.append(_html_table(["renderer"] + list(next(iter(mem["by_method"].values())).keys()),
-                             [[m] + list(v.values()) for m, v in mem["by_method"].items()]))
+    parts.append(_html_table(["render", "compile times, render time and peak memory (subprocess)"],
+                             [[m, ", ".join(f"{k} {_fmt(x)}" for k, x in v.items())]
+                              for m, v in mem["by_method"].items()]))
     pit = doc["pitfalls"]
     parts += ["<h2>Pitfalls, measured</h2>",
               _html_table(["claim (seed)", "measured here"], [[r["claim"], r["measured"]] for r in pit["seed_vs_measured"]]),

@@ -136,7 +136,8 @@ def _bench(plan: Plan, progress) -> dict:
         cmd = [sys.executable, "-m", "pytest", str(bench_dir), "-q", "-p", "no:cacheprovider", "--benchmark-enable",
                f"--benchmark-json={out}", "-o", "addopts=", "-W", "ignore"]
         if plan.quick:
-            cmd += ["-k", "predicate or (render and 256)", "--benchmark-max-time=0.2", "--benchmark-min-rounds=3"]
+            cmd += ["-k", "predicate or (render and 256) or fused or (cull and fused)", "--benchmark-max-time=0.2",
+                    "--benchmark-min-rounds=3"]
         proc = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, check=False)
         if proc.returncode != 0 or not out.exists():
             return {"ran": False, "reason": f"pytest-benchmark exited {proc.returncode}: {proc.stdout[-800:]}"}
@@ -151,6 +152,12 @@ def _bench(plan: Plan, progress) -> dict:
         if r["group"] == "predicate":
             base = by_name.get("test_predicate_on_a_million_generic_cases[naive]")
             r["baseline"] = "naive"
+        elif r["group"].startswith("cull-"):
+            base = by_name.get(r["name"].replace("-culled-", "-full-"))
+            r["baseline"] = "the same render without culling"
+        elif r["group"] == "fused-1024":
+            base = by_name.get("test_fused_against_numeric_at_1024[numeric]")
+            r["baseline"] = "numeric (vectorized, explicit roots)"
         else:
             size = r["group"].split("-")[-1]
             base = by_name.get(f"test_render[numeric-{size}]")
@@ -158,8 +165,18 @@ def _bench(plan: Plan, progress) -> dict:
         r["ratio_to_baseline"] = r["min_s"] / base["min_s"] if base else None
     cert = by_name.get("test_predicate_on_a_million_generic_cases[certified]")
     naive = by_name.get("test_predicate_on_a_million_generic_cases[naive]")
+    fused = by_name.get("test_fused_against_numeric_at_1024[symbolic-fused]")
+    numeric = by_name.get("test_fused_against_numeric_at_1024[numeric]")
+    culled = by_name.get("test_culled_against_full[fused-culled-chapter3]")
+    full = by_name.get("test_culled_against_full[fused-full-chapter3]")
+
+    def ratio(a, b):
+        return b["min_s"] / a["min_s"] if a and b else None
+
     return {"ran": True, "machine": data.get("machine_info", {}).get("cpu", {}).get("brand_raw", ""),
-            "rows": rows, "certified_over_naive": cert["min_s"] / naive["min_s"] if cert and naive else None}
+            "rows": rows, "certified_over_naive": cert["min_s"] / naive["min_s"] if cert and naive else None,
+            "fused_speedup_over_numeric_1024": ratio(fused, numeric),
+            "culled_speedup_over_full_1024": ratio(culled, full)}
 
 
 def _subprocess_measure(code: str) -> dict:
@@ -186,11 +203,26 @@ print(json.dumps({{"import_s": t_import, "lambdify_compile_s": t_lambdify, "firs
 """
 
 
+FUSED_MEASURE = """
+import json, resource, time
+from renderers import Scene, render
+s = Scene.default()
+t0 = time.perf_counter(); f = render(s, 8, method="symbolic", backend="fused"); t_first = time.perf_counter() - t0
+t0 = time.perf_counter(); render(s, {size}, method="symbolic", backend="fused"); t_render = time.perf_counter() - t0
+peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+print(json.dumps({{"kernel_compile_or_load_s": f.stats["compile_seconds"], "first_call_s": t_first,
+                  "render_s": t_render, "peak_rss_mib": peak / 1024, "image_mib": {size} * {size} * 24 / 2**20}}))
+"""
+
+
 def performance_section(plan: Plan, progress) -> dict:
     bench = _bench(plan, progress)
     size = 512 if plan.quick else 1024
     progress("performance: compile times and peak memory")
     memory = {m: _subprocess_measure(MEASURE.format(size=size, method=m)) for m in ("numeric", "symbolic")}
+    big = 4096 if plan.quick else 8192
+    progress(f"performance: peak memory of a fused {big}^2 render")
+    memory[f"symbolic fused {big}^2"] = _subprocess_measure(FUSED_MEASURE.format(size=big))
     return {"benchmarks": bench, "compile_and_memory": {"size": size, "by_method": memory}}
 
 

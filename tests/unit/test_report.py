@@ -1,0 +1,108 @@
+"""``symrender report``: schema, figures, numbers equal to the API, atomic writes, a real browser."""
+
+from __future__ import annotations
+
+import json
+import re
+import shutil
+import subprocess
+from pathlib import Path
+
+import jsonschema
+import numpy as np
+import pytest
+
+from renderers import Scene, census, render
+from reports import report
+
+SCHEMA = json.loads((Path(report.__file__).parent / "schema.json").read_text())
+
+
+@pytest.fixture(scope="module")
+def built(tmp_path_factory):
+    out = tmp_path_factory.mktemp("rep") / "latest"
+    doc = report.write([("chapter3", Scene.default())], out, quick=True)
+    return out, doc
+
+
+@pytest.mark.slow
+def test_report_json_validates_against_its_schema(built):
+    out, _ = built
+    jsonschema.validate(json.loads((out / "report.json").read_text()), SCHEMA)
+
+
+@pytest.mark.slow
+def test_every_figure_the_html_references_exists(built):
+    out, _ = built
+    html = (out / "index.html").read_text()
+    refs = re.findall(r"src='([^']+)'", html)
+    assert len(refs) >= 9
+    for ref in refs:
+        assert (out / ref).is_file(), ref
+        assert (out / ref).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert (out / "report.md").read_text().startswith("# Chapter 3")
+
+
+@pytest.mark.slow
+def test_the_report_s_numbers_are_what_the_api_returns(built):
+    _, doc = built
+    scene = Scene.default()
+    row = doc["scenes"][0]["census"][0]
+    n = row["size"][0]
+    c = census(render(scene, n, method="numeric"), render(scene, n, method="symbolic"))
+    assert row["interior_max"] == c.interior_max and row["flips"] == c.flips
+    assert row["raw_assembly"]["nan_pixels"] == render(scene, n, method="symbolic", assembly="raw").stats["nan_pixels"]
+    assert [t["id"] for t in doc["theorems"]["theorems"]] == ["3.1", "3.2", "3.3", "3.3c", "3.4"]
+    assert all(t["proof"]["status"] == "proved" for t in doc["theorems"]["theorems"])
+    from renderers import shadow
+    from renderers.families import population
+
+    b = population("grazing", doc["accuracy"]["config"]["population"], seed=0)
+    truth = np.array([shadow.exact_blocked(*b.row(i)) for i in range(len(b))])
+    naive = next(r for r in doc["accuracy"]["predicate"] if r["family"] == "grazing" and r["method"] == "float64 naive")
+    assert naive["wrong"] == int((shadow.blocked(b.p, b.l, b.c, b.r, method="naive") != truth).sum()) > 0
+    assert doc["effects"][0]["culled"], "the chapter scene culls two shadow tests"
+
+
+def test_a_failed_report_leaves_the_previous_one_whole(tmp_path, monkeypatch):
+    out = tmp_path / "latest"
+    out.mkdir()
+    (out / "index.html").write_text("previous")
+
+    def boom(*args, **kwargs):
+        (args[2] / "report.json").write_text("{partial")
+        raise RuntimeError("interrupted")
+
+    monkeypatch.setattr(report, "build", boom)
+    with pytest.raises(RuntimeError):
+        report.write([("chapter3", Scene.default())], out, quick=True)
+    assert (out / "index.html").read_text() == "previous"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["latest"], "a temporary folder was left behind"
+
+
+def _chromium() -> str | None:
+    for name in ("chromium", "chromium-browser", "google-chrome"):
+        path = shutil.which(name)
+        if path:
+            return path
+    return None
+
+
+@pytest.mark.slow
+def test_the_html_page_loads_in_headless_chromium_with_every_image_decoded(built, tmp_path):
+    browser = _chromium()
+    if browser is None:
+        pytest.skip("no Chromium on this machine (.ci/run installs Debian's chromium)")
+    out, _ = built
+    page = (out / "index.html").resolve()
+    n_images = len(re.findall(r"<img ", page.read_text()))
+    cmd = [browser, "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
+           "--disable-background-networking", "--disable-component-update", "--disable-sync",
+           f"--user-data-dir={tmp_path / 'profile'}", "--enable-logging=stderr", "--v=0",
+           "--virtual-time-budget=5000", "--dump-dom", page.as_uri()]
+    proc = subprocess.run(cmd, capture_output=True, text=True, timeout=120, check=False)
+    if proc.returncode != 0 and not proc.stdout:
+        pytest.skip(f"Chromium could not start: {proc.stderr[-300:]}")
+    assert f"decoded {n_images} of {n_images} images" in proc.stdout, proc.stdout[-500:]
+    console_errors = [l for l in proc.stderr.splitlines() if "CONSOLE" in l and ("ERROR" in l or "Uncaught" in l)]
+    assert not console_errors, console_errors
