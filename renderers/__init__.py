@@ -10,8 +10,8 @@ from . import exact as _exact
 from . import numeric as _numeric
 from . import symbolic as _symbolic
 from ._render import methods, register_method, render
-from .census import Census, OracleComparison, against_oracle, boundary_label, census
 from .camera import pixel_centres, pixel_grid
+from .census import Census, OracleComparison, against_oracle, boundary_label, census
 from .chambers import PALETTE_2x2, chamber_colours, light_bit, lit_of, surface_bits, surface_of
 from .frame import Frame
 from .scene import Effects, Light, Scene, SceneError, Shading, Sphere, Violation, check_assumptions
@@ -22,7 +22,29 @@ register_method("symbolic", ("assembly", "shadow", "plan", "cull", "backend"))(_
 register_method("exact", ("progress",))(_exact.render_exact)
 
 __all__ = [
-    "Census", "Effects", "Frame", "OracleComparison", "against_oracle", "boundary_label", "census", "Light", "PALETTE_2x2", "Scene", "SceneError", "Shading", "Sphere", "Violation",
-    "chamber_colours", "check_assumptions", "light_bit", "lit_of", "methods", "pixel_centres", "pixel_grid",
-    "register_method", "render", "surface_bits", "surface_of",
+    "Census",
+    "Effects",
+    "Frame",
+    "Light",
+    "OracleComparison",
+    "PALETTE_2x2",
+    "Scene",
+    "SceneError",
+    "Shading",
+    "Sphere",
+    "Violation",
+    "against_oracle",
+    "boundary_label",
+    "census",
+    "chamber_colours",
+    "check_assumptions",
+    "light_bit",
+    "lit_of",
+    "methods",
+    "pixel_centres",
+    "pixel_grid",
+    "register_method",
+    "render",
+    "surface_bits",
+    "surface_of",
 ]

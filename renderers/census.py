@@ -23,11 +23,11 @@ from typing import Any
 
 import numpy as np
 
-from .chambers import light_bit, surface_of
 from .camera import pixel_x, pixel_y
+from .chambers import light_bit, surface_of
 from .exact import Oracle, oracle_pixels
-from .rounding import SAFETY, camera_radii, hit_point_radius, shadow_radii
 from .frame import Frame
+from .rounding import SAFETY, camera_radii, hit_point_radius, shadow_radii
 from .scene import Scene, SceneError
 
 FLOAT64_EPS = float(np.finfo(np.float64).eps)

@@ -18,6 +18,7 @@ radii to mid-range.
 
 from __future__ import annotations
 
+import itertools
 import math
 from dataclasses import dataclass
 
@@ -90,7 +91,7 @@ def scenes(draw, *, min_spheres: int = 1, max_spheres: int = 3, max_lights: int 
         spheres.append(((eye[0] + d * direction[0], eye[1] + d * direction[1], eye[2] + d * direction[2]), r))
     # -- lights, each in a radial gap between the spheres' shells ------------------------
     shells = sorted((math.dist(eye, c) - r, math.dist(eye, c) + r) for c, r in spheres)
-    gaps = [(0.0, shells[0][0])] + [(a[1], b[0]) for a, b in zip(shells, shells[1:]) if b[0] > a[1]]
+    gaps = [(0.0, shells[0][0])] + [(a[1], b[0]) for a, b in itertools.pairwise(shells) if b[0] > a[1]]
     gaps.append((shells[-1][1], shells[-1][1] * 4.0 + e))
     lights = []
     comp = st.floats(-1.0, 1.0, allow_nan=False)
@@ -109,7 +110,7 @@ def scenes(draw, *, min_spheres: int = 1, max_spheres: int = 3, max_lights: int 
     names = [chr(ord("A") + k) for k in range(n)]
     return Scene(
         e=e,
-        spheres=tuple(Sphere(nm, c, r, draw(_colour())) for nm, (c, r) in zip(names, spheres)),
+        spheres=tuple(Sphere(nm, c, r, draw(_colour())) for nm, (c, r) in zip(names, spheres, strict=True)),
         lights=tuple(lights),
         shading=shading,
         effects=Effects(shadows=draw(st.booleans().map(lambda b: not b))),

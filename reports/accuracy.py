@@ -31,9 +31,8 @@ from pathlib import Path
 import mpmath
 import numpy as np
 
-from renderers import Scene, against_oracle, render
+from renderers import Scene, against_oracle, render, shadow
 from renderers import families as fam
-from renderers import shadow
 
 MIN_BATCH_SECONDS = 0.05
 GENERIC_TIMED = 1_000_000
@@ -158,7 +157,7 @@ def _table(methods: dict, family_names: list[str], truth_fn: Callable[[fam.Batch
             if speed == "fast":
                 seconds = _time_per_call(lambda fn=fn, b=inputs: fn(b)) / len(inputs)
             else:
-                seconds = _time(lambda fn=fn: fn(batch), 1) / len(batch)
+                seconds = _time(lambda fn=fn, b=batch: fn(b), 1) / len(batch)
             row = {"family": family, "method": name, "n": len(batch), "wrong": int((got != truth).sum()),
                    "seconds_per_million": seconds * 1e6}
             rows.append(row)
@@ -192,7 +191,7 @@ def _render_table(scenes: list[tuple[str, Scene]], cfg: Config, progress) -> lis
             frame = render(scene, cfg.oracle_size, method=method, **opts)
             cmp = against_oracle(frame, oracle)
             render(scene, 16, method=method, **opts)  # compile outside the timing
-            seconds = _time(lambda m=method, o=opts: render(scene, cfg.timing_size, method=m, **o), 2)
+            seconds = _time(lambda m=method, o=opts, s=scene: render(s, cfg.timing_size, method=m, **o), 2)
             rows.append({"scene": label, "method": name, "oracle_size": cfg.oracle_size,
                          "wrong_chambers": cmp.wrong_chambers, "ties": cmp.ties, "max_error_eps": cmp.max_error_eps,
                          "timing_size": cfg.timing_size,

@@ -7,12 +7,12 @@ import io
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-import sympy as sp  # noqa: E402
+import matplotlib.pyplot as plt
+import numpy as np
+import sympy as sp
 
-from renderers import Frame, Scene, chamber_colours, lit_of, pixel_grid, surface_of  # noqa: E402
-from renderers import expressions as ex  # noqa: E402
+from renderers import Frame, Scene, chamber_colours, lit_of, pixel_grid, surface_of
+from renderers import expressions as ex
 
 
 def _png(fig) -> bytes:

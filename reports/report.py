@@ -59,7 +59,7 @@ class Plan:
 
 
 def theorems_section(plan: Plan, progress) -> dict:
-    from .cli import verify_theorems, verify_failed
+    from .cli import verify_failed, verify_theorems
 
     progress("theorems: proofs, property checks, necessity")
     doc = verify_theorems(None, plan.profile, progress=False)

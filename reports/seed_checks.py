@@ -44,7 +44,7 @@ def cell2_skipped() -> dict:
     truth = np.array([shadow.exact_blocked(p[i], l[i], c[i], r[i]) for i in idx], dtype=bool)
     kept = outside & ~dropped
     return {
-        "population": int(len(r)),
+        "population": len(r),
         "skipped_by_the_seed": int(len(r) - kept.sum()),
         "skipped_fraction": float((len(r) - kept.sum()) / len(r)),
         "skipped_as_containment": int((~outside).sum()),
@@ -52,7 +52,7 @@ def cell2_skipped() -> dict:
         "dropped_as_degenerate_or_marginal": int(dropped.sum()),
         "dropped_fraction_of_outside": float(dropped.sum() / max(outside.sum(), 1)),
         "dropped_fraction_of_population": float(dropped.sum() / len(r)),
-        "decided_here": int(len(idx)),
+        "decided_here": len(idx),
         "certified_wrong_on_dropped": int((got != truth).sum()),
         "exact_fallbacks_on_dropped": int(stats.get("exact_fallbacks", 0)),
         "shadowed_among_dropped": int(truth.sum()),

@@ -43,8 +43,18 @@ from renderers.rounding import SAFETY, camera_radii
 from renderers.strategies import log_uniform
 from renderers.symbolic import Plan, compile_plan, parameter_values
 
-from ._core import (Evidence, Hypothesis, NecessityCase, ProofRecord, ProofStep, Theorem, check, run_property,
-                    run_steps, step)
+from ._core import (
+    Evidence,
+    Hypothesis,
+    NecessityCase,
+    ProofRecord,
+    ProofStep,
+    Theorem,
+    check,
+    run_property,
+    run_steps,
+    step,
+)
 
 # ---------------------------------------------------------------------------------------
 # Proof

@@ -40,8 +40,18 @@ from renderers.strategies import log_uniform
 from renderers.symbolic import Plan, compile_plan, parameter_values
 
 from . import power_order
-from ._core import (Evidence, Hypothesis, NecessityCase, ProofRecord, ProofStep, Theorem, check, run_property,
-                    run_steps, step)
+from ._core import (
+    Evidence,
+    Hypothesis,
+    NecessityCase,
+    ProofRecord,
+    ProofStep,
+    Theorem,
+    check,
+    run_property,
+    run_steps,
+    step,
+)
 
 # ---------------------------------------------------------------------------------------
 # Proof

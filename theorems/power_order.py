@@ -38,8 +38,18 @@ from renderers import expressions as ex
 from renderers.exact import sign_surd, sign_u_plus_root_minus_root
 from renderers.strategies import log_uniform
 
-from ._core import (Evidence, Hypothesis, NecessityCase, ProofRecord, ProofStep, Theorem, check, run_property,
-                    run_steps, step)
+from ._core import (
+    Evidence,
+    Hypothesis,
+    NecessityCase,
+    ProofRecord,
+    ProofStep,
+    Theorem,
+    check,
+    run_property,
+    run_steps,
+    step,
+)
 
 # ---------------------------------------------------------------------------------------
 # Proof
@@ -71,7 +81,7 @@ def disjoint_balls_share_no_point() -> ProofStep:
 def disjoint_positive_chords_order_their_products() -> ProofStep:
     a, b, c, d = z3.Reals("a b c d")
     solver = z3.Solver()
-    solver.add(0 < a, a <= b, b < c, c <= d, z3.Not(a * b < c * d))
+    solver.add(a > 0, a <= b, b < c, c <= d, z3.Not(a * b < c * d))
     check(solver.check() == z3.unsat, "chord products not ordered")
     return step("0 < t1n <= t1f < t2n <= t2f implies t1n t1f < t2n t2f: the first chord has the smaller power",
                 "decision procedure (z3)")
@@ -195,7 +205,7 @@ def nearer_is_smaller_power(case: RayPair) -> tuple[bool, bool]:
     h2 = first_hit(case.o, case.u, case.c2, case.r2)
     if h1 is None or h2 is None:
         return False, True  # the strategy promised a ray meeting both
-    (b1, d1, uu, in1, p1), (b2, d2, _, in2, p2) = h1, h2
+    (b1, d1, _uu, in1, p1), (b2, d2, _, in2, p2) = h1, h2
     # first forward hit: beta - sqrt(disc) outside, beta + sqrt(disc) inside; compare (times uu > 0)
     s1 = 1 if in1 else -1
     s2 = 1 if in2 else -1

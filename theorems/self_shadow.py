@@ -44,8 +44,18 @@ from renderers import Scene
 from renderers import expressions as ex
 from renderers.strategies import log_uniform
 
-from ._core import (Evidence, Hypothesis, NecessityCase, ProofRecord, ProofStep, Theorem, check, run_property,
-                    run_steps, step)
+from ._core import (
+    Evidence,
+    Hypothesis,
+    NecessityCase,
+    ProofRecord,
+    ProofStep,
+    Theorem,
+    check,
+    run_property,
+    run_steps,
+    step,
+)
 from .shadow_predicate import quadratic_root_in_open_interval
 
 s, a2, b2 = sp.symbols("s a_2 b_2", real=True)

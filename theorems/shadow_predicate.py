@@ -53,8 +53,18 @@ from renderers import shadow
 from renderers.exact import sign_surd
 from renderers.strategies import log_uniform
 
-from ._core import (Evidence, Hypothesis, NecessityCase, ProofRecord, ProofStep, Theorem, check, run_property,
-                    run_steps, step)
+from ._core import (
+    Evidence,
+    Hypothesis,
+    NecessityCase,
+    ProofRecord,
+    ProofStep,
+    Theorem,
+    check,
+    run_property,
+    run_steps,
+    step,
+)
 
 s, a2, b2, c2 = sp.symbols("s a_2 b_2 c_2", real=True)
 F_OF_S = a2 * s**2 + 2 * b2 * s + c2
