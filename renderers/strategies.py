@@ -40,9 +40,20 @@ def log_uniform(lo: float, hi: float) -> st.SearchStrategy[float]:
     return st.floats(-1.0, 1.0, allow_nan=False).map(lambda u: 10.0 ** (mid + u * 0.5 * (b - a)))
 
 
-def _unit(v: tuple[float, float, float]) -> tuple[float, float, float]:
-    n = math.sqrt(sum(c * c for c in v))
-    return (v[0] / n, v[1] / n, v[2] / n)
+def unit(v) -> tuple[float, float, float]:
+    """``v`` scaled to length 1, as a tuple of floats."""
+    n = math.sqrt(sum(float(c) * float(c) for c in v))
+    return (float(v[0]) / n, float(v[1]) / n, float(v[2]) / n)
+
+
+_unit = unit
+_COMPONENT = st.floats(-1.0, 1.0, allow_nan=False)
+_DIRECTIONS = st.tuples(_COMPONENT, _COMPONENT, _COMPONENT.map(lambda z: 1.0 - 2.0 * abs(z) + 1e-3)).map(unit)
+
+
+def unit_vectors() -> st.SearchStrategy[tuple[float, float, float]]:
+    """Unit vectors over the whole sphere of directions; shrink towards +z."""
+    return _DIRECTIONS
 
 
 def _colour() -> st.SearchStrategy[tuple[float, float, float]]:

@@ -120,6 +120,8 @@ def to_markdown(doc: dict) -> str:
         lines += [f"1. {s['establishes']} — *{s['method']}*" for s in t["proof"]["steps"]]
         lines += ["", f"Evidence: {t['evidence']['examples']} examples ({t['evidence']['hard_examples']} hard), "
                   f"{t['evidence']['failures']} failures; oracle: {t['evidence']['oracle']}.", ""]
+        if t["evidence"].get("notes"):
+            lines += [f"Measured alongside: `{t['evidence']['notes']}`", ""]
         lines += [f"- without **{n['hypothesis']}**: `{n['counterexample']}`" for n in t["necessity"]]
         if t["findings"]:
             lines += ["", "Corrections to the seed:"] + [f"- {f}" for f in t["findings"]]
@@ -191,7 +193,9 @@ def to_html(doc: dict) -> str:
         finds = "".join(f"<li>{_e(f)}</li>" for f in t["findings"])
         parts.append(f"<h3>{_e(t['id'])} {_e(t['title'])}</h3><p>{_e(t['statement'])}</p><ol>{steps}</ol>"
                      f"<p>Evidence: {t['evidence']['examples']} examples ({t['evidence']['hard_examples']} hard), "
-                     f"{t['evidence']['failures']} failures; oracle: {_e(t['evidence']['oracle'])}.</p><ul>{nec}</ul>"
+                     f"{t['evidence']['failures']} failures; oracle: {_e(t['evidence']['oracle'])}.</p>"
+                     + (f"<p>Measured alongside: <code>{_e(t['evidence']['notes'])}</code></p>"
+                        if t["evidence"].get("notes") else "") + f"<ul>{nec}</ul>"
                      + (f"<p>Corrections to the seed:</p><ul>{finds}</ul>" if finds else ""))
     parts.append("<h2>Renders and the ledger</h2>")
     for s in doc["scenes"]:

@@ -36,7 +36,7 @@ from hypothesis import strategies as st
 
 from renderers import expressions as ex
 from renderers.exact import sign_surd, sign_u_plus_root_minus_root
-from renderers.strategies import log_uniform
+from renderers.strategies import log_uniform, unit
 
 from ._core import (
     Evidence,
@@ -126,14 +126,11 @@ class RayPair:
 _COMP = st.floats(-1.0, 1.0, allow_nan=False)
 
 
-def _unit(v):
-    n = float(np.sqrt(sum(x * x for x in v)))
-    return tuple(x / n for x in v)
 
 
 def _perp(u, a, b):
     helper = (1.0, 0.0, 0.0) if abs(u[0]) < 0.9 else (0.0, 1.0, 0.0)
-    e1 = _unit(tuple(np.cross(u, helper)))
+    e1 = unit(tuple(np.cross(u, helper)))
     e2 = tuple(np.cross(u, e1))
     return tuple(a * e1[k] + b * e2[k] for k in range(3))
 
@@ -151,7 +148,7 @@ def ray_pairs(draw, *, overlap: bool = False, inside: bool = False) -> RayPair:
     """
     scale = draw(log_uniform(1e-6, 1e6))
     o = tuple(draw(_COMP) * 10 * scale for _ in range(3))
-    u = _unit((draw(_COMP), draw(_COMP), draw(_COMP) + 2.0))
+    u = unit((draw(_COMP), draw(_COMP), draw(_COMP) + 2.0))
     r1 = scale * draw(log_uniform(1e-3, 1e2))
     r2 = scale * draw(log_uniform(1e-3, 1e2))
     if inside:

@@ -42,7 +42,7 @@ from hypothesis import strategies as st
 
 from renderers import Scene
 from renderers import expressions as ex
-from renderers.strategies import log_uniform
+from renderers.strategies import log_uniform, unit, unit_vectors
 
 from ._core import (
     Evidence,
@@ -152,12 +152,9 @@ class SurfaceLight:
 _COMP = st.floats(-1.0, 1.0, allow_nan=False)
 
 
-def _unit(v):
-    n = float(np.sqrt(sum(x * x for x in v)))
-    return tuple(x / n for x in v)
 
 
-_DIRECTIONS = st.tuples(_COMP, _COMP, _COMP.map(lambda z: 1.0 - 2.0 * abs(z) + 1e-3)).map(_unit)
+_DIRECTIONS = unit_vectors()
 
 
 @st.composite
@@ -181,11 +178,11 @@ def surface_lights(draw, *, min_scale: float = 1e-6, max_scale: float = 1e6, lig
     if draw(st.booleans()):
         # terminator: L in the tangent plane at P, tilted by eta above or below it
         helper = (1.0, 0.0, 0.0) if abs(n[0]) < 0.9 else (0.0, 1.0, 0.0)
-        t = _unit(tuple(np.cross(n, helper)))
+        t = unit(tuple(np.cross(n, helper)))
         eta = draw(st.sampled_from([-1.0, 1.0])) * 10.0 ** draw(st.floats(-16.0, -1.0))
         # |L - C|^2 - |P - C|^2 = lam (lam + 2 (P - C).dir) >= lam (lam - 2 r |eta|): outside when lam > 2 r |eta|
         lam = r * (2.0 * abs(eta) + draw(log_uniform(1e-2, 1e4)))
-        dirn = _unit(tuple(t[k] + eta * n[k] for k in range(3)))
+        dirn = unit(tuple(t[k] + eta * n[k] for k in range(3)))
         l = tuple(p[k] + lam * dirn[k] for k in range(3))
         return SurfaceLight(p, l, c, r, "terminator")
     v = draw(_DIRECTIONS)

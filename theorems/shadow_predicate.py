@@ -51,7 +51,8 @@ from hypothesis import strategies as st
 from renderers import expressions as ex
 from renderers import shadow
 from renderers.exact import sign_surd
-from renderers.strategies import log_uniform
+from renderers.strategies import log_uniform, unit_vectors
+from renderers.strategies import unit as unit_vector
 
 from ._core import (
     Evidence,
@@ -239,13 +240,10 @@ class Segment:
     kind: str = "generic"
 
 
-def _unit(v):
-    n = float(np.sqrt(sum(x * x for x in v)))
-    return tuple(x / n for x in v)
 
 
 _COMP = st.floats(-1.0, 1.0, allow_nan=False)
-_DIRECTIONS = st.tuples(_COMP, _COMP, _COMP.map(lambda z: 1.0 - abs(z) * 2.0 + 1e-3)).map(_unit)
+_DIRECTIONS = unit_vectors()
 _SIGNS = st.tuples(*[st.sampled_from((1, -1))] * 3)
 _GAPS = log_uniform(1e-6, 1e3)
 _INSIDE = st.floats(0.0, 0.999)
@@ -316,9 +314,9 @@ def segments(draw, *, min_scale: float = 1e-6, max_scale: float = 1e6,
     dist = float(np.sqrt(sum(x * x for x in fvec)))
     if flavour == "grazing" and dist > r:
         # a tangent from P to the blocker, tilted by a relative angle eta either way
-        m = _unit(fvec)
+        m = unit_vector(fvec)
         helper = (1.0, 0.0, 0.0) if abs(m[0]) < 0.9 else (0.0, 1.0, 0.0)
-        kx = _unit(tuple(np.cross(m, helper)))
+        kx = unit_vector(tuple(np.cross(m, helper)))
         alpha = float(np.arcsin(min(r / dist, 1.0)))
         eta = draw(st.sampled_from([-1.0, 1.0])) * 10.0 ** draw(st.floats(-16.0, -1.0))
         a = alpha * (1.0 + eta)
@@ -491,7 +489,9 @@ THEOREM = Theorem(
         "origin: roots exactly 0 and 1, none in (0, 1), yet the three signs say shadowed. Corrected: the "
         "light strictly outside (f(1) > 0), which also makes a2 > 0 unnecessary; or read the left side as "
         "f(s) <= 0 for some s in (0, 1), the segment meeting the closed ball.",
-        "The seed's Cell 2 skips about 1.7% of its cases as degenerate or marginal; here every case is decided "
-        "(intervals at rising precision, then exact arithmetic) and the hard ones are counted.",
+        "The seed's Cell 2 says it skips about 1.7% of its cases as degenerate or marginal. Rebuilt here from its "
+        "description (report: Pitfalls, computed each run), the skipped cases are receivers or lights inside the "
+        "blocker, outside the hypotheses; its degenerate/marginal filter removes none. Here no case is skipped: "
+        "every one is decided (intervals at rising precision, then exact arithmetic) and the hard ones are counted.",
     ),
 )
