@@ -304,10 +304,8 @@ def oracle_pixels(scene: Scene, width: int, height: int, pixels: Iterable[tuple[
 def _progress(items: list, show: bool | None, desc: str):
     if show is False or len(items) < 2000:
         return items
-    try:
-        from tqdm import tqdm
-    except ImportError:  # pragma: no cover - tqdm is a declared dependency
-        return items
+    from tqdm import tqdm
+
     return tqdm(items, desc=desc, unit="px", disable=None if show is None else not show, leave=False)
 
 

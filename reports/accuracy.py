@@ -199,7 +199,7 @@ def _render_table(scenes: list[tuple[str, Scene]], cfg: Config, progress) -> lis
     return rows
 
 
-def steps(scenes: list, ) -> int:
+def steps(scenes: list) -> int:
     """How many progress steps :func:`measure` reports."""
     return (len(fam.SHADOW_FAMILIES) * len(PREDICATE_METHODS) + len(fam.CAMERA_FAMILIES) * len(HIT_METHODS)
             + len(scenes) * (1 + len(RENDER_METHODS)))

@@ -25,8 +25,7 @@ class UsageError(Exception):
 
 class _Parser(argparse.ArgumentParser):
     def error(self, message: str) -> None:  # argparse's own: exit 2, but one paragraph
-        self.exit(2, f"symrender: error: {message} (see 'symrender {self.prog.split()[-1]} --help')\n"
-                  if " " in self.prog else f"symrender: error: {message} (see 'symrender --help')\n")
+        self.exit(2, f"symrender: error: {message} (see '{self.prog} --help')\n")
 
 
 def load_scene(path: str | None) -> Scene:

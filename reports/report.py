@@ -9,7 +9,6 @@ run leaves the previous report whole.
 from __future__ import annotations
 
 import datetime as _dt
-import html
 import json
 import os
 import platform
@@ -102,11 +101,9 @@ def scene_section(label: str, scene: Scene, plan: Plan, fig_dir: Path, progress)
             "figures": names, "chambers_present": present}
 
 
-def effects_section(scenes: list[tuple[str, Scene]]) -> list[dict] | None:
-    try:
-        from renderers.effects import analyse
-    except ImportError:
-        return None
+def effects_section(scenes: list[tuple[str, Scene]]) -> list[dict]:
+    from renderers.effects import analyse
+
     out = []
     for label, scene in scenes:
         eff = analyse(scene)
@@ -316,6 +313,3 @@ def write(scenes: list[tuple[str, Scene]], out: Path, *, quick: bool, progress=l
         shutil.rmtree(work, ignore_errors=True)
         raise
 
-
-def escape(text: object) -> str:
-    return html.escape(str(text))

@@ -164,7 +164,9 @@ def run_property(strategy: st.SearchStrategy, check_one: Callable[[Any], tuple[b
     """Run ``check_one`` on ``max_examples`` draws; it returns (ok, hard).
 
     Every failure is counted (not only the first), so the evidence says how
-    many examples broke the claim; Hypothesis then shrinks the first one.
+    many examples broke the claim, and the first is kept as it was drawn (no
+    shrink phase: the count would change while shrinking; the necessity
+    searches are where shrinking matters).
     ``explicit`` examples (pinned hard cases) always run first.
     """
     tally = _Tally()
