@@ -113,6 +113,25 @@ def camera_hit(s: SphereSymbols, root: Root = raw_root) -> CameraHit:
     return CameraHit(b, c, delta, t, point, normal, nu)
 
 
+@cache
+def stage_symbols(k: int) -> tuple[sp.Symbol, sp.Symbol]:
+    """The symbols standing for sphere k's near root t and root sqrt(Delta) in staged code."""
+    return sp.Symbol(f"t_{k}", real=True), sp.Symbol(f"q_{k}", real=True)
+
+
+def staged_hit(s: SphereSymbols, t: sp.Symbol, q: sp.Symbol) -> CameraHit:
+    """The camera hit with its near root ``t`` and ``q = sqrt(Delta)`` as given symbols.
+
+    The compiled code computes t and sqrt(Delta) once, in the hit stage, and
+    passes them on: the point, the normal and the shading terms below are the
+    same expressions as :func:`camera_hit`'s with those two values substituted.
+    """
+    full = camera_hit(s)
+    point = eye() + t * ray_direction()
+    normal = (point - s.center) / s.radius
+    return CameraHit(full.b, full.c, full.delta, t, point, normal, q / (s.radius * sp.sqrt(a_q())))
+
+
 def view_vector() -> sp.Matrix:
     """V = (E - P)/|E - P| = -D/|D| for every point on the ray."""
     return -ray_direction() / sp.sqrt(a_q())

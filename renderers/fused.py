@@ -1,12 +1,18 @@
-"""The fused backend: one compiled pass per pixel, generated from the specialized sympy plan.
+"""The fused backend: one compiled kernel, generated from the specialized sympy plan.
 
 The numpy/lambdify path (:mod:`renderers.symbolic`) evaluates each compiled
 function on whole frames, one temporary per subexpression.  Here the same
-sympy expressions of the same :class:`~renderers.symbolic.Plan` (so culled
-effects are absent from the code) are printed as scalar Python, wrapped in a
-loop over rows (``numba.prange``, parallel) and columns, and compiled with
-numba.  Each group of expressions is CSE'd exactly as ``lambdify(cse=True)``
-groups them in the reference path, so the two evaluate the same operations.
+staged sympy expressions of the same :class:`~renderers.symbolic.Plan` (so
+culled effects are absent from the code) are printed as scalar Python and
+compiled with numba (``nogil``), bands of rows on a thread per core; the
+only temporaries are a few row buffers.  Each group of expressions is CSE'd
+exactly as ``lambdify(cse=True)`` groups them in the reference path, so the
+two evaluate the same operations and the chambers agree bit for bit.
+
+Per row: a hit pass finds each pixel's owner and keeps t and sqrt(Delta);
+then each surface is evaluated over the span of the row it owns, in a loop
+with no branches and no negative indices, which LLVM vectorizes (AVX2 lanes
+here); a last pass clamps and stores the pixels.
 
 The Shadow Predicate runs the certified filter's first, branch-free stage on
 the computed hit point; a pixel it cannot decide is flagged and re-rendered
@@ -24,6 +30,7 @@ import importlib
 import os
 import sys
 import time
+from concurrent.futures import ThreadPoolExecutor
 from functools import lru_cache
 from pathlib import Path
 
@@ -60,7 +67,8 @@ def _block(outputs: list, names: list[str], indent: str, tag: str) -> list[str]:
 SHADOW_SOURCE = [
     "@numba.njit(cache=True, error_model='numpy', inline='always')",
     "def _shadow(px, py, pz, lx, ly, lz, cx, cy, cz, r, g, tiny_d, tiny_b):",
-    "    # the certified filter's first stage (renderers.shadow._filter_kernel): 1 blocked, 0 lit, -1 undecided",
+    "    # the certified filter's first stage (renderers.shadow._filter_kernel), branch-free so that the",
+    "    # surface loop vectorizes: (decided blocked, decided lit); neither means undecided",
     "    dx, dy, dz = lx - px, ly - py, lz - pz",
     "    fx, fy, fz = px - cx, py - cy, pz - cz",
     "    rr = r * r",
@@ -75,95 +83,133 @@ SHADOW_SOURCE = [
     "    ra = rr * a2",
     "    delta = ra - (qx * qx + qy * qy + qz * qz)",
     "    e_d = g * (ra + 2.0 * ff * a2) + tiny_d",
-    "    if max(max(ff, a2), rr) > 2.0 ** 500:",
-    "        return -1",
-    "    if delta > e_d and b2 < -e_b and ab > e_ab:",
-    "        return 1",
-    "    if delta < -e_d or b2 > e_b or ab < -e_ab:",
-    "        return 0",
-    "    return -1",
+    "    sane = max(max(ff, a2), rr) <= 2.0 ** 500",
+    "    blocked = sane & (delta > e_d) & (b2 < -e_b) & (ab > e_ab)",
+    "    lit = sane & ((delta < -e_d) | (b2 > e_b) | (ab < -e_ab))",
+    "    return blocked, lit",
 ]
+
+
+def _constants(plan: Plan) -> list[str]:
+    """Scene constants read once, before the pixel loops (so nothing in them loads from an array)."""
+    L = [f"    amb_{c} = amb[{c}]" for c in range(3)]
+    for k in sorted(plan.surfaces):
+        L += [f"    km_{k}_{c} = kd * mat[{k}, {c}]" for c in range(3)]
+    for l in sorted(plan.shaded_lights):
+        L += [f"    col_{l}_{c} = col[{l}, {c}]" for c in range(3)]
+    return L
+
+
+def _hit_pass(plan: Plan, exprs: dict) -> list[str]:
+    """Pass 1 over a row: every visible sphere's hit stage, kept for the surface passes, and the owner."""
+    visible = sorted(plan.surfaces)
+    ind = " " * 12
+    L = ["        for i in range(w):", "            x = xs[i]", "            owner = -1", "            best = math.inf"]
+    for k in visible:
+        L += _block([exprs[f"delta_{k}"], exprs[f"t_{k}"], exprs[f"q_{k}"]], [f"delta_{k}", f"t_{k}", f"q_{k}"],
+                    ind, f"h{k}")
+    if plan.order is not None:  # the constant order of Theorem 3.3: the first hit sphere, nearest first
+        for k in reversed(plan.order):
+            if k in visible:
+                L += [f"{ind}if delta_{k} >= 0.0:", f"{ind}    owner = {k}"]
+    else:  # nearest hit; the first listed sphere wins ties, as in the reference path
+        for k in visible:
+            L += [f"{ind}if delta_{k} >= 0.0 and t_{k} < best:", f"{ind}    owner = {k}", f"{ind}    best = t_{k}"]
+    L.append(f"{ind}own[i] = owner")
+    for k in visible:
+        L += [f"{ind}tb_{k}[i] = t_{k}", f"{ind}qb_{k}[i] = q_{k}"]
+    # each surface's span of the row, in a loop of its own so that the pass above vectorizes
+    L += ["        for i in range(w):", f"{ind}o = own[i]"]
+    for k in visible:
+        L += [f"{ind}if o == {k}:", f"{ind}    hi_{k} = i", f"{ind}    lo_{k} = min(lo_{k}, i)"]
+    return L
+
+
+def _surface_pass(plan: Plan, exprs: dict, k: int) -> list[str]:
+    """Pass 2 for surface k over its span of the row: branch-free, so numba/LLVM vectorizes it.
+
+    Every pixel of the span is evaluated and only those surface k owns are
+    stored, which is what the reference path's where-selection computes.
+    """
+    n = plan.n_spheres
+    bits = max(1, n.bit_length())
+    lights = sorted(plan.lights)
+    shaded = sorted(plan.shaded_lights)
+    ind = " " * 12
+    # views of the span, indexed from 0: numba then emits no negative-index wraparound and LLVM vectorizes
+    span = f"[lo_{k}:lo_{k} + m_{k}]"
+    views = ("xs", f"tb_{k}", f"qb_{k}", "own", "R0", "R1", "R2", "CD", "FL")
+    L = [f"        lo_{k} = max(lo_{k}, 0)", f"        m_{k} = max(hi_{k} + 1 - lo_{k}, 0)",
+         *[f"        v_{a} = {a}{span}" for a in views],
+         f"        for i in range(m_{k}):", f"{ind}x = v_xs[i]", f"{ind}t_{k} = v_tb_{k}[i]",
+         f"{ind}q_{k} = v_qb_{k}[i]", f"{ind}undecided = False"]
+    tests = [(l, b) for l in lights for b in range(n) if (k, l, b) in plan.shadow_tests]
+    if tests:
+        L += _block(list(exprs[f"point_{k}"]), ["px", "py", "pz"], ind, f"p{k}")
+    cd = [f"{k + 1}"]
+    for l in lights:
+        L.append(f"{ind}lit_{l} = True")
+        lx, ly, lz = (sym.name for sym in ex.light(l).params)
+        for ll, b in tests:
+            if ll != l:
+                continue
+            cx, cy, cz, r = (sym.name for sym in ex.sphere(b).params)
+            L += [f"{ind}blocked, lit = _shadow(px, py, pz, {lx}, {ly}, {lz}, {cx}, {cy}, {cz}, {r}, g, tiny_d, tiny_b)",
+                  f"{ind}undecided = undecided | ((blocked | lit) ^ True)",
+                  f"{ind}lit_{l} = lit_{l} & lit"]
+        cd.append(f"({1 << (bits + l)} if lit_{l} else 0)")
+    L += [f"{ind}r{c} = amb_{c}" for c in range(3)]
+    if shaded:
+        outs, names = [], []
+        for l in shaded:
+            outs += [exprs[f"mu_{k}_{l}"], exprs[f"spec_{k}_{l}"]]
+            names += [f"mu_{l}", f"spec_{l}"]
+        L += _block(outs, names, ind, f"t{k}")
+        for l in shaded:
+            L.append(f"{ind}dif = max(0.0, mu_{l})")
+            L += [f"{ind}r{c} = r{c} + (col_{l}_{c} * (km_{k}_{c} * dif + ks * spec_{l}) if lit_{l} else 0.0)"
+                  for c in range(3)]
+    L += [f"{ind}mine = v_own[i] == {k}",
+          *[f"{ind}v_R{c}[i] = r{c} if mine else v_R{c}[i]" for c in range(3)],
+          f"{ind}v_CD[i] = ({' + '.join(cd)}) if mine else v_CD[i]",
+          f"{ind}v_FL[i] = undecided if mine else v_FL[i]"]
+    return L
 
 
 def source(plan: Plan, shininess: float | None = None) -> str:
     """The kernel's Python source for a plan.
 
-    An integral ``shininess`` is substituted before code generation, so the
-    specular power compiles to multiplications instead of a pow() call.
+    Per row (bands of rows run on threads): a first pass takes every visible sphere's hit
+    stage and the pixel's owner; then, per surface, a branch-free pass over
+    the span of the row it owns evaluates the staged point, the Shadow
+    Predicates and the light terms (the same CSE'd blocks as the reference
+    path); a last pass clamps and stores.  An integral ``shininess`` is
+    substituted before code generation, so the specular power compiles to
+    multiplications instead of a pow() call.
     """
     exprs = derive(plan, ex.raw_root, "naive")
     if shininess is not None and float(shininess).is_integer() and 0 <= shininess <= 1024:
-        n = sp.Integer(int(shininess))
-        exprs = {k: (v.subs(ex.shininess, n) if hasattr(v, "subs") else v) for k, v in exprs.items()}
+        n_s = sp.Integer(int(shininess))
+        exprs = {k: (v.subs(ex.shininess, n_s) if hasattr(v, "subs") else v) for k, v in exprs.items()}
     params = [p.name for p in parameters(plan.n_spheres, plan.n_lights)]
     visible = sorted(plan.surfaces)
-    lights = sorted(plan.lights)
-    shaded = sorted(plan.shaded_lights)
-    n = plan.n_spheres
-    bits = max(1, n.bit_length())
-    head = ", ".join(["xs", "ys", *params, "mat", "col", "amb", "kd", "ks", "centers", "radii", "lpos", "g",
-                      "tiny_d", "tiny_b", "image", "code", "flag"])
-    L = ["import math", "import numba", "from numba import prange", "", *SHADOW_SOURCE, "",
-         "@numba.njit(parallel=True, cache=True, error_model='numpy')",
-         f"def kernel({head}):",
-         "    for j in prange(ys.shape[0]):",
-         "        y = ys[j]",
-         "        for i in range(xs.shape[0]):",
-         "            x = xs[i]",
-         "            owner = -1",
-         "            best = math.inf"]
+    head = ", ".join(["j0", "j1", "xs", "ys", *params, "mat", "col", "amb", "kd", "ks", "g", "tiny_d", "tiny_b",
+                      "image", "code", "flag"])
+    L = ["import math", "import numba", "import numpy as np", "", *SHADOW_SOURCE, "",
+         "@numba.njit(nogil=True, cache=True, error_model='numpy')",
+         f"def kernel({head}):", "    w = xs.shape[0]", *_constants(plan),
+         "    for j in range(j0, j1):", "        y = ys[j]", "        own = np.empty(w, np.int32)",
+         *[f"        R{c} = np.zeros(w)" for c in range(3)],
+         "        CD = np.zeros(w, np.int32)", "        FL = np.zeros(w, np.bool_)"]
     for k in visible:
-        L += _block([exprs[f"delta_{k}"], exprs[f"t_{k}"]], [f"delta_{k}", f"t_{k}"], "            ", f"h{k}")
-    if plan.order is not None:
-        for k in reversed(plan.order):
-            if k in visible:
-                L.append(f"            if delta_{k} >= 0.0:")
-                L.append(f"                owner = {k}")
-    else:
-        for k in visible:
-            L.append(f"            if delta_{k} >= 0.0 and t_{k} < best:")
-            L.append(f"                owner = {k}")
-            L.append(f"                best = t_{k}")
-    L += ["            r0 = 0.0", "            r1 = 0.0", "            r2 = 0.0", "            cd = 0",
-          "            undecided = False"]
+        L += [f"        tb_{k} = np.empty(w)", f"        qb_{k} = np.empty(w)", f"        lo_{k} = w",
+              f"        hi_{k} = -1"]
+    L += _hit_pass(plan, exprs)
     for k in visible:
-        L.append(f"            if owner == {k}:")
-        ind = "                "
-        L.append(f"{ind}cd = {k + 1}")
-        L.append(f"{ind}r0 = amb[0]")
-        L.append(f"{ind}r1 = amb[1]")
-        L.append(f"{ind}r2 = amb[2]")
-        tests = [(l, b) for l in lights for b in range(n) if (k, l, b) in plan.shadow_tests]
-        if tests:
-            L += _block(list(exprs[f"point_{k}"]), ["px", "py", "pz"], ind, f"p{k}")
-        for l in lights:
-            L.append(f"{ind}lit_{l} = True")
-            for (ll, b) in tests:
-                if ll != l:
-                    continue
-                L.append(f"{ind}s = _shadow(px, py, pz, lpos[{l}, 0], lpos[{l}, 1], lpos[{l}, 2], "
-                         f"centers[{b}, 0], centers[{b}, 1], centers[{b}, 2], radii[{b}], g, tiny_d, tiny_b)")
-                L.append(f"{ind}if s < 0:")
-                L.append(f"{ind}    undecided = True")
-                L.append(f"{ind}lit_{l} = lit_{l} and s == 0")
-            L.append(f"{ind}if lit_{l}:")
-            L.append(f"{ind}    cd |= {1 << (bits + l)}")
-        if shaded:
-            outs, names = [], []
-            for l in shaded:
-                outs += [exprs[f"mu_{k}_{l}"], exprs[f"spec_{k}_{l}"]]
-                names += [f"mu_{l}", f"spec_{l}"]
-            L += _block(outs, names, ind, f"t{k}")
-            for l in shaded:
-                L.append(f"{ind}if lit_{l}:")
-                L.append(f"{ind}    dif = max(0.0, mu_{l})")
-                for c in range(3):
-                    L.append(f"{ind}    r{c} += col[{l}, {c}] * (kd * mat[{k}, {c}] * dif + ks * spec_{l})")
-    L += ["            image[j, i, 0] = min(max(r0, 0.0), 1.0)",
-          "            image[j, i, 1] = min(max(r1, 0.0), 1.0)",
-          "            image[j, i, 2] = min(max(r2, 0.0), 1.0)",
-          "            code[j, i] = cd",
-          "            flag[j, i] = undecided", ""]
+        L += _surface_pass(plan, exprs, k)
+    L += ["        for i in range(w):",
+          *[f"            image[j, i, {c}] = min(max(R{c}[i], 0.0), 1.0)" for c in range(3)],
+          "            code[j, i] = CD[i]", "            flag[j, i] = FL[i]", ""]
     return "\n".join(L)
 
 
@@ -200,15 +246,26 @@ def run(scene, plan: Plan, xs: np.ndarray, ys: np.ndarray, image: np.ndarray, co
     sh = scene.shading
     mat = np.array([s.material for s in scene.spheres], dtype=np.float64)
     col = np.array([li.color for li in scene.lights] or [(0.0, 0.0, 0.0)], dtype=np.float64)
-    lpos = np.array([li.position for li in scene.lights] or [(0.0, 0.0, 0.0)], dtype=np.float64)
-    centers = np.array([s.center for s in scene.spheres], dtype=np.float64)
-    radii = np.array([s.radius for s in scene.spheres], dtype=np.float64)
     amb = sh.ka * np.asarray(sh.ambient, dtype=np.float64)
-    fixed = (*parameter_values(scene), mat, col, amb, float(sh.kd), float(sh.ks), centers, radii, lpos,
-             FILTER_GAMMA, TINY_DELTA, TINY_DOT)
+    fixed = (*parameter_values(scene), mat, col, amb, float(sh.kd), float(sh.ks), FILTER_GAMMA, TINY_DELTA, TINY_DOT)
     compile_s = 0.0
-    if not kernel.signatures:
-        kernel(xs[:1], ys[:1], *fixed, image[:1, :1], code[:1, :1], flag[:1, :1])
+    if not kernel.signatures:  # compile (or load) on one pixel, with the argument types of the real call
+        kernel(0, 1, xs[:1].copy(), ys[:1].copy(), *fixed, np.empty((1, 1, 3)), np.empty((1, 1), np.int32),
+               np.empty((1, 1), np.bool_))
         compile_s = time.perf_counter() - t0
-    kernel(xs, ys, *fixed, image, code, flag)
+    # the kernel releases the GIL: row bands run on a thread per core, several bands per thread because
+    # the rows through the spheres cost more than the background rows
+    height = ys.shape[0]
+    bands = np.linspace(0, height, min(height, 8 * WORKERS) + 1).astype(int)
+    jobs = [(int(a), int(b)) for a, b in zip(bands[:-1], bands[1:], strict=True) if b > a]
+    list(_pool().map(lambda band: kernel(*band, xs, ys, *fixed, image, code, flag), jobs))
     return compile_s
+
+
+#: threads for the fused kernel: the cores this process may run on
+WORKERS = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
+
+
+@lru_cache(maxsize=1)
+def _pool() -> ThreadPoolExecutor:
+    return ThreadPoolExecutor(max_workers=WORKERS, thread_name_prefix="symrender-fused")

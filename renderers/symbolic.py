@@ -111,7 +111,8 @@ class Compiled:
     """The compiled chamber decomposition of one :class:`Plan`."""
 
     plan: Plan
-    hit: tuple[Callable[..., Any] | None, ...]   # per sphere: (delta, t); None when not visible
+    hit: tuple[Callable[..., Any] | None, ...]   # per sphere (x, y, *params): (delta, t, q); None when not visible
+    # the rest take (x, y, t_k, q_k, *params): the hit stage's near root and sqrt(Delta) of surface k
     masks: tuple[Callable[..., Any] | None, ...]  # per surface: [shadowed for each listed test]
     points: tuple[Callable[..., Any] | None, ...]  # per surface: the hit point (for the certified test)
     mask_index: tuple[tuple[tuple[int, int], ...], ...]  # per surface: (light, blocker) of each output
@@ -121,12 +122,21 @@ class Compiled:
 
 
 def derive(plan: Plan, root: ex.Root, shadow_test: str = "naive") -> dict[str, Any]:
-    """The sympy expressions the plan needs, by name (for inspection and tests)."""
+    """The sympy expressions the plan needs, by name (for inspection and tests).
+
+    Staged, as the compiled code evaluates them: the hit stage gives
+    ``delta_k``, ``t_k`` (the near root) and ``q_k`` (the root of Delta); the
+    point, the masks and the light terms of surface k are expressions in the
+    symbols t_k and q_k (:func:`renderers.expressions.staged_hit`), so each
+    pixel's square root is taken once.
+    """
     out: dict[str, Any] = {}
     lights = sorted(plan.lights)
     for k in sorted(plan.surfaces):
-        hit = ex.camera_hit(ex.sphere(k), root)
-        out[f"delta_{k}"], out[f"t_{k}"] = hit.delta, hit.t
+        full = ex.camera_hit(ex.sphere(k), root)
+        out[f"delta_{k}"], out[f"t_{k}"] = full.delta, full.t
+        out[f"q_{k}"] = root(full.delta)
+        hit = ex.staged_hit(ex.sphere(k), *ex.stage_symbols(k))
         out[f"point_{k}"] = list(hit.point)
         for l in lights:
             if l in plan.shaded_lights:
@@ -155,14 +165,15 @@ def compile_plan(plan: Plan, root_name: str, shadow_test: str = "naive") -> Comp
     """
     root = ex.regularized_root if root_name == "regularized" else ex.raw_root
     exprs = derive(plan, root, "stable" if shadow_test == "stable" else "naive")
-    args = (ex.x, ex.y, *parameters(plan.n_spheres, plan.n_lights))
+    params = parameters(plan.n_spheres, plan.n_lights)
     lights = tuple(sorted(plan.lights))
 
-    def lam(outputs: Sequence[Any]) -> Callable[..., Any]:
-        return sp.lambdify(args, list(outputs), modules="numpy", cse=True)
+    def lam(outputs: Sequence[Any], k: int | None = None) -> Callable[..., Any]:
+        staged = () if k is None else ex.stage_symbols(k)
+        return sp.lambdify((ex.x, ex.y, *staged, *params), list(outputs), modules="numpy", cse=True)
 
     visible = plan.surfaces
-    hit = tuple(lam([exprs[f"delta_{k}"], exprs[f"t_{k}"]]) if k in visible else None
+    hit = tuple(lam([exprs[f"delta_{k}"], exprs[f"t_{k}"], exprs[f"q_{k}"]]) if k in visible else None
                 for k in range(plan.n_spheres))
     shaded = tuple(sorted(plan.shaded_lights))
     masks, index, terms = [], [], []
@@ -177,12 +188,12 @@ def compile_plan(plan: Plan, root_name: str, shadow_test: str = "naive") -> Comp
         if shadow_test == "certified":
             masks.append(None)
         else:
-            masks.append(lam([exprs[f"shadowed_{k}_{l}_{j}"] for l, j in idx]) if idx else None)
+            masks.append(lam([exprs[f"shadowed_{k}_{l}_{j}"] for l, j in idx], k) if idx else None)
         outs = []
         for l in shaded:
             outs += [exprs[f"mu_{k}_{l}"], exprs[f"spec_{k}_{l}"]]
-        terms.append(lam(outs) if outs else None)
-    points = tuple(lam(exprs[f"point_{k}"]) if k in visible else None for k in range(plan.n_spheres))
+        terms.append(lam(outs, k) if outs else None)
+    points = tuple(lam(exprs[f"point_{k}"], k) if k in visible else None for k in range(plan.n_spheres))
     return Compiled(plan, hit, tuple(masks), points, tuple(index), tuple(terms), shaded, exprs)
 
 
@@ -202,14 +213,16 @@ def _owner(deltas: list[np.ndarray], ts: list[np.ndarray], order: tuple[int, ...
 
 
 def _certified_masks(scene: Scene, compiled: Compiled, k: int, x: np.ndarray, y: np.ndarray,
-                     params: tuple[float, ...], on: np.ndarray, stats: dict) -> list[np.ndarray]:
+                     staged: tuple[np.ndarray, np.ndarray], params: tuple[float, ...], on: np.ndarray,
+                     stats: dict) -> list[np.ndarray]:
     """The certified Shadow Predicate on the compiled hit points of surface k (its own pixels)."""
     from .shadow import certified
 
     out = []
     sel = on
-    px, py, pz = (np.broadcast_to(np.asarray(v, dtype=np.float64), x.shape) for v in compiled.points[k](x, y, *params))
-    p = np.stack([px[sel], py[sel], pz[sel]], axis=-1)
+    t, q = (v[sel] for v in staged)
+    point = compiled.points[k](x[sel], y[sel], t, q, *params)
+    p = np.stack([np.broadcast_to(np.asarray(v, dtype=np.float64), t.shape) for v in point], axis=-1)
     for l, j in compiled.mask_index[k]:
         blocked = np.zeros(x.shape, dtype=bool)
         blocker = scene.spheres[j]
@@ -230,9 +243,10 @@ def assemble(scene: Scene, compiled: Compiled, x: np.ndarray, y: np.ndarray,
     filter_stats: dict[str, int] = {}
     with np.errstate(invalid="ignore", divide="ignore"):
         missed = np.full(x.shape, -np.inf)
-        hits = [f(x, y, *params) if f is not None else (missed, missed) for f in compiled.hit]
+        hits = [f(x, y, *params) if f is not None else (missed, missed, missed) for f in compiled.hit]
         deltas = [np.broadcast_to(np.asarray(h[0], dtype=np.float64), x.shape) for h in hits]
         ts = [np.broadcast_to(np.asarray(h[1], dtype=np.float64), x.shape) for h in hits]
+        qs = [np.broadcast_to(np.asarray(h[2], dtype=np.float64), x.shape) for h in hits]
         owner = _owner(deltas, ts, plan.order)
         code = np.where(owner >= 0, owner + 1, 0).astype(np.int32)
         image = np.zeros(x.shape + (3,))
@@ -241,17 +255,18 @@ def assemble(scene: Scene, compiled: Compiled, x: np.ndarray, y: np.ndarray,
             if compiled.hit[k] is None:
                 continue
             on = owner == k
+            staged = (ts[k], qs[k])
             lit = {l: np.ones(x.shape, dtype=bool) for l in sorted(plan.lights)}
             if compiled.mask_index[k]:
                 if shadow_test == "certified":
-                    masks = _certified_masks(scene, compiled, k, x, y, params, on, filter_stats)
+                    masks = _certified_masks(scene, compiled, k, x, y, staged, params, on, filter_stats)
                 else:
-                    masks = compiled.masks[k](x, y, *params)
+                    masks = compiled.masks[k](x, y, *staged, *params)
                 for (l, _j), shadowed in zip(compiled.mask_index[k], masks, strict=True):
                     lit[l] = lit[l] & ~np.asarray(shadowed, dtype=bool)
             colour = np.broadcast_to(ambient, x.shape + (3,)).copy()
             if compiled.terms[k] is not None:
-                vals = compiled.terms[k](x, y, *params)
+                vals = compiled.terms[k](x, y, *staged, *params)
                 mat = np.asarray(sphere.material)
                 for i, l in enumerate(compiled.term_lights):
                     mu = np.asarray(vals[2 * i], dtype=np.float64)
@@ -317,7 +332,7 @@ def render_symbolic(scene: Scene, width: int, height: int, *, assembly: str = "s
         code = np.empty((height, width), dtype=np.int32)
         flag = np.empty((height, width), dtype=np.bool_)
         compile_s = fused.run(scene, plan, xs, ys, image, code, flag)
-        jj, ii = np.nonzero(flag)
+        jj, ii = np.nonzero(flag) if flag.any() else (np.empty(0, np.intp), np.empty(0, np.intp))
         if jj.size:  # the certified filter could not decide: the reference path decides exactly
             img_f, code_f, _st = assemble(scene, compiled, xs[ii], ys[jj], "select", "certified")
             image[jj, ii] = np.clip(img_f, 0.0, 1.0)

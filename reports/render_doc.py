@@ -76,10 +76,21 @@ def _targets(b: dict) -> str:
     def f(v):
         return "not measured" if v is None else f"{v:.2f}x"
 
-    return (f"Targets, measured in this run: certified / naive on 10^6 generic cases {f(b.get('certified_over_naive'))} "
-            f"(target <= 1.5x); fused symbolic over numeric at 1024^2 {f(b.get('fused_speedup_over_numeric_1024'))} "
-            f"faster (target >= 15x); culled over full at 1024^2 (fused) {f(b.get('culled_speedup_over_full_1024'))} "
-            "faster (target >= 1.3x).")
+    def pct(v):
+        return "not measured" if v is None else f"{100 * v:.0f}%"
+
+    text = (f"Targets, measured in this run: certified / naive on 10^6 generic cases "
+            f"{f(b.get('certified_over_naive'))} (target <= 1.5x); fused symbolic over numeric at 1024^2 "
+            f"{f(b.get('fused_speedup_over_numeric_1024'))} faster (target >= 15x); culled over full at 1024^2 "
+            f"(fused) {f(b.get('culled_speedup_over_full_1024'))} faster (target >= 1.3x).")
+    for backend, c in (b.get("culling") or {}).items():
+        if c["culled_speedup_over_full"] is None:
+            continue
+        text += (f" {backend}: culled over full {f(c['culled_speedup_over_full'])}; shadows off saves "
+                 f"{f(c['shadows_off_speedup'])}, one light {f(c['one_light_speedup'])}; all shadow tests are "
+                 f"{pct(c['shadow_share_of_full'])} of the full render, which bounds what culling shadow tests "
+                 "on the chapter scene can save.")
+    return text
 
 
 PERF_HEAD = ["group", "benchmark", "min ms", "median ms", "rounds", "ratio", "baseline"]

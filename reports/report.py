@@ -164,16 +164,29 @@ def _bench(plan: Plan, progress) -> dict:
     naive = by_name.get("test_predicate_on_a_million_generic_cases[naive]")
     fused = by_name.get("test_fused_against_numeric_at_1024[symbolic-fused]")
     numeric = by_name.get("test_fused_against_numeric_at_1024[numeric]")
-    culled = by_name.get("test_culled_against_full[fused-culled-chapter3]")
-    full = by_name.get("test_culled_against_full[fused-full-chapter3]")
 
     def ratio(a, b):
         return b["min_s"] / a["min_s"] if a and b else None
 
+    def cull(backend, cull, scene):
+        return by_name.get(f"test_culled_against_full[{backend}-{cull}-{scene}]")
+
+    culling = {}
+    for backend in ("fused", "numpy"):
+        full, off = cull(backend, "full", "chapter3"), cull(backend, "full", "shadows-off")
+        culling[backend] = {
+            "culled_speedup_over_full": ratio(cull(backend, "culled", "chapter3"), full),
+            # what the effects cost: the same scene with shadows declared off, or its first light only
+            "shadows_off_speedup": ratio(cull(backend, "culled", "shadows-off"), cull(backend, "culled", "chapter3")),
+            "one_light_speedup": ratio(cull(backend, "culled", "one-light"), cull(backend, "culled", "chapter3")),
+            # the culled effects on this scene are shadow tests (and the per-pixel order), so culling can save
+            # at most the share of the full render that all shadow tests take
+            "shadow_share_of_full": 1.0 - off["min_s"] / full["min_s"] if full and off else None,
+        }
     return {"ran": True, "machine": data.get("machine_info", {}).get("cpu", {}).get("brand_raw", ""),
             "rows": rows, "certified_over_naive": cert["min_s"] / naive["min_s"] if cert and naive else None,
             "fused_speedup_over_numeric_1024": ratio(fused, numeric),
-            "culled_speedup_over_full_1024": ratio(culled, full)}
+            "culled_speedup_over_full_1024": culling["fused"]["culled_speedup_over_full"], "culling": culling}
 
 
 def _subprocess_measure(code: str) -> dict:

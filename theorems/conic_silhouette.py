@@ -239,7 +239,7 @@ def check_blocker(b: Blocker) -> tuple[bool, bool]:
     xs = np.array([float(p[0]) for p in pts])
     ys = np.array([float(p[1]) for p in pts])
     with np.errstate(invalid="ignore"):  # t is NaN where the float point falls just outside: unused here
-        delta, _t = compiled.hit[0](xs, ys, *parameter_values(scene))
+        delta, _t, _q = compiled.hit[0](xs, ys, *parameter_values(scene))
     rad = camera_radii(scene, 0, xs, ys)
     # the float point itself is off the conic by rounding: |Delta(x~)| <= |grad| |x~ - x| + rho
     with mpmath.workdps(DIGITS):

@@ -202,7 +202,7 @@ def check_overlap(case: OverlapCase) -> tuple[bool, bool]:
     y = np.array([p[1] for p in case.pixels])
     params = parameter_values(case.scene)
     with np.errstate(invalid="ignore"):
-        (_da, ta), (_db, tb) = (f(x, y, *params) for f in compiled.hit)
+        (_da, ta, _qa), (_db, tb, _qb) = (f(x, y, *params) for f in compiled.hit)
     rad = [camera_radii(case.scene, k, x, y) for k in (0, 1)]
     a, b = case.scene.spheres
     gap = float(np.linalg.norm(np.subtract(a.center, b.center))) - a.radius - b.radius

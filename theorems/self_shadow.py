@@ -240,8 +240,8 @@ def highlights_on_self_shadowed_points(size: int = 128) -> dict:
     x, y = pixel_grid(scene, size, size)
     params = parameter_values(scene)
     with np.errstate(invalid="ignore"):
-        delta, t = compiled.hit[0](x, y, *params)
-        vals = compiled.terms[0](x, y, *params)
+        delta, t, q = compiled.hit[0](x, y, *params)
+        vals = compiled.terms[0](x, y, t, q, *params)
     on = np.asarray(delta) >= 0
     out = {}
     for i, l in enumerate(compiled.term_lights):

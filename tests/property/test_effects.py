@@ -165,20 +165,24 @@ def test_declared_effects_are_culled():
     assert_culled_equals_full(off, size=32)
 
 
+def assert_fused_equals_numpy(scene, size, cull=True):
+    a = render(scene, size, method="symbolic", backend="fused", cull=cull)
+    b = render(scene, size, method="symbolic", cull=cull)
+    np.testing.assert_array_equal(a.chambers, b.chambers)
+    assert np.max(np.abs(a.image - b.image)) <= FUSED_TOLERANCE
+
+
 def test_the_fused_backend_equals_the_numpy_path_on_the_shipped_scenes():
     from reports.accuracy import default_scenes
 
     for _label, scene in default_scenes():
-        a = render(scene, 48, method="symbolic", backend="fused")
-        b = render(scene, 48, method="symbolic")
-        np.testing.assert_array_equal(a.chambers, b.chambers)
-        assert np.max(np.abs(a.image - b.image)) <= FUSED_TOLERANCE
+        assert_fused_equals_numpy(scene, 48)
+    # and without the analysis: the nearest hit decided per pixel, every shadow test compiled
+    assert_fused_equals_numpy(Scene.default(), 48, cull=False)
 
 
-@settings(max_examples=examples(0.004, 3))
-@given(scenes(min_spheres=2, max_spheres=2, max_lights=2, model="blinn"))
-def test_the_fused_backend_equals_the_numpy_path_on_random_scenes(scene):
-    a = render(scene, 16, method="symbolic", backend="fused")
-    b = render(scene, 16, method="symbolic")
-    np.testing.assert_array_equal(a.chambers, b.chambers)
-    assert np.max(np.abs(a.image - b.image)) <= FUSED_TOLERANCE
+# every example is a kernel structure of its own to compile (a few seconds each): few, but varied
+@settings(max_examples=examples(0.006, 3), deadline=None)
+@given(scenes(min_spheres=1, max_spheres=3, max_lights=2), st.booleans())
+def test_the_fused_backend_equals_the_numpy_path_on_random_scenes(scene, cull):
+    assert_fused_equals_numpy(scene, 16, cull)

@@ -66,9 +66,14 @@ def test_the_predicate_in_the_compiled_code_is_the_theorem_s_three_signs():
     exprs = derive(Plan.full(Scene.default()), ex.raw_root)
     pred = exprs["shadowed_0_0_1"]
     assert isinstance(pred, sp.And) and len(pred.args) == 3
-    # no square root of the shadow discriminant: the only roots are the camera's Delta
-    roots = {a.base for a in pred.atoms(sp.Pow) if a.exp == sp.Rational(1, 2)}
+    # no square root at all: the predicate is polynomial in the staged near root t_0 ...
+    assert not [a for a in pred.atoms(sp.Pow) if a.exp == sp.Rational(1, 2)]
+    t0, _q0 = ex.stage_symbols(0)
+    assert t0 in pred.free_symbols
+    # ... and the only root is the camera's Delta, taken once by the hit stage
+    roots = {a.base for a in sp.sympify(exprs["t_0"]).atoms(sp.Pow) if a.exp == sp.Rational(1, 2)}
     assert roots == {exprs["delta_0"]}
+    assert exprs["q_0"] == sp.sqrt(exprs["delta_0"])
 
 
 def test_compiled_functions_are_cached_per_structure_not_per_frame():
