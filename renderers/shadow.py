@@ -17,31 +17,50 @@ With f = P - C, d = L - P, g = L - C::
       Delta_s = r^2 a2 - |f x d|^2,     a2 + b2 = g.d
 
 * ``"certified"``: exactly right for the float inputs taken as exact real
-  numbers.  The stable forms are evaluated in float64 with a forward error
-  bound; every sign the bound decides is accepted, and only the undecided
-  elements fall back to exact rational arithmetic (Shewchuk 1997's adaptive
-  predicates, CGAL's filtered kernels).  Three stages: a branch-free pass with
-  a cheap bound (:func:`_filter_kernel`, which vectorizes), the tight bound
-  below on what it flags, then exact rationals on what is left.
+  numbers.  Each sign is accepted only where a forward error bound decides
+  it, and only the undecided elements fall back to exact rational arithmetic
+  (Shewchuk 1997's adaptive predicates, CGAL's filtered kernels).  Three
+  stages: the seed's own three quantities with a bound (:func:`stage1`,
+  branch-free, so it vectorizes and costs little more than ``"naive"``); the
+  stable forms with a tight bound on what stage 1 leaves; exact rationals on
+  what is left after that.
 
-Error bound of the certified filter (standard model, u = 2^-53, gamma(n) =
-n u / (1 - n u); the inputs are exact floats):
+Error bounds (standard model, u = 2^-53, gamma(n) = n u / (1 - n u); the
+inputs are exact floats, F, D, A2, ... the exact values, f, d, a2, ... the
+computed ones; Bt = sum |F_i D_i|, S = |F|^2 + r^2):
 
-* each difference d_i, f_i, g_i carries relative error <= u;
+Stage 1, the quantities as printed:
+
+* each difference d_i, f_i carries relative error <= u, each product f_i d_i
+  then gamma(3), a sum of three such gamma(5): |b2 - B2| <= gamma(5) Bt,
+  |a2 - A2| <= gamma(5) A2, |ff - |F|^2| <= gamma(5) |F|^2, and
+  |c2 - C2| <= gamma(6) S for c2 = ff - r r;
+* b2^2: (1 + gamma(5))^2 (1 + u) - 1 <= gamma(11) of Bt^2; a2 c2: gamma(12)
+  of A2 S; the final subtraction one more u: |Delta - Delta_s| <= gamma(13) (Bt^2 + A2 S);
+* a2 + b2: |err| <= gamma(6) (A2 + Bt);
+* the bounds are computed in float64 from computed terms, which undershoot
+  Bt, A2, S by at most a relative gamma(15) together; gamma(16) (1 - gamma(15))
+  >= gamma(13), so ``FILTER_GAMMA = gamma(16)`` times the computed terms covers
+  each error: e_d = g (babs^2 + a2 (ff + rr)), e_b = g babs, e_ab = e_b + g a2.
+
+Stage 2, the stable forms:
+
 * a cross component X = f_y d_z - f_z d_y: |X~ - X| <= gamma(4) X_abs with
   X_abs = |f_y d_z| + |f_z d_y|; its square: (2 gamma(4) + gamma(4)^2 + u)
   X_abs^2 <= gamma(9) X_abs^2; the sum of three squares adds 2u: gamma(11);
 * r^2 a2 = (r r)(d.d): gamma(7) r^2 a2;
 * the final subtraction u: in all |Delta~ - Delta| <= gamma(12) (r^2 a2 + sum X_abs^2);
-* b2 = f.d and a2 + b2 = g.d: |err| <= gamma(6) sum |f_i d_i| (resp. |g_i d_i|).
+* b2 = f.d and a2 + b2 = g.d: |err| <= gamma(6) sum |f_i d_i| (resp. |g_i d_i|);
+* computed from rounded terms, which undershoot by a relative gamma(4):
+  ``FILTER_GAMMA = gamma(16)`` covers the derivation and that.
 
-The bound is itself computed in float64 from the rounded terms, which can
-undershoot the exact magnitudes by a relative gamma(4); ``FILTER_GAMMA =
-gamma(16)`` covers the derivation and that.  A test checks the bound against
-exact arithmetic on every hard family (``tests/property/test_shadow_methods.py``).
-The derivation assumes no underflow or overflow: elements whose nonzero
-differences fall outside [2^-250, 2^250] (so a degree-4 term could leave the
-normal range) skip the filter and go exact.
+Tests check both stages' bounds against exact arithmetic on every hard
+family (``tests/property/test_shadow_methods.py``).  The derivations assume
+no overflow, and underflow only as an absolute error: each product off by at
+most 2^-1075, amplified by factors below 2^503 while |f|^2, a2 and r^2 stay
+below 2^500 (``TINY_DELTA``, ``TINY_DOT``).  Elements outside that range are
+left undecided by stage 1 and, past 2^250 in any difference, by stage 2:
+they go exact.
 
 The loops are compiled with numba (one pass per element, no temporaries), the
 field's standard tool for such kernels; every method uses the same machinery so
@@ -69,6 +88,8 @@ FILTER_GAMMA = gamma(16)
 SAFE_MAX = 2.0**250
 #: absolute error of gradual underflow (each product off by <= 2^-1075, amplified by factors <= 2^503)
 TINY_DELTA, TINY_DOT = 2.0**-560, 2.0**-1072
+#: stage 1 decides only while |f|^2, a2 and r^2 stay below this, so that those factors stay below 2^503
+STAGE1_MAX = 2.0**500
 
 _JIT = dict(nopython=True, cache=True, nogil=True, error_model="numpy")  # IEEE division, as numpy
 
@@ -159,35 +180,64 @@ def _bounds_kernel(P, L, C, R, g, vals, errs):
         errs[i, 0], errs[i, 1], errs[i, 2] = g * e_d + TINY_DELTA, g * e_b + TINY_DOT, g * e_ab + TINY_DOT
 
 
-@numba.jit(**_JIT)
-def _filter_kernel(P, L, C, R, g, hi2, tiny_delta, tiny_dot, out, flag):
-    """Stage 1, branch-free so it vectorizes: the stable Delta_s with a cheap bound.
+@numba.jit(inline="always", **_JIT)
+def _stage1_terms(px, py, pz, lx, ly, lz, cx, cy, cz, r, g, tiny_delta, tiny_dot):
+    """Stage 1's values and forward error bounds: the seed's quantities as printed.
 
-    Sum_i X_abs,i^2 <= 2 |f|^2 |d|^2, so e_d = g (r^2 a2 + 2 |f|^2 a2) bounds the
-    error of Delta_s; a2 + b2 is formed as a2 + b2, bounded by g (a2 + sum|f_i d_i|).
-    ``flag`` marks what this stage cannot decide (or any |f|^2, a2, r^2 above 2^500).
+    Delta_s = b2^2 - a2 (|f|^2 - r^2), b2 = f.d and a2 + b2, with the bounds of
+    the module docstring's stage 1 (``g`` = FILTER_GAMMA).  ``sane`` is False
+    when |f|^2, a2 or r^2 exceeds 2^500, where the underflow terms would not
+    cover the amplified error: such elements are undecided.
     """
+    dx, dy, dz = lx - px, ly - py, lz - pz
+    fx, fy, fz = px - cx, py - cy, pz - cz
+    rr = r * r
+    a2 = dx * dx + dy * dy + dz * dz
+    ff = fx * fx + fy * fy + fz * fz
+    p0, p1, p2 = fx * dx, fy * dy, fz * dz
+    b2 = p0 + p1 + p2
+    babs = abs(p0) + abs(p1) + abs(p2)
+    delta = b2 * b2 - a2 * (ff - rr)
+    ab = a2 + b2
+    e_d = g * (babs * babs + a2 * (ff + rr)) + tiny_delta
+    e_b = g * babs + tiny_dot
+    e_ab = e_b + g * a2
+    sane = max(max(ff, a2), rr) <= STAGE1_MAX
+    return delta, b2, ab, e_d, e_b, e_ab, sane
+
+
+@numba.jit(inline="always", **_JIT)
+def stage1(px, py, pz, lx, ly, lz, cx, cy, cz, r, g, tiny_delta, tiny_dot):
+    """The certified filter's first stage for one segment, branch-free: (surely blocked, surely lit).
+
+    Neither means undecided.  The fused renderer's kernel calls this very
+    function (:mod:`renderers.fused`), so both evaluate the same code.
+    """
+    delta, b2, ab, e_d, e_b, e_ab, sane = _stage1_terms(px, py, pz, lx, ly, lz, cx, cy, cz, r, g,
+                                                        tiny_delta, tiny_dot)
+    blocked = sane & (delta > e_d) & (b2 < -e_b) & (ab > e_ab)
+    lit = sane & ((delta < -e_d) | (b2 > e_b) | (ab < -e_ab))
+    return blocked, lit
+
+
+@numba.jit(**_JIT)
+def _filter_kernel(P, L, C, R, g, tiny_delta, tiny_dot, out, flag):
+    """Stage 1 over arrays (vectorizes): ``flag`` marks what it cannot decide."""
     for i in range(P.shape[0]):
-        dx, dy, dz = L[i, 0] - P[i, 0], L[i, 1] - P[i, 1], L[i, 2] - P[i, 2]
-        fx, fy, fz = P[i, 0] - C[i, 0], P[i, 1] - C[i, 1], P[i, 2] - C[i, 2]
-        r = R[i]
-        rr = r * r
-        a2 = dx * dx + dy * dy + dz * dz
-        ff = fx * fx + fy * fy + fz * fz
-        p0, p1, p2 = fx * dx, fy * dy, fz * dz
-        b2 = p0 + p1 + p2
-        babs = abs(p0) + abs(p1) + abs(p2)
-        e_b = g * babs + tiny_dot
-        ab = a2 + b2
-        e_ab = e_b + g * a2
-        cx, cy, cz = fy * dz - fz * dy, fz * dx - fx * dz, fx * dy - fy * dx
-        ra = rr * a2
-        delta = ra - (cx * cx + cy * cy + cz * cz)
-        e_d = g * (ra + 2.0 * ff * a2) + tiny_delta
-        sure_true = (delta > e_d) & (b2 < -e_b) & (ab > e_ab)
-        sure_false = (delta < -e_d) | (b2 > e_b) | (ab < -e_ab)
-        out[i] = sure_true
-        flag[i] = (not (sure_true | sure_false)) | (max(max(ff, a2), rr) > hi2)
+        blocked, lit = stage1(P[i, 0], P[i, 1], P[i, 2], L[i, 0], L[i, 1], L[i, 2], C[i, 0], C[i, 1], C[i, 2],
+                              R[i], g, tiny_delta, tiny_dot)
+        out[i] = blocked
+        flag[i] = not (blocked | lit)
+
+
+@numba.jit(**_JIT)
+def _stage1_bounds_kernel(P, L, C, R, g, vals, errs, sane):
+    for i in range(P.shape[0]):
+        delta, b2, ab, e_d, e_b, e_ab, ok = _stage1_terms(P[i, 0], P[i, 1], P[i, 2], L[i, 0], L[i, 1], L[i, 2],
+                                                          C[i, 0], C[i, 1], C[i, 2], R[i], g, TINY_DELTA, TINY_DOT)
+        vals[i, 0], vals[i, 1], vals[i, 2] = delta, b2, ab
+        errs[i, 0], errs[i, 1], errs[i, 2] = e_d, e_b, e_ab
+        sane[i] = ok
 
 
 @numba.jit(**_JIT)
@@ -307,6 +357,16 @@ def stable_terms(p, l, c, r) -> tuple[np.ndarray, np.ndarray]:
     return vals.reshape(shape + (3,)), errs.reshape(shape + (3,))
 
 
+def stage1_terms(p, l, c, r) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Stage 1's values (Delta_s as printed, b2, a2 + b2), their error bounds, and where stage 1 may decide."""
+    P, L, C, R, shape = _flat(np.asarray(p, dtype=np.float64), l, c, r)
+    vals = np.empty((P.shape[0], 3))
+    errs = np.empty((P.shape[0], 3))
+    sane = np.empty(P.shape[0], dtype=np.bool_)
+    _stage1_bounds_kernel(P, L, C, R, FILTER_GAMMA, vals, errs, sane)
+    return vals.reshape(shape + (3,)), errs.reshape(shape + (3,)), sane.reshape(shape)
+
+
 def certified(p, l, c, r, *, stats: dict | None = None) -> np.ndarray:
     """The filtered predicate; ``stats`` (if given) receives the exact-fallback count."""
     f64 = np.float64
@@ -314,7 +374,7 @@ def certified(p, l, c, r, *, stats: dict | None = None) -> np.ndarray:
                               np.asarray(r, dtype=f64))
     out = np.empty(P.shape[0], dtype=np.bool_)
     flag = np.empty(P.shape[0], dtype=np.bool_)
-    _filter_kernel(P, L, C, R, FILTER_GAMMA, SAFE_MAX * SAFE_MAX, TINY_DELTA, TINY_DOT, out, flag)
+    _filter_kernel(P, L, C, R, FILTER_GAMMA, TINY_DELTA, TINY_DOT, out, flag)
     flagged = np.flatnonzero(flag)
     left = np.empty(flagged.shape[0], dtype=np.int64)
     n_left = _refine_kernel(P, L, C, R, flagged, FILTER_GAMMA, SAFE_MAX, TINY_DELTA, TINY_DOT, out, left) \

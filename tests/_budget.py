@@ -12,3 +12,13 @@ from hypothesis import settings
 
 def examples(fraction: float, minimum: int = 10) -> int:
     return max(minimum, int(settings.default.max_examples * fraction))
+
+
+def batch_size(n: int) -> int:
+    """The size of a fixed, seeded population under the active profile.
+
+    ``n`` is the size under ``ci`` (and ``dev``); ``deep`` checks 100 times
+    as many cases, so its "100x longer" covers the populations as well as the
+    Hypothesis draws.
+    """
+    return n * max(1, settings.default.max_examples // 1000)

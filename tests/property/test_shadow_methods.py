@@ -3,7 +3,7 @@
 * ``certified`` is never wrong, on Hypothesis draws (steered by ``target``
   towards the boundary) and on the fixed populations the accuracy table uses;
 * ``stable`` is wrong only where a value lies inside its stated error bound;
-* the certified filter's error bound holds, checked in exact rationals;
+* the certified filter's error bounds (both stages) hold, checked in exact rationals;
 * ``naive`` is measurably wrong on grazing segments (the demonstration stays true);
 * power-of-two scaling changes no answer of any method;
 * the camera's hit test and ordering sign, and the stable near root within its bound.
@@ -20,7 +20,7 @@ from hypothesis import example, given, settings, target
 
 from renderers import families, shadow, visibility
 from renderers.families import RTG_DISTANCES, SHADOW_FAMILIES, population, shadow_cases
-from tests._budget import examples
+from tests._budget import batch_size, examples
 
 
 def exact_values(p, l, c, r):
@@ -55,7 +55,7 @@ def test_certified_is_never_wrong_on_any_family(family):
         assert bool(shadow.blocked(p, l, c, r, method="certified")) == shadow.exact_blocked(p, l, c, r)
 
     prop()
-    batch = population(family, 400, seed=11)
+    batch = population(family, batch_size(400), seed=11)
     got = shadow.blocked(batch.p, batch.l, batch.c, batch.r, method="certified")
     truth = np.array([shadow.exact_blocked(*batch.row(i)) for i in range(len(batch))])
     np.testing.assert_array_equal(got, truth)
@@ -63,7 +63,7 @@ def test_certified_is_never_wrong_on_any_family(family):
 
 @pytest.mark.parametrize("family", sorted(SHADOW_FAMILIES))
 def test_the_certified_error_bound_holds_in_exact_arithmetic(family):
-    batch = population(family, 300, seed=12)
+    batch = population(family, batch_size(300), seed=12)
     vals, errs = shadow.stable_terms(batch.p, batch.l, batch.c, batch.r)
     for i in range(len(batch)):
         exact = exact_values(*batch.row(i))
@@ -74,8 +74,19 @@ def test_the_certified_error_bound_holds_in_exact_arithmetic(family):
 
 
 @pytest.mark.parametrize("family", sorted(SHADOW_FAMILIES))
+def test_the_first_stage_error_bound_holds_in_exact_arithmetic(family):
+    batch = population(family, batch_size(300), seed=20)
+    vals, errs, sane = shadow.stage1_terms(batch.p, batch.l, batch.c, batch.r)
+    assert sane.mean() > 0.5  # the range guard leaves most cases to the bound under test
+    for i in np.flatnonzero(sane):
+        exact = exact_values(*batch.row(i))
+        for k in range(3):
+            assert abs(Fraction(float(vals[i, k])) - exact[k]) <= Fraction(float(errs[i, k])), (family, i, k)
+
+
+@pytest.mark.parametrize("family", sorted(SHADOW_FAMILIES))
 def test_stable_is_wrong_only_inside_its_error_bound(family):
-    batch = population(family, 2000, seed=13)
+    batch = population(family, batch_size(2000), seed=13)
     got = shadow.blocked(batch.p, batch.l, batch.c, batch.r, method="stable")
     truth = shadow.blocked(batch.p, batch.l, batch.c, batch.r, method="certified")
     vals, errs = shadow.stable_terms(batch.p, batch.l, batch.c, batch.r)
@@ -85,7 +96,7 @@ def test_stable_is_wrong_only_inside_its_error_bound(family):
 
 
 def test_naive_is_measurably_wrong_on_grazing_segments():
-    batch = population("grazing", 4000, seed=14)
+    batch = population("grazing", batch_size(4000), seed=14)
     truth = shadow.blocked(batch.p, batch.l, batch.c, batch.r, method="certified")
     naive = shadow.blocked(batch.p, batch.l, batch.c, batch.r, method="naive")
     stable = shadow.blocked(batch.p, batch.l, batch.c, batch.r, method="stable")
@@ -96,7 +107,7 @@ def test_naive_is_measurably_wrong_on_grazing_segments():
 
 @pytest.mark.parametrize("method", shadow.METHODS)
 def test_power_of_two_scaling_changes_no_answer(method):
-    batch = population("generic", 3000, seed=15)
+    batch = population("generic", batch_size(3000), seed=15)
     base = shadow.blocked(batch.p, batch.l, batch.c, batch.r, method=method)
     for k in (-60, -17, 1, 33, 60):
         f = 2.0**k
@@ -106,7 +117,7 @@ def test_power_of_two_scaling_changes_no_answer(method):
 
 @pytest.mark.parametrize("family", sorted(families.CAMERA_FAMILIES))
 def test_the_certified_hit_test_is_exact_on_camera_families(family):
-    batch = population(family, 1500, seed=16)
+    batch = population(family, batch_size(1500), seed=16)
     got = shadow.delta_sign(batch.p, batch.l, batch.c, batch.r, method="certified")
     truth = np.array([shadow.exact_delta_sign(*batch.row(i)) for i in range(len(batch))])
     np.testing.assert_array_equal(got, truth)
@@ -125,7 +136,7 @@ def test_a_unit_sphere_far_down_the_ray_is_seen_exactly(case):
 
 def test_float32_naive_loses_a_unit_sphere_4100_radii_away():
     """Ray Tracing Gems ch. 7: in float32 the far sphere's discriminant is rounding noise."""
-    u = np.random.default_rng(17).random((400, families.K))
+    u = np.random.default_rng(17).random((batch_size(400), families.K))
     u[:, 0] = 0.7  # the 4100-radii distance
     u[:, 4] = u[:, 4] * 0.25  # rays within half a radius of the centre: all true hits
     b = families.build("camera-tiny-far", u)
@@ -143,7 +154,7 @@ def test_float32_naive_loses_a_unit_sphere_4100_radii_away():
 def test_the_stable_near_root_is_within_its_stated_bound(family):
     import mpmath
 
-    b = population(family, 300, seed=18)
+    b = population(family, batch_size(300), seed=18)
     e, x, y = b.p[:, 2], b.l[:, 0], b.l[:, 1]
     hits = shadow.delta_sign(b.p, b.l, b.c, b.r) > 0
     assert hits.sum() > 50
@@ -168,8 +179,8 @@ def test_the_certified_order_matches_the_exact_order_on_nearly_touching_spheres(
     # two unit spheres one behind the other on the optical axis, 1e-12 apart: every pixel near the axis
     # sees both, and the order is the exact one
     c1, c2 = np.array([0.0, 0.0, 0.0]), np.array([0.0, 0.0, -2.0 - 1e-12])
-    x = rng.uniform(-0.3, 0.3, 300)
-    y = rng.uniform(-0.3, 0.3, 300)
+    x = rng.uniform(-0.3, 0.3, batch_size(300))
+    y = rng.uniform(-0.3, 0.3, batch_size(300))
     both = (visibility.hit_sign(e, x, y, c1, 1.0) > 0) & (visibility.hit_sign(e, x, y, c2, 1.0) > 0)
     assert both.sum() > 100
     stats: dict = {}
