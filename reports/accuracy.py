@@ -176,7 +176,7 @@ def _table(methods: dict, family_names: list[str], truth_fn: Callable[[fam.Batch
 RENDER_METHODS = (
     ("numeric", {"shadow": "roots"}), ("numeric", {"shadow": "naive"}), ("numeric", {"shadow": "stable"}),
     ("numeric", {"shadow": "certified"}), ("symbolic", {"shadow": "naive"}), ("symbolic", {"shadow": "stable"}),
-    ("symbolic", {"shadow": "certified"}),
+    ("symbolic", {"shadow": "certified"}), ("symbolic", {"shadow": "certified", "backend": "fused"}),
 )
 
 
@@ -186,7 +186,7 @@ def _render_table(scenes: list[tuple[str, Scene]], cfg: Config, progress) -> lis
         progress(f"oracle for {label} at {cfg.oracle_size}^2")
         oracle = render(scene, cfg.oracle_size, method="exact", progress=False)
         for method, opts in RENDER_METHODS:
-            name = f"{method} [{opts['shadow']}]"
+            name = f"{method} [{', '.join(opts.values())}]"
             progress(f"{label}: {name}")
             frame = render(scene, cfg.oracle_size, method=method, **opts)
             cmp = against_oracle(frame, oracle)
@@ -249,9 +249,9 @@ def format_tables(doc: dict) -> str:
         lines.append("")
     lines.append(f"renders: wrong chambers and max |dI| against the exact oracle at {doc['config']['oracle_size']}^2; "
                  f"seconds per megapixel at {doc['config']['timing_size']}^2")
-    lines.append(f"  {'scene':<24} {'method':<22} {'wrong':>6} {'ties':>5} {'max |dI| / eps':>15} {'s / Mpx':>9}")
+    lines.append(f"  {'scene':<24} {'method':<28} {'wrong':>6} {'ties':>5} {'max |dI| / eps':>15} {'s / Mpx':>9}")
     for r in doc["renders"]:
-        lines.append(f"  {r['scene']:<24} {r['method']:<22} {r['wrong_chambers']:>6} {r['ties']:>5} "
+        lines.append(f"  {r['scene']:<24} {r['method']:<28} {r['wrong_chambers']:>6} {r['ties']:>5} "
                      f"{r['max_error_eps']:>15.1f} {r['seconds_per_megapixel']:>9.3f}")
     return "\n".join(lines)
 
