@@ -33,6 +33,7 @@ import sys
 import time
 from concurrent.futures import ThreadPoolExecutor
 from functools import lru_cache
+from itertools import pairwise
 from pathlib import Path
 
 import numpy as np
@@ -240,7 +241,7 @@ def run(scene, plan: Plan, xs: np.ndarray, ys: np.ndarray, image: np.ndarray, co
     # the rows through the spheres cost more than the background rows
     height = ys.shape[0]
     bands = np.linspace(0, height, min(height, 8 * WORKERS) + 1).astype(int)
-    jobs = [(int(a), int(b)) for a, b in zip(bands[:-1], bands[1:], strict=True) if b > a]
+    jobs = [(int(a), int(b)) for a, b in pairwise(bands) if b > a]
     list(_pool().map(lambda band: kernel(*band, xs, ys, *fixed, image, code, flag), jobs))
     return compile_s
 
