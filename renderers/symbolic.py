@@ -323,7 +323,7 @@ def render_symbolic(scene: Scene, width: int, height: int, *, assembly: str = "s
         effects = analyse(scene)
         plan = effects.plan
     plan = plan or Plan.full(scene)
-    compiled = compile_plan(plan, "regularized" if assembly == "regularized" else "raw", shadow)
+    root = "regularized" if assembly == "regularized" else "raw"
     xs, ys = pixel_centres(scene, width, height)
     if backend == "fused":
         from . import fused
@@ -334,12 +334,14 @@ def render_symbolic(scene: Scene, width: int, height: int, *, assembly: str = "s
         compile_s = fused.run(scene, plan, xs, ys, image, code, flag)
         jj, ii = np.nonzero(flag) if flag.any() else (np.empty(0, np.intp), np.empty(0, np.intp))
         if jj.size:  # the certified filter could not decide: the reference path decides exactly
+            compiled = compile_plan(plan, root, shadow)
             img_f, code_f, _st = assemble(scene, compiled, xs[ii], ys[jj], "select", "certified")
             image[jj, ii] = np.clip(img_f, 0.0, 1.0)
             code[jj, ii] = code_f
         stats = {"nan_pixels": 0, "nan_on_surface": 0, "compile_seconds": compile_s, "reference_pixels": int(jj.size)}
         return Frame(image, code, scene, "symbolic", {"assembly": assembly, "shadow": shadow, "cull": cull,
                                                       "backend": backend}, stats, effects)
+    compiled = compile_plan(plan, root, shadow)
     image = np.empty((height, width, 3))
     code = np.empty((height, width), dtype=np.int32)
     stats: dict[str, Any] = {}

@@ -10,6 +10,7 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+import time
 import traceback
 from collections.abc import Sequence
 from pathlib import Path
@@ -46,14 +47,24 @@ def _size(args: argparse.Namespace, default: int) -> tuple[int, int]:
 def cmd_render(args: argparse.Namespace) -> int:
     scene = load_scene(args.scene)
     width, height = _size(args, 256)
+    opts = {}
+    if args.backend is not None:
+        if args.method != "symbolic":
+            raise UsageError(f"--backend applies to --method symbolic, not {args.method}")
+        opts["backend"] = args.backend
     outputs = [Path(args.out)] + ([Path(args.chambers)] if args.chambers else [])
     with atomic_outputs(outputs) as write:
-        frame = render(scene, width, height, method=args.method)
+        t0 = time.perf_counter()
+        frame = render(scene, width, height, method=args.method, **opts)
+        seconds = time.perf_counter() - t0
         write(Path(args.out), png_bytes(to_uint8(frame.image)))
         if args.chambers:
             pic = chamber_colours(frame.chambers, len(scene.spheres), len(scene.lights))
             write(Path(args.chambers), png_bytes(pic))
-    print(f"wrote {args.out} ({width}x{height}, method {args.method})"
+    compiled = frame.stats.get("compile_seconds", 0.0)
+    timing = f"{seconds - compiled:.3f} s" + (f" after {compiled:.1f} s compiling the kernel" if compiled else "")
+    print(f"wrote {args.out} ({width}x{height}, method {args.method}"
+          + (f", backend {args.backend}" if args.backend else "") + f", {timing})"
           + (f" and {args.chambers}" if args.chambers else ""))
     if args.verbose:
         from renderers.effects import analyse
@@ -275,6 +286,8 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--method", default="numeric", choices=methods())
     r.add_argument("--out", default="render.png", metavar="FILE.png", help="image output (default render.png)")
     r.add_argument("--chambers", metavar="FILE.png", help="also write the chamber map (seed's 9-colour palette)")
+    r.add_argument("--backend", choices=("numpy", "fused"),
+                   help="symbolic renderer's backend: numpy (the reference, default) or fused (one compiled kernel)")
     r.add_argument("--verbose", action="store_true", help="say which effects were simulated and why others were culled")
     r.set_defaults(run=cmd_render)
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -29,6 +30,14 @@ def test_render_writes_the_image_and_the_chamber_map(tmp_path, capsys):
     assert "16x16" in out
 
 
+def test_render_with_the_fused_backend_reports_its_compile_time_apart(tmp_path, capsys):
+    img = tmp_path / "f.png"
+    code, out, _ = run(["render", "--size", "32", "--method", "symbolic", "--backend", "fused", "--out", str(img)],
+                       capsys)
+    assert code == 0 and img.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert "backend fused" in out and re.search(r", \d+\.\d{3} s( after \d+\.\d s compiling the kernel)?\)", out)
+
+
 @pytest.mark.parametrize("edit, words", [
     (("center = [0.5, 0.5, 1.3]", "center = [0.5, 0.5, 0.7]"), "spheres A and B intersect"),
     (("radius = 0.32", "raduis = 0.32"), "unknown key 'raduis'"),
@@ -52,6 +61,7 @@ def test_a_bad_scene_exits_2_with_a_message_and_writes_no_file(tmp_path, capsys,
     (["render", "--width", "8"], "go together"),
     (["render", "--scene", "no/such/file.toml"], "does not exist"),
     (["render", "--size", "8", "--out", "no/such/dir/x.png"], "does not exist"),
+    (["render", "--size", "8", "--backend", "fused"], "--backend applies to --method symbolic"),
 ])
 def test_a_bad_option_exits_2_with_a_message(tmp_path, capsys, monkeypatch, args, words):
     monkeypatch.chdir(tmp_path)
