@@ -11,9 +11,10 @@ background, and the renderer never branches per pixel:
 wins ties) and ``shadowed_klj`` is the Shadow Predicate's three signs.  Every
 expression comes from :mod:`renderers.expressions`, compiled with sympy's
 ``lambdify(..., cse=True)`` following the seed's advice "compile the chamber
-decomposition, not the monolith": per sphere one function for the camera hit,
-per surface one for its masks and one for its ungated per-light terms; the
-assembly is numpy.  Compiled functions are cached per scene *structure*
+decomposition, not the monolith": per sphere one function for the camera hit
+(Delta, the near root t and sqrt(Delta)), per surface one for its masks and one
+for its ungated per-light terms, both staged on that t and sqrt(Delta) so each
+pixel's root is taken once; the assembly is numpy.  Compiled functions are cached per scene *structure*
 (number of spheres and lights, shading model, which terms exist), so a new
 frame or a moved sphere reuses them: scene numbers are arguments.
 
