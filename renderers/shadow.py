@@ -29,7 +29,7 @@ Error bounds (standard model, u = 2^-53, gamma(n) = n u / (1 - n u); the
 inputs are exact floats, F, D, A2, ... the exact values, f, d, a2, ... the
 computed ones; Bt = sum |F_i D_i|, S = |F|^2 + r^2):
 
-Stage 1, the quantities as printed:
+Stage 1, the quantities as printed, with bounds that need no more than they do:
 
 * each difference d_i, f_i carries relative error <= u, each product f_i d_i
   then gamma(3), a sum of three such gamma(5): |b2 - B2| <= gamma(5) Bt,
@@ -38,10 +38,13 @@ Stage 1, the quantities as printed:
 * b2^2: (1 + gamma(5))^2 (1 + u) - 1 <= gamma(11) of Bt^2; a2 c2: gamma(12)
   of A2 S; the final subtraction one more u: |Delta - Delta_s| <= gamma(13) (Bt^2 + A2 S);
 * a2 + b2: |err| <= gamma(6) (A2 + Bt);
+* by Cauchy-Schwarz Bt <= |F| |D| <= (|F|^2 + A2) / 2 and Bt^2 <= |F|^2 A2, so
+  the errors are at most gamma(13) A2 (2 |F|^2 + r^2), gamma(5) (|F|^2 + A2) / 2
+  and gamma(6) (A2 + (|F|^2 + A2) / 2): no absolute values are needed;
 * the bounds are computed in float64 from computed terms, which undershoot
-  Bt, A2, S by at most a relative gamma(15) together; gamma(16) (1 - gamma(15))
-  >= gamma(13), so ``FILTER_GAMMA = gamma(16)`` times the computed terms covers
-  each error: e_d = g (babs^2 + a2 (ff + rr)), e_b = g babs, e_ab = e_b + g a2.
+  by at most a relative gamma(14); gamma(16) (1 - gamma(14)) >= gamma(13), so
+  with g = ``FILTER_GAMMA`` = gamma(16): e_d = g a2 (2 ff + rr),
+  e_b = (g / 2) (ff + a2), e_ab = e_b + g a2.
 
 Stage 2, the stable forms:
 
@@ -194,13 +197,11 @@ def _stage1_terms(px, py, pz, lx, ly, lz, cx, cy, cz, r, g, tiny_delta, tiny_dot
     rr = r * r
     a2 = dx * dx + dy * dy + dz * dz
     ff = fx * fx + fy * fy + fz * fz
-    p0, p1, p2 = fx * dx, fy * dy, fz * dz
-    b2 = p0 + p1 + p2
-    babs = abs(p0) + abs(p1) + abs(p2)
+    b2 = fx * dx + fy * dy + fz * dz
     delta = b2 * b2 - a2 * (ff - rr)
     ab = a2 + b2
-    e_d = g * (babs * babs + a2 * (ff + rr)) + tiny_delta
-    e_b = g * babs + tiny_dot
+    e_d = g * (a2 * (2.0 * ff + rr)) + tiny_delta
+    e_b = (0.5 * g) * (ff + a2) + tiny_dot
     e_ab = e_b + g * a2
     sane = max(max(ff, a2), rr) <= STAGE1_MAX
     return delta, b2, ab, e_d, e_b, e_ab, sane
