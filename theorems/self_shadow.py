@@ -151,9 +151,6 @@ class SurfaceLight:
 
 _COMP = st.floats(-1.0, 1.0, allow_nan=False)
 
-
-
-
 _DIRECTIONS = unit_vectors()
 
 

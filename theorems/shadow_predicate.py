@@ -239,9 +239,6 @@ class Segment:
     r: float
     kind: str = "generic"
 
-
-
-
 _COMP = st.floats(-1.0, 1.0, allow_nan=False)
 _DIRECTIONS = unit_vectors()
 _SIGNS = st.tuples(*[st.sampled_from((1, -1))] * 3)
