@@ -1,20 +1,26 @@
-"""The runtime: scene -> renderer -> Frame -> census.
+"""The runtime: scene -> effects -> plan -> renderer -> Frame -> census.
 
 Public surface::
 
-    from renderers import Scene, render, SceneError
-    frame = render(Scene.default(), 256, method="numeric")
+    from renderers import Scene, render, census
+    frame = render(Scene.default(), 256, method="symbolic")     # the fused backend, certified shadows
+    frame.image, frame.chambers, frame.backend, frame.effects.describe()
+    ledger = census(render(Scene.default(), 256, method="numeric"), frame)
+
+Building blocks for theorem modules and tools live in the submodules named in
+``docs/extending.md`` (``renderers.algebra``, ``renderers.expressions``,
+``renderers.shadow``, ``renderers.exact``, ...).
 """
 
 from . import exact as _exact
 from . import numeric as _numeric
 from . import symbolic as _symbolic
 from ._render import methods, register_method, render
-from .camera import pixel_centres, pixel_grid
-from .census import Census, OracleComparison, against_oracle, boundary_label, census
-from .chambers import PALETTE_2x2, chamber_colours, light_bit, lit_of, surface_bits, surface_of
+from .census import Census, OracleComparison, against_oracle, census
+from .chambers import PALETTE_2x2, chamber_colours, light_bit, lit_of, surface_of
+from .errors import InvalidArgument, SceneError, Violation
 from .frame import Frame
-from .scene import Effects, Light, Scene, SceneError, Shading, Sphere, Violation, check_assumptions
+from .scene import Effects, Light, Scene, Shading, Sphere
 
 register_method("numeric-loop")(_numeric.render_loop)
 register_method("numeric", ("shadow",))(_numeric.render_vectorized)
@@ -25,6 +31,7 @@ __all__ = [
     "Census",
     "Effects",
     "Frame",
+    "InvalidArgument",
     "Light",
     "OracleComparison",
     "PALETTE_2x2",
@@ -34,17 +41,12 @@ __all__ = [
     "Sphere",
     "Violation",
     "against_oracle",
-    "boundary_label",
     "census",
     "chamber_colours",
-    "check_assumptions",
     "light_bit",
     "lit_of",
     "methods",
-    "pixel_centres",
-    "pixel_grid",
     "register_method",
     "render",
-    "surface_bits",
     "surface_of",
 ]

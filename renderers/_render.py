@@ -4,11 +4,13 @@ from __future__ import annotations
 
 import os
 from collections.abc import Callable
+from pathlib import Path
 from typing import Any
 
 from .camera import check_size
+from .errors import InvalidArgument
 from .frame import Frame
-from .scene import Scene, SceneError
+from .scene import Scene
 
 _METHODS: dict[str, Callable[..., Frame]] = {}
 _OPTIONS: dict[str, frozenset[str]] = {}
@@ -28,46 +30,91 @@ def methods() -> tuple[str, ...]:
     return tuple(_METHODS)
 
 
+def method_options(method: str) -> frozenset[str]:
+    """The options a method takes."""
+    return _OPTIONS[method]
+
+
 def render(scene: Scene, width: int, height: int | None = None, *, method: str = "numeric",
            **options: Any) -> Frame:
     """Render ``scene`` at ``width`` x ``height`` (square when height is None).
 
-    Raises :class:`SceneError` for a scene that breaks a standing assumption,
-    a bad size, an unknown method or an option the method does not take.
+    Raises :class:`~renderers.errors.SceneError` for a scene that breaks a
+    standing assumption and :class:`~renderers.errors.InvalidArgument` for a
+    bad size, an unknown method, an option the method does not take, or a
+    frame that cannot fit in memory.
     """
     if not isinstance(scene, Scene):
-        raise SceneError(f"render needs a Scene, not {type(scene).__name__}")
+        raise InvalidArgument(f"render needs a renderers.Scene, not {type(scene).__name__}")
     width, height = check_size(width, width if height is None else height)
-    if method not in _METHODS:
-        raise SceneError(f"unknown render method {method!r}; choose one of {', '.join(_METHODS)}")
+    if not isinstance(method, str) or method not in _METHODS:
+        raise InvalidArgument(f"unknown render method {method!r}; choose one of {', '.join(_METHODS)}")
     unknown = set(options) - _OPTIONS[method]
     if unknown:
         allowed = ", ".join(sorted(_OPTIONS[method])) or "none"
-        raise SceneError(f"method {method!r} takes no option {', '.join(sorted(unknown))} (its options: {allowed})")
+        raise InvalidArgument(f"method {method!r} takes no option {', '.join(sorted(unknown))} (its options: {allowed})")
     scene.check()
     check_memory(width, height)
     return _METHODS[method](scene, width, height, **options)
 
 
-#: bytes per pixel of a frame: the float64 image (24) and the int32 chamber map (4)
-FRAME_BYTES_PER_PIXEL = 28
-#: working memory beyond the frame: tiles of the array renderers, the fused kernel's flags, the interpreter
+#: bytes per pixel of a frame: the float64 image (24), the int64 chamber map (8), the fused kernel's flag (1)
+FRAME_BYTES_PER_PIXEL = 33
+#: working memory beyond the frame: tiles of the array renderers, the tile lists, the interpreter
 WORKING_BYTES = 512 << 20
 
 
+def _cgroup_limit() -> int | None:
+    """The memory this process's control group may still use (cgroup v2, else v1), or None."""
+    try:
+        line = Path("/proc/self/cgroup").read_text().splitlines()
+    except OSError:
+        return None
+    for entry in line:
+        parts = entry.split(":", 2)
+        if len(parts) != 3:
+            continue
+        rel = parts[2].lstrip("/")
+        if parts[1] == "":  # v2
+            base = Path("/sys/fs/cgroup") / rel
+            limit, used = base / "memory.max", base / "memory.current"
+        elif "memory" in parts[1].split(","):  # v1
+            base = Path("/sys/fs/cgroup/memory") / rel
+            limit, used = base / "memory.limit_in_bytes", base / "memory.usage_in_bytes"
+        else:
+            continue
+        try:
+            raw = limit.read_text().strip()
+            if raw == "max":
+                return None
+            cap = int(raw)
+            now = int(used.read_text().strip()) if used.exists() else 0
+        except (OSError, ValueError):
+            continue
+        if cap >= 1 << 60:  # v1 writes "no limit" as a huge number
+            return None
+        return max(cap - now, 0)
+    return None
+
+
 def available_memory() -> int:
-    """Bytes the machine can give now (MemAvailable), or its physical memory where that is unknown."""
+    """Bytes this process can get now: the machine's MemAvailable, within its control group's limit."""
+    have = None
     try:
         with open("/proc/meminfo") as fh:
             for line in fh:
                 if line.startswith("MemAvailable:"):
-                    return int(line.split()[1]) * 1024
+                    have = int(line.split()[1]) * 1024
+                    break
     except OSError:
         pass
-    try:
-        return os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
-    except (ValueError, OSError, AttributeError):
-        return 1 << 62
+    if have is None:
+        try:
+            have = os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
+        except (ValueError, OSError, AttributeError):
+            have = 1 << 62
+    limit = _cgroup_limit()
+    return have if limit is None else min(have, limit)
 
 
 def check_memory(width: int, height: int) -> None:
@@ -75,6 +122,6 @@ def check_memory(width: int, height: int) -> None:
     need = width * height * FRAME_BYTES_PER_PIXEL + WORKING_BYTES
     have = available_memory()
     if need > have:
-        raise SceneError(f"a {width} x {height} frame needs about {need / 2**30:.1f} GiB "
-                         f"({FRAME_BYTES_PER_PIXEL} bytes a pixel plus working memory) but only "
-                         f"{have / 2**30:.1f} GiB is available")
+        raise InvalidArgument(f"a {width} x {height} frame needs about {need / 2**30:.1f} GiB "
+                              f"({FRAME_BYTES_PER_PIXEL} bytes a pixel plus working memory) but only "
+                              f"{have / 2**30:.1f} GiB is available to this process")

@@ -17,7 +17,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from .scene import Scene, SceneError
+from .errors import InvalidArgument
+from .scene import Scene
 
 
 def pixel_x(h: float, i: int | np.ndarray, width: int) -> float | np.ndarray:
@@ -29,12 +30,12 @@ def pixel_y(h: float, j: int | np.ndarray, height: int) -> float | np.ndarray:
 
 
 def check_size(width: object, height: object) -> tuple[int, int]:
-    """Validate an image size; raise :class:`SceneError` naming the problem."""
+    """Validate an image size; raise :class:`InvalidArgument` naming the problem."""
     for label, v in (("width", width), ("height", height)):
         if isinstance(v, bool) or not isinstance(v, (int, np.integer)):
-            raise SceneError(f"image {label} must be a whole number of pixels, not {v!r}")
+            raise InvalidArgument(f"image {label} must be a whole number of pixels, not {v!r}")
         if v <= 0:
-            raise SceneError(f"image {label} must be positive, not {v}")
+            raise InvalidArgument(f"image {label} must be positive, not {v}")
     return int(width), int(height)  # type: ignore[call-overload]
 
 
@@ -56,8 +57,15 @@ def pixel_grid(scene: Scene, width: int, height: int) -> tuple[np.ndarray, np.nd
 TILE_PIXELS = 1 << 18
 
 
-def tiles(width: int, height: int, pixels: int = TILE_PIXELS):
-    """Row ranges (j0, j1) covering the image, each of at most ``pixels`` pixels (at least one row)."""
-    rows = max(1, pixels // max(width, 1))
+def tiles_by_area(width: int, height: int, pixels: int = TILE_PIXELS):
+    """Rectangles (j0, j1, i0, i1) covering the image, each of at most ``pixels`` pixels.
+
+    Tiled by area, not by rows: a frame 30,000,000 pixels wide and 1 high is
+    cut along its width too, so no temporary ever exceeds ``pixels`` elements.
+    """
+    side = max(1, int(pixels**0.5))
+    cols = min(width, max(side, pixels // max(min(height, side), 1)))
+    rows = max(1, pixels // cols)
     for j0 in range(0, height, rows):
-        yield j0, min(height, j0 + rows)
+        for i0 in range(0, width, cols):
+            yield j0, min(height, j0 + rows), i0, min(width, i0 + cols)

@@ -25,10 +25,11 @@ import numpy as np
 
 from .camera import pixel_x, pixel_y
 from .chambers import light_bit, surface_of
+from .errors import InvalidArgument
 from .exact import Oracle, oracle_pixels
 from .frame import Frame
 from .rounding import SAFETY, camera_radii, hit_point_radius, shadow_radii
-from .scene import Scene, SceneError
+from .scene import Scene
 
 FLOAT64_EPS = float(np.finfo(np.float64).eps)
 
@@ -80,16 +81,16 @@ class Census:
 
 def _same_frame(a: Frame, b: Frame) -> None:
     if a.chambers.shape != b.chambers.shape:
-        raise SceneError(f"cannot compare frames of shapes {a.chambers.shape} and {b.chambers.shape}")
+        raise InvalidArgument(f"cannot compare frames of shapes {a.chambers.shape} and {b.chambers.shape}")
     if a.scene != b.scene:
-        raise SceneError("cannot compare frames of different scenes")
+        raise InvalidArgument("cannot compare frames of different scenes")
 
 
 def census(a: Frame, b: Frame, *, arbiter: str | None = "exact", progress: bool | None = None) -> Census:
     """Compare frames ``a`` and ``b``; with ``arbiter="exact"`` arbitrate each flip."""
     _same_frame(a, b)
     if arbiter not in ("exact", None):
-        raise SceneError(f"unknown arbiter {arbiter!r}; use 'exact' or None")
+        raise InvalidArgument(f"unknown arbiter {arbiter!r}; use 'exact' or None")
     same = a.chambers == b.chambers
     with np.errstate(invalid="ignore"):
         diff = np.abs(a.image - b.image).max(axis=-1)
@@ -145,7 +146,7 @@ def against_oracle(frame: Frame, oracle: Frame) -> OracleComparison:
     """
     _same_frame(frame, oracle)
     if oracle.method != "exact":
-        raise SceneError(f"the oracle frame must come from method 'exact', not {oracle.method!r}")
+        raise InvalidArgument(f"the oracle frame must come from method 'exact', not {oracle.method!r}")
     ties = oracle.stats["ties"]
     wrong = (frame.chambers != oracle.chambers) & ~ties
     agree = frame.chambers == oracle.chambers

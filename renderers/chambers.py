@@ -13,6 +13,9 @@ integer per pixel:
 
 For the chapter's two spheres and two lights this is the seed's code: 0
 background, 1 on A, 2 on B, +4 when light 1 is unblocked, +8 when light 2 is.
+Codes are int64: ``surface_bits(N) + K`` must not exceed ``CODE_BITS`` = 63
+(for example 512 spheres and up to 53 lights); a larger scene is refused with
+a message that says so (:func:`renderers.scene.check_assumptions`).
 """
 
 from __future__ import annotations
@@ -27,13 +30,22 @@ PALETTE_2x2: dict[int, tuple[int, int, int]] = {
 }
 
 
+#: bits of the int64 chamber code that can be set (the sign bit stays clear)
+CODE_BITS = 63
+
+
+def code_bits(n_spheres: int, n_lights: int) -> int:
+    """Bits a chamber code needs: the surface index and one bit per light."""
+    return surface_bits(n_spheres) + n_lights
+
+
 def surface_bits(n_spheres: int) -> int:
     """Bits needed for the surface index 0..N."""
     return max(1, int(n_spheres).bit_length())
 
 
 def light_bit(n_spheres: int, light: int) -> int:
-    return 1 << (surface_bits(n_spheres) + light)
+    return 1 << (surface_bits(n_spheres) + light)  # a Python int: exact for any light below CODE_BITS
 
 
 def surface_of(code: np.ndarray | int, n_spheres: int) -> np.ndarray | int:

@@ -1,7 +1,8 @@
 """Effects analysis: decide per scene which effects exist, and simulate only those.
 
-Every decision is conservative: it drops an effect only when a theorem or
-the scene's declarations show it cannot change a pixel.
+Every decision is conservative: it drops an effect only when a theorem or the
+scene's declarations show it cannot change a pixel.  :mod:`renderers.tiles`
+then localizes what is kept, per tile of the frame.
 
 Declared:
     shadows = false (every lit mask is 1); a disabled light (no bit, no term);
@@ -9,33 +10,39 @@ Declared:
     chamber map is unchanged); ks = 0 (no specular term); ka = 0 (no ambient).
 
 Derived:
+    * order: the spheres sorted by the camera's power |E - C|^2 - r^2,
+      compared exactly in rationals.  By Theorem 3.3c, along any camera ray the
+      first sphere in this order that the ray hits is the nearest: visibility is
+      a sorted list with an early exit, never a comparison of t's.  Equal
+      powers occur only for spheres no single ray meets both of (a ray meeting
+      both would have met the smaller power first), so their order is free;
+    * spheres in view: a sphere whose silhouette ellipse (Theorem 3.4), widened
+      by the rounding of the hit test, misses the image is not a surface
+      (it still casts shadows);
     * shadow (receiver R, light L, blocker B): B can shadow R only if B's cone
       of directions from L overlaps R's, *and* B comes first along those rays:
-      by Theorem 3.3c seen from the light (O = L outside two disjoint balls),
-      the first ball met is the one of smaller power |L - C|^2 - r^2.  A plain
+      by Theorem 3.3c seen from the light (L outside two disjoint balls), the
+      first ball met is the one of smaller power |L - C|^2 - r^2.  A plain
       distance test is not enough (on the chapter scene it would miss the
-      light-2 case, where the cones overlap by about 0.1 degree);
-    * order: if no two silhouettes overlap (their cones from the camera are
-      apart), no ordering is needed; otherwise the order is the constant power
-      comparison of Theorem 3.3, fixed for the frame;
-    * spheres whose silhouette cone misses the view frustum's bounding cone are
-      not evaluated as surfaces (they still cast shadows).
+      light-2 case, where the cones overlap by about 0.1 degree).
 
-Margins: cone angles are widened by ``ANGLE_MARGIN`` (radians) and power gaps
-must exceed ``POWER_MARGIN`` relative, so rounding in the float hit points,
-about 1e-15 relative, can never make a culled test matter.
+Margins: :mod:`renderers.bounds`, where each is derived.
 """
 
 from __future__ import annotations
 
-import math
-from dataclasses import asdict, dataclass, replace
+from dataclasses import asdict, dataclass
+from fractions import Fraction
 
+import numpy as np
+
+from . import algebra
+from .bounds import ANGLE_MARGIN, POINT_SLACK, POWER_MARGIN, angle_between, cones, powers, silhouette_boxes
+from .plan import Plan
 from .scene import Scene
-from .symbolic import Plan
 
-ANGLE_MARGIN = 1e-9
-POWER_MARGIN = 1e-9
+#: records kept per kind in EffectsReport (the rest are counted)
+DETAIL = 24
 
 
 @dataclass(frozen=True)
@@ -50,16 +57,30 @@ class EffectRecord:
         return asdict(self)
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class EffectsReport:
+    """What is simulated and what is culled, with reasons; ``counts`` has every total."""
+
     simulated: tuple[EffectRecord, ...]
     culled: tuple[EffectRecord, ...]
     plan: Plan
+    counts: dict[str, dict[str, int]]
 
     def describe(self) -> str:
         lines = ["simulated:"] + [f"  {_line(r)}" for r in self.simulated]
+        lines += _more(self.counts, "simulated", self.simulated)
         lines += ["culled:"] + ([f"  {_line(r)}" for r in self.culled] or ["  nothing"])
+        lines += _more(self.counts, "culled", self.culled)
         return "\n".join(lines)
+
+
+def _more(counts: dict, side: str, shown: tuple[EffectRecord, ...]) -> list[str]:
+    out = []
+    for kind, c in sorted(counts.items()):
+        extra = c[side] - sum(r.kind == kind for r in shown)
+        if extra > 0:
+            out.append(f"  ... and {extra:,} more {kind} effects {side} (in all {c[side]:,})")
+    return out
 
 
 def _line(r: EffectRecord) -> str:
@@ -68,126 +89,170 @@ def _line(r: EffectRecord) -> str:
     return f"{r.kind}" + (f" ({who})" if who else "") + f": {r.reason}"
 
 
-def _sub(a, b):
-    return (a[0] - b[0], a[1] - b[1], a[2] - b[2])
+# ---------------------------------------------------------------------------------------
+# Cones and powers, vectorized
+# ---------------------------------------------------------------------------------------
 
 
-def _norm(v) -> float:
-    return math.sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2])
+def camera_order(scene: Scene) -> tuple[int, ...]:
+    """Spheres nearest-first by the camera's power, compared exactly (Theorem 3.3c)."""
+    e = Fraction(scene.e)
+    eye = algebra.eye(e)
+
+    def pw(k: int) -> Fraction:
+        s = scene.spheres[k]
+        return algebra.power(eye, tuple(Fraction(c) for c in s.center), Fraction(s.radius))
+
+    return tuple(sorted(range(len(scene.spheres)), key=lambda k: (pw(k), k)))
 
 
-def cone(origin, center, radius) -> tuple[tuple[float, float, float], float]:
-    """The cone of directions from ``origin`` to a ball: unit axis and half-angle."""
-    v = _sub(center, origin)
-    d = _norm(v)
-    return (v[0] / d, v[1] / d, v[2] / d), math.asin(min(1.0, radius / d))
+def shadow_triples(scene: Scene, lights: tuple[int, ...], receivers: np.ndarray):
+    """(receiver, light, blocker) rows that can shadow, and the tallies of the culled ones by reason.
+
+    Vectorized over all pairs per light; see the module docstring for the two
+    tests and their margins.  Rows are sorted by receiver, light, then the
+    blocker's power from the light.
+    """
+    c = np.array([s.center for s in scene.spheres], dtype=np.float64).reshape(-1, 3)
+    r = np.array([s.radius for s in scene.spheres], dtype=np.float64)
+    n = len(r)
+    eye = np.array(scene.eye)
+    slack = POINT_SLACK * np.sqrt(np.sum((c - eye) ** 2, axis=-1))
+    widened = r + slack  # the receiver, as the float hit points may stray from it
+    gap = np.sqrt(np.sum((c[:, None, :] - c[None, :, :]) ** 2, axis=-1)) - widened[:, None] - r[None, :]
+    rows, gaps = [], []
+    apart = behind = 0
+    examples: list[tuple] = []
+    recv = np.zeros(n, dtype=bool)
+    recv[receivers] = True
+    pair = recv[:, None] & ~np.eye(n, dtype=bool)
+    for l in lights:
+        lp = np.asarray(scene.lights[l].position, dtype=np.float64)
+        ax_r, half_r = cones(lp, c, widened)
+        ax_b, half_b = cones(lp, c, r)
+        ang = angle_between(ax_r[:, None, :], ax_b[None, :, :])
+        cone_gap = ang - half_r[:, None] - half_b[None, :]
+        overlap = cone_gap < ANGLE_MARGIN
+        pr, sr = powers(lp, c, widened)
+        pb, sb = powers(lp, c, r)
+        # the receiver (widened) comes first from the light: only where it stays disjoint from the blocker
+        receiver_first = (pb[None, :] - pr[:, None] > POWER_MARGIN * (sr[:, None] + sb[None, :])) & (gap > 0)
+        keep = pair & overlap & ~receiver_first
+        apart += int((pair & ~overlap).sum())
+        behind += int((pair & overlap & receiver_first).sum())
+        kr, kb = np.nonzero(keep)
+        order = np.lexsort((pb[kb], kr))
+        rows.append(np.stack([kr[order], np.full(kr.size, l), kb[order]], axis=-1))
+        gaps.append(cone_gap[kr[order], kb[order]])
+        if len(examples) < DETAIL:
+            for i, j in zip(*np.nonzero(pair & ~keep), strict=True):
+                examples.append((i, l, j, float(cone_gap[i, j]), bool(overlap[i, j]), float(pr[i]), float(pb[j])))
+                if len(examples) >= DETAIL:
+                    break
+    out = np.concatenate(rows).astype(np.int32) if rows else np.zeros((0, 3), np.int32)
+    gap_out = np.concatenate(gaps) if gaps else np.zeros(0)
+    if len(out):
+        sort = np.lexsort((np.arange(len(out)), out[:, 1], out[:, 0]))
+        out, gap_out = out[sort], gap_out[sort]
+    return out, gap_out, {"apart": apart, "behind": behind}, examples
 
 
-def cones_overlap(a, b) -> tuple[bool, float]:
-    """Whether two cones share a direction, and the angular gap (negative: overlap)."""
-    (u, alpha), (w, beta) = a, b
-    cosang = max(-1.0, min(1.0, u[0] * w[0] + u[1] * w[1] + u[2] * w[2]))
-    gap = math.acos(cosang) - alpha - beta
-    return gap < ANGLE_MARGIN, gap
+def silhouette_in_view(scene: Scene) -> np.ndarray:
+    """Whether each sphere's widened silhouette box (renderers.tiles) meets the image square [-h, h]^2."""
+    box = silhouette_boxes(scene)
+    h = scene.half_width * (1.0 + 1e-9)
+    return (box[:, 0] <= h) & (box[:, 1] >= -h) & (box[:, 2] <= h) & (box[:, 3] >= -h)
 
 
-def power(origin, center, radius) -> float:
-    v = _sub(origin, center)
-    return v[0] * v[0] + v[1] * v[1] + v[2] * v[2] - radius * radius
+# ---------------------------------------------------------------------------------------
+# The analysis
+# ---------------------------------------------------------------------------------------
 
 
-def analyse(scene: Scene) -> EffectsReport:
-    """The effects the scene calls for, the ones it does not, and why; with the compile plan."""
-    sim: list[EffectRecord] = []
-    cul: list[EffectRecord] = []
-    spheres = scene.spheres
-    n = len(spheres)
-    names = [s.name for s in spheres]
+class _Ledger:
+    def __init__(self) -> None:
+        self.sim: list[EffectRecord] = []
+        self.cul: list[EffectRecord] = []
+        self.counts: dict[str, dict[str, int]] = {}
+
+    def add(self, simulated: bool, rec: EffectRecord, count: int = 1, detail: bool = True) -> None:
+        c = self.counts.setdefault(rec.kind, {"simulated": 0, "culled": 0})
+        c["simulated" if simulated else "culled"] += count
+        side = self.sim if simulated else self.cul
+        if detail and sum(r.kind == rec.kind for r in side) < DETAIL:
+            side.append(rec)
+
+
+def analyse(scene: Scene, *, cull: bool = True) -> EffectsReport:
+    """The effects the scene calls for, the ones it does not, and why; with the plan.
+
+    With ``cull=False`` the plan keeps every shadow triple and every sphere
+    (declared effects still apply: a disabled light has no bit).
+    """
+    led = _Ledger()
+    names = [s.name for s in scene.spheres]
+    n = len(names)
     sh = scene.shading
-    eye = scene.eye
-    # -- declared -----------------------------------------------------------------------------
-    lights = set()
-    shaded = set()
+    # -- declared -------------------------------------------------------------------------
+    lights, shaded = [], []
     for l, li in enumerate(scene.lights):
         nm = scene.light_name(l)
         if not li.enabled:
-            cul.append(EffectRecord("light", "disabled in the scene file", light=nm))
+            led.add(False, EffectRecord("light", "disabled in the scene file", light=nm))
             continue
-        lights.add(l)
+        lights.append(l)
         if max(li.color) == 0.0:
-            cul.append(EffectRecord("light", "colour (0, 0, 0): its terms are 0 (its lit bit is kept)", light=nm))
+            led.add(False, EffectRecord("light", "colour (0, 0, 0): its terms are 0 (its lit bit is kept)", light=nm))
         else:
-            shaded.add(l)
-            sim.append(EffectRecord("light", f"enabled, colour {list(li.color)}", light=nm))
+            shaded.append(l)
+            led.add(True, EffectRecord("light", f"enabled, colour {list(li.color)}", light=nm))
     specular = sh.ks != 0.0
-    (sim if specular else cul).append(EffectRecord("specular", f"ks = {sh.ks}"))
-    (sim if sh.ka != 0.0 and max(sh.ambient) > 0 else cul).append(
-        EffectRecord("ambient", f"ka = {sh.ka}, ambient = {list(sh.ambient)}"))
-    # -- spheres in view ------------------------------------------------------------------------
-    h = scene.half_width
-    frustum = ((0.0, 0.0, -1.0), math.atan(h * math.sqrt(2.0) / scene.e))
-    visible = set()
-    for k, s in enumerate(spheres):
-        ok, gap = cones_overlap(cone(eye, s.center, s.radius), frustum)
-        if ok:
-            visible.add(k)
-            sim.append(EffectRecord("sphere", "its silhouette meets the view", receiver=names[k]))
+    led.add(specular, EffectRecord("specular", f"ks = {sh.ks}"))
+    led.add(sh.ka != 0.0 and max(sh.ambient) > 0, EffectRecord("ambient", f"ka = {sh.ka}, ambient = {list(sh.ambient)}"))
+    # -- spheres in view and the order ----------------------------------------------------
+    in_view = silhouette_in_view(scene) if cull else np.ones(n, dtype=bool)
+    for k in range(n):
+        if in_view[k]:
+            led.add(True, EffectRecord("sphere", "its silhouette meets the view", receiver=names[k]))
         else:
-            cul.append(EffectRecord("sphere", f"its silhouette misses the view by {math.degrees(gap):.3g} deg "
-                                    "(it still casts shadows)", receiver=names[k]))
-    # -- order -------------------------------------------------------------------------------------
-    overlapping = []
-    for i in range(n):
-        for j in range(i + 1, n):
-            if i in visible and j in visible:
-                ok, gap = cones_overlap(cone(eye, spheres[i].center, spheres[i].radius),
-                                        cone(eye, spheres[j].center, spheres[j].radius))
-                if ok:
-                    overlapping.append((i, j))
-                else:
-                    cul.append(EffectRecord("order", f"silhouettes apart by {math.degrees(gap):.3g} deg: "
-                                            "no pixel sees both", receiver=names[i], blocker=names[j]))
-    pw = [power(eye, s.center, s.radius) for s in spheres]
-    order = tuple(sorted(range(n), key=lambda k: (pw[k], k)))
-    safe = all(abs(pw[i] - pw[j]) > POWER_MARGIN * max(abs(pw[i]), abs(pw[j])) for i, j in overlapping)
-    if overlapping and safe:
-        for i, j in overlapping:
-            near, far = (i, j) if pw[i] < pw[j] else (j, i)
-            sim.append(EffectRecord("order", f"silhouettes overlap; constant order (Thm 3.3): {names[near]} is "
-                                    f"nearer, camera power {pw[near]:.6g} < {pw[far]:.6g}",
-                                    receiver=names[far], blocker=names[near]))
-    elif overlapping:
-        order = None
-        sim.append(EffectRecord("order", "camera powers within the margin: decided per pixel"))
-    # -- shadows --------------------------------------------------------------------------------------
-    tests = set()
-    for l in sorted(lights):
-        lp = scene.lights[l].position
-        nm = scene.light_name(l)
-        for r in range(n):
-            for b in range(n):
-                if r == b:
-                    continue
-                if not scene.effects.shadows:
-                    continue
-                if r not in visible:
-                    continue
-                ok, gap = cones_overlap(cone(lp, spheres[r].center, spheres[r].radius),
-                                        cone(lp, spheres[b].center, spheres[b].radius))
-                pr, pb = power(lp, spheres[r].center, spheres[r].radius), power(lp, spheres[b].center, spheres[b].radius)
-                blocker_first = pb < pr * (1.0 + POWER_MARGIN) + POWER_MARGIN * abs(pr)
-                who = dict(receiver=names[r], blocker=names[b], light=nm)
-                if not ok:
-                    cul.append(EffectRecord("shadow", f"cones from the light apart by {math.degrees(gap):.3g} deg", **who))
-                elif not blocker_first:
-                    cul.append(EffectRecord("shadow", f"cones overlap by {math.degrees(-gap):.3g} deg but the receiver "
-                                            f"comes first from the light (power {pr:.6g} < {pb:.6g}, Thm 3.3c)", **who))
-                else:
-                    tests.add((r, l, b))
-                    sim.append(EffectRecord("shadow", f"cones overlap by {math.degrees(-gap):.3g} deg and the blocker "
-                                            f"comes first (power {pb:.6g} < {pr:.6g})", **who))
+            led.add(False, EffectRecord("sphere", "its silhouette ellipse (Thm 3.4) misses the view (it still casts "
+                                        "shadows)", receiver=names[k]))
+    order = camera_order(scene)
+    nearest = [names[k] for k in order[:8]]
+    led.add(True, EffectRecord("order", "nearest-first by the camera's power, compared exactly (Thm 3.3c): "
+                               + ", ".join(nearest) + (" ..." if n > 8 else "")))
+    # -- shadows ----------------------------------------------------------------------------
     if not scene.effects.shadows:
-        cul.append(EffectRecord("shadow", "shadows = false in the scene: every lit mask is 1"))
-    plan = replace(Plan.full(scene), shadow_tests=frozenset(tests), specular=specular, order=order,
-                   shaded=frozenset(shaded), visible=frozenset(visible), lights=frozenset(lights))
-    return EffectsReport(tuple(sim), tuple(cul), plan)
+        led.add(False, EffectRecord("shadow", "shadows = false in the scene: every lit mask is 1"),
+                count=n * max(n - 1, 0) * len(lights))
+        rows = np.zeros((0, 3), np.int32)
+    elif not cull:
+        rows = np.array([(rr, l, b) for rr in range(n) for l in lights for b in range(n) if b != rr],
+                        dtype=np.int32).reshape(-1, 3)
+        led.add(True, EffectRecord("shadow", "every (receiver, light, blocker) triple: cull = False"), count=len(rows))
+    else:
+        rows, gaps, tally, examples = shadow_triples(scene, tuple(lights), np.flatnonzero(in_view))
+        _shadow_records(scene, led, rows, gaps, tally, examples)
+    plan = Plan(order, tuple(lights), tuple(shaded), specular, rows, cull)
+    return EffectsReport(tuple(led.sim), tuple(led.cul), plan, led.counts)
+
+
+def _shadow_records(scene: Scene, led: _Ledger, rows: np.ndarray, gaps: np.ndarray, tally: dict,
+                    examples: list) -> None:
+    names = [s.name for s in scene.spheres]
+    led.counts.setdefault("shadow", {"simulated": 0, "culled": 0})
+    for (rr, l, b), gap in zip(rows[:DETAIL], gaps[:DETAIL], strict=True):
+        led.add(True, EffectRecord("shadow", f"cones from the light overlap by {np.degrees(-gap):.3g} deg and the "
+                                   "blocker comes first (Thm 3.3c)", receiver=names[rr], blocker=names[b],
+                                   light=scene.light_name(l)), count=0)
+    led.counts["shadow"]["simulated"] = len(rows)
+    for i, l, j, cone_gap, overlap, pr, pb in examples:
+        who = dict(receiver=names[i], blocker=names[j], light=scene.light_name(l))
+        if not overlap:
+            led.add(False, EffectRecord("shadow", f"cones from the light apart by {np.degrees(cone_gap):.3g} deg",
+                                        **who), count=0)
+        else:
+            led.add(False, EffectRecord("shadow", f"cones overlap by {np.degrees(-cone_gap):.3g} deg but the "
+                                        f"receiver comes first from the light (power {pr:.6g} < {pb:.6g}, Thm 3.3c)",
+                                        **who), count=0)
+    led.counts["shadow"]["culled"] = tally["apart"] + tally["behind"]

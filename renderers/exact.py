@@ -22,14 +22,16 @@ the chamber, never guessed.  Shading is evaluated with mpmath at
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Sequence
+from collections.abc import Iterable
 from dataclasses import dataclass
 from fractions import Fraction
+from functools import cache
 from itertools import product
 
 import mpmath
 import numpy as np
 
+from . import algebra
 from .camera import pixel_x, pixel_y
 from .chambers import light_bit
 from .frame import Frame
@@ -87,21 +89,31 @@ class Surd:
     def __rsub__(self, o: Fraction) -> Surd:
         return Surd(o - self.a, -self.b, self.d)
 
+    def __radd__(self, o: Fraction) -> Surd:
+        return Surd(o + self.a, self.b, self.d)
+
+    def __neg__(self) -> Surd:
+        return Surd(-self.a, -self.b, self.d)
+
     def __mul__(self, o: Surd | Fraction) -> Surd:
         if isinstance(o, Surd):
             return Surd(self.a * o.a + self.b * o.b * self.d, self.a * o.b + self.b * o.a, self.d)
         return Surd(self.a * o, self.b * o, self.d)
 
+    __rmul__ = __mul__
+
     def sign(self) -> int:
         return sign_surd(self.a, self.b, self.d)
 
 
-def _mpq(q: Fraction) -> mpmath.mpf:
+def sign(v: Surd | Fraction | int) -> int:
+    """The exact sign of a rational or a surd."""
+    return v.sign() if isinstance(v, Surd) else _sgn(v)
+
+
+def to_mpf(q: Fraction) -> mpmath.mpf:
+    """A rational as an mpf at the working precision."""
     return mpmath.mpf(q.numerator) / q.denominator
-
-
-def _dot(u: Sequence, v: Sequence):
-    return u[0] * v[0] + u[1] * v[1] + u[2] * v[2]
 
 
 @dataclass(frozen=True)
@@ -142,59 +154,50 @@ class Oracle:
         return float(pixel_x(h, i, width)), float(pixel_y(h, j, height))
 
     # -- the camera ray -------------------------------------------------------------------
-    def _camera(self, x: Fraction, y: Fraction):
-        e = self.e
-        d = (x, y, -e)
-        aq = _dot(d, d)
-        out = []
-        for c, r in self.spheres:
-            f = (-c[0], -c[1], e - c[2])
-            b = _dot(f, d)
-            cc = _dot(f, f) - r * r
-            out.append((b, b * b - aq * cc))
-        return d, aq, out
+    def camera(self, x: Fraction, y: Fraction) -> list[algebra.Quadratic]:
+        """Each sphere's camera quadratic (A_q, b, c) at the pixel (x, y), exactly."""
+        return [algebra.camera_quadratic(self.e, x, y, c, r) for c, r in self.spheres]
+
+    def near_root(self, quad: algebra.Quadratic) -> Surd:
+        """t = (-b - sqrt(Delta)) / A_q as an element of Q(sqrt(Delta))."""
+        return Surd(-quad.b / quad.a, Fraction(-1) / quad.a, algebra.discriminant(quad))
+
+    def shadow_signs(self, p, light: int, blocker: int) -> tuple[int, int, int]:
+        """Exact signs of (Delta_s, b2, a2 + b2) for the segment from p to the light, against the blocker."""
+        c, r = self.spheres[blocker]
+        q = algebra.segment_quadratic(p, self.lights[light], c, r)
+        return sign(algebra.discriminant(q)), sign(q.b), sign(q.a + q.b)
 
     def decide(self, x: float, y: float) -> PixelDecision:
         """The exact chamber at the pixel centre (x, y)."""
         fx, fy = Fraction(x), Fraction(y)
-        d, aq, hits = self._camera(fx, fy)
-        tie = False
-        hit_ids = []
-        for k, (_b, delta) in enumerate(hits):
-            if delta == 0:
-                tie = True  # a silhouette pixel: hit by convention (>=), a miss by a hair
-            if delta >= 0:
-                hit_ids.append(k)
+        quads = self.camera(fx, fy)
+        deltas = [algebra.discriminant(q) for q in quads]
+        tie = any(d == 0 for d in deltas)  # a silhouette pixel: hit by convention (>=), a miss by a hair
+        hit_ids = [k for k, d in enumerate(deltas) if d >= 0]
         if not hit_ids:
             return PixelDecision(0, tie, -1, None)
         owner = hit_ids[0]
         for k in hit_ids[1:]:
             # sign(t_k - t_owner) = sign((b_owner - b_k) + sqrt(D_owner) - sqrt(D_k))
-            s = sign_u_plus_root_minus_root(hits[owner][0] - hits[k][0], hits[owner][1], hits[k][1])
+            s = sign_u_plus_root_minus_root(quads[owner].b - quads[k].b, deltas[owner], deltas[k])
             if s == 0:
                 tie = True  # first listed keeps the pixel
             elif s < 0:
                 owner = k
-        b, delta = hits[owner]
-        t = Surd(-b / aq, Fraction(-1) / aq, delta)
-        p = (t * d[0], t * d[1], (t * d[2]) + self.e)
+        t = self.near_root(quads[owner])
+        p = algebra.hit_point(self.e, fx, fy, t)
         code = owner + 1
         n = len(self.spheres)
-        for l, lpos in enumerate(self.lights):
+        for l in range(len(self.lights)):
             if not self.scene.lights[l].enabled:
                 continue
             lit = True
             if self.scene.effects.shadows:
-                w = tuple(lpos[m] - p[m] for m in range(3))
-                a2 = _dot(w, w)
-                for j, (c, r) in enumerate(self.spheres):
+                for j in range(n):
                     if j == owner:
                         continue
-                    f = tuple(p[m] - c[m] for m in range(3))
-                    b2 = _dot(f, w)
-                    c2 = _dot(f, f) - r * r
-                    delta_s = b2 * b2 - a2 * c2
-                    signs = (delta_s.sign(), b2.sign(), (a2 + b2).sign())
+                    signs = self.shadow_signs(p, l, j)
                     tie = tie or _predicate_tie(signs)
                     if _predicate(*signs):
                         lit = False
@@ -211,77 +214,80 @@ class Oracle:
         ``("delta_s" | "b2" | "ab", light, blocker)``.
         """
         fx, fy = Fraction(x), Fraction(y)
-        d, aq, hits = self._camera(fx, fy)
+        quads = self.camera(fx, fy)
+        deltas = [algebra.discriminant(q) for q in quads]
         out: dict[tuple, mpmath.mpf] = {}
         with mpmath.workdps(60):
             def val(v: Surd | Fraction) -> mpmath.mpf:
                 if isinstance(v, Surd):
-                    return _mpq(v.a) + _mpq(v.b) * mpmath.sqrt(_mpq(v.d))
-                return _mpq(v)
+                    return to_mpf(v.a) + to_mpf(v.b) * mpmath.sqrt(to_mpf(v.d))
+                return to_mpf(v)
 
-            for k, (_b, delta) in enumerate(hits):
+            for k, delta in enumerate(deltas):
                 out[("delta", k)] = val(delta)
-            for i, (bi, di) in enumerate(hits):
-                for j, (bj, dj) in enumerate(hits):
+            for i, di in enumerate(deltas):
+                for j, dj in enumerate(deltas):
                     if i < j and di >= 0 and dj >= 0:
-                        out[("order", i, j)] = (val(bj - bi) + mpmath.sqrt(_mpq(dj)) - mpmath.sqrt(_mpq(di))) / _mpq(aq)
-            b, delta = hits[receiver]
-            if delta >= 0:
-                t = Surd(-b / aq, Fraction(-1) / aq, delta)
-                p = (t * d[0], t * d[1], (t * d[2]) + self.e)
+                        out[("order", i, j)] = (val(quads[j].b - quads[i].b) + mpmath.sqrt(to_mpf(dj))
+                                                - mpmath.sqrt(to_mpf(di))) / to_mpf(quads[0].a)
+            if deltas[receiver] >= 0:
+                p = algebra.hit_point(self.e, fx, fy, self.near_root(quads[receiver]))
                 for l, lpos in enumerate(self.lights):
-                    w = tuple(lpos[m] - p[m] for m in range(3))
-                    a2 = _dot(w, w)
                     for j, (c, r) in enumerate(self.spheres):
                         if j == receiver:
                             continue
-                        f = tuple(p[m] - c[m] for m in range(3))
-                        b2 = _dot(f, w)
-                        c2 = _dot(f, f) - r * r
-                        out[("delta_s", l, j)] = val(b2 * b2 - a2 * c2)
-                        out[("b2", l, j)] = val(b2)
-                        out[("ab", l, j)] = val(a2 + b2)
+                        q = algebra.segment_quadratic(p, lpos, c, r)
+                        out[("delta_s", l, j)] = val(algebra.discriminant(q))
+                        out[("b2", l, j)] = val(q.b)
+                        out[("ab", l, j)] = val(q.a + q.b)
         return out
 
     # -- shading ----------------------------------------------------------------------------
     def shade(self, x: float, y: float, decision: PixelDecision) -> np.ndarray:
-        """The pixel's colour at SHADING_DIGITS digits, rounded once to float64."""
+        """The pixel's colour at SHADING_DIGITS digits, rounded once to float64.
+
+        The light terms are the renderer's own sympy expressions
+        (:func:`renderers.expressions.light_terms`) evaluated in mpmath at the
+        exact near root: one formula in a second arithmetic.  The numeric
+        renderer's hand-written shading is the independent check of the formula.
+        """
         if decision.owner < 0:
             return np.zeros(3)
+        assert decision.t is not None
         sc = self.scene
         sh = sc.shading
-        mp = mpmath.mp
+        s = sc.spheres[decision.owner]
+        terms = _mp_light_terms(sh.model)
+        mpf = mpmath.mpf
         with mpmath.workdps(SHADING_DIGITS):
-            e = mp.mpf(sc.e)
-            d = [mp.mpf(x), mp.mpf(y), -e]
             t = decision.t
-            assert t is not None
-            tv = mp.mpf(t.a.numerator) / t.a.denominator + (
-                mp.mpf(t.b.numerator) / t.b.denominator) * mp.sqrt(mp.mpf(t.d.numerator) / t.d.denominator)
-            p = [tv * d[0], tv * d[1], e + tv * d[2]]
-            s = sc.spheres[decision.owner]
-            nrm = [(p[m] - s.center[m]) / s.radius for m in range(3)]
-            v = [-p[0], -p[1], e - p[2]]
-            vn = mp.sqrt(_dot(v, v))
-            v = [c / vn for c in v]
-            col = [mp.mpf(sh.ka) * a for a in sh.ambient]
+            tv = to_mpf(t.a) + to_mpf(t.b) * mpmath.sqrt(to_mpf(t.d))
+            qv = mpmath.sqrt(to_mpf(t.d))
+            col = [mpf(sh.ka) * a for a in sh.ambient]
             for l, li in enumerate(sc.lights):
                 if not (decision.code & light_bit(len(sc.spheres), l)):
                     continue
-                w = [li.position[m] - p[m] for m in range(3)]
-                wn = mp.sqrt(_dot(w, w))
-                w = [c / wn for c in w]
-                mu = _dot(nrm, w)
-                if sh.model == "phong":
-                    r = [2 * mu * nrm[m] - w[m] for m in range(3)]
-                    spec = max(mp.mpf(0), _dot(r, v)) ** sh.shininess
-                else:
-                    hv = [w[m] + v[m] for m in range(3)]
-                    hn = mp.sqrt(_dot(hv, hv))
-                    spec = max(mp.mpf(0), _dot(nrm, hv) / hn) ** sh.shininess
+                mu, cos = terms(mpf(x), mpf(y), mpf(sc.e), tv, qv, *map(mpf, s.center), mpf(s.radius),
+                                *map(mpf, li.position))
+                spec = max(mpf(0), cos) ** mpf(sh.shininess)
                 for m in range(3):
-                    col[m] += li.color[m] * (mp.mpf(sh.kd) * s.material[m] * max(mp.mpf(0), mu) + mp.mpf(sh.ks) * spec)
+                    col[m] += li.color[m] * (mpf(sh.kd) * s.material[m] * max(mpf(0), mu) + mpf(sh.ks) * spec)
             return np.array([float(min(max(c, 0), 1)) for c in col])
+
+
+@cache
+def _mp_light_terms(model: str):
+    """(mu, specular cosine) of the generic light at the staged hit point, lambdified for mpmath.
+
+    sympy is imported here, not at the top: rendering never needs it, and the
+    oracle shades only when asked to.
+    """
+    import sympy as sp
+
+    from . import expressions as ex
+
+    g = next(g for g in ex.generated() if g.name == f"light_terms_{model}")
+    return sp.lambdify(g.args, list(g.outputs), modules="mpmath")
 
 
 def oracle_pixels(scene: Scene, width: int, height: int, pixels: Iterable[tuple[int, int]], *,
@@ -289,7 +295,7 @@ def oracle_pixels(scene: Scene, width: int, height: int, pixels: Iterable[tuple[
     """Decide the listed (row, column) pixels; returns codes, ties and (optionally) colours."""
     oracle = Oracle(scene)
     pixels = list(pixels)
-    codes = np.zeros(len(pixels), dtype=np.int32)
+    codes = np.zeros(len(pixels), dtype=np.int64)
     ties = np.zeros(len(pixels), dtype=bool)
     colours = np.zeros((len(pixels), 3)) if shade else None
     for n, (j, i) in enumerate(_progress(pixels, progress, "exact oracle")):

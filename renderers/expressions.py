@@ -1,7 +1,19 @@
 """The chapter's expressions, derived once in sympy: the single source of truth.
 
-The symbolic renderer compiles these; the theorems reason about these very
-objects.  Nothing here knows a scene's numbers: every quantity is a symbol.
+Every quantity is a symbol, the scene's numbers included, so one generic
+expression serves every sphere, light and blocker of every scene:
+
+* :func:`camera_hit` of the generic sphere (c_x, c_y, c_z, r) seen from (0, 0, e)
+  through pixel (x, y): A_q, b, c, Delta, the near root t, the point and normal;
+* :func:`light_terms` of the generic light (l_x, l_y, l_z) at that point:
+  mu = N.w and the Blinn or Phong specular term;
+* :func:`shadow_predicate` of the generic blocker (b_x, b_y, b_z, b_r) for the
+  segment from a point (p_x, p_y, p_z) to the light: Theorem 3.1's three signs.
+
+The formulas themselves are :mod:`renderers.algebra`'s, applied to symbols.
+:mod:`renderers.codegen` prints these expressions once into
+``renderers/_generated.py``; both backends of the symbolic renderer run that
+code, and the theorems and derivatives reason about these very objects.
 
 Notation (seed §3)::
 
@@ -9,11 +21,6 @@ Notation (seed §3)::
     b = (E - C).D,  c = |E - C|^2 - r^2,  Delta = b^2 - A_q c,
     t = (-b - sqrt(Delta)) / A_q,  P = E + t D,  N = (P - C) / r,
     V = -D / sqrt(A_q),  nu = N.V = sqrt(Delta) / (r sqrt(A_q))
-
-and for a receiver point P, a light L and a blocker (C_b, r_b)::
-
-    a2 = (L - P).(L - P),  b2 = (P - C_b).(L - P),  c2 = |P - C_b|^2 - r_b^2,
-    Delta_s = b2^2 - a2 c2,   f(s) = a2 s^2 + 2 b2 s + c2.
 """
 
 from __future__ import annotations
@@ -24,13 +31,16 @@ from functools import cache
 
 import sympy as sp
 
+from . import algebra
+
 Root = Callable[[sp.Expr], sp.Expr]
 
-#: the pixel coordinates and the camera distance
+#: the pixel coordinates, the camera distance and the Blinn/Phong exponent
 x, y = sp.symbols("x y", real=True)
 e = sp.Symbol("e", positive=True)
-#: the Blinn/Phong exponent
 shininess = sp.Symbol("n_s", positive=True)
+#: the staged near root t and q = sqrt(Delta), computed once per pixel and passed on
+t_staged, q_staged = sp.Symbol("t", real=True), sp.Symbol("q", real=True)
 
 
 def raw_root(v: sp.Expr) -> sp.Expr:
@@ -62,74 +72,80 @@ class LightSymbols:
         return tuple(self.position)  # type: ignore[return-value]
 
 
+def _sphere(prefix: str, radius: str) -> SphereSymbols:
+    cx, cy, cz = sp.symbols(f"{prefix}x {prefix}y {prefix}z", real=True)
+    return SphereSymbols(sp.Matrix([cx, cy, cz]), sp.Symbol(radius, positive=True))
+
+
+#: the generic receiver sphere, light, blocker and receiver point
+SPHERE = _sphere("c_", "r")
+LIGHT = LightSymbols(sp.Matrix(sp.symbols("l_x l_y l_z", real=True)))
+BLOCKER = _sphere("b_", "b_r")
+POINT = sp.Matrix(sp.symbols("p_x p_y p_z", real=True))
+
+
 @cache
 def sphere(k: int) -> SphereSymbols:
-    cx, cy, cz = sp.symbols(f"c_{k}x c_{k}y c_{k}z", real=True)
-    return SphereSymbols(sp.Matrix([cx, cy, cz]), sp.Symbol(f"r_{k}", positive=True))
+    """Sphere k's own symbols, for derivations about several spheres at once."""
+    return _sphere(f"c_{k}", f"r_{k}")
 
 
 @cache
 def light(l: int) -> LightSymbols:
+    """Light l's own symbols."""
     return LightSymbols(sp.Matrix(sp.symbols(f"l_{l}x l_{l}y l_{l}z", real=True)))
 
 
 def eye() -> sp.Matrix:
-    return sp.Matrix([0, 0, e])
+    return sp.Matrix(algebra.eye(e))
 
 
 def ray_direction() -> sp.Matrix:
-    return sp.Matrix([x, y, -e])
+    return sp.Matrix(algebra.sub(algebra.image_point(e, x, y), algebra.eye(e)))
 
 
 def a_q() -> sp.Expr:
-    d = ray_direction()
-    return d.dot(d)
+    return algebra.camera_quadratic(e, x, y, SPHERE.center, SPHERE.radius).a
 
 
 @dataclass(frozen=True)
 class CameraHit:
-    """The camera ray against one sphere: coefficients, discriminant, near root."""
+    """The camera ray against one sphere: coefficients, discriminant, near root, point, normal."""
 
     b: sp.Expr
     c: sp.Expr
     delta: sp.Expr
     t: sp.Expr
+    q: sp.Expr
     point: sp.Matrix
     normal: sp.Matrix
     nu: sp.Expr
 
 
-def camera_hit(s: SphereSymbols, root: Root = raw_root) -> CameraHit:
-    ec = eye() - s.center
-    d = ray_direction()
-    b = ec.dot(d)
-    c = ec.dot(ec) - s.radius**2
-    delta = b**2 - a_q() * c
-    sq = root(delta)
-    t = (-b - sq) / a_q()
-    point = eye() + t * d
-    normal = (point - s.center) / s.radius
-    nu = sq / (s.radius * sp.sqrt(a_q()))
-    return CameraHit(b, c, delta, t, point, normal, nu)
+def camera_hit(s: SphereSymbols = SPHERE, root: Root = raw_root) -> CameraHit:
+    quad = algebra.camera_quadratic(e, x, y, s.center, s.radius)
+    delta = algebra.discriminant(quad)
+    q = root(delta)
+    t = algebra.near_root(quad, q)
+    return _hit(s, quad, delta, t, q)
 
 
-@cache
-def stage_symbols(k: int) -> tuple[sp.Symbol, sp.Symbol]:
-    """The symbols standing for sphere k's near root t and root sqrt(Delta) in staged code."""
-    return sp.Symbol(f"t_{k}", real=True), sp.Symbol(f"q_{k}", real=True)
+def staged_hit(s: SphereSymbols = SPHERE) -> CameraHit:
+    """The camera hit with its near root and sqrt(Delta) as the symbols ``t`` and ``q``.
 
-
-def staged_hit(s: SphereSymbols, t: sp.Symbol, q: sp.Symbol) -> CameraHit:
-    """The camera hit with its near root ``t`` and ``q = sqrt(Delta)`` as given symbols.
-
-    The compiled code computes t and sqrt(Delta) once, in the hit stage, and
-    passes them on: the point, the normal and the shading terms below are the
-    same expressions as :func:`camera_hit`'s with those two values substituted.
+    Compiled code takes the root once, in the hit stage, and passes t and q on:
+    the point, the normal and the light terms are :func:`camera_hit`'s
+    expressions with those two values substituted.
     """
-    full = camera_hit(s)
-    point = eye() + t * ray_direction()
+    quad = algebra.camera_quadratic(e, x, y, s.center, s.radius)
+    return _hit(s, quad, algebra.discriminant(quad), t_staged, q_staged)
+
+
+def _hit(s: SphereSymbols, quad: algebra.Quadratic, delta, t, q) -> CameraHit:
+    point = sp.Matrix(algebra.hit_point(e, x, y, t))
     normal = (point - s.center) / s.radius
-    return CameraHit(full.b, full.c, full.delta, t, point, normal, q / (s.radius * sp.sqrt(a_q())))
+    nu = q / (s.radius * sp.sqrt(quad.a))
+    return CameraHit(quad.b, quad.c, delta, t, q, point, normal, nu)
 
 
 def view_vector() -> sp.Matrix:
@@ -137,39 +153,20 @@ def view_vector() -> sp.Matrix:
     return -ray_direction() / sp.sqrt(a_q())
 
 
-@dataclass(frozen=True)
-class ShadowQuadratic:
-    a2: sp.Expr
-    b2: sp.Expr
-    c2: sp.Expr
-
-    @property
-    def delta_s(self) -> sp.Expr:
-        return self.b2**2 - self.a2 * self.c2
-
-    def f(self, s: sp.Expr) -> sp.Expr:
-        return self.a2 * s**2 + 2 * self.b2 * s + self.c2
+def shadow_quadratic(p, l, c, r) -> algebra.Quadratic:
+    """The segment P + s (L - P) against the blocker (c, r), as sympy expressions."""
+    return algebra.segment_quadratic(p, l, c, r)
 
 
-def shadow_quadratic(p: sp.Matrix, l: sp.Matrix, c: sp.Matrix, r: sp.Expr) -> ShadowQuadratic:
-    """The segment P + s (L - P) against the blocker (c, r)."""
-    w = l - p
-    f = p - c
-    return ShadowQuadratic(w.dot(w), f.dot(w), f.dot(f) - r**2)
-
-
-def shadow_predicate(q: ShadowQuadratic) -> sp.Boolean:
+def shadow_predicate(q: algebra.Quadratic) -> sp.Boolean:
     """Theorem 3.1's right-hand side: three signs, no square root."""
-    return sp.And(sp.Ge(q.delta_s, 0), sp.Lt(q.b2, 0), sp.Gt(q.a2 + q.b2, 0))
+    return sp.And(sp.Ge(algebra.discriminant(q), 0), sp.Lt(q.b, 0), sp.Gt(q.a + q.b, 0))
 
 
-def shadow_predicate_stable(p: sp.Matrix, l: sp.Matrix, c: sp.Matrix, r: sp.Expr) -> sp.Boolean:
-    """The same three signs from Lagrange's forms (Theorem 3.1's last proof step):
-    Delta_s = r^2 a2 - |(P - C) x (L - P)|^2 and a2 + b2 = (L - C).(L - P)."""
-    d = l - p
-    f = p - c
-    cr = f.cross(d)
-    return sp.And(sp.Ge(r**2 * d.dot(d) - cr.dot(cr), 0), sp.Lt(f.dot(d), 0), sp.Gt((l - c).dot(d), 0))
+def shadow_predicate_stable(p, l, c, r) -> sp.Boolean:
+    """The same three signs from Lagrange's forms (:func:`renderers.algebra.stable_terms`)."""
+    st = algebra.stable_terms(p, l, c, r)
+    return sp.And(sp.Ge(st.delta_s, 0), sp.Lt(st.b2, 0), sp.Gt(st.ab, 0))
 
 
 @dataclass(frozen=True)
@@ -188,6 +185,9 @@ class LightTerms:
         return sp.Max(0, self.spec_cos) ** shininess
 
 
+MODELS = ("blinn", "phong")
+
+
 def light_terms(hit: CameraHit, l: sp.Matrix, model: str) -> LightTerms:
     w = l - hit.point
     wn = sp.sqrt(w.dot(w))
@@ -198,7 +198,59 @@ def light_terms(hit: CameraHit, l: sp.Matrix, model: str) -> LightTerms:
     if model == "phong":
         # R = 2 mu N - w, R.V = 2 mu nu - w.V, with nu in its closed form
         spec_cos = 2 * mu * hit.nu - w_hat.dot(v)
-    else:
+    elif model == "blinn":
         h = w_hat + v
         spec_cos = n.dot(h) / sp.sqrt(h.dot(h))
+    else:
+        raise ValueError(f"unknown shading model {model!r}")
     return LightTerms(mu, spec_cos)
+
+
+def intensity(hit: CameraHit, l: LightSymbols, model: str, kd, ks, m, colour, lit=1) -> sp.Expr:
+    """One channel of one light's contribution at the hit: lit * c * (kd m max(0, mu) + ks spec)."""
+    lt = light_terms(hit, l.position, model)
+    return lit * colour * (kd * m * lt.diffuse + ks * lt.spec)
+
+
+# ---------------------------------------------------------------------------------------
+# What the renderers run: the generic functions printed by renderers.codegen
+# ---------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class Generated:
+    """One function of ``renderers/_generated.py``: its name, arguments and outputs."""
+
+    name: str
+    args: tuple[sp.Symbol, ...]
+    outputs: tuple[sp.Expr, ...]
+    doc: str
+
+
+def generated() -> tuple[Generated, ...]:
+    """The generic functions both backends of the symbolic renderer evaluate."""
+    pix = (x, y, e)
+    out = []
+    for name, root in (("camera_hit", raw_root), ("camera_hit_regularized", regularized_root)):
+        hit = camera_hit(SPHERE, root)
+        out.append(Generated(name, (*pix, *SPHERE.params), (hit.delta, hit.t, hit.q),
+                             f"(Delta, t, sqrt(Delta)) of the camera ray against a sphere ({root.__name__})"))
+    staged = staged_hit(SPHERE)
+    out.append(Generated("hit_point", (*pix, t_staged), tuple(staged.point), "P = E + t D"))
+    mu = light_terms(staged, LIGHT.position, MODELS[0]).mu
+    out.append(Generated("light_mu", (*pix, t_staged, *SPHERE.params, *LIGHT.params), (mu,),
+                         "mu = N.w of a light at the staged hit point (no specular term)"))
+    for model in MODELS:
+        lt = light_terms(staged, LIGHT.position, model)
+        out.append(Generated(f"light_terms_{model}", (*pix, t_staged, q_staged, *SPHERE.params, *LIGHT.params),
+                             (lt.mu, lt.spec_cos),
+                             f"(mu, specular cosine) of a light at the staged hit point ({model}); the specular term "
+                             "is renderers.algebra.specular_power of the cosine"))
+    seg = (*POINT, *LIGHT.params, *BLOCKER.params)
+    out.append(Generated("shadowed_naive", seg,
+                         (shadow_predicate(shadow_quadratic(POINT, LIGHT.position, BLOCKER.center, BLOCKER.radius)),),
+                         "Theorem 3.1's three signs as the seed prints them"))
+    out.append(Generated("shadowed_stable", seg,
+                         (shadow_predicate_stable(POINT, LIGHT.position, BLOCKER.center, BLOCKER.radius),),
+                         "Theorem 3.1's three signs from Lagrange's forms"))
+    return tuple(out)

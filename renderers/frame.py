@@ -4,20 +4,25 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from .scene import Scene
 
+if TYPE_CHECKING:  # only for the annotation: the effects analysis sits above the Frame
+    from .effects import EffectsReport
+
 
 @dataclass(frozen=True, eq=False)
 class Frame:
-    """``image`` is (H, W, 3) float64 in [0, 1]; ``chambers`` is (H, W) int32.
+    """``image`` is (H, W, 3) float64 in [0, 1]; ``chambers`` is (H, W) int64 (:mod:`renderers.chambers`).
 
-    ``stats`` holds what the renderer measured about itself (for example the
-    number of NaN pixels before clipping); ``effects`` the effects analysis
-    when the renderer ran one.
+    ``options`` are the options the renderer ran with (for the symbolic
+    renderer ``options["backend"]`` says which backend ran); ``stats`` holds
+    what it measured about itself (NaN pixels before clipping, hit and shadow
+    tests evaluated, compile seconds); ``effects`` the effects analysis when
+    the renderer ran one.
     """
 
     image: np.ndarray
@@ -26,7 +31,7 @@ class Frame:
     method: str
     options: Mapping[str, Any] = field(default_factory=dict)
     stats: Mapping[str, Any] = field(default_factory=dict)
-    effects: Any = None
+    effects: EffectsReport | None = None
 
     @property
     def width(self) -> int:
@@ -35,3 +40,8 @@ class Frame:
     @property
     def height(self) -> int:
         return int(self.chambers.shape[0])
+
+    @property
+    def backend(self) -> str | None:
+        """The backend that ran (symbolic renderer), else None."""
+        return self.options.get("backend")

@@ -1,255 +1,249 @@
-"""The fused backend: one compiled kernel, generated from the specialized sympy plan.
+"""The fused backend: one numba kernel over the tiles, compiled once per machine.
 
-The numpy/lambdify path (:mod:`renderers.symbolic`) evaluates each compiled
-function on whole frames, one temporary per subexpression.  Here the same
-staged sympy expressions of the same :class:`~renderers.symbolic.Plan` (so
-culled effects are absent from the code) are printed as scalar Python and
-compiled with numba (``nogil``), bands of rows on a thread per core; the
-only temporaries are a few row buffers.  Each group of expressions is CSE'd
-exactly as ``lambdify(cse=True)`` groups them in the reference path, so the
-two evaluate the same operations and the chambers agree bit for bit.
+The kernel is data-driven: the scene's numbers, the plan and the tile lists
+are its arguments, so no scene, size or cull ever compiles anything.  It
+calls the generated functions of ``renderers/_generated.py`` (the text the
+numpy reference backend evaluates on arrays) and the certified filter's
+first stage :func:`renderers.shadow.stage1`, so both backends evaluate the
+same operations.  Per tile:
 
-Per row: a hit pass finds each pixel's owner and keeps t and sqrt(Delta);
-then each surface is evaluated over the span of the row it owns, in a loop
-with no branches and no negative indices, which LLVM vectorizes (AVX2 lanes
-here); a last pass clamps and stores the pixels.
+1. every pixel tries the tile's candidate surfaces nearest-first (Theorem
+   3.3c) and stops at the first hit, keeping t and sqrt(Delta);
+2. per candidate surface, over the pixels it owns (gathered into contiguous
+   buffers, so the loops vectorize): the hit point; per light, the product of
+   the lit masks of the tile's candidate blockers, each the branch-free first
+   stage of the certified Shadow Predicate; the light terms;
+3. the pixels are clamped and stored.
 
-The Shadow Predicate runs the certified filter's first, branch-free stage
-(:func:`renderers.shadow.stage1`, called, not copied) on the staged hit
-point; a pixel it cannot decide is flagged and re-rendered by the reference
-path (exact there), so the result is the certified one.
-
-Generated sources are cached on disk under ``$SYMRENDER_CACHE`` (default
-``~/.cache/symbolic-rendering/kernels``), keyed by the SHA-256 of the source,
-with numba's own cache beside them: a second process reuses the machine code.
+A pixel the first stage cannot decide is flagged; the caller re-renders it
+with the reference backend, which decides it exactly.  The kernel releases the
+GIL; chunks of tiles run on a thread per core.  Its machine code is cached on
+disk (:mod:`renderers._jit`): a new process loads it in well under a second.
 """
 
 from __future__ import annotations
 
-import hashlib
-import importlib
 import os
-import sys
 import time
 from concurrent.futures import ThreadPoolExecutor
 from functools import lru_cache
 from itertools import pairwise
-from pathlib import Path
 
 import numpy as np
-import sympy as sp
 
-from . import expressions as ex
-from .symbolic import Plan, derive, parameters
-
-CACHE_ENV = "SYMRENDER_CACHE"
-
-
-def cache_dir() -> Path:
-    base = os.environ.get(CACHE_ENV) or os.path.join(os.path.expanduser("~"), ".cache", "symbolic-rendering")
-    path = Path(base) / "kernels"
-    path.mkdir(parents=True, exist_ok=True)
-    return path
+from . import _generated as gen
+from . import algebra
+from ._jit import jit
+from .plan import Plan, Tiles
+from .shadow import FILTER_GAMMA, TINY_DELTA, TINY_DOT, stage1
 
 
-def _block(outputs: list, names: list[str], indent: str, tag: str) -> list[str]:
-    """CSE'd scalar assignments computing ``outputs`` into ``names`` (as lambdify(cse=True) groups them)."""
-    repl, reduced = sp.cse(outputs)
-    lines = []
-    sub = {}
-    for sym, expr in repl:
-        new = sp.Symbol(f"{tag}_{sym.name}")
-        sub[sym] = new
-        lines.append(f"{indent}{new.name} = {sp.pycode(expr.xreplace(sub), fully_qualified_modules=True)}")
-    for name, expr in zip(names, reduced, strict=True):
-        lines.append(f"{indent}{name} = {sp.pycode(expr.xreplace(sub), fully_qualified_modules=True)}")
-    return lines
+@jit(inline="always")
+def _powers(n_own, cosines, spec, ns):
+    """spec[b] = algebra.specular_power(cosines[b], ns): the same multiplications, pixels innermost."""
+    if ns == int(ns) and 0 <= ns < algebra.SQUARING_LIMIT:
+        for b in range(n_own):
+            cosines[b] = (cosines[b] > 0) * cosines[b]
+            spec[b] = 1.0
+        k = int(ns)
+        while k:
+            if k & 1:
+                for b in range(n_own):
+                    spec[b] = spec[b] * cosines[b]
+            for b in range(n_own):
+                cosines[b] = cosines[b] * cosines[b]
+            k >>= 1
+    else:
+        for b in range(n_own):
+            spec[b] = algebra.specular_power(cosines[b], ns)
 
 
-def _shadow_module_digest() -> str:
-    """The SHA-256 of renderers/shadow.py: generated kernels call its ``stage1``, so it is part of their key."""
-    from . import shadow
-
-    return hashlib.sha256(Path(shadow.__file__).read_bytes()).hexdigest()[:24]
-
-
-def _constants(plan: Plan) -> list[str]:
-    """Scene constants read once, before the pixel loops (so nothing in them loads from an array)."""
-    L = [f"    amb_{c} = amb[{c}]" for c in range(3)]
-    for k in sorted(plan.surfaces):
-        L += [f"    km_{k}_{c} = kd * mat[{k}, {c}]" for c in range(3)]
-    for l in sorted(plan.shaded_lights):
-        L += [f"    col_{l}_{c} = col[{l}, {c}]" for c in range(3)]
-    return L
-
-
-def _hit_pass(plan: Plan, exprs: dict) -> list[str]:
-    """Pass 1 over a row: every visible sphere's hit stage, kept for the surface passes, and the owner."""
-    visible = sorted(plan.surfaces)
-    ind = " " * 12
-    L = ["        for i in range(w):", "            x = xs[i]", "            owner = -1", "            best = math.inf"]
-    for k in visible:
-        L += _block([exprs[f"delta_{k}"], exprs[f"t_{k}"], exprs[f"q_{k}"]], [f"delta_{k}", f"t_{k}", f"q_{k}"],
-                    ind, f"h{k}")
-    if plan.order is not None:  # the constant order of Theorem 3.3: the first hit sphere, nearest first
-        for k in reversed(plan.order):
-            if k in visible:
-                L += [f"{ind}if delta_{k} >= 0.0:", f"{ind}    owner = {k}"]
-    else:  # nearest hit; the first listed sphere wins ties, as in the reference path
-        for k in visible:
-            L += [f"{ind}if delta_{k} >= 0.0 and t_{k} < best:", f"{ind}    owner = {k}", f"{ind}    best = t_{k}"]
-    L.append(f"{ind}own[i] = owner")
-    for k in visible:
-        L += [f"{ind}tb_{k}[i] = t_{k}", f"{ind}qb_{k}[i] = q_{k}"]
-    # each surface's span of the row, in a loop of its own so that the pass above vectorizes
-    L += ["        for i in range(w):", f"{ind}o = own[i]"]
-    for k in visible:
-        L += [f"{ind}if o == {k}:", f"{ind}    hi_{k} = i", f"{ind}    lo_{k} = min(lo_{k}, i)"]
-    return L
+@jit(inline="always")
+def _light_pass(n_own, gx, gy, gt, gq, e, cx, cy, cz, r, lx, ly, lz, specular, model, ns, lit, km0, km1, km2,
+                lc0, lc1, lc2, ks, mu, cosines, spec, c0, c1, c2):
+    """Add one light's terms where it is lit: c += lit ? c_l ((kd m) max(0, mu) + ks spec) : 0 (branch-free)."""
+    if specular and model == 0:
+        for b in range(n_own):
+            mu[b], cosines[b] = gen.light_terms_blinn(gx[b], gy[b], e, gt[b], gq[b], cx, cy, cz, r, lx, ly, lz)
+        _powers(n_own, cosines, spec, ns)
+    elif specular:
+        for b in range(n_own):
+            mu[b], cosines[b] = gen.light_terms_phong(gx[b], gy[b], e, gt[b], gq[b], cx, cy, cz, r, lx, ly, lz)
+        _powers(n_own, cosines, spec, ns)
+    else:
+        for b in range(n_own):
+            mu[b] = gen.light_mu(gx[b], gy[b], e, gt[b], cx, cy, cz, r, lx, ly, lz)
+            spec[b] = 0.0
+    for b in range(n_own):
+        dif = np.maximum(0.0, mu[b])
+        on = lit[b]
+        c0[b] = c0[b] + (lc0 * (km0 * dif + ks * spec[b]) if on else 0.0)
+        c1[b] = c1[b] + (lc1 * (km1 * dif + ks * spec[b]) if on else 0.0)
+        c2[b] = c2[b] + (lc2 * (km2 * dif + ks * spec[b]) if on else 0.0)
 
 
-def _surface_pass(plan: Plan, exprs: dict, k: int) -> list[str]:
-    """Pass 2 for surface k over its span of the row: branch-free, so numba/LLVM vectorizes it.
-
-    Every pixel of the span is evaluated and only those surface k owns are
-    stored, which is what the reference path's where-selection computes.
-    """
-    n = plan.n_spheres
-    bits = max(1, n.bit_length())
-    lights = sorted(plan.lights)
-    shaded = sorted(plan.shaded_lights)
-    ind = " " * 12
-    # views of the span, indexed from 0: numba then emits no negative-index wraparound and LLVM vectorizes
-    span = f"[lo_{k}:lo_{k} + m_{k}]"
-    views = ("xs", f"tb_{k}", f"qb_{k}", "own", "R0", "R1", "R2", "CD", "FL")
-    L = [f"        lo_{k} = max(lo_{k}, 0)", f"        m_{k} = max(hi_{k} + 1 - lo_{k}, 0)",
-         *[f"        v_{a} = {a}{span}" for a in views],
-         f"        for i in range(m_{k}):", f"{ind}x = v_xs[i]", f"{ind}t_{k} = v_tb_{k}[i]",
-         f"{ind}q_{k} = v_qb_{k}[i]", f"{ind}undecided = False"]
-    tests = [(l, b) for l in lights for b in range(n) if (k, l, b) in plan.shadow_tests]
-    if tests:
-        L += _block(list(exprs[f"point_{k}"]), ["px", "py", "pz"], ind, f"p{k}")
-    cd = [f"{k + 1}"]
-    for l in lights:
-        L.append(f"{ind}lit_{l} = True")
-        lx, ly, lz = (sym.name for sym in ex.light(l).params)
-        for ll, b in tests:
-            if ll != l:
+@jit
+def _kernel(t0, t1, xs, ys, size, nx, surface_ptr, surfaces, shadow_ptr, blockers, plan_lights, shaded, specular,
+            model, e, ns, centers, radii, materials, light_pos, light_col, amb, kd, ks, surface_bits, g, tiny_d,
+            tiny_b, image, code, flag, counts):
+    width, height = xs.shape[0], ys.shape[0]
+    cap = size * size
+    px, py, tt, qq = np.empty(cap), np.empty(cap), np.empty(cap), np.empty(cap)
+    slot_of = np.empty(cap, np.int64)
+    own = np.empty(cap, np.int64)
+    r0, r1, r2 = np.empty(cap), np.empty(cap), np.empty(cap)
+    cd = np.empty(cap, np.int64)
+    und = np.empty(cap, np.bool_)
+    # per-slot contiguous buffers, indexed by the owned pixel's rank b
+    gx, gy, gt, gq = np.empty(cap), np.empty(cap), np.empty(cap), np.empty(cap)
+    ppx, ppy, ppz = np.empty(cap), np.empty(cap), np.empty(cap)
+    lit = np.empty(cap, np.bool_)
+    undb = np.empty(cap, np.bool_)
+    c0, c1, c2 = np.empty(cap), np.empty(cap), np.empty(cap)
+    mu, cosines, spec = np.empty(cap), np.empty(cap), np.empty(cap)
+    n_lights = plan_lights.shape[0]
+    hit_tests = 0
+    shadow_tests = 0
+    for t in range(t0, t1):
+        tx, ty = t % nx, t // nx
+        i0, j0 = tx * size, ty * size
+        w, h = min(i0 + size, width) - i0, min(j0 + size, height) - j0
+        npx = w * h
+        for jj in range(h):
+            for ii in range(w):
+                a = jj * w + ii
+                px[a] = xs[i0 + ii]
+                py[a] = ys[j0 + jj]
+        for a in range(npx):
+            slot_of[a] = -1
+            r0[a] = 0.0
+            r1[a] = 0.0
+            r2[a] = 0.0
+            cd[a] = 0
+            und[a] = False
+        # 1. nearest-first: the first candidate hit owns the pixel (branch-free over the tile, so it vectorizes;
+        #    the tile stops trying candidates once every pixel is owned)
+        for s in range(surface_ptr[t], surface_ptr[t + 1]):
+            k = surfaces[s]
+            cx, cy, cz, r = centers[k, 0], centers[k, 1], centers[k, 2], radii[k]
+            hit_tests += npx
+            left = 0
+            for a in range(npx):
+                delta, tv, qv = gen.camera_hit(px[a], py[a], e, cx, cy, cz, r)
+                take = (slot_of[a] < 0) & (delta >= 0.0)
+                slot_of[a] = s if take else slot_of[a]
+                tt[a] = tv if take else tt[a]
+                qq[a] = qv if take else qq[a]
+                left += slot_of[a] < 0
+            if left == 0:
+                break
+        # 2. each candidate surface over the pixels it owns
+        for s in range(surface_ptr[t], surface_ptr[t + 1]):
+            n_own = 0
+            for a in range(npx):
+                if slot_of[a] == s:
+                    own[n_own] = a
+                    n_own += 1
+            if n_own == 0:
                 continue
-            cx, cy, cz, r = (sym.name for sym in ex.sphere(b).params)
-            L += [f"{ind}blocked, lit = stage1(px, py, pz, {lx}, {ly}, {lz}, {cx}, {cy}, {cz}, {r}, g, tiny_d, tiny_b)",
-                  f"{ind}undecided = undecided | ((blocked | lit) ^ True)",
-                  f"{ind}lit_{l} = lit_{l} & lit"]
-        cd.append(f"({1 << (bits + l)} if lit_{l} else 0)")
-    L += [f"{ind}r{c} = amb_{c}" for c in range(3)]
-    if shaded:
-        outs, names = [], []
-        for l in shaded:
-            outs += [exprs[f"mu_{k}_{l}"], exprs[f"spec_{k}_{l}"]]
-            names += [f"mu_{l}", f"spec_{l}"]
-        L += _block(outs, names, ind, f"t{k}")
-        for l in shaded:
-            L.append(f"{ind}dif = max(0.0, mu_{l})")
-            L += [f"{ind}r{c} = r{c} + (col_{l}_{c} * (km_{k}_{c} * dif + ks * spec_{l}) if lit_{l} else 0.0)"
-                  for c in range(3)]
-    L += [f"{ind}mine = v_own[i] == {k}",
-          *[f"{ind}v_R{c}[i] = r{c} if mine else v_R{c}[i]" for c in range(3)],
-          f"{ind}v_CD[i] = ({' + '.join(cd)}) if mine else v_CD[i]",
-          f"{ind}v_FL[i] = undecided if mine else v_FL[i]"]
-    return L
+            k = surfaces[s]
+            cx, cy, cz, r = centers[k, 0], centers[k, 1], centers[k, 2], radii[k]
+            km0, km1, km2 = kd * materials[k, 0], kd * materials[k, 1], kd * materials[k, 2]
+            for b in range(n_own):
+                a = own[b]
+                gx[b], gy[b], gt[b], gq[b] = px[a], py[a], tt[a], qq[a]
+            for b in range(n_own):
+                ppx[b], ppy[b], ppz[b] = gen.hit_point(gx[b], gy[b], e, gt[b])
+                c0[b], c1[b], c2[b] = amb[0], amb[1], amb[2]
+                undb[b] = False
+            bits = np.int64(k + 1)
+            for li in range(n_lights):
+                l = plan_lights[li]
+                lx, ly, lz = light_pos[l, 0], light_pos[l, 1], light_pos[l, 2]
+                for b in range(n_own):
+                    lit[b] = True
+                pair = s * n_lights + li
+                for q_ in range(shadow_ptr[pair], shadow_ptr[pair + 1]):
+                    bk = blockers[q_]
+                    bx, by, bz, br = centers[bk, 0], centers[bk, 1], centers[bk, 2], radii[bk]
+                    shadow_tests += n_own
+                    for b in range(n_own):
+                        blocked, surely_lit = stage1(ppx[b], ppy[b], ppz[b], lx, ly, lz, bx, by, bz, br, g, tiny_d,
+                                                     tiny_b)
+                        lit[b] = lit[b] & (not blocked)
+                        undb[b] = undb[b] | (not (blocked | surely_lit))
+                bit = np.int64(1) << np.int64(surface_bits + l)
+                for b in range(n_own):
+                    cd[own[b]] |= bit if lit[b] else np.int64(0)
+                if shaded[li]:
+                    _light_pass(n_own, gx, gy, gt, gq, e, cx, cy, cz, r, lx, ly, lz, specular, model, ns, lit,
+                                km0, km1, km2, light_col[l, 0], light_col[l, 1], light_col[l, 2], ks, mu, cosines,
+                                spec, c0, c1, c2)
+            for b in range(n_own):
+                a = own[b]
+                r0[a], r1[a], r2[a] = c0[b], c1[b], c2[b]
+                cd[a] |= bits
+                und[a] = undb[b]
+        # 3. store
+        for jj in range(h):
+            for ii in range(w):
+                a = jj * w + ii
+                image[j0 + jj, i0 + ii, 0] = min(max(r0[a], 0.0), 1.0)
+                image[j0 + jj, i0 + ii, 1] = min(max(r1[a], 0.0), 1.0)
+                image[j0 + jj, i0 + ii, 2] = min(max(r2[a], 0.0), 1.0)
+                code[j0 + jj, i0 + ii] = cd[a]
+                flag[j0 + jj, i0 + ii] = und[a]
+    counts[0] += hit_tests
+    counts[1] += shadow_tests
 
 
-def source(plan: Plan, shininess: float | None = None) -> str:
-    """The kernel's Python source for a plan.
-
-    Per row (bands of rows run on threads): a first pass takes every visible sphere's hit
-    stage and the pixel's owner; then, per surface, a branch-free pass over
-    the span of the row it owns evaluates the staged point, the Shadow
-    Predicates and the light terms (the same CSE'd blocks as the reference
-    path); a last pass clamps and stores.  An integral ``shininess`` is
-    substituted before code generation, so the specular power compiles to
-    multiplications instead of a pow() call.
-    """
-    exprs = derive(plan, ex.raw_root, "naive")
-    if shininess is not None and float(shininess).is_integer() and 0 <= shininess <= 1024:
-        n_s = sp.Integer(int(shininess))
-        exprs = {k: (v.subs(ex.shininess, n_s) if hasattr(v, "subs") else v) for k, v in exprs.items()}
-    params = [p.name for p in parameters(plan.n_spheres, plan.n_lights)]
-    visible = sorted(plan.surfaces)
-    head = ", ".join(["j0", "j1", "xs", "ys", *params, "mat", "col", "amb", "kd", "ks", "g", "tiny_d", "tiny_b",
-                      "image", "code", "flag"])
-    L = [f"# generated by renderers.fused; renderers/shadow.py {_shadow_module_digest()}",
-         "import math", "import numba", "import numpy as np", "from renderers.shadow import stage1", "",
-         "@numba.njit(nogil=True, cache=True, error_model='numpy')",
-         f"def kernel({head}):", "    w = xs.shape[0]", *_constants(plan),
-         "    for j in range(j0, j1):", "        y = ys[j]", "        own = np.empty(w, np.int32)",
-         *[f"        R{c} = np.zeros(w)" for c in range(3)],
-         "        CD = np.zeros(w, np.int32)", "        FL = np.zeros(w, np.bool_)"]
-    for k in visible:
-        L += [f"        tb_{k} = np.empty(w)", f"        qb_{k} = np.empty(w)", f"        lo_{k} = w",
-              f"        hi_{k} = -1"]
-    L += _hit_pass(plan, exprs)
-    for k in visible:
-        L += _surface_pass(plan, exprs, k)
-    L += ["        for i in range(w):",
-          *[f"            image[j, i, {c}] = min(max(R{c}[i], 0.0), 1.0)" for c in range(3)],
-          "            code[j, i] = CD[i]", "            flag[j, i] = FL[i]", ""]
-    return "\n".join(L)
-
-
-@lru_cache(maxsize=32)
-def load(plan: Plan, shininess: float | None = None):
-    """The compiled kernel for a plan, from the disk cache when present, and its cache key."""
-    src = source(plan, shininess)
-    key = hashlib.sha256(src.encode()).hexdigest()[:24]
-    path = cache_dir() / f"k_{key}.py"
-    if not path.exists():
-        tmp = path.with_suffix(f".{os.getpid()}.tmp")
-        tmp.write_text(src)
-        os.replace(tmp, path)
-    # imported by name from the cache folder, so numba's disk cache can find the module again in a new process
-    folder = str(path.parent)
-    if folder not in sys.path:
-        sys.path.append(folder)
-    module = importlib.import_module(path.stem)
-    return module.kernel, key
-
-
-def run(scene, plan: Plan, xs: np.ndarray, ys: np.ndarray, image: np.ndarray, code: np.ndarray,
-        flag: np.ndarray) -> float:
-    """Fill ``image``, ``code``, ``flag`` for rows ``ys`` and columns ``xs``.
-
-    Returns the seconds spent loading and compiling the kernel (0 when it was
-    ready): a first call on one pixel compiles it, apart from the render.
-    """
-    from .shadow import FILTER_GAMMA, TINY_DELTA, TINY_DOT
-    from .symbolic import parameter_values
-
-    t0 = time.perf_counter()
-    kernel, _key = load(plan, float(scene.shading.shininess))
-    sh = scene.shading
-    mat = np.array([s.material for s in scene.spheres], dtype=np.float64)
-    col = np.array([li.color for li in scene.lights] or [(0.0, 0.0, 0.0)], dtype=np.float64)
-    amb = sh.ka * np.asarray(sh.ambient, dtype=np.float64)
-    fixed = (*parameter_values(scene), mat, col, amb, float(sh.kd), float(sh.ks), FILTER_GAMMA, TINY_DELTA, TINY_DOT)
-    compile_s = 0.0
-    if not kernel.signatures:  # compile (or load) on one pixel, with the argument types of the real call
-        kernel(0, 1, xs[:1].copy(), ys[:1].copy(), *fixed, np.empty((1, 1, 3)), np.empty((1, 1), np.int32),
-               np.empty((1, 1), np.bool_))
-        compile_s = time.perf_counter() - t0
-    # the kernel releases the GIL: row bands run on a thread per core, several bands per thread because
-    # the rows through the spheres cost more than the background rows
-    height = ys.shape[0]
-    bands = np.linspace(0, height, min(height, 8 * WORKERS) + 1).astype(int)
-    jobs = [(int(a), int(b)) for a, b in pairwise(bands) if b > a]
-    list(_pool().map(lambda band: kernel(*band, xs, ys, *fixed, image, code, flag), jobs))
-    return compile_s
-
-
-#: threads for the fused kernel: the cores this process may run on
+#: threads for the kernel: the cores this process may run on
 WORKERS = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
 
 
 @lru_cache(maxsize=1)
 def _pool() -> ThreadPoolExecutor:
     return ThreadPoolExecutor(max_workers=WORKERS, thread_name_prefix="symrender-fused")
+
+
+def _arguments(arr, plan: Plan, tiles: Tiles, xs, ys) -> tuple:
+    lights = np.asarray(plan.lights, dtype=np.int64)
+    shaded = np.array([l in plan.shaded for l in plan.lights], dtype=np.bool_)
+    return (np.ascontiguousarray(xs, dtype=np.float64), np.ascontiguousarray(ys, dtype=np.float64),
+            np.int64(tiles.size), np.int64(tiles.nx), tiles.surface_ptr, tiles.surfaces, tiles.shadow_ptr,
+            tiles.blockers, lights, shaded, bool(plan.specular), np.int64(arr.model), arr.e, arr.shininess,
+            arr.centers, arr.radii, arr.materials, arr.light_pos, arr.light_col, arr.ambient, arr.kd, arr.ks,
+            np.int64(arr.surface_bits), FILTER_GAMMA, TINY_DELTA, TINY_DOT)
+
+
+def compiled() -> bool:
+    """Whether the kernel is loaded in this process (from the disk cache or compiled)."""
+    return bool(_kernel.signatures)
+
+
+def render(arr, plan: Plan, tiles: Tiles, xs: np.ndarray, ys: np.ndarray):
+    """Image, chamber codes and stats (``flagged``: flat indices the first stage left undecided)."""
+    height, width = ys.shape[0], xs.shape[0]
+    image = np.empty((height, width, 3))
+    code = np.empty((height, width), dtype=np.int64)
+    flag = np.zeros((height, width), dtype=np.bool_)
+    args = _arguments(arr, plan, tiles, xs, ys)
+    t0 = time.perf_counter()
+    compile_s = 0.0
+    if not compiled():  # load or compile once, on a frame of one pixel with the argument types of the real call
+        _kernel(0, 0, *args, np.empty((1, 1, 3)), np.empty((1, 1), np.int64), np.empty((1, 1), np.bool_),
+                np.zeros(2, np.int64))
+        compile_s = time.perf_counter() - t0
+    n = tiles.count
+    chunks = np.linspace(0, n, min(n, 16 * WORKERS) + 1).astype(np.int64) if n else np.zeros(1, np.int64)
+    jobs = [(int(a), int(b)) for a, b in pairwise(chunks) if b > a]
+    counts = np.zeros((max(len(jobs), 1), 2), dtype=np.int64)
+
+    def run(job):
+        i, (a, b) = job
+        _kernel(a, b, *args, image, code, flag, counts[i])
+
+    list(_pool().map(run, enumerate(jobs)))
+    total = counts.sum(axis=0)
+    return image, code, {"compile_seconds": compile_s, "surface_tests": int(total[0]),
+                         "shadow_tests": int(total[1]), "flagged": np.flatnonzero(flag.ravel())}

@@ -26,10 +26,11 @@ import math
 
 import numpy as np
 
-from .camera import pixel_centres, pixel_x, pixel_y, tiles
+from .camera import pixel_centres, pixel_x, pixel_y, tiles_by_area
 from .chambers import light_bit
+from .errors import InvalidArgument
 from .frame import Frame
-from .scene import Scene, SceneError
+from .scene import Scene
 from .shadow import METHODS as shadow_methods
 from .shadow import blocked
 
@@ -71,7 +72,7 @@ def render_loop(scene: Scene, width: int, height: int) -> Frame:
     sh = scene.shading
     n = len(scene.spheres)
     img = np.zeros((height, width, 3))
-    code = np.zeros((height, width), dtype=np.int32)
+    code = np.zeros((height, width), dtype=np.int64)
     ambient = [sh.ka * a for a in sh.ambient]
     spheres = [(s.center, s.radius, s.material) for s in scene.spheres]
     lights = [(li.position, li.color, li.enabled) for li in scene.lights]
@@ -158,12 +159,12 @@ def render_vectorized(scene: Scene, width: int, height: int, *, shadow: str = "r
     "roots" (explicit roots, the baseline), "naive", "stable" or "certified".
     """
     if shadow not in shadow_methods:
-        raise SceneError(f"unknown shadow test {shadow!r}; choose one of {', '.join(shadow_methods)}")
+        raise InvalidArgument(f"unknown shadow test {shadow!r}; choose one of {', '.join(shadow_methods)}")
     xs, ys = pixel_centres(scene, width, height)
     image = np.empty((height, width, 3))
-    code = np.empty((height, width), dtype=np.int32)
-    for j0, j1 in tiles(width, height):
-        image[j0:j1], code[j0:j1] = _rows(scene, xs, ys[j0:j1], shadow)
+    code = np.empty((height, width), dtype=np.int64)
+    for j0, j1, i0, i1 in tiles_by_area(width, height):
+        image[j0:j1, i0:i1], code[j0:j1, i0:i1] = _rows(scene, xs[i0:i1], ys[j0:j1], shadow)
     return Frame(image, code, scene, "numeric", {"shadow": shadow})
 
 
@@ -178,7 +179,7 @@ def _rows(scene: Scene, xs: np.ndarray, ys: np.ndarray, shadow: str) -> tuple[np
     img = np.zeros((x.size, 3))
     img[:] = [sh.ka * a for a in sh.ambient]
     img[owner < 0] = 0.0
-    code = np.where(owner >= 0, owner + 1, 0).astype(np.int32)
+    code = np.where(owner >= 0, owner + 1, 0).astype(np.int64)
     for k, s in enumerate(scene.spheres):
         idx = np.flatnonzero(owner == k)
         if idx.size == 0:

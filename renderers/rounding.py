@@ -14,8 +14,16 @@ sympy's expression trees), which is why the operation counts below are
 generous (``OPS``) and a safety factor ``SAFETY`` multiplies the first-order
 result.  Where a radius feeds a test, the test states which.
 
-* camera ray, per sphere: ``rho(Delta) = gamma(OPS) (b^2 + A_q (|f|^2 + r^2))``
-  with f = E - C; ``rho(sqrt Delta) = min(rho(Delta) / (2 sqrt Delta), sqrt(rho(Delta)))``;
+* camera ray, per sphere: ``rho(Delta) = gamma(OPS) (b_abs^2 + A_q (|f|^2 + r^2))``
+  with f = E - C and b_abs = |f_x x| + |f_y y| + |f_z e| the magnitudes of b's terms.  For the
+  generated hit test (``renderers/_generated.py``: f_z = e - c_z, then b, A_q, c and
+  b^2 - A_q c in that order) the standard model gives |b~ - b| <= gamma(4) b_abs,
+  |b~^2 - b^2| <= gamma(9) b_abs^2, |c~ - c| <= gamma(6) (|f|^2 + r^2), A_q~ within gamma(3), their
+  product within gamma(10), the difference one more u: gamma(11) in all, so gamma(OPS) with
+  OPS = 16 covers it with room for another order of evaluation (the numeric renderer's).
+  b_abs, not |b|: where b's terms cancel (a ray nearly perpendicular to E - C, a sphere grazing
+  the camera plane) the error follows the terms, not the sum;
+  ``rho(sqrt Delta) = min(rho(Delta) / (2 sqrt Delta), sqrt(rho(Delta)))``;
   ``rho(t) = (rho(b) + rho(sqrt Delta)) / A_q + gamma(OPS) t``;
 * hit point: ``rho(P) = rho(t) |D| + gamma(OPS) (t |D| + e)``;
 * shadow quadratic (P carries rho(P)): first-order sensitivities of
@@ -34,6 +42,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from . import algebra
 from .scene import Scene
 
 U = 2.0**-53
@@ -70,19 +79,36 @@ def camera_radii(scene: Scene, k: int, x: np.ndarray, y: np.ndarray) -> CameraRa
     s = scene.spheres[k]
     c, r = np.asarray(s.center), s.radius
     f = np.array([-c[0], -c[1], e - c[2]])
-    aq = x * x + y * y + e * e
-    b = f[0] * x + f[1] * y - f[2] * e
-    cc = f @ f - r * r
-    delta = b * b - aq * cc
+    quad = algebra.camera_quadratic(e, x, y, s.center, r)
+    aq, b = quad.a, quad.b
+    delta = algebra.discriminant(quad)
     fn2 = float(f @ f)
-    rho_b = G * (abs(f[0] * x) + abs(f[1] * y) + abs(f[2] * e))
-    rho_delta = G * (b * b + aq * (fn2 + r * r))
+    b_abs = np.abs(f[0] * x) + np.abs(f[1] * y) + np.abs(f[2] * e)
+    rho_b = G * b_abs
+    rho_delta = G * (b_abs * b_abs + aq * (fn2 + r * r))
     with np.errstate(invalid="ignore", divide="ignore"):
         sq = np.sqrt(np.maximum(delta, 0.0))
         rho_sq = np.minimum(np.where(sq > 0, rho_delta / (2.0 * sq), np.inf), np.sqrt(rho_delta)) + U * sq
-    t = (-b - sq) / aq
+    t = algebra.near_root(quad, sq)
     rho_t = (rho_b + rho_sq) / aq + G * np.abs(t)
     return CameraRadii(b, delta, rho_delta, t, rho_t)
+
+
+def delta_radius_over_image(scene: Scene) -> np.ndarray:
+    """Per sphere, a bound on the rounding of the hit test's Delta at every pixel centre of every frame.
+
+    ``rho(Delta) = G (b_abs^2 + A_q (|f|^2 + r^2))`` with b_abs = |f_z| e + |c_x| |x| + |c_y| |y|
+    the sum of the magnitudes of b's terms, maximized over the image square
+    |x|, |y| <= h, where A_q <= 2 h^2 + e^2.  Used by the per-tile cull of
+    surfaces (:mod:`renderers.tiles`).
+    """
+    e, h = float(scene.e), float(scene.half_width)
+    c = np.array([s.center for s in scene.spheres], dtype=np.float64).reshape(-1, 3)
+    r = np.array([s.radius for s in scene.spheres], dtype=np.float64)
+    f = np.stack([-c[:, 0], -c[:, 1], e - c[:, 2]], axis=-1)
+    b_abs = np.abs(f[:, 2]) * e + (np.abs(f[:, 0]) + np.abs(f[:, 1])) * h
+    aq = 2.0 * h * h + e * e
+    return G * (b_abs * b_abs + aq * (np.sum(f * f, axis=-1) + r * r))
 
 
 @dataclass(frozen=True)
@@ -106,16 +132,16 @@ def shadow_radii(p: np.ndarray, rho_p: np.ndarray, l: np.ndarray, c: np.ndarray,
     w = l - p
     f = p - c
     wn, fn = _norm(w), _norm(f)
-    a2 = np.sum(w * w, axis=-1)
-    b2 = np.sum(f * w, axis=-1)
-    c2 = np.sum(f * f, axis=-1) - r * r
+    a2, b2, c2 = algebra.segment_quadratic(*(tuple(v[..., k] for k in range(3)) for v in np.broadcast_arrays(p, l, c)),
+                                           r)
     scale_w = wn + _norm(l) + _norm(p)      # |L - P| and the cancellation in forming it
     scale_f = fn + _norm(c) + _norm(p)
     rho_a2 = 2.0 * wn * rho_p + G * scale_w * scale_w
     rho_b2 = (wn + fn) * rho_p + G * scale_w * scale_f
     rho_c2 = 2.0 * fn * rho_p + G * (scale_f * scale_f + r * r)
     rho_ds = 2.0 * np.abs(b2) * rho_b2 + a2 * rho_c2 + np.abs(c2) * rho_a2 + G * (b2 * b2 + a2 * np.abs(c2))
-    return ShadowRadii(a2, b2, c2, b2 * b2 - a2 * c2, rho_a2, rho_b2, rho_c2, rho_ds)
+    return ShadowRadii(a2, b2, c2, algebra.discriminant(algebra.Quadratic(a2, b2, c2)), rho_a2, rho_b2, rho_c2,
+                       rho_ds)
 
 
 def hit_point_radius(scene: Scene, x: np.ndarray, y: np.ndarray, cam: CameraRadii) -> tuple[np.ndarray, np.ndarray]:

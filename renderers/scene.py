@@ -31,32 +31,12 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
+from .chambers import CODE_BITS, code_bits
+from .errors import SceneError, Violation
+
 Vec3 = tuple[float, float, float]
 
 SHADING_MODELS = ("blinn", "phong")
-
-
-class SceneError(ValueError):
-    """A scene breaks a standing assumption or is malformed.
-
-    ``violations`` holds every :class:`Violation` found, so a user fixes a
-    file once rather than once per error.
-    """
-
-    def __init__(self, message: str, violations: Sequence[Violation] = ()) -> None:
-        super().__init__(message)
-        self.violations = tuple(violations)
-
-
-@dataclass(frozen=True)
-class Violation:
-    """One broken assumption: a short key (``"disjoint"``) and a sentence."""
-
-    assumption: str
-    message: str
-
-    def __str__(self) -> str:
-        return self.message
 
 
 @dataclass(frozen=True)
@@ -287,6 +267,11 @@ def check_assumptions(scene: Scene) -> list[Violation]:
             v.append(Violation("shading", f"shading {key} = {val} must be finite and >= 0"))
     if sh.model not in SHADING_MODELS:
         v.append(Violation("model", f"shading model {sh.model!r} is unknown; use one of {list(SHADING_MODELS)}"))
+    bits = code_bits(len(scene.spheres), len(scene.lights))
+    if bits > CODE_BITS:
+        v.append(Violation("limits", f"{len(scene.spheres)} spheres and {len(scene.lights)} lights need {bits} bits "
+                           f"of chamber code, more than the {CODE_BITS} an int64 code holds "
+                           f"(the surface index takes {bits - len(scene.lights)}, each light one)"))
     if v:  # geometry below needs sound numbers
         return v
 

@@ -65,17 +65,21 @@ below 2^500 (``TINY_DELTA``, ``TINY_DOT``).  Elements outside that range are
 left undecided by stage 1 and, past 2^250 in any difference, by stage 2:
 they go exact.
 
-The loops are compiled with numba (one pass per element, no temporaries), the
-field's standard tool for such kernels; every method uses the same machinery so
-their timings compare like with like.
+Every quantity is :mod:`renderers.algebra`'s one formula (the quadratic,
+Lagrange's forms), compiled with numba (:mod:`renderers._jit`: one pass per
+element, no temporaries), the field's standard tool for such kernels; every
+method uses the same machinery, so their timings compare like with like.
 """
 
 from __future__ import annotations
 
 from fractions import Fraction
 
-import numba
 import numpy as np
+
+from . import algebra
+from ._jit import jit
+from .errors import InvalidArgument
 
 METHODS = ("roots", "naive", "stable", "certified")
 
@@ -94,8 +98,6 @@ TINY_DELTA, TINY_DOT = 2.0**-560, 2.0**-1072
 #: stage 1 decides only while |f|^2, a2 and r^2 stay below this, so that those factors stay below 2^503
 STAGE1_MAX = 2.0**500
 
-_JIT = dict(nopython=True, cache=True, nogil=True, error_model="numpy")  # IEEE division, as numpy
-
 
 def _flat(p, l, c, r):
     """Broadcast to (n, 3) and (n,) contiguous arrays of one float dtype; return the shape too."""
@@ -112,70 +114,66 @@ def _flat(p, l, c, r):
 
 
 # ---------------------------------------------------------------------------------------
-# Kernels
+# Kernels: every quantity is renderers.algebra's one formula, compiled
 # ---------------------------------------------------------------------------------------
 
 
-@numba.jit(**_JIT)
+@jit(inline="always")
+def _row(A, i):
+    return (A[i, 0], A[i, 1], A[i, 2])
+
+
+@jit(inline="always")
+def _quadratic(P, L, C, R, i):
+    return algebra.segment_quadratic(_row(P, i), _row(L, i), _row(C, i), R[i])
+
+
+@jit
 def _roots_kernel(P, L, C, R, out):
     for i in range(P.shape[0]):
-        dx, dy, dz = L[i, 0] - P[i, 0], L[i, 1] - P[i, 1], L[i, 2] - P[i, 2]
-        fx, fy, fz = P[i, 0] - C[i, 0], P[i, 1] - C[i, 1], P[i, 2] - C[i, 2]
-        a2 = dx * dx + dy * dy + dz * dz
-        b2 = fx * dx + fy * dy + fz * dz
-        c2 = fx * fx + fy * fy + fz * fz - R[i] * R[i]
-        dsc = b2 * b2 - a2 * c2
+        q = _quadratic(P, L, C, R, i)
+        dsc = algebra.discriminant(q)
         hit = False
         if dsc >= 0:
             sq = np.sqrt(dsc)
-            s1 = (-b2 - sq) / a2
-            s2 = (-b2 + sq) / a2
+            s1 = (-q.b - sq) / q.a
+            s2 = (-q.b + sq) / q.a
             hit = (s1 > 0 and s1 < 1) or (s2 > 0 and s2 < 1)
         out[i] = hit
 
 
-@numba.jit(**_JIT)
+@jit
 def _naive_kernel(P, L, C, R, out):
     for i in range(P.shape[0]):
-        dx, dy, dz = L[i, 0] - P[i, 0], L[i, 1] - P[i, 1], L[i, 2] - P[i, 2]
-        fx, fy, fz = P[i, 0] - C[i, 0], P[i, 1] - C[i, 1], P[i, 2] - C[i, 2]
-        a2 = dx * dx + dy * dy + dz * dz
-        b2 = fx * dx + fy * dy + fz * dz
-        c2 = fx * fx + fy * fy + fz * fz - R[i] * R[i]
-        out[i] = (b2 * b2 - a2 * c2 >= 0) and (b2 < 0) and (a2 + b2 > 0)
+        q = _quadratic(P, L, C, R, i)
+        out[i] = algebra.shadow_signs(algebra.discriminant(q), q.b, q.a + q.b)
 
 
-@numba.jit(**_JIT)
+@jit(inline="always")
 def _stable_one(P, L, C, R, i):
-    """Stable Delta_s, b2, a2 + b2 and their error bounds for element i."""
-    dx, dy, dz = L[i, 0] - P[i, 0], L[i, 1] - P[i, 1], L[i, 2] - P[i, 2]
-    fx, fy, fz = P[i, 0] - C[i, 0], P[i, 1] - C[i, 1], P[i, 2] - C[i, 2]
-    gx, gy, gz = L[i, 0] - C[i, 0], L[i, 1] - C[i, 1], L[i, 2] - C[i, 2]
-    r = R[i]
-    a2 = dx * dx + dy * dy + dz * dz
-    x1, x2 = fy * dz, fz * dy
-    y1, y2 = fz * dx, fx * dz
-    z1, z2 = fx * dy, fy * dx
-    cx, cy, cz = x1 - x2, y1 - y2, z1 - z2
-    ra = r * r * a2
-    delta = ra - (cx * cx + cy * cy + cz * cz)
-    b2 = fx * dx + fy * dy + fz * dz
-    ab = gx * dx + gy * dy + gz * dz
-    xa, ya, za = abs(x1) + abs(x2), abs(y1) + abs(y2), abs(z1) + abs(z2)
-    e_d = ra + xa * xa + ya * ya + za * za
-    e_b = abs(fx * dx) + abs(fy * dy) + abs(fz * dz)
-    e_ab = abs(gx * dx) + abs(gy * dy) + abs(gz * dz)
-    return delta, b2, ab, e_d, e_b, e_ab
+    """Stable Delta_s, b2, a2 + b2 (algebra.stable_terms) and the stage-2 bound terms for element i."""
+    p, l, c = _row(P, i), _row(L, i), _row(C, i)
+    st = algebra.stable_terms(p, l, c, R[i])
+    d = algebra.sub(l, p)
+    f = algebra.sub(p, c)
+    g = algebra.sub(l, c)
+    xa = abs(f[1] * d[2]) + abs(f[2] * d[1])
+    ya = abs(f[2] * d[0]) + abs(f[0] * d[2])
+    za = abs(f[0] * d[1]) + abs(f[1] * d[0])
+    e_d = R[i] * R[i] * algebra.dot(d, d) + xa * xa + ya * ya + za * za
+    e_b = abs(f[0] * d[0]) + abs(f[1] * d[1]) + abs(f[2] * d[2])
+    e_ab = abs(g[0] * d[0]) + abs(g[1] * d[1]) + abs(g[2] * d[2])
+    return st.delta_s, st.b2, st.ab, e_d, e_b, e_ab
 
 
-@numba.jit(**_JIT)
+@jit
 def _stable_kernel(P, L, C, R, out):
     for i in range(P.shape[0]):
         delta, b2, ab, _e1, _e2, _e3 = _stable_one(P, L, C, R, i)
-        out[i] = (delta >= 0) and (b2 < 0) and (ab > 0)
+        out[i] = algebra.shadow_signs(delta, b2, ab)
 
 
-@numba.jit(**_JIT)
+@jit
 def _bounds_kernel(P, L, C, R, g, vals, errs):
     for i in range(P.shape[0]):
         delta, b2, ab, e_d, e_b, e_ab = _stable_one(P, L, C, R, i)
@@ -183,31 +181,31 @@ def _bounds_kernel(P, L, C, R, g, vals, errs):
         errs[i, 0], errs[i, 1], errs[i, 2] = g * e_d + TINY_DELTA, g * e_b + TINY_DOT, g * e_ab + TINY_DOT
 
 
-@numba.jit(inline="always", **_JIT)
+@jit(inline="always")
 def _stage1_terms(px, py, pz, lx, ly, lz, cx, cy, cz, r, g, tiny_delta, tiny_dot):
     """Stage 1's values and forward error bounds: the seed's quantities as printed.
 
-    Delta_s = b2^2 - a2 (|f|^2 - r^2), b2 = f.d and a2 + b2, with the bounds of
-    the module docstring's stage 1 (``g`` = FILTER_GAMMA).  ``sane`` is False
-    when |f|^2, a2 or r^2 exceeds 2^500, where the underflow terms would not
-    cover the amplified error: such elements are undecided.
+    Delta_s = b2^2 - a2 (|f|^2 - r^2), b2 = f.d and a2 + b2 (algebra's one
+    quadratic), with the bounds of the module docstring's stage 1 (``g`` =
+    FILTER_GAMMA).  ``sane`` is False when |f|^2, a2 or r^2 exceeds 2^500,
+    where the underflow terms would not cover the amplified error: such
+    elements are undecided.
     """
-    dx, dy, dz = lx - px, ly - py, lz - pz
-    fx, fy, fz = px - cx, py - cy, pz - cz
+    p = (px, py, pz)
+    q = algebra.segment_quadratic(p, (lx, ly, lz), (cx, cy, cz), r)
+    f = algebra.sub(p, (cx, cy, cz))
+    ff = algebra.dot(f, f)
     rr = r * r
-    a2 = dx * dx + dy * dy + dz * dz
-    ff = fx * fx + fy * fy + fz * fz
-    b2 = fx * dx + fy * dy + fz * dz
-    delta = b2 * b2 - a2 * (ff - rr)
-    ab = a2 + b2
-    e_d = g * (a2 * (2.0 * ff + rr)) + tiny_delta
-    e_b = (0.5 * g) * (ff + a2) + tiny_dot
-    e_ab = e_b + g * a2
-    sane = max(max(ff, a2), rr) <= STAGE1_MAX
-    return delta, b2, ab, e_d, e_b, e_ab, sane
+    delta = algebra.discriminant(q)
+    ab = q.a + q.b
+    e_d = g * (q.a * (2.0 * ff + rr)) + tiny_delta
+    e_b = (0.5 * g) * (ff + q.a) + tiny_dot
+    e_ab = e_b + g * q.a
+    sane = max(max(ff, q.a), rr) <= STAGE1_MAX
+    return delta, q.b, ab, e_d, e_b, e_ab, sane
 
 
-@numba.jit(inline="always", **_JIT)
+@jit(inline="always")
 def stage1(px, py, pz, lx, ly, lz, cx, cy, cz, r, g, tiny_delta, tiny_dot):
     """The certified filter's first stage for one segment, branch-free: (surely blocked, surely lit).
 
@@ -221,7 +219,7 @@ def stage1(px, py, pz, lx, ly, lz, cx, cy, cz, r, g, tiny_delta, tiny_dot):
     return blocked, lit
 
 
-@numba.jit(**_JIT)
+@jit
 def _filter_kernel(P, L, C, R, g, tiny_delta, tiny_dot, out, flag):
     """Stage 1 over arrays (vectorizes): ``flag`` marks what it cannot decide."""
     for i in range(P.shape[0]):
@@ -231,7 +229,7 @@ def _filter_kernel(P, L, C, R, g, tiny_delta, tiny_dot, out, flag):
         flag[i] = not (blocked | lit)
 
 
-@numba.jit(**_JIT)
+@jit
 def _stage1_bounds_kernel(P, L, C, R, g, vals, errs, sane):
     for i in range(P.shape[0]):
         delta, b2, ab, e_d, e_b, e_ab, ok = _stage1_terms(P[i, 0], P[i, 1], P[i, 2], L[i, 0], L[i, 1], L[i, 2],
@@ -241,50 +239,48 @@ def _stage1_bounds_kernel(P, L, C, R, g, vals, errs, sane):
         sane[i] = ok
 
 
-@numba.jit(**_JIT)
+@jit(inline="always")
+def _spread(P, L, C, R, i):
+    """The largest |difference| the stable forms take, and r: past SAFE_MAX they could overflow."""
+    return max(abs(R[i]), abs(L[i, 0] - P[i, 0]), abs(L[i, 1] - P[i, 1]), abs(L[i, 2] - P[i, 2]),
+               abs(P[i, 0] - C[i, 0]), abs(P[i, 1] - C[i, 1]), abs(P[i, 2] - C[i, 2]))
+
+
+@jit
 def _refine_kernel(P, L, C, R, idx, g, hi, tiny_delta, tiny_dot, out, left):
     """Stage 2 on the flagged indices: the tight bounds of the module docstring."""
     n_left = 0
     for j in range(idx.shape[0]):
         i = idx[j]
         delta, b2, ab, e_d, e_b, e_ab = _stable_one(P, L, C, R, i)
-        m = max(abs(R[i]), abs(L[i, 0] - P[i, 0]), abs(L[i, 1] - P[i, 1]), abs(L[i, 2] - P[i, 2]),
-                abs(P[i, 0] - C[i, 0]), abs(P[i, 1] - C[i, 1]), abs(P[i, 2] - C[i, 2]))
         e_d = g * e_d + tiny_delta
         e_b = g * e_b + tiny_dot
         e_ab = g * e_ab + tiny_dot
         sure_true = (delta > e_d) and (b2 < -e_b) and (ab > e_ab)
         sure_false = (delta < -e_d) or (b2 > e_b) or (ab < -e_ab)
         out[i] = sure_true
-        if m > hi or not (sure_true or sure_false):
+        if _spread(P, L, C, R, i) > hi or not (sure_true or sure_false):
             left[n_left] = i
             n_left += 1
     return n_left
 
 
-@numba.jit(**_JIT)
+@jit
 def _delta_sign_kernel(P, L, C, R, mode, g, hi, tiny, out, undecided):
     """sign(Delta_s): mode 0 naive, 1 stable, 2 certified (undecided indices returned for exact)."""
     n_undecided = 0
     for i in range(P.shape[0]):
         if mode == 0:
-            dx, dy, dz = L[i, 0] - P[i, 0], L[i, 1] - P[i, 1], L[i, 2] - P[i, 2]
-            fx, fy, fz = P[i, 0] - C[i, 0], P[i, 1] - C[i, 1], P[i, 2] - C[i, 2]
-            a2 = dx * dx + dy * dy + dz * dz
-            b2 = fx * dx + fy * dy + fz * dz
-            c2 = fx * fx + fy * fy + fz * fz - R[i] * R[i]
-            v = b2 * b2 - a2 * c2
+            v = algebra.discriminant(_quadratic(P, L, C, R, i))
             out[i] = (v > 0) - (v < 0)
             continue
         delta, _b2, _ab, e_d, _eb, _eab = _stable_one(P, L, C, R, i)
         if mode == 1:
             out[i] = (delta > 0) - (delta < 0)
             continue
-        m = max(abs(R[i]), abs(L[i, 0] - P[i, 0]), abs(L[i, 1] - P[i, 1]), abs(L[i, 2] - P[i, 2]),
-                abs(P[i, 0] - C[i, 0]), abs(P[i, 1] - C[i, 1]), abs(P[i, 2] - C[i, 2]))
         e_d = g * e_d + tiny
         out[i] = (delta > e_d) * 1 - (delta < -e_d) * 1
-        if out[i] == 0 or m > hi:
+        if out[i] == 0 or _spread(P, L, C, R, i) > hi:
             undecided[n_undecided] = i
             n_undecided += 1
     return n_undecided
@@ -295,29 +291,22 @@ def _delta_sign_kernel(P, L, C, R, mode, g, hi, tiny, out, undecided):
 # ---------------------------------------------------------------------------------------
 
 
+def _exact_quadratic(p, l, c, r) -> algebra.Quadratic:
+    def fr(v):
+        return tuple(Fraction(float(x)) for x in v)
+
+    return algebra.segment_quadratic(fr(p), fr(l), fr(c), Fraction(float(r)))
+
+
 def exact_blocked(p, l, c, r) -> bool:
     """The three signs in exact rational arithmetic, for one configuration."""
-    P = [Fraction(float(v)) for v in p]
-    L = [Fraction(float(v)) for v in l]
-    C = [Fraction(float(v)) for v in c]
-    R = Fraction(float(r))
-    d = [L[i] - P[i] for i in range(3)]
-    f = [P[i] - C[i] for i in range(3)]
-    a2 = sum(v * v for v in d)
-    b2 = sum(f[i] * d[i] for i in range(3))
-    c2 = sum(v * v for v in f) - R * R
-    return b2 * b2 - a2 * c2 >= 0 and b2 < 0 and a2 + b2 > 0
+    q = _exact_quadratic(p, l, c, r)
+    return bool(algebra.shadow_signs(algebra.discriminant(q), q.b, q.a + q.b))
 
 
 def exact_delta_sign(p, l, c, r) -> int:
     """sign(Delta_s) in exact rational arithmetic, for one configuration."""
-    P = [Fraction(float(v)) for v in p]
-    L = [Fraction(float(v)) for v in l]
-    C = [Fraction(float(v)) for v in c]
-    R = Fraction(float(r))
-    d = [L[i] - P[i] for i in range(3)]
-    f = [P[i] - C[i] for i in range(3)]
-    v = sum(f[i] * d[i] for i in range(3)) ** 2 - sum(x * x for x in d) * (sum(x * x for x in f) - R * R)
+    v = algebra.discriminant(_exact_quadratic(p, l, c, r))
     return (v > 0) - (v < 0)
 
 
@@ -331,9 +320,7 @@ def delta_sign(p, l, c, r, *, method: str = "certified", stats: dict | None = No
     exact for float64 inputs (undecided elements, a zero included, go exact).
     """
     if method not in DELTA_MODES:
-        from .scene import SceneError
-
-        raise SceneError(f"unknown discriminant method {method!r}; choose one of {', '.join(DELTA_MODES)}")
+        raise InvalidArgument(f"unknown discriminant method {method!r}; choose one of {', '.join(DELTA_MODES)}")
     mode = DELTA_MODES[method]
     if mode == 2:
         p, l, c, r = (np.asarray(v, dtype=np.float64) for v in (p, l, c, r))
@@ -401,18 +388,18 @@ def blocked(p, l, c, r, *, method: str = "certified") -> np.ndarray:
     if method == "certified":
         return certified(p, l, c, r)
     if method not in _KERNELS:
-        from .scene import SceneError
-
-        raise SceneError(f"unknown shadow method {method!r}; choose one of {', '.join(METHODS)}")
+        raise InvalidArgument(f"unknown shadow method {method!r}; choose one of {', '.join(METHODS)}")
     P, L, C, R, shape = _flat(p, l, c, r)
     out = np.empty(P.shape[0], dtype=np.bool_)
     _KERNELS[method](P, L, C, R, out)
     return out.reshape(shape)
 
 
-def coefficients(p, l, c, r):
-    """a2, b2, c2 of the shadow quadratic with numpy (in the inputs' precision)."""
+def coefficients(p, l, c, r) -> algebra.Quadratic:
+    """a2, b2, c2 of the shadow quadratic with numpy (in the inputs' precision); arrays of shape (..., 3)."""
     p, l, c, r = (np.asarray(v) for v in (p, l, c, r))
-    d = l - p
-    f = p - c
-    return (d * d).sum(-1), (f * d).sum(-1), (f * f).sum(-1) - r * r
+
+    def comps(v):
+        return tuple(v[..., k] for k in range(3))
+
+    return algebra.segment_quadratic(comps(p), comps(l), comps(c), r)

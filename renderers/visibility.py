@@ -31,7 +31,7 @@ from fractions import Fraction
 
 import numpy as np
 
-from . import shadow
+from . import algebra, shadow
 from .exact import sign_u_plus_root_minus_root
 
 METHODS = ("naive", "stable", "certified")
@@ -56,12 +56,10 @@ def _coefficients(e, x, y, c, r):
     p, l = _segment(e, x, y)
     c = np.broadcast_to(np.asarray(c, dtype=float), p.shape)
     r = np.broadcast_to(np.asarray(r, dtype=float), p.shape[:-1])
-    d = l - p
+    q = shadow.coefficients(p, l, c, r)
     f = p - c
-    aq = (d * d).sum(-1)
-    b = (f * d).sum(-1)
-    cc = (f * f).sum(-1) - r * r
-    return p, l, c, r, d, f, aq, b, cc
+    d = l - p
+    return p, l, c, r, d, f, q.a, q.b, q.c
 
 
 def near_root(e, x, y, c, r, *, method: str = "stable") -> np.ndarray:
@@ -69,7 +67,8 @@ def near_root(e, x, y, c, r, *, method: str = "stable") -> np.ndarray:
     p, l, c, r, d, f, aq, b, cc = _coefficients(e, x, y, c, r)
     with np.errstate(invalid="ignore", divide="ignore"):
         if method == "naive":
-            return (-b - np.sqrt(b * b - aq * cc)) / aq
+            q = algebra.Quadratic(aq, b, cc)
+            return algebra.near_root(q, np.sqrt(algebra.discriminant(q)))
         vals, _errs = shadow.stable_terms(p, l, c, r)
         delta = vals[..., 0]
         return cc / (-b + np.sqrt(delta))
@@ -113,13 +112,7 @@ def order_sign(e, x, y, c1, r1, c2, r2, *, method: str = "certified", stats: dic
 def exact_order_sign(e: float, x: float, y: float, c1, r1, c2, r2) -> int:
     """sign(t_1 - t_2) exactly: sign((b_2 - b_1) + sqrt(Delta_2) - sqrt(Delta_1))."""
     E, X, Y = Fraction(e), Fraction(x), Fraction(y)
-    d = (X, Y, -E)
-    aq = X * X + Y * Y + E * E
-    out = []
-    for c, r in ((c1, r1), (c2, r2)):
-        f = (-Fraction(float(c[0])), -Fraction(float(c[1])), E - Fraction(float(c[2])))
-        b = f[0] * d[0] + f[1] * d[1] + f[2] * d[2]
-        cc = f[0] ** 2 + f[1] ** 2 + f[2] ** 2 - Fraction(float(r)) ** 2
-        out.append((b, b * b - aq * cc))
-    (b1, d1), (b2, d2) = out
-    return sign_u_plus_root_minus_root(b2 - b1, d2, d1)
+    (q1, d1), (q2, d2) = ((q, algebra.discriminant(q)) for q in (
+        algebra.camera_quadratic(E, X, Y, tuple(Fraction(float(v)) for v in c), Fraction(float(r)))
+        for c, r in ((c1, r1), (c2, r2))))
+    return sign_u_plus_root_minus_root(q2.b - q1.b, d2, d1)

@@ -3,7 +3,7 @@
 Three tables, every number computed here from fixed, seeded inputs:
 
 * **predicate**: the Shadow Predicate on each family of
-  :mod:`renderers.families` (a generic population and the hard ones), for
+  :mod:`theorems.inputs.families` (a generic population and the hard ones), for
   float32 naive, float64 naive / roots / stable / certified, the naive signs in
   mpmath at 30 and 60 digits, and exact rationals: seconds per million
   evaluations and wrong answers against exact rationals;
@@ -32,7 +32,7 @@ import mpmath
 import numpy as np
 
 from renderers import Scene, against_oracle, render, shadow
-from renderers import families as fam
+from theorems.inputs import families as fam
 
 MIN_BATCH_SECONDS = 0.05
 GENERIC_TIMED = 1_000_000

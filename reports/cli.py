@@ -15,12 +15,14 @@ import traceback
 from collections.abc import Sequence
 from pathlib import Path
 
-from renderers import Scene, SceneError, census, chamber_colours, methods, render
+from renderers import InvalidArgument, Scene, chamber_colours, methods, render
 
 from ._files import OutputError, atomic_outputs, png_bytes, to_uint8
+from .ledger import census_ledger, format_ledger
+from .verify import format_verify, verify_failed, verify_theorems
 
 
-class UsageError(Exception):
+class UsageError(InvalidArgument):
     """A bad combination of options."""
 
 
@@ -87,41 +89,6 @@ def _methods_pair(text: str) -> tuple[str, str]:
     return parts[0], parts[1]
 
 
-def census_ledger(scene: Scene, sizes: Sequence[int], pair: tuple[str, str], *, arbiter: str | None = "exact",
-                  label: str = "scene") -> dict:
-    """Render ``scene`` with both methods at each size and return the ledger as plain data."""
-    rows = []
-    for n in sizes:
-        a = render(scene, n, method=pair[0])
-        b = render(scene, n, method=pair[1])
-        c = census(a, b, arbiter=arbiter)
-        row = c.as_dict()
-        if "symbolic" in pair:  # the pitfall, counted for real (seed Cell 7 hides it with nan_to_num)
-            raw = render(scene, n, method="symbolic", assembly="raw")
-            row["raw_assembly"] = dict(raw.stats)
-        rows.append(row)
-    return {"scene": label, "methods": list(pair), "rows": rows}
-
-
-def format_ledger(ledger: dict) -> str:
-    a, b = ledger["methods"]
-    lines = [f"{ledger['scene']}: {a} (a) vs {b} (b)",
-             f"  {'size':>6} {'interior max |dI|':>18} {'(eps)':>8} {'flips':>6}  arbitration a/b/neither/tie"
-             "   flips by boundary"]
-    for r in ledger["rows"]:
-        arb = r["arbitration"]
-        arb_s = "-" if arb is None else f"{arb['a_right']}/{arb['b_right']}/{arb['neither']}/{arb['tie']}"
-        by = ", ".join(f"{k}: {v}" for k, v in r["flips_by_boundary"].items()) or "none"
-        lines.append(f"  {r['size'][0]:>6} {r['interior_max']:>18.3e} {r['interior_max_eps']:>8.1f} "
-                     f"{r['flips']:>6}  {arb_s:<28} {by}")
-        if "raw_assembly" in r:
-            raw = r["raw_assembly"]
-            lines.append(f"  {'':>6} raw assembly: {raw['nan_pixels']} NaN pixels, {raw['nan_on_surface']} of them on a sphere")
-        if r["interior_nan"]:
-            lines.append(f"  {'':>6} NaN on {r['interior_nan']} interior pixels")
-    return "\n".join(lines)
-
-
 def cmd_census(args: argparse.Namespace) -> int:
     pair = _methods_pair(args.methods)
     sizes = args.size or [256]
@@ -141,69 +108,6 @@ def cmd_census(args: argparse.Namespace) -> int:
         if args.json:
             write(Path(args.json), (json.dumps({"census": ledgers}, indent=2) + "\n").encode())
     return 0
-
-
-def verify_theorems(theorem_id: str | None, profile: str, *, progress: bool = True) -> dict:
-    """Prove, check and search necessity for each theorem; the ``verify`` JSON document."""
-    import theorems
-    from theorems import profiles
-
-    if profile not in profiles.EXAMPLES:
-        raise UsageError(f"unknown profile {profile!r}; choose one of {', '.join(profiles.EXAMPLES)}")
-    from hypothesis import settings
-
-    profiles.register()
-    settings.load_profile(profile)  # ci derandomizes: the same commit gives the same numbers
-    chosen = theorems.registry()
-    if theorem_id is not None:
-        try:
-            chosen = (theorems.get(theorem_id),)
-        except KeyError as exc:
-            raise UsageError(str(exc.args[0])) from None
-    out = []
-    for t in chosen:
-        if progress:
-            print(f"  verifying {t.id} {t.title} ...", file=sys.stderr, flush=True)
-        proof = t.prove()
-        evidence = t.verify(max_examples=profiles.EXAMPLES[profile])
-        necessity = t.necessity()
-        out.append({
-            "id": t.id, "title": t.title, "statement": t.statement,
-            "hypotheses": [{"name": h.name, "statement": h.statement} for h in t.hypotheses],
-            "reference": t.reference,
-            "proof": proof.as_dict(),
-            "evidence": evidence.as_dict(),
-            "necessity": [n.as_dict() for n in necessity],
-            "findings": list(t.findings),
-        })
-    return {"profile": profile, "theorems": out}
-
-
-def verify_failed(doc: dict) -> list[str]:
-    bad = []
-    for t in doc["theorems"]:
-        if t["proof"]["status"] != "proved":
-            bad.append(f"{t['id']}: proof {t['proof']['status']} ({t['proof']['error']})")
-        if t["evidence"]["failures"]:
-            bad.append(f"{t['id']}: {t['evidence']['failures']} failing examples, first {t['evidence']['failure_example']}")
-        for n in t["necessity"]:
-            if n["counterexample"] is None:
-                bad.append(f"{t['id']}: no counterexample without hypothesis {n['hypothesis']}")
-    return bad
-
-
-def format_verify(doc: dict) -> str:
-    lines = [f"{'theorem':<8} {'proof':<7} {'examples':>9} {'hard':>6} {'failures':>9}  necessity   title",
-             "-" * 96]
-    for t in doc["theorems"]:
-        nec = t["necessity"]
-        found = sum(n["counterexample"] is not None for n in nec)
-        ev = t["evidence"]
-        lines.append(f"{t['id']:<8} {t['proof']['status']:<7} {ev['examples']:>9} {ev['hard_examples']:>6} "
-                     f"{ev['failures']:>9}  {found}/{len(nec)} found   {t['title']}")
-    n_find = sum(len(t["findings"]) for t in doc["theorems"])
-    lines.append(f"profile {doc['profile']}; {n_find} corrections to the seed's statements (see --json 'findings')")
-    return "\n".join(lines)
 
 
 def cmd_verify(args: argparse.Namespace) -> int:
@@ -255,7 +159,7 @@ def cmd_report(args: argparse.Namespace) -> int:
     out = Path(args.out)
     if out.exists() and not out.is_dir():
         raise UsageError(f"--out {str(out)!r} exists and is not a folder")
-    plan = report.Plan.make(args.quick)
+    plan = report.Settings.make(args.quick)
     steps = 1 + len(scenes) * (len(plan.sizes) + 1) + 40 + 2
     with Progress(steps, "report") as bar:
         doc = report.write(scenes, out, quick=args.quick, progress=bar.step)
@@ -325,7 +229,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = parser.parse_args(argv)
     try:
         return int(args.run(args))
-    except (SceneError, OutputError, UsageError) as exc:
+    except (InvalidArgument, OutputError) as exc:
         print(f"symrender: error: {exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:

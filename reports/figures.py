@@ -11,8 +11,9 @@ import matplotlib.pyplot as plt
 import numpy as np
 import sympy as sp
 
-from renderers import Frame, Scene, chamber_colours, lit_of, pixel_grid, surface_of
+from renderers import Frame, Scene, chamber_colours, lit_of, surface_of
 from renderers import expressions as ex
+from renderers.camera import pixel_grid
 
 
 def _png(fig) -> bytes:

@@ -25,6 +25,7 @@ import numpy as np
 from renderers import Scene, census, render
 
 from . import figures
+from .verify import verify_failed, verify_theorems
 
 SCHEMA_VERSION = 1
 ROOT = Path(__file__).resolve().parents[1]
@@ -39,14 +40,14 @@ SEED_CLAIMS = {
 
 
 @dataclass(frozen=True)
-class Plan:
+class Settings:
     quick: bool
     sizes: tuple[int, ...]
     figure_size: int
     profile: str
 
     @classmethod
-    def make(cls, quick: bool) -> Plan:
+    def make(cls, quick: bool) -> Settings:
         if quick:
             return cls(True, (64, 128), 128, "ci")
         return cls(False, (128, 256, 512, 1024), 512, "ci")
@@ -57,16 +58,14 @@ class Plan:
 # ---------------------------------------------------------------------------------------
 
 
-def theorems_section(plan: Plan, progress) -> dict:
-    from .cli import verify_failed, verify_theorems
-
+def theorems_section(plan: Settings, progress) -> dict:
     progress("theorems: proofs, property checks, necessity")
     doc = verify_theorems(None, plan.profile, progress=False)
     doc["failures"] = verify_failed(doc)
     return doc
 
 
-def scene_section(label: str, scene: Scene, plan: Plan, fig_dir: Path, progress) -> dict:
+def scene_section(label: str, scene: Scene, plan: Settings, fig_dir: Path, progress) -> dict:
     rows = []
     for n in plan.sizes:
         progress(f"{label}: census at {n}^2")
@@ -112,7 +111,7 @@ def effects_section(scenes: list[tuple[str, Scene]]) -> list[dict]:
     return out
 
 
-def accuracy_section(plan: Plan, fig_dir: Path, scenes, progress) -> dict:
+def accuracy_section(plan: Settings, fig_dir: Path, scenes, progress) -> dict:
     from . import accuracy
 
     cfg = accuracy.Config.quick() if plan.quick else accuracy.Config()
@@ -123,7 +122,7 @@ def accuracy_section(plan: Plan, fig_dir: Path, scenes, progress) -> dict:
     return doc
 
 
-def _bench(plan: Plan, progress) -> dict:
+def _bench(plan: Settings, progress) -> dict:
     bench_dir = ROOT / "tests" / "bench"
     if not bench_dir.is_dir():
         return {"ran": False, "reason": f"{bench_dir} not found (the report runs from a source checkout)"}
@@ -200,15 +199,14 @@ MEASURE = """
 import json, resource, time
 t0 = time.perf_counter()
 from renderers import Scene, render
-from renderers.symbolic import Plan, compile_plan
 t_import = time.perf_counter() - t0
 s = Scene.default()
-t0 = time.perf_counter(); compile_plan(Plan.full(s), "raw", "naive"); t_lambdify = time.perf_counter() - t0
-t0 = time.perf_counter(); render(s, 8, method="symbolic"); t_first = time.perf_counter() - t0
+t0 = time.perf_counter(); f = render(s, 8, method="{method}"); t_first = time.perf_counter() - t0
 before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
 t0 = time.perf_counter(); render(s, {size}, method="{method}"); t_render = time.perf_counter() - t0
 peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
-print(json.dumps({{"import_s": t_import, "lambdify_compile_s": t_lambdify, "first_symbolic_call_s": t_first,
+print(json.dumps({{"import_s": t_import, "first_frame_s": t_first,
+                  "kernel_compile_or_load_s": f.stats.get("compile_seconds", 0.0),
                   "render_s": t_render, "peak_rss_mib": peak / 1024, "rss_before_render_mib": before / 1024}}))
 """
 
@@ -225,7 +223,7 @@ print(json.dumps({{"kernel_compile_or_load_s": f.stats["compile_seconds"], "firs
 """
 
 
-def performance_section(plan: Plan, progress) -> dict:
+def performance_section(plan: Settings, progress) -> dict:
     bench = _bench(plan, progress)
     size = 512 if plan.quick else 1024
     progress("performance: compile times and peak memory")
@@ -255,7 +253,7 @@ def pitfalls_section(scene_rows: list[dict]) -> dict:
     }
 
 
-def environment_section(plan: Plan, started: float) -> dict:
+def environment_section(plan: Settings, started: float) -> dict:
     import hypothesis
     import mpmath
     import numba
@@ -277,7 +275,7 @@ def environment_section(plan: Plan, started: float) -> dict:
 # ---------------------------------------------------------------------------------------
 
 
-def build(scenes: list[tuple[str, Scene]], plan: Plan, work: Path, progress=lambda m: None) -> dict:
+def build(scenes: list[tuple[str, Scene]], plan: Settings, work: Path, progress=lambda m: None) -> dict:
     started = time.perf_counter()
     fig_dir = work / "figures"
     fig_dir.mkdir(parents=True)
@@ -312,7 +310,7 @@ def write(scenes: list[tuple[str, Scene]], out: Path, *, quick: bool, progress=l
     parent.mkdir(parents=True, exist_ok=True)
     work = Path(tempfile.mkdtemp(prefix=f".{out.name}.", dir=parent))
     try:
-        doc = build(scenes, Plan.make(quick), work, progress)
+        doc = build(scenes, Settings.make(quick), work, progress)
         old = None
         if out.exists():
             old = Path(tempfile.mkdtemp(prefix=f".{out.name}.old.", dir=parent))

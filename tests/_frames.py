@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from renderers import Frame, lit_of, pixel_grid, surface_of
+from renderers import Frame, lit_of, surface_of
+from renderers.camera import pixel_grid
 from renderers.rounding import shading_radius
 
 

@@ -8,6 +8,7 @@ one :class:`Theorem`, registered in :mod:`theorems` in reading order.
 
 from __future__ import annotations
 
+import textwrap
 import time
 from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
@@ -133,6 +134,25 @@ def run_steps(steps: list[Callable[[], ProofStep]]) -> ProofRecord:
             return ProofRecord("failed", tuple(done), f"{step.__name__}: {exc}")
         done.append(ProofStep(rec.establishes, rec.method, rec.detail, time.perf_counter() - t0))
     return ProofRecord("proved", tuple(done))
+
+
+def section(doc: str | None, name: str) -> str:
+    """The text of a docstring section (a line holding just ``name``, then indented text), dedented.
+
+    Theorem modules take their ``statement`` and ``reference`` from here, so the
+    statement is written once, in the docstring a reader sees first.
+    """
+    lines = (doc or "").splitlines()
+    try:
+        start = lines.index(name) + 1
+    except ValueError:
+        raise ValueError(f"the docstring has no section {name!r} (a line with just {name!r})") from None
+    body = []
+    for line in lines[start:]:
+        if line and not line.startswith(" "):
+            break
+        body.append(line)
+    return textwrap.dedent("\n".join(body)).strip()
 
 
 def step(establishes: str, method: str, detail: str = "") -> ProofStep:

@@ -27,6 +27,7 @@ Reference
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from fractions import Fraction
 from functools import cache
@@ -37,11 +38,11 @@ import sympy as sp
 import z3
 from hypothesis import strategies as st
 
-from renderers import Scene, Sphere
+from renderers import Scene, Sphere, algebra
+from renderers import _generated as gen
 from renderers import expressions as ex
+from renderers.exact import Surd, to_mpf
 from renderers.rounding import SAFETY, camera_radii
-from renderers.strategies import log_uniform
-from renderers.symbolic import Plan, compile_plan, parameter_values
 
 from ._core import (
     Evidence,
@@ -53,8 +54,10 @@ from ._core import (
     check,
     run_property,
     run_steps,
+    section,
     step,
 )
+from .inputs.vectors import log_uniform
 
 # ---------------------------------------------------------------------------------------
 # Proof
@@ -169,101 +172,95 @@ def blockers(draw, *, straddle: bool = False, camera_inside: bool = False) -> Bl
 # Check
 # ---------------------------------------------------------------------------------------
 
-DIGITS = 50
 N_POINTS = 8
 
 
 @cache
 def _coefficient_functions():
+    """The coefficients of the renderer's Delta (:func:`conic`), for exact (Fraction) arguments."""
     cx, cy, cz, r = _scene_symbols()
     q = conic()
     names = ("qxx", "qyy", "qxy", "lx", "ly", "k")
-    return {n: sp.lambdify((cx, cy, cz, r, ex.e), q[n], modules="mpmath") for n in names}
+    return {n: sp.lambdify((cx, cy, cz, r, ex.e), q[n], modules=[{}, "math"]) for n in names}
 
 
-def _exact_form(b: Blocker) -> tuple[Fraction, Fraction]:
-    """Q_xx and the determinant of the quadratic part, exactly."""
-    cx, cy, cz, r, e = (Fraction(v) for v in (*b.c, b.r, b.e))
-    qxx = cx * cx - (cx * cx + cy * cy + (e - cz) ** 2 - r * r)
-    qyy = cy * cy - (cx * cx + cy * cy + (e - cz) ** 2 - r * r)
-    qxy = cx * cy
-    return qxx, qxx * qyy - qxy * qxy
+def exact_coefficients(b: Blocker) -> dict[str, Fraction]:
+    args = [Fraction(v) for v in (*b.c, b.r, b.e)]
+    return {n: Fraction(fn(*args)) for n, fn in _coefficient_functions().items()}
 
 
 def is_ellipse(b: Blocker) -> bool:
-    qxx, det = _exact_form(b)
-    return qxx < 0 and det > 0
+    q = exact_coefficients(b)
+    return q["qxx"] < 0 and q["qxx"] * q["qyy"] - q["qxy"] ** 2 > 0
 
 
-def points_on_the_conic(b: Blocker, angles: list[float]) -> list[tuple[mpmath.mpf, mpmath.mpf]]:
-    """Points with Delta_B = 0, from the renderer's coefficients, at DIGITS digits."""
-    f = _coefficient_functions()
-    args = [mpmath.mpf(v) for v in (*b.c, b.r, b.e)]
-    q = {n: fn(*args) for n, fn in f.items()}
-    # centre of the conic: grad Delta = 0
+def points_on_the_conic(b: Blocker, n: int = N_POINTS) -> list[tuple[Fraction, Surd]]:
+    """Points (x, y) with Delta_B(x, y) = 0 exactly: x rational inside the ellipse, y in Q(sqrt(d)).
+
+    For a fixed x, Delta_B is a quadratic in y with rational coefficients, so
+    both roots y = (-(Q_xy x + L_y) +- sqrt(D)) / Q_yy are surds.
+    """
+    q = exact_coefficients(b)
     det = q["qxx"] * q["qyy"] - q["qxy"] ** 2
-    xc = (-q["lx"] * q["qyy"] + q["ly"] * q["qxy"]) / det
-    yc = (-q["ly"] * q["qxx"] + q["lx"] * q["qxy"]) / det
+    xc = -(q["qyy"] * q["lx"] - q["qxy"] * q["ly"]) / det
+    yc = -(q["qxx"] * q["ly"] - q["qxy"] * q["lx"]) / det
+    value_c = q["lx"] * xc + q["ly"] * yc + q["k"]  # Delta at the centre
+    hx = math.sqrt(float(-value_c * q["qyy"] / det))  # the ellipse's half-width in x
     out = []
-    for th in angles:
-        ct, st_ = mpmath.cos(th), mpmath.sin(th)
-        # Delta(xc + p ct, yc + p st) = A p^2 + C (no linear term at the centre)
-        a = q["qxx"] * ct**2 + 2 * q["qxy"] * ct * st_ + q["qyy"] * st_**2
-        c = (q["qxx"] * xc**2 + 2 * q["qxy"] * xc * yc + q["qyy"] * yc**2
-             + 2 * q["lx"] * xc + 2 * q["ly"] * yc + q["k"])
-        p = mpmath.sqrt(-c / a)
-        out.append((xc + p * ct, yc + p * st_))
+    for k in range(n):
+        x = xc + Fraction(0.999 * hx * math.cos(2 * math.pi * (k + 0.5) / n))
+        lin = q["qxy"] * x + q["ly"]
+        d = lin * lin - q["qyy"] * (q["qxx"] * x * x + 2 * q["lx"] * x + q["k"])
+        sign = 1 if k % 2 else -1
+        out.append((x, Surd(-lin / q["qyy"], Fraction(sign) / q["qyy"], d)))
     return out
 
 
-def tangency_residual(b: Blocker, x: mpmath.mpf, y: mpmath.mpf) -> mpmath.mpf:
-    """Independent ray-sphere test: (distance from C to the ray line - r) / r."""
-    e = mpmath.mpf(b.e)
-    d = [x, y, -e]
-    f = [mpmath.mpf(b.c[0]), mpmath.mpf(b.c[1]), mpmath.mpf(b.c[2]) - e]  # C - E
-    cr = [f[1] * d[2] - f[2] * d[1], f[2] * d[0] - f[0] * d[2], f[0] * d[1] - f[1] * d[0]]
-    dist = mpmath.sqrt(sum(v * v for v in cr)) / mpmath.sqrt(sum(v * v for v in d))
-    return abs(dist - b.r) / b.r
+def is_zero(v) -> bool:
+    return (v.a == 0 and v.b == 0) if isinstance(v, Surd) else v == 0
+
+
+def tangent_exactly(b: Blocker, x: Fraction, y: Surd) -> bool:
+    """Independent of Delta: the ray through (x, y) is tangent to the sphere, |f x D|^2 = r^2 |D|^2, exactly."""
+    e = Fraction(b.e)
+    d = (x, y, -e)
+    f = algebra.sub(tuple(map(Fraction, b.c)), algebra.eye(e))  # C - E
+    xr = algebra.cross(f, d)
+    return is_zero(Fraction(b.r) ** 2 * algebra.dot(d, d) - algebra.dot(xr, xr))
 
 
 def check_blocker(b: Blocker) -> tuple[bool, bool]:
-    """Ellipse, tangent rays on the conic at 50 digits, and the renderer's Delta on them."""
+    """Ellipse; exact points of the renderer's conic are exactly tangent rays; the renderer's Delta on them."""
     ok = is_ellipse(b)
-    with mpmath.workdps(DIGITS):
-        pts = points_on_the_conic(b, [2 * mpmath.pi * k / N_POINTS + 0.1 for k in range(N_POINTS)])
-        worst = max(tangency_residual(b, x, y) for x, y in pts)
-        ok = ok and worst < mpmath.mpf(10) ** (-(DIGITS - 10))
-    # the symbolic renderer's compiled Delta at the float points: zero within its rounding radius
+    pts = points_on_the_conic(b)
+    ok = ok and all(is_zero(algebra.discriminant(algebra.camera_quadratic(
+        Fraction(b.e), x, y, tuple(map(Fraction, b.c)), Fraction(b.r)))) for x, y in pts)
+    ok = ok and all(tangent_exactly(b, x, y) for x, y in pts)
+    # the symbolic renderer's Delta at the float points: zero within its rounding radius plus the
+    # first-order change from rounding the point itself, |grad Delta| |x~ - x| <= (|dDelta/dx| |x| + |dDelta/dy| |y|) u
     scene = Scene(e=b.e, spheres=(Sphere("B", b.c, b.r, (0.5,) * 3),), lights=())
-    compiled = compile_plan(Plan.full(scene), "raw")
-    xs = np.array([float(p[0]) for p in pts])
-    ys = np.array([float(p[1]) for p in pts])
+    xs = np.array([float(x) for x, _ in pts])
+    with mpmath.workdps(50):  # each point rounded once to float (a + b sqrt(d) in floats may cancel)
+        ys = np.array([float(to_mpf(y.a) + to_mpf(y.b) * mpmath.sqrt(to_mpf(y.d))) for _, y in pts])
     with np.errstate(invalid="ignore"):  # t is NaN where the float point falls just outside: unused here
-        delta, _t, _q = compiled.hit[0](xs, ys, *parameter_values(scene))
+        delta, _t, _q = gen.camera_hit(xs, ys, b.e, *b.c, b.r)
     rad = camera_radii(scene, 0, xs, ys)
-    # the float point itself is off the conic by rounding: |Delta(x~)| <= |grad| |x~ - x| + rho
-    with mpmath.workdps(DIGITS):
-        grad = []
-        f = _coefficient_functions()
-        q = {n: fn(*[mpmath.mpf(v) for v in (*b.c, b.r, b.e)]) for n, fn in f.items()}
-        for x, y in pts:
-            gx = 2 * (q["qxx"] * x + q["qxy"] * y + q["lx"])
-            gy = 2 * (q["qxy"] * x + q["qyy"] * y + q["ly"])
-            grad.append(float((abs(gx) * abs(x) + abs(gy) * abs(y)) * mpmath.mpf(2) ** -53))
-    ok = ok and bool(np.all(np.abs(delta) <= SAFETY * (rad.rho_delta + np.array(grad))))
-    qxx, det = _exact_form(b)
-    qyy = det / qxx + (Fraction(b.c[0]) * Fraction(b.c[1])) ** 2 / qxx if qxx else Fraction(0)
+    q = {k: float(v) for k, v in exact_coefficients(b).items()}
+    gx = 2 * (q["qxx"] * xs + q["qxy"] * ys + q["lx"])
+    gy = 2 * (q["qxy"] * xs + q["qyy"] * ys + q["ly"])
+    moved = (np.abs(gx * xs) + np.abs(gy * ys)) * 2.0**-53
+    ok = ok and bool(np.all(np.abs(delta) <= SAFETY * (rad.rho_delta + moved)))
     # eigenvalue ratio det / (trace)^2 below 1e-4: axes ratio beyond 100, a thin, ill-conditioned conic
-    elongated = float(det) / float(qxx + qyy) ** 2 < 1e-4
-    return ok, elongated
+    elongated = (q["qxx"] * q["qyy"] - q["qxy"] ** 2) / (q["qxx"] + q["qyy"]) ** 2 < 1e-4
+    return ok, bool(elongated)
 
 
 def verify(max_examples: int = 1000) -> Evidence:
     tally = run_property(blockers(), check_blocker, max_examples)
     return Evidence(tally.examples, tally.hard, tally.failures,
-                    f"{N_POINTS} points per conic at {DIGITS} digits, tangency by an independent ray-sphere "
-                    f"distance test (< 1e-{DIGITS - 10} relative); definiteness exactly in rationals",
-                    f"{DIGITS} digits", tally.first_failure)
+                    f"{N_POINTS} points per conic, exact in Q(sqrt(d)): on the renderer's Delta = 0 and tangent by "
+                    "an independent ray-sphere test (Lagrange's |f x D|^2 = r^2 |D|^2); definiteness exactly in "
+                    "rationals", "exact", tally.first_failure)
 
 
 # ---------------------------------------------------------------------------------------
@@ -283,11 +280,10 @@ def necessity_cases() -> list[NecessityCase]:
 THEOREM = Theorem(
     id="3.4",
     title="The off-axis silhouette is a conic",
-    statement="Delta_B is quadratic in the pixel; its quadratic part has determinant "
-              "(|E - C_B|^2 - R^2)((e - b_z)^2 - R^2), negative definite under the hypotheses: an ellipse.",
+    statement=section(__doc__, "Statement"),
     hypotheses=(Hypothesis("camera-outside", "|E - C_B| > R_2"),
                 Hypothesis("in-front", "|e - b_z| > R_2")),
-    reference="Chapter 3 §3, Theorem 3.4; Cell 5(d)",
+    reference=section(__doc__, "Reference"),
     prove=prove,
     verify=verify,
     necessity_cases=necessity_cases,

@@ -17,8 +17,10 @@ Hypotheses
 
 Notation
     t_k = (-b_k - sqrt(Delta_k)) / A_q, the renderer's near root
-    (:func:`renderers.expressions.camera_hit`); the renderers' nearest-surface
-    rule, first listed wins ties (:func:`renderers.symbolic._owner`).
+    (:func:`renderers.expressions.camera_hit`).  The symbolic renderer never
+    compares t's: it tries the spheres in the order of
+    :func:`renderers.effects.camera_order` and the first hit owns the pixel,
+    which is right exactly when this theorem holds.
 
 Reference
     Chapter 3, §3 Theorem 3.3; §7 pitfalls 5 and 6; Cell 5(a).
@@ -32,12 +34,12 @@ from fractions import Fraction
 import numpy as np
 from hypothesis import strategies as st
 
-from renderers import Scene, Sphere
+from renderers import Scene, Sphere, algebra
+from renderers import _generated as gen
 from renderers import expressions as ex
+from renderers.effects import camera_order
 from renderers.exact import Oracle, sign_u_plus_root_minus_root
 from renderers.rounding import SAFETY, camera_radii
-from renderers.strategies import log_uniform
-from renderers.symbolic import Plan, compile_plan, parameter_values
 
 from . import power_order
 from ._core import (
@@ -50,8 +52,10 @@ from ._core import (
     check,
     run_property,
     run_steps,
+    section,
     step,
 )
+from .inputs.vectors import log_uniform
 
 # ---------------------------------------------------------------------------------------
 # Proof
@@ -172,8 +176,8 @@ def order_signs(case: OverlapCase) -> tuple[set[int], int, list[int]]:
     signs = set()
     per_pixel = []
     for x, y in case.pixels:
-        _d, _aq, hits = oracle._camera(Fraction(x), Fraction(y))
-        (ba, da), (bb, db) = hits
+        qa, qb = oracle.camera(Fraction(x), Fraction(y))
+        ba, da, bb, db = qa.b, algebra.discriminant(qa), qb.b, algebra.discriminant(qb)
         if da < 0 or db < 0:
             per_pixel.append(2)  # not in the overlap
             continue
@@ -181,11 +185,8 @@ def order_signs(case: OverlapCase) -> tuple[set[int], int, list[int]]:
         sgn = sign_u_plus_root_minus_root(bb - ba, db, da)
         signs.add(sgn)
         per_pixel.append(sgn)
-    e = Fraction(case.scene.e)
-    powers = []
-    for s in case.scene.spheres:
-        c = [Fraction(v) for v in s.center]
-        powers.append(c[0] ** 2 + c[1] ** 2 + (e - c[2]) ** 2 - Fraction(s.radius) ** 2)
+    eye = algebra.eye(Fraction(case.scene.e))
+    powers = [algebra.power(eye, tuple(map(Fraction, s.center)), Fraction(s.radius)) for s in case.scene.spheres]
     power_sign = (powers[0] > powers[1]) - (powers[0] < powers[1])
     return signs, power_sign, per_pixel
 
@@ -196,24 +197,26 @@ def check_overlap(case: OverlapCase) -> tuple[bool, bool]:
     if not signs:
         return False, True  # the strategy promised pixels in the overlap
     ok = signs == {power_sign} and 0 not in signs
-    # the symbolic renderer's compiled hit functions and nearest rule, on the same pixels
-    compiled = compile_plan(Plan.full(case.scene), "raw")
+    # the symbolic renderer's own rule on the same pixels: its camera order, the first float hit owns the pixel
+    order = camera_order(case.scene)
     x = np.array([p[0] for p in case.pixels])
     y = np.array([p[1] for p in case.pixels])
-    params = parameter_values(case.scene)
+    spheres = case.scene.spheres
     with np.errstate(invalid="ignore"):
-        (_da, ta, _qa), (_db, tb, _qb) = (f(x, y, *params) for f in compiled.hit)
+        deltas = [gen.camera_hit(x, y, case.scene.e, *s.center, s.radius)[0] for s in spheres]
     rad = [camera_radii(case.scene, k, x, y) for k in (0, 1)]
-    a, b = case.scene.spheres
+    a, b = spheres
     gap = float(np.linalg.norm(np.subtract(a.center, b.center))) - a.radius - b.radius
     hard = gap <= 1e-6 * (a.radius + b.radius)  # nearly touching: the chords nearly meet
     for i, sgn in enumerate(per_pixel):
         if sgn == 2:
             continue
-        renderer_a_first = ta[i] <= tb[i]
-        near_tie = abs(ta[i] - tb[i]) <= SAFETY * (rad[0].rho_t[i] + rad[1].rho_t[i])
-        hard = hard or bool(near_tie)
-        if renderer_a_first != (sgn < 0) and not near_tie:
+        first = order[0]
+        owner = first if deltas[first][i] >= 0 else order[1]
+        nearest = 0 if sgn < 0 else 1
+        within_rounding = abs(deltas[first][i]) <= SAFETY * rad[first].rho_delta[i]  # the float hit may miss
+        hard = hard or bool(within_rounding)
+        if owner != nearest and not within_rounding:
             ok = False
     return ok, hard
 
@@ -264,10 +267,9 @@ def necessity_cases() -> list[NecessityCase]:
 THEOREM = Theorem(
     id="3.3",
     title="The constant order theorem",
-    statement="For two disjoint spheres under one pinhole camera outside both, the nearer-surface relation is "
-              "constant over the overlap of their silhouettes, and equals the comparison of the camera's powers.",
+    statement=section(__doc__, "Statement"),
     hypotheses=(Hypothesis("disjoint", "|C_A - C_B| > r_A + r_B"),),
-    reference="Chapter 3 §3, Theorem 3.3; Cell 5(a)",
+    reference=section(__doc__, "Reference"),
     prove=prove,
     verify=verify,
     necessity_cases=necessity_cases,

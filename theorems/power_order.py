@@ -34,9 +34,9 @@ import sympy as sp
 import z3
 from hypothesis import strategies as st
 
+from renderers import algebra
 from renderers import expressions as ex
 from renderers.exact import sign_surd, sign_u_plus_root_minus_root
-from renderers.strategies import log_uniform, unit
 
 from ._core import (
     Evidence,
@@ -48,8 +48,10 @@ from ._core import (
     check,
     run_property,
     run_steps,
+    section,
     step,
 )
+from .inputs.vectors import log_uniform, orthonormal, unit
 
 # ---------------------------------------------------------------------------------------
 # Proof
@@ -126,12 +128,8 @@ class RayPair:
 _COMP = st.floats(-1.0, 1.0, allow_nan=False)
 
 
-
-
 def _perp(u, a, b):
-    helper = (1.0, 0.0, 0.0) if abs(u[0]) < 0.9 else (0.0, 1.0, 0.0)
-    e1 = unit(tuple(np.cross(u, helper)))
-    e2 = tuple(np.cross(u, e1))
+    e1, e2 = orthonormal(u)
     return tuple(a * e1[k] + b * e2[k] for k in range(3))
 
 
@@ -184,10 +182,10 @@ def _fr(v):
 def first_hit(o, u, c, r):
     """Exact data of a ball's first forward hit: (beta, disc, |u|^2, inside) or None."""
     O, U, C = _fr(o), _fr(u), _fr(c)
-    uu = sum(x * x for x in U)
-    beta = sum(U[k] * (C[k] - O[k]) for k in range(3))       # t = (beta -+ sqrt(disc)) / uu
-    power = sum((O[k] - C[k]) ** 2 for k in range(3)) - Fraction(r) ** 2
-    disc = beta * beta - uu * power
+    # the ray O + t u is the segment from O to O + u: the one quadratic, |u|^2 t^2 + 2 b t + power
+    q = algebra.segment_quadratic(O, tuple(O[k] + U[k] for k in range(3)), C, Fraction(r))
+    uu, beta, power = q.a, -q.b, q.c                         # t = (beta -+ sqrt(disc)) / uu
+    disc = algebra.discriminant(q)
     if disc < 0:
         return None
     inside = power < 0
@@ -260,10 +258,9 @@ def necessity_cases() -> list[NecessityCase]:
 THEOREM = Theorem(
     id="3.3c",
     title="The constant order, constructive: the smaller power is met first",
-    statement="For disjoint balls and any ray from O meeting both, the nearer is the one with the smaller "
-              "power |O - C|^2 - r^2 of O.",
+    statement=section(__doc__, "Statement"),
     hypotheses=(Hypothesis("disjoint", "|C_1 - C_2| > r_1 + r_2"),),
-    reference="Chapter 3 §3, Theorem 3.3 (constructive reading of its proof)",
+    reference=section(__doc__, "Reference"),
     prove=prove,
     verify=verify,
     necessity_cases=necessity_cases,

@@ -40,9 +40,11 @@ import sympy as sp
 import z3
 from hypothesis import strategies as st
 
-from renderers import Scene
+from renderers import Scene, algebra
+from renderers import _generated as gen
 from renderers import expressions as ex
-from renderers.strategies import log_uniform, unit, unit_vectors
+from renderers.camera import pixel_grid
+from renderers.shadow import gamma
 
 from ._core import (
     Evidence,
@@ -54,22 +56,17 @@ from ._core import (
     check,
     run_property,
     run_steps,
+    section,
     step,
 )
-from .shadow_predicate import quadratic_root_in_open_interval
+from .inputs.vectors import log_uniform, orthonormal, unit, unit_vectors
+from .oracles import exact_segment, root_in_open_interval
 
 s, a2, b2 = sp.symbols("s a_2 b_2", real=True)
 
 # ---------------------------------------------------------------------------------------
 # Proof
 # ---------------------------------------------------------------------------------------
-
-
-def _symbols():
-    p = sp.Matrix(sp.symbols("p_x p_y p_z", real=True))
-    lv = sp.Matrix(sp.symbols("l_x l_y l_z", real=True))
-    c = sp.Matrix(sp.symbols("c_x c_y c_z", real=True))
-    return p, lv, c, sp.Symbol("r", positive=True)
 
 
 def roots_are_zero_and_minus_two_b_over_a() -> ProofStep:
@@ -79,22 +76,21 @@ def roots_are_zero_and_minus_two_b_over_a() -> ProofStep:
 
 
 def far_end_value_is_the_light_power() -> ProofStep:
-    p, lv, c, r = _symbols()
+    p, lv, c, r = ex.POINT, ex.LIGHT.position, ex.BLOCKER.center, ex.BLOCKER.radius
     q = ex.shadow_quadratic(p, lv, c, r)
-    light_power = (lv - c).dot(lv - c) - r**2
-    check(sp.expand(q.f(1) - light_power) == 0, "f(1) != |L - C|^2 - r^2")
+    check(sp.expand(algebra.value(q, 1) - algebra.power(lv, c, r)) == 0, "f(1) != |L - C|^2 - r^2")
     return step("f(1) = a2 + 2 b2 + c2 = |L - C|^2 - r^2, so a2 + 2 b2 > 0 when c2 = 0 and L is outside",
                 "sympy identity")
 
 
 def b2_is_r_times_length_times_mu() -> ProofStep:
     # the renderer's mu at its own hit point, against the self-quadratic's b2
-    sphere = ex.sphere(0)
+    sphere = ex.SPHERE
     hit = ex.camera_hit(sphere)
-    lv = ex.light(0).position
+    lv = ex.LIGHT.position
     mu = ex.light_terms(hit, lv, "blinn").mu
     q = ex.shadow_quadratic(hit.point, lv, sphere.center, sphere.radius)
-    check(sp.simplify(q.b2 - sphere.radius * sp.sqrt(q.a2) * mu) == 0, "b2 != r |L - P| mu")
+    check(sp.simplify(q.b - sphere.radius * sp.sqrt(q.a) * mu) == 0, "b2 != r |L - P| mu")
     return step("b2 = r |L - P| mu, so sign(b2) = sign(mu) (for the renderer's own mu)", "sympy identity",
                 "simplify(b2 - r sqrt(a2) mu) == 0 at the camera hit point of renderers.expressions")
 
@@ -174,8 +170,7 @@ def surface_lights(draw, *, min_scale: float = 1e-6, max_scale: float = 1e6, lig
         return SurfaceLight(p, tuple(c[k] + rho * v[k] for k in range(3)), c, r, "light inside")
     if draw(st.booleans()):
         # terminator: L in the tangent plane at P, tilted by eta above or below it
-        helper = (1.0, 0.0, 0.0) if abs(n[0]) < 0.9 else (0.0, 1.0, 0.0)
-        t = unit(tuple(np.cross(n, helper)))
+        t, _ = orthonormal(n)
         eta = draw(st.sampled_from([-1.0, 1.0])) * 10.0 ** draw(st.floats(-16.0, -1.0))
         # |L - C|^2 - |P - C|^2 = lam (lam + 2 (P - C).dir) >= lam (lam - 2 r |eta|): outside when lam > 2 r |eta|
         lam = r * (2.0 * abs(eta) + draw(log_uniform(1e-2, 1e4)))
@@ -203,19 +198,20 @@ def check_surface_light(case: SurfaceLight) -> tuple[bool, bool, dict]:
     outside *that* sphere; a terminator light within rounding of it is
     counted as hard.
     """
-    P, L, C = ([Fraction(v) for v in x] for x in (case.p, case.l, case.c))
-    d = [L[i] - P[i] for i in range(3)]
-    f = [P[i] - C[i] for i in range(3)]
-    A = sum(v * v for v in d)
-    B = sum(f[i] * d[i] for i in range(3))
-    light_outside = sum((L[i] - C[i]) ** 2 for i in range(3)) > sum(v * v for v in f)
-    truth, _digits = quadratic_root_in_open_interval(A, B, Fraction(0))
+    q = exact_segment(case.p, case.l, case.c, 0)  # the sphere through P about C: c2 = 0 exactly
+    A, B = q.a, q.b
+    light_outside = algebra.power(tuple(map(Fraction, case.l)), tuple(map(Fraction, case.c)), 0) > q.c
+    truth, _digits = root_in_open_interval(A, B, Fraction(0))
     mu_negative = B < 0  # sign(mu) = sign(N.d) = sign(f.d) = sign(B), decided exactly
-    # the renderer's float mu: its sign may differ only within rounding of the terminator
+    # a float mu = N.w may differ in sign only within rounding of the terminator:
+    # n_i = (p_i - c_i)/r carries gamma(2); w_i = d_i/|d| carries gamma(6) (the difference, the sum of squares
+    # gamma(5) halved by the root plus its u, the division); each product n_i w_i gamma(9), their sum gamma(11):
+    # |mu~ - mu| <= gamma(11) sum |n_i w_i|
     fd = np.array(case.p) - np.array(case.c)
     dd = np.array(case.l) - np.array(case.p)
-    mu_float = float(np.dot(fd / case.r, dd / np.sqrt(np.dot(dd, dd))))
-    mu_bound = 8 * 2.0**-53 * (np.abs(fd / case.r) @ np.abs(dd / np.sqrt(dd @ dd)) + 1.0)
+    n, w = fd / case.r, dd / np.sqrt(np.dot(dd, dd))
+    mu_float = float(np.dot(n, w))
+    mu_bound = gamma(11) * float(np.abs(n) @ np.abs(w))
     float_ok = (mu_float < 0) == mu_negative or abs(mu_float) <= mu_bound
     hard = case.kind == "terminator" or abs(mu_float) <= 1e-8
     return (mu_negative == truth) and float_ok, hard, {"light_outside": light_outside}
@@ -228,22 +224,18 @@ def _check(case: SurfaceLight) -> tuple[bool, bool]:
 
 
 def highlights_on_self_shadowed_points(size: int = 128) -> dict:
-    """Pixels of the chapter scene where mu < 0 but the specular term is > 0 (computed)."""
-    from renderers import pixel_grid
-    from renderers.symbolic import Plan, compile_plan, parameter_values
-
+    """Pixels of the chapter scene where mu < 0 but the specular term is > 0 (the renderers' own functions)."""
     scene = Scene.default()
-    compiled = compile_plan(Plan.full(scene), "raw")
+    a = scene.spheres[0]
     x, y = pixel_grid(scene, size, size)
-    params = parameter_values(scene)
-    with np.errstate(invalid="ignore"):
-        delta, t, q = compiled.hit[0](x, y, *params)
-        vals = compiled.terms[0](x, y, t, q, *params)
-    on = np.asarray(delta) >= 0
     out = {}
-    for i, l in enumerate(compiled.term_lights):
-        mu, spec = np.asarray(vals[2 * i]), np.asarray(vals[2 * i + 1])
-        out[scene.light_name(l)] = int((on & (mu < 0) & (spec > 0)).sum())
+    with np.errstate(invalid="ignore"):
+        delta, t, q = gen.camera_hit(x, y, scene.e, *a.center, a.radius)
+        on = delta >= 0
+        for l, light in enumerate(scene.lights):
+            mu, cos = gen.light_terms_blinn(x, y, scene.e, t, q, *a.center, a.radius, *light.position)
+            spec = algebra.specular_power(cos, scene.shading.shininess)
+            out[scene.light_name(l)] = int((on & (mu < 0) & (spec > 0)).sum())
     return {"size": size, "sphere": scene.spheres[0].name, "pixels_mu_negative_with_highlight": out}
 
 
@@ -273,10 +265,9 @@ def necessity_cases() -> list[NecessityCase]:
 THEOREM = Theorem(
     id="3.2",
     title="The self-shadow was already there (the diffuse clamp)",
-    statement="For P on a sphere and a light strictly outside it, the open segment P->L meets the sphere again "
-              "iff mu = N.w < 0: self-occlusion is the diffuse clamp max(0, mu).",
+    statement=section(__doc__, "Statement"),
     hypotheses=(Hypothesis("light-outside", "|L - C| > r"),),
-    reference="Chapter 3 §3, Theorem 3.2; §7 pitfall 3; Cell 5(d)",
+    reference=section(__doc__, "Reference"),
     prove=prove,
     verify=verify,
     necessity_cases=necessity_cases,

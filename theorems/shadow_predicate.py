@@ -42,18 +42,15 @@ from dataclasses import dataclass
 from fractions import Fraction
 from functools import cache
 
-import mpmath
 import numpy as np
 import sympy as sp
 import z3
 from hypothesis import strategies as st
 
+from renderers import algebra, shadow
 from renderers import expressions as ex
-from renderers import shadow
-from renderers.exact import sign_surd
-from renderers.strategies import log_uniform, unit_vectors
-from renderers.strategies import unit as unit_vector
 
+from . import oracles
 from ._core import (
     Evidence,
     Hypothesis,
@@ -64,8 +61,11 @@ from ._core import (
     check,
     run_property,
     run_steps,
+    section,
     step,
 )
+from .inputs.vectors import log_uniform, orthonormal, unit_vectors
+from .inputs.vectors import unit as unit_vector
 
 s, a2, b2, c2 = sp.symbols("s a_2 b_2 c_2", real=True)
 F_OF_S = a2 * s**2 + 2 * b2 * s + c2
@@ -78,13 +78,10 @@ DELTA = b2**2 - a2 * c2
 
 def segment_gives_the_shadow_quadratic() -> ProofStep:
     # |P + s(L - P) - C|^2 - r^2 expands to a2 s^2 + 2 b2 s + c2 with the renderer's a2, b2, c2
-    p = sp.Matrix(sp.symbols("p_x p_y p_z", real=True))
-    lv = sp.Matrix(sp.symbols("l_x l_y l_z", real=True))
-    c = sp.Matrix(sp.symbols("c_x c_y c_z", real=True))
-    r = sp.Symbol("r", positive=True)
+    p, lv, c, r = ex.POINT, ex.LIGHT.position, ex.BLOCKER.center, ex.BLOCKER.radius
     q = ex.shadow_quadratic(p, lv, c, r)
     point = p + s * (lv - p) - c
-    check(sp.expand(point.dot(point) - r**2 - q.f(s)) == 0, "segment substitution differs from f(s)")
+    check(sp.expand(point.dot(point) - r**2 - algebra.value(q, s)) == 0, "segment substitution differs from f(s)")
     return step("the segment P + s(L - P) meets the sphere where f(s) = a2 s^2 + 2 b2 s + c2 = 0",
                 "sympy identity", "expand(|P + s(L-P) - C|^2 - r^2 - f(s)) == 0, every quantity a symbol")
 
@@ -188,15 +185,11 @@ def z3_decides_the_closed_ball_reading_under_the_seed_hypotheses() -> ProofStep:
 
 def stable_forms_are_lagrange_identities() -> ProofStep:
     # the reformulation renderers.shadow uses: Delta_s = r^2 a2 - |f x d|^2 and a2 + b2 = g.d
-    p = sp.Matrix(sp.symbols("p_x p_y p_z", real=True))
-    lv = sp.Matrix(sp.symbols("l_x l_y l_z", real=True))
-    c = sp.Matrix(sp.symbols("c_x c_y c_z", real=True))
-    r = sp.Symbol("r", positive=True)
+    p, lv, c, r = ex.POINT, ex.LIGHT.position, ex.BLOCKER.center, ex.BLOCKER.radius
     q = ex.shadow_quadratic(p, lv, c, r)
-    f, d, g = p - c, lv - p, lv - c
-    fx = f.cross(d)
-    check(sp.expand(q.delta_s - (r**2 * q.a2 - fx.dot(fx))) == 0, "Lagrange form of Delta_s fails")
-    check(sp.expand(q.a2 + q.b2 - g.dot(d)) == 0, "a2 + b2 != (L - C).(L - P)")
+    stable = algebra.stable_terms(p, lv, c, r)
+    check(sp.expand(algebra.discriminant(q) - stable.delta_s) == 0, "Lagrange form of Delta_s fails")
+    check(sp.expand(q.a + q.b - stable.ab) == 0, "a2 + b2 != (L - C).(L - P)")
     return step("Delta_s = r^2 a2 - |(P-C) x (L-P)|^2 and a2 + b2 = (L-C).(L-P)", "sympy identity",
                 "Lagrange's identity; the forms of renderers.shadow 'stable' and 'certified'")
 
@@ -312,8 +305,7 @@ def segments(draw, *, min_scale: float = 1e-6, max_scale: float = 1e6,
     if flavour == "grazing" and dist > r:
         # a tangent from P to the blocker, tilted by a relative angle eta either way
         m = unit_vector(fvec)
-        helper = (1.0, 0.0, 0.0) if abs(m[0]) < 0.9 else (0.0, 1.0, 0.0)
-        kx = unit_vector(tuple(np.cross(m, helper)))
+        kx, _ = orthonormal(m)
         alpha = float(np.arcsin(min(r / dist, 1.0)))
         eta = draw(st.sampled_from([-1.0, 1.0])) * 10.0 ** draw(st.floats(-16.0, -1.0))
         a = alpha * (1.0 + eta)
@@ -333,78 +325,15 @@ def segments(draw, *, min_scale: float = 1e-6, max_scale: float = 1e6,
 # Check against explicit roots at high precision
 # ---------------------------------------------------------------------------------------
 
-#: digits of the first interval evaluation of the explicit roots; doubled until certain
-START_DIGITS = 50
-MAX_DIGITS = 1600
-
-
-def _exact_coefficients(seg: Segment) -> tuple[Fraction, Fraction, Fraction]:
-    P, L, C = ([Fraction(v) for v in x] for x in (seg.p, seg.l, seg.c))
-    d = [L[i] - P[i] for i in range(3)]
-    f = [P[i] - C[i] for i in range(3)]
-    return (sum(v * v for v in d), sum(f[i] * d[i] for i in range(3)),
-            sum(v * v for v in f) - Fraction(seg.r) ** 2)
-
-
 def root_in_open_interval(seg: Segment) -> tuple[bool, int]:
-    """Truth for a segment: see :func:`quadratic_root_in_open_interval`."""
-    return quadratic_root_in_open_interval(*_exact_coefficients(seg))
-
-
-def quadratic_root_in_open_interval(A: Fraction, B: Fraction, C: Fraction) -> tuple[bool, int]:
-    """Truth: does A s^2 + 2 B s + C have a root in (0, 1)?  Returns (answer, digits; 0 = exact).
-
-    The explicit roots s = (-b2 -+ sqrt(Delta_s)) / a2 are enclosed with mpmath
-    interval arithmetic at START_DIGITS digits, doubled until every comparison
-    with 0 and 1 is certain; past MAX_DIGITS (a root exactly at 0 or 1, or a
-    double root) the signs are decided exactly in Q(sqrt(Delta_s)).
-    """
-    if A == 0:  # linear: 2 B s + C
-        if B == 0:
-            return C == 0, 0
-        root = -C / (2 * B)
-        return 0 < root < 1, 0
-    if C == 0:  # a root exactly at s = 0: the explicit roots are 0 and -2B/A, rational
-        other = -2 * B / A
-        return 0 < other < 1, 0
-    disc = B * B - A * C
-    if disc < 0:
-        return False, START_DIGITS
-    digits = START_DIGITS
-    iv = mpmath.iv
-    saved = iv.prec
-    try:
-        while digits <= MAX_DIGITS:
-            iv.dps = digits
-            a, b, dd = (iv.mpf(q.numerator) / q.denominator for q in (A, B, disc))
-            sq = iv.sqrt(dd)
-            decided, answer = True, False
-            for root in ((-b - sq) / a, (-b + sq) / a):
-                gt0, le0 = root.a > 0, root.b <= 0
-                lt1, ge1 = root.b < 1, root.a >= 1
-                if (gt0 or le0) and (lt1 or ge1):
-                    answer = answer or (gt0 and lt1)
-                else:
-                    decided = False
-            if decided:
-                return answer, digits
-            digits *= 2
-    finally:
-        iv.prec = saved
-    # exact: s > 0 <=> -B -+ sqrt(disc) > 0 ; s < 1 <=> -B - A -+ sqrt(disc) < 0
-    for sign in (-1, 1):
-        if sign_surd(-B, Fraction(sign), disc) > 0 and sign_surd(-B - A, Fraction(sign), disc) < 0:
-            return True, 0
-    return False, 0
+    """Truth for a segment: the explicit roots decided with certainty (:func:`theorems.oracles.root_in_open_interval`)."""
+    return oracles.root_in_open_interval(*oracles.exact_segment(seg.p, seg.l, seg.c, seg.r))
 
 
 @cache
 def _exact_predicate():
     """The renderer's sympy predicate, compiled for exact (Fraction) arguments."""
-    p = sp.Matrix(sp.symbols("p_x p_y p_z", real=True))
-    lv = sp.Matrix(sp.symbols("l_x l_y l_z", real=True))
-    c = sp.Matrix(sp.symbols("c_x c_y c_z", real=True))
-    r = sp.Symbol("r", positive=True)
+    p, lv, c, r = ex.POINT, ex.LIGHT.position, ex.BLOCKER.center, ex.BLOCKER.radius
     pred = ex.shadow_predicate(ex.shadow_quadratic(p, lv, c, r))
     return sp.lambdify([*p, *lv, *c, r], pred, modules=[{}, "math"])
 
@@ -425,7 +354,7 @@ def check_segment(seg: Segment, tally: dict | None = None) -> tuple[bool, bool]:
         for m in ("naive", "stable", "roots"):
             got = bool(shadow.blocked(np.array(seg.p), np.array(seg.l), np.array(seg.c), seg.r, method=m))
             tally[m] = tally.get(m, 0) + (got != truth)
-    hard = digits != START_DIGITS or seg.kind == "grazing"
+    hard = digits != oracles.START_DIGITS or seg.kind == "grazing"
     return ok, hard
 
 
@@ -445,7 +374,7 @@ def verify(max_examples: int = 1000) -> Evidence:
     return Evidence(tally.examples, tally.hard, tally.failures,
                     "explicit roots in mpmath interval arithmetic, doubled from 50 digits until certain, "
                     "exact in Q(sqrt(Delta_s)) past 1600",
-                    f">= {START_DIGITS} digits", tally.first_failure,
+                    f">= {oracles.START_DIGITS} digits", tally.first_failure,
                     {"float_wrong_answers": misses})
 
 
@@ -470,13 +399,12 @@ def necessity_cases() -> list[NecessityCase]:
 THEOREM = Theorem(
     id="3.1",
     title="The Shadow Predicate (Sturm for a segment)",
-    statement="With P outside or on the blocker and L strictly outside it, the open segment P->L meets the "
-              "blocker's sphere iff Delta_s >= 0 and b2 < 0 and a2 + b2 > 0.",
+    statement=section(__doc__, "Statement"),
     hypotheses=(
         Hypothesis("receiver-outside", "c2 = |P - C|^2 - r^2 >= 0"),
         Hypothesis("light-outside", "f(1) = |L - C|^2 - r^2 > 0"),
     ),
-    reference="Chapter 3 §3, Theorem 3.1; Cell 2",
+    reference=section(__doc__, "Reference"),
     prove=prove,
     verify=verify,
     necessity_cases=necessity_cases,

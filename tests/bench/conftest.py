@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from renderers.families import population
+from theorems.inputs.families import population
 
 
 @pytest.fixture(scope="session")

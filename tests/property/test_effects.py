@@ -2,14 +2,18 @@
 
 * culled and full renders are identical (chambers and image bit for bit), or
   every differing pixel is arbitrated by the exact oracle in the culled
-  render's favour; on random valid scenes and on scenes built so that a
-  shadow barely falls or barely cannot, and silhouettes barely overlap or miss;
-* every culling decision is checked against a dense exact sampling: no
-  sampled point of a receiver is shadowed by a culled blocker, no sampled
-  pixel sees two spheres whose order was culled, no pixel sees a culled sphere;
-* the fused backend equals the numpy path (identical chambers, |dI| <= 1e-12:
-  both evaluate the same CSE'd expressions; pow and the fused multiply chain
-  may differ by an ulp of a term of size <= 2).
+  render's favour; on crowds of 1 to 40 spheres and 1 to 8 lights, and on
+  scenes built so that a silhouette or a shadow barely meets or barely misses
+  a tile edge or a cone threshold;
+* every cull holds on exactly the points the renderer evaluates: a surface
+  culled from a tile has Delta < 0 at every pixel of it, and no blocker missing
+  from a (tile, surface, light) list shadows any hit point the tile shows;
+* the fused backend equals the numpy reference bit for bit: both evaluate the
+  same generated text (renderers/_generated.py) and the same exponentiation by
+  squaring, so the bound derived for their difference is 0.  For a
+  non-integral shininess both call ``**``, whose rounding numpy's SIMD loop and
+  libm may do apart by an ulp; the image bound is then
+  ks * sum_l c_l * 2 ulp(spec) plus one rounding per addition.
 """
 
 from __future__ import annotations
@@ -21,16 +25,18 @@ import numpy as np
 from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
-from renderers import Light, Scene, pixel_grid, render, shadow, visibility
-from renderers.effects import analyse, cone, cones_overlap
+from renderers import Effects, Light, Scene, Shading, Sphere, render, shadow
+from renderers import _generated as gen
+from renderers.bounds import angle_between, cones
+from renderers.camera import pixel_centres
+from renderers.effects import analyse
 from renderers.exact import Oracle
-from renderers.strategies import scenes
+from renderers.tiles import TILE, build, silhouette_boxes
 from tests._budget import examples
+from theorems.inputs.scenes import crowds, scenes
 
-FUSED_TOLERANCE = 1e-12
 
-
-def assert_culled_equals_full(scene, size=12):
+def assert_culled_equals_full(scene, size=24):
     culled = render(scene, size, method="symbolic")
     full = render(scene, size, method="symbolic", cull=False)
     differ = (culled.chambers != full.chambers) | (culled.image != full.image).any(axis=-1)
@@ -38,109 +44,181 @@ def assert_culled_equals_full(scene, size=12):
         oracle = Oracle(scene)
         for j, i in zip(*np.nonzero(differ), strict=True):
             x, y = oracle.pixel_centre(int(i), int(j), size, size)
-            assert oracle.decide(x, y).code == culled.chambers[j, i], f"culling changed pixel {(j, i)}"
-    return culled.effects
+            assert oracle.decide(x, y).code == culled.chambers[j, i], \
+                f"culling changed pixel {(j, i)}: culled {culled.chambers[j, i]}, full {full.chambers[j, i]}"
+    return culled
 
 
-def _rotate(v, axis, angle):
-    axis = np.asarray(axis) / np.linalg.norm(axis)
-    v = np.asarray(v)
-    return v * math.cos(angle) + np.cross(axis, v) * math.sin(angle) + axis * (axis @ v) * (1 - math.cos(angle))
+def assert_every_cull_holds(scene, size=32):
+    """Each culled surface misses every pixel of its tile; no culled blocker shadows a point the tile shows."""
+    plan = analyse(scene).plan
+    tl = build(scene, plan, size, size)
+    xs, ys = pixel_centres(scene, size, size)
+    frame = render(scene, size, method="symbolic", backend="numpy")
+    n = len(scene.spheres)
+    surf_bits = max(1, n.bit_length())
+    listed = {(int(r), int(l), int(b)) for r, l, b in plan.shadows}
+    for t in range(tl.count):
+        i0, i1, j0, j1 = tl.bounds(t)
+        x, y = np.meshgrid(xs[i0:i1], ys[j0:j1])
+        cands = list(tl.surfaces_of(t))
+        with np.errstate(invalid="ignore"):
+            for k in set(range(n)) - set(cands):
+                s = scene.spheres[k]
+                delta = gen.camera_hit(x, y, scene.e, *s.center, s.radius)[0]
+                assert (delta < 0).all(), f"sphere {s.name} culled from tile {t} but hit at {int((delta >= 0).sum())} px"
+        if not scene.effects.shadows:
+            continue  # declared: every lit mask is 1, nothing is culled
+        owner = (frame.chambers[j0:j1, i0:i1] & ((1 << surf_bits) - 1)) - 1
+        for slot, k in enumerate(cands):
+            mine = owner == k
+            if not mine.any():
+                continue
+            s = scene.spheres[k]
+            with np.errstate(invalid="ignore"):
+                _d, tt, _q = gen.camera_hit(x[mine], y[mine], scene.e, *s.center, s.radius)
+            p = np.stack(gen.hit_point(x[mine], y[mine], scene.e, tt), axis=-1)
+            for li, l in enumerate(plan.lights):
+                pair = (tl.surface_ptr[t] + slot) * len(plan.lights) + li
+                kept = set(tl.blockers[tl.shadow_ptr[pair]:tl.shadow_ptr[pair + 1]].tolist())
+                for b in set(range(n)) - {k} - kept:
+                    bs = scene.spheres[b]
+                    hit = shadow.certified(p, np.asarray(scene.lights[l].position), np.asarray(bs.center), bs.radius)
+                    where = "the scene-wide analysis" if (k, l, b) not in listed else f"tile {t}"
+                    assert not hit.any(), (f"{where} culled the shadow of {bs.name} on {s.name} from "
+                                           f"{scene.light_name(l)}, yet it falls on {int(hit.sum())} hit points")
+
+
+# ---------------------------------------------------------------------------------------
+# Scenes at the thresholds
+# ---------------------------------------------------------------------------------------
+
+
+def _bisect(f, lo: float, hi: float, steps: int = 90) -> float:
+    """The root of an increasing f between lo (f < 0) and hi (f > 0)."""
+    for _ in range(steps):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if f(mid) < 0 else (lo, mid)
+    return lo
 
 
 @st.composite
-def barely_scenes(draw):
-    """The chapter scene with light 2 or sphere B moved to within a hair of a culling threshold.
+def tile_edge_scenes(draw):
+    """Sphere B moved until its silhouette's box reaches a tile's first pixel column (or row), +- a hair.
 
-    Bisection on an angle finds where the cone gap is zero; the scene is then
-    placed delta = +-10^(-12 .. -3) radians from it: a shadow that barely falls
-    or barely cannot, silhouettes that barely overlap or barely miss.
+    B keeps |C_B| >= 1.5, r <= 0.3 and c_z <= 2.5 (e = 4): disjoint from A and in front, by construction.
     """
     base = Scene.default()
+    size = draw(st.sampled_from([2 * TILE, 3 * TILE]))
+    axis = draw(st.sampled_from([0, 1]))
+    edge = TILE * draw(st.integers(1, size // TILE - 1))
+    xs, ys = pixel_centres(base, size, size)
+    delta = draw(st.sampled_from([-1.0, 1.0])) * 10.0 ** draw(st.floats(-14.0, -3.0))
+    r = draw(st.floats(0.05, 0.3))
+    cz = draw(st.floats(1.5, 2.5))
+    other = draw(st.floats(-0.5, 0.5))
+
+    def scene_at(u):
+        c = (u, other, cz) if axis == 0 else (other, u, cz)
+        return replace(base, spheres=(base.spheres[0], replace(base.spheres[1], center=c, radius=r)))
+
+    def past_the_edge(u):  # increasing in u: the box's right side past the tile's first column, or its bottom
+        box = silhouette_boxes(scene_at(u))[1]  # past the tile's first row (rows go down as y decreases)
+        return box[1] - xs[edge] if axis == 0 else box[2] - ys[edge]
+
+    u = _bisect(past_the_edge, -3.0, 3.0)
+    return scene_at(u * (1.0 + delta) if u else delta), size
+
+
+@st.composite
+def cone_threshold_scenes(draw):
+    """The chapter scene with light 2 turned to within a hair of where B's cone from it leaves A's."""
+    base = Scene.default()
     a, b = base.spheres
-    kind = draw(st.sampled_from(["shadow", "silhouette"]))
     delta = draw(st.sampled_from([-1.0, 1.0])) * 10.0 ** draw(st.floats(-12.0, -3.0))
-    if kind == "shadow":
-        cb = np.array(b.center)
-        w0 = np.array(base.lights[1].position) - cb
-        axis = np.cross(w0, -cb)
-
-        def gap(phi):
-            lp = cb + _rotate(w0, axis, phi)
-            return cones_overlap(cone(lp, a.center, a.radius), cone(lp, b.center, b.radius))[1]
-        lo, hi = 0.0, 1.0  # gap(0) < 0 (the chapter's overlap), gap(1 rad) > 0
-        for _ in range(80):
-            mid = 0.5 * (lo + hi)
-            lo, hi = (mid, hi) if gap(mid) < 0 else (lo, mid)
-        lp = cb + _rotate(w0, axis, lo + delta)
-        lights = (base.lights[0], Light(tuple(map(float, lp)), base.lights[1].color, "L2"))
-        return replace(base, lights=lights)
     cb = np.array(b.center)
-    eye = np.array(base.eye)
+    w0 = np.array(base.lights[1].position) - cb
+    axis = np.cross(w0, -cb)
+    axis /= np.linalg.norm(axis)
 
-    def gap_s(s):
-        c = cb + np.array([s, s, 0.0])
-        return cones_overlap(cone(eye, a.center, a.radius), cone(eye, tuple(c), b.radius))[1]
-    lo, hi = 0.0, 3.0
-    for _ in range(80):
-        mid = 0.5 * (lo + hi)
-        lo, hi = (mid, hi) if gap_s(mid) < 0 else (lo, mid)
-    c = cb + np.array([lo, lo, 0.0]) * (1.0 + delta)
-    return replace(base, spheres=(a, replace(b, center=tuple(map(float, c)))))
+    def light_at(phi):
+        v = w0 * math.cos(phi) + np.cross(axis, w0) * math.sin(phi) + axis * (axis @ w0) * (1 - math.cos(phi))
+        return cb + v
+
+    def gap(phi):
+        lp = light_at(phi)
+        (ua, ub), (ha, hb) = (cones(lp, np.array([a.center, b.center]), np.array([a.radius, b.radius])))
+        return float(angle_between(ua[None], ub[None])[0] - ha - hb)
+
+    phi = _bisect(gap, 0.0, 1.0)
+    lights = (base.lights[0], Light(tuple(map(float, light_at(phi + delta))), base.lights[1].color, "L2"))
+    return replace(base, lights=lights)
 
 
-@settings(max_examples=examples(0.03))
-@given(scenes(max_spheres=3, max_lights=2))
+@st.composite
+def tile_shadow_scenes(draw):
+    """Light 1 turned until one (tile, surface, light) list gains or loses B, then placed a hair either side."""
+    base = Scene.default()
+    size = 3 * TILE
+    cb = np.array(base.spheres[1].center)
+    w0 = np.array(base.lights[0].position) - cb
+    turn = np.array([0.0, 0.0, 1.0])
+    delta = draw(st.sampled_from([-1.0, 1.0])) * 10.0 ** draw(st.floats(-12.0, -3.0))
+    hi = draw(st.floats(0.6, 1.4))
+
+    def scene_at(phi):
+        v = w0 * math.cos(phi) + np.cross(turn, w0) * math.sin(phi) + turn * (turn @ w0) * (1 - math.cos(phi))
+        return replace(base, lights=(Light(tuple(map(float, cb + v)), (1.0, 1.0, 1.0), "L1"),))
+
+    def kept(phi):
+        s = scene_at(phi)
+        return len(build(s, analyse(s).plan, size, size).blockers)
+
+    k0 = kept(0.0)
+    phi = _bisect(lambda p: 0.5 - (kept(p) != k0), 0.0, hi, steps=60) if kept(hi) != k0 else hi
+    return scene_at(phi + delta), size
+
+
+# ---------------------------------------------------------------------------------------
+# Properties
+# ---------------------------------------------------------------------------------------
+
+
+@settings(max_examples=examples(0.02))
+@given(crowds(max_spheres=40, max_lights=8))
 @example(Scene.default())
+def test_the_culled_render_equals_the_full_one_on_crowds_of_up_to_40_spheres_and_8_lights(scene):
+    assert_culled_equals_full(scene)
+
+
+@settings(max_examples=examples(0.02))
+@given(scenes(max_spheres=3, max_lights=2))
 def test_the_culled_render_equals_the_full_one_on_random_valid_scenes(scene):
     assert_culled_equals_full(scene)
 
 
-@settings(max_examples=examples(0.03))
-@given(barely_scenes())
-def test_the_culled_render_equals_the_full_one_at_the_culling_thresholds(scene):
+@settings(max_examples=examples(0.02))
+@given(st.one_of(tile_edge_scenes(), tile_shadow_scenes()))
+def test_the_culled_render_equals_the_full_one_at_tile_edges(case):
+    scene, size = case
     assert scene.violations() == []
-    assert_culled_equals_full(scene, size=24)
+    assert_culled_equals_full(scene, size)
+    assert_every_cull_holds(scene, size)
 
 
-def _sphere_points(center, radius, n=4000):
-    """A dense Fibonacci sampling of a sphere's surface."""
-    k = np.arange(n) + 0.5
-    z = 1 - 2 * k / n
-    phi = math.pi * (1 + 5**0.5) * k
-    s = np.sqrt(1 - z * z)
-    return np.asarray(center) + radius * np.stack([s * np.cos(phi), s * np.sin(phi), z], axis=-1)
+@settings(max_examples=examples(0.02))
+@given(cone_threshold_scenes())
+def test_the_culled_render_equals_the_full_one_at_the_cone_thresholds(scene):
+    assert scene.violations() == []
+    assert_culled_equals_full(scene, size=32)
+    assert_every_cull_holds(scene)
 
 
-def assert_culling_decisions_hold(scene):
-    eff = analyse(scene)
-    names = [s.name for s in scene.spheres]
-    for rec in eff.culled:
-        if rec.kind == "shadow" and rec.receiver is not None:
-            r, b = names.index(rec.receiver), names.index(rec.blocker)
-            l = [scene.light_name(i) for i in range(len(scene.lights))].index(rec.light)
-            rs, bs = scene.spheres[r], scene.spheres[b]
-            pts = _sphere_points(rs.center, rs.radius)
-            hit = shadow.blocked(pts, np.asarray(scene.lights[l].position), np.asarray(bs.center), bs.radius,
-                                 method="certified")
-            assert not hit.any(), f"culled shadow {rec} falls on {int(hit.sum())} sampled points"
-        if rec.kind in ("order", "sphere") and rec.receiver is not None:
-            x, y = pixel_grid(scene, 96, 96)
-            s1 = scene.spheres[names.index(rec.receiver)]
-            h1 = visibility.hit_sign(scene.e, x, y, s1.center, s1.radius) >= 0
-            if rec.kind == "sphere":
-                assert not h1.any(), f"culled sphere {rec.receiver} is seen"
-            else:
-                s2 = scene.spheres[names.index(rec.blocker)]
-                h2 = visibility.hit_sign(scene.e, x, y, s2.center, s2.radius) >= 0
-                assert not (h1 & h2).any(), f"culled order {rec}: a pixel sees both"
-
-
-@settings(max_examples=examples(0.03))
-@given(scenes(max_spheres=3, max_lights=2))
+@settings(max_examples=examples(0.02))
+@given(crowds(max_spheres=40, max_lights=8))
 @example(Scene.default())
-def test_every_culling_decision_holds_on_a_dense_exact_sampling(scene):
-    assert_culling_decisions_hold(scene)
+def test_every_cull_holds_on_the_points_the_renderer_evaluates(scene):
+    assert_every_cull_holds(scene)
 
 
 def test_the_chapter_scene_culls_exactly_the_two_shadows_a_never_casts_on_b():
@@ -151,7 +229,7 @@ def test_the_chapter_scene_culls_exactly_the_two_shadows_a_never_casts_on_b():
     assert kept == {("A", "B", "L1"), ("A", "B", "L2")}
     light2 = next(r for r in eff.simulated if r.kind == "shadow" and r.light == "L2")
     assert "0.095" in light2.reason  # the cones overlap by about 0.1 degree: a distance test would miss it
-    assert eff.plan.order == (1, 0)
+    assert eff.plan.order == (1, 0)  # B has the smaller camera power: it is tried first (Thm 3.3c)
 
 
 def test_declared_effects_are_culled():
@@ -161,15 +239,46 @@ def test_declared_effects_are_culled():
     eff = analyse(off)
     kinds = {(r.kind, r.light) for r in eff.culled}
     assert ("specular", None) in kinds and ("ambient", None) in kinds and ("light", "L2") in kinds
-    assert not eff.plan.specular and eff.plan.shaded == frozenset({0})
+    assert not eff.plan.specular and eff.plan.shaded == (0,) and eff.plan.lights == (0, 1)
     assert_culled_equals_full(off, size=32)
+
+
+def test_tiles_try_few_surfaces_on_a_crowd():
+    """The effects a pixel calls for: on a 40-sphere crowd a pixel tries a few surfaces, not 40."""
+    scene = _forty()
+    culled = render(scene, 64, method="symbolic")
+    full = render(scene, 64, method="symbolic", cull=False)
+    assert culled.stats["surface_tests"] < full.stats["surface_tests"] / 4
+    assert culled.stats["shadow_tests"] < full.stats["shadow_tests"] / 4
+
+
+def _forty() -> Scene:
+    """40 small spheres on a ring in front of A, two lights: a fixed, readable crowd."""
+    a = Scene.default().spheres[0]
+    ring = tuple(Sphere(f"R{k}", (1.6 * math.cos(2 * math.pi * k / 39), 1.6 * math.sin(2 * math.pi * k / 39), 1.2),
+                        0.1, (0.3, 0.5, 0.7)) for k in range(39))
+    return Scene(e=4.0, spheres=(a, *ring), lights=Scene.default().lights)
 
 
 def assert_fused_equals_numpy(scene, size, cull=True):
     a = render(scene, size, method="symbolic", backend="fused", cull=cull)
-    b = render(scene, size, method="symbolic", cull=cull)
+    b = render(scene, size, method="symbolic", backend="numpy", cull=cull)
     np.testing.assert_array_equal(a.chambers, b.chambers)
-    assert np.max(np.abs(a.image - b.image)) <= FUSED_TOLERANCE
+    if float(scene.shading.shininess).is_integer():
+        np.testing.assert_array_equal(a.image, b.image)  # the same operations: the derived bound is 0
+    else:
+        ulp = np.spacing(1.0)
+        bound = scene.shading.ks * sum(max(li.color) for li in scene.lights) * 2 * ulp + 8 * ulp
+        assert np.max(np.abs(a.image - b.image)) <= bound
+
+
+ISSUE_19 = Scene(
+    e=1.0,
+    spheres=(Sphere("A", (0.042573833108609814, -0.05676511081147975, 0.23580872229713007), 0.05676511081147975,
+                    (0.0, 0.0, 0.0)),
+             Sphere("B", (0.0, 0.0, -0.8252435261354183), 1.0, (0.0, 0.0, 0.0))),
+    lights=(Light((0.14497707830519888, 0.14497707830519888, 1.290244110767008), (0.0, 0.0, 1.0), "L1"),),
+    shading=Shading((0.0, 0.0, 0.0), 0.0, 0.0, 1.0, 100.0, "blinn"), effects=Effects(True))
 
 
 def test_the_fused_backend_equals_the_numpy_path_on_the_shipped_scenes():
@@ -177,12 +286,12 @@ def test_the_fused_backend_equals_the_numpy_path_on_the_shipped_scenes():
 
     for _label, scene in default_scenes():
         assert_fused_equals_numpy(scene, 48)
-    # and without the analysis: the nearest hit decided per pixel, every shadow test compiled
     assert_fused_equals_numpy(Scene.default(), 48, cull=False)
 
 
-# every example is a kernel structure of its own to compile (a few seconds each): few, but varied
-@settings(max_examples=examples(0.006, 3), deadline=None)
-@given(scenes(min_spheres=1, max_spheres=3, max_lights=2), st.booleans())
-def test_the_fused_backend_equals_the_numpy_path_on_random_scenes(scene, cull):
+@settings(max_examples=examples(0.05))
+@given(st.one_of(scenes(min_spheres=1, max_spheres=3, max_lights=2), crowds(max_spheres=12, max_lights=4)),
+       st.booleans())
+@example(ISSUE_19, False)  # issue 19: shininess 100 amplified a different evaluation order to 1.3e-12
+def test_issue_19_the_fused_backend_equals_the_numpy_path_on_random_scenes(scene, cull):
     assert_fused_equals_numpy(scene, 16, cull)

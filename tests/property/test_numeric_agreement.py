@@ -6,8 +6,8 @@ import numpy as np
 from hypothesis import example, given, settings
 
 from renderers import Scene, render
-from renderers.strategies import scenes
 from tests._budget import examples
+from theorems.inputs.scenes import scenes
 
 # Both renderers perform the same IEEE operations in the same order, so their
 # visibility decisions (every comparison) are bit-identical and the chamber

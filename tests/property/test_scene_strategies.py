@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from hypothesis import given
 
-from renderers.strategies import scenes
+from theorems.inputs.scenes import scenes
 
 
 @given(scenes(max_spheres=4, max_lights=3))

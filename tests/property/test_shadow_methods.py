@@ -18,9 +18,10 @@ import numpy as np
 import pytest
 from hypothesis import example, given, settings, target
 
-from renderers import families, shadow, visibility
-from renderers.families import RTG_DISTANCES, SHADOW_FAMILIES, population, shadow_cases
+from renderers import shadow, visibility
 from tests._budget import batch_size, examples
+from theorems.inputs import families
+from theorems.inputs.families import RTG_DISTANCES, SHADOW_FAMILIES, population, shadow_cases
 
 
 def exact_values(p, l, c, r):

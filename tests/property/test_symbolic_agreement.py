@@ -15,9 +15,9 @@ from hypothesis import strategies as st
 
 from renderers import Scene, census, render
 from renderers.census import flip_is_within_rounding
-from renderers.strategies import BoundaryPixel, scenes, shadow_pixel_scenes, silhouette_pixel_scenes
 from tests._budget import examples
 from tests._frames import assert_interior_agreement
+from theorems.inputs.scenes import BoundaryPixel, scenes, shadow_pixel_scenes, silhouette_pixel_scenes
 
 
 def assert_every_flip_is_a_boundary_pixel(a, b) -> int:

@@ -54,24 +54,42 @@ def test_pinned_counterexamples_still_break_the_claim(theorem):
 SECTIONS = ("Statement", "Hypotheses", "Notation", "Reference")
 
 
-def theorem_modules():
+def package_modules():
     for info in pkgutil.iter_modules(theorems.__path__):
-        if not info.name.startswith("_") and info.name != "profiles":
-            yield importlib.import_module(f"theorems.{info.name}")
+        name = f"theorems.{info.name}"
+        if not info.name.startswith("_") and name not in theorems.SUPPORT:
+            yield name
 
 
-@pytest.mark.parametrize("module", list(theorem_modules()), ids=lambda m: m.__name__)
-def test_every_theorem_module_is_registered_and_complete(module):
-    assert hasattr(module, "THEOREM"), f"{module.__name__} defines no THEOREM"
-    assert module.THEOREM in THEOREMS, f"{module.__name__} is not registered in theorems/__init__.py"
+@pytest.mark.parametrize("name", list(package_modules()))
+def test_every_theorem_module_of_the_package_is_registered(name):
+    assert name in theorems.READING_ORDER, (
+        f"{name} is neither in theorems.READING_ORDER nor in theorems.SUPPORT: add the line "
+        f"'\"{name}\",' to READING_ORDER in theorems/__init__.py (docs/extending.md)")
+
+
+@pytest.mark.parametrize("name", theorems.modules())
+def test_every_registered_module_is_complete(name):
+    module = importlib.import_module(name)
     for part in ("prove", "verify", "necessity_cases"):
-        assert callable(getattr(module, part, None)), f"{module.__name__} lacks {part}()"
+        assert callable(getattr(module, part, None)), f"{name} lacks {part}() (docs/extending.md lists what it needs)"
     doc = module.__doc__ or ""
     positions = [doc.find(f"\n{s}\n") for s in SECTIONS]
-    assert all(p >= 0 for p in positions), f"{module.__name__} docstring lacks a section of {SECTIONS}"
-    assert positions == sorted(positions), f"{module.__name__} docstring sections out of order"
-    assert re.search(r"Chapter 3", doc), "the Reference names the chapter section"
+    missing = [s for s, p in zip(SECTIONS, positions, strict=True) if p < 0]
+    assert not missing, f"{name}'s docstring lacks the section(s) {missing}: a line with just the name, then its text"
+    assert positions == sorted(positions), f"{name}'s docstring sections are not in the order {SECTIONS}"
+    reference = doc[positions[-1]:]
+    assert re.search(r"Chapter \d+", reference), (
+        f"{name}'s Reference section names no chapter: write e.g. 'Chapter 4, §2, Theorem 4.1'")
 
 
-def test_the_registry_is_in_reading_order():
-    assert IDS == ["3.1", "3.2", "3.3", "3.3c", "3.4"]
+def test_ids_are_unique_and_each_statement_is_the_docstring_s():
+    from theorems._core import section
+
+    assert len(set(IDS)) == len(IDS)
+    for t in THEOREMS:
+        module = importlib.import_module(t.prove.__module__)
+        assert t.statement == section(module.__doc__, "Statement") != "", f"{t.id}: the statement is written twice"
+        hypotheses = section(module.__doc__, "Hypotheses")
+        for h in t.hypotheses:
+            assert f"{h.name}:" in hypotheses, f"{t.id}: hypothesis {h.name!r} is not stated in the docstring"

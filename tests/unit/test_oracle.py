@@ -69,7 +69,7 @@ def test_a_pixel_exactly_on_a_silhouette_is_reported_as_a_tie():
 
 
 def test_census_labels_flips_by_the_boundary_they_lie_on():
-    from renderers import boundary_label
+    from renderers.census import boundary_label
     s = Scene.default()
     assert boundary_label(s, 0, 13) == "silhouette A"
     assert boundary_label(s, 14, 13) == "order A|B"

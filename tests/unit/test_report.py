@@ -12,6 +12,7 @@ import jsonschema
 import numpy as np
 import pytest
 
+import theorems
 from renderers import Scene, census, render
 from reports import report
 
@@ -52,10 +53,10 @@ def test_the_report_s_numbers_are_what_the_api_returns(built):
     c = census(render(scene, n, method="numeric"), render(scene, n, method="symbolic"))
     assert row["interior_max"] == c.interior_max and row["flips"] == c.flips
     assert row["raw_assembly"]["nan_pixels"] == render(scene, n, method="symbolic", assembly="raw").stats["nan_pixels"]
-    assert [t["id"] for t in doc["theorems"]["theorems"]] == ["3.1", "3.2", "3.3", "3.3c", "3.4"]
+    assert [t["id"] for t in doc["theorems"]["theorems"]] == [t.id for t in theorems.registry()]
     assert all(t["proof"]["status"] == "proved" for t in doc["theorems"]["theorems"])
     from renderers import shadow
-    from renderers.families import population
+    from theorems.inputs.families import population
 
     b = population("grazing", doc["accuracy"]["config"]["population"], seed=0)
     truth = np.array([shadow.exact_blocked(*b.row(i)) for i in range(len(b))])

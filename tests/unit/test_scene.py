@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pytest
 
-from renderers import Scene, SceneError, render
+from renderers import InvalidArgument, Scene, SceneError, render
 
 ROOT = Path(__file__).resolve().parents[2]
 CHAPTER3 = (ROOT / "scenes" / "chapter3.toml").read_text()
@@ -116,14 +116,14 @@ def test_render_refuses_a_scene_that_breaks_an_assumption():
 
 @pytest.mark.parametrize("size", [0, -4, 2.5, True])
 def test_render_refuses_a_size_that_is_not_a_positive_whole_number(size):
-    with pytest.raises(SceneError, match="width"):
+    with pytest.raises(InvalidArgument, match="width"):
         render(Scene.default(), size)
 
 
 def test_render_refuses_an_unknown_method_or_option():
-    with pytest.raises(SceneError, match="unknown render method 'nmeric'"):
+    with pytest.raises(InvalidArgument, match="unknown render method 'nmeric'"):
         render(Scene.default(), 8, method="nmeric")
-    with pytest.raises(SceneError, match="takes no option"):
+    with pytest.raises(InvalidArgument, match="takes no option"):
         render(Scene.default(), 8, method="numeric", assembly="raw")
 
 

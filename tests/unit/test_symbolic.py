@@ -1,4 +1,4 @@
-"""The symbolic chamber renderer: assembly modes, NaN census, mask substitution."""
+"""The symbolic chamber renderer: assembly modes, NaN census, mask substitution, compile-once backends."""
 
 from __future__ import annotations
 
@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 import sympy as sp
 
-from renderers import Effects, Scene, SceneError, render
+from renderers import Effects, InvalidArgument, Light, Scene, Sphere, fused, render
 from renderers import expressions as ex
-from renderers.symbolic import Plan, compile_plan, derive
+from renderers.effects import analyse
 
 
 def test_raw_assembly_poisons_pixels_the_other_surface_owns():
@@ -46,9 +46,8 @@ def test_shadows_off_is_every_mask_substituted_by_one():
     scene = Scene.default()
     off = replace(scene, effects=Effects(shadows=False))
     lifted = render(off, 64, method="symbolic")
-    # substitute every mask by 1 in the *shadowed* scene's own compiled chambers
-    full = Plan.full(scene)
-    ones = replace(full, shadow_tests=frozenset())
+    # substitute every mask by 1 in the *shadowed* scene's own plan
+    ones = analyse(scene).plan.with_shadows([])
     substituted = render(scene, 64, method="symbolic", plan=ones)
     np.testing.assert_array_equal(lifted.chambers, substituted.chambers)
     np.testing.assert_array_equal(lifted.image, substituted.image)
@@ -62,29 +61,64 @@ def test_shadows_off_is_every_mask_substituted_by_one():
     np.testing.assert_array_equal(render(off, 64, method="numeric").chambers, lifted.chambers)
 
 
-def test_the_predicate_in_the_compiled_code_is_the_theorem_s_three_signs():
-    exprs = derive(Plan.full(Scene.default()), ex.raw_root)
-    pred = exprs["shadowed_0_0_1"]
+def test_the_predicate_the_renderers_run_is_the_theorem_s_three_signs():
+    gens = {g.name: g for g in ex.generated()}
+    (pred,) = gens["shadowed_naive"].outputs
     assert isinstance(pred, sp.And) and len(pred.args) == 3
-    # no square root at all: the predicate is polynomial in the staged near root t_0 ...
-    assert not [a for a in pred.atoms(sp.Pow) if a.exp == sp.Rational(1, 2)]
-    t0, _q0 = ex.stage_symbols(0)
-    assert t0 in pred.free_symbols
-    # ... and the only root is the camera's Delta, taken once by the hit stage
-    roots = {a.base for a in sp.sympify(exprs["t_0"]).atoms(sp.Pow) if a.exp == sp.Rational(1, 2)}
-    assert roots == {exprs["delta_0"]}
-    assert exprs["q_0"] == sp.sqrt(exprs["delta_0"])
+    # no square root at all: the predicate is polynomial in the point, the light and the blocker
+    assert not [a for a in pred.atoms(sp.Pow) if a.exp.is_Rational and a.exp.q == 2]
+    # and the camera hit's only root is the root of its Delta, taken once and passed on as q
+    delta, t, q = gens["camera_hit"].outputs
+    assert {a.base for a in sp.sympify(t).atoms(sp.Pow) if a.exp == sp.Rational(1, 2)} == {delta}
+    assert q == sp.sqrt(delta)
+    assert ex.q_staged in gens["light_terms_phong"].args and ex.t_staged in gens["hit_point"].args
 
 
-def test_compiled_functions_are_cached_per_structure_not_per_frame():
-    compile_plan.cache_clear()
-    render(Scene.default(), 8, method="symbolic")
-    moved = Scene.default().scaled(2.0)
-    render(moved, 8, method="symbolic")
-    info = compile_plan.cache_info()
-    assert info.misses == 1 and info.hits == 1
+def _scenes():
+    base = Scene.default()
+    yield base
+    yield base.scaled(2.0)                                                    # moved numbers
+    yield replace(base, lights=base.lights[:1])                               # another cull
+    yield replace(base, shading=replace(base.shading, ks=0.0, model="phong"))  # no specular, other model
+    yield replace(base, effects=Effects(shadows=False))
+    yield replace(base, spheres=(*base.spheres, Sphere("C", (-1.6, 0.0, 0.5), 0.3, (0.2, 0.7, 0.2))),
+                  lights=(*base.lights, Light((0.0, -6.0, 9.0), (0.3, 0.3, 0.9), "L3")))
 
 
-def test_an_unknown_assembly_is_a_scene_error():
-    with pytest.raises(SceneError, match="unknown assembly 'heaviside'"):
-        render(Scene.default(), 8, method="symbolic", assembly="heaviside")
+def test_no_scene_size_or_cull_compiles_anything_after_the_first_frame():
+    """Issue 11: the kernel is generic; moving a sphere, culling an effect or resizing never recompiles."""
+    render(Scene.default(), 8, method="symbolic")  # compiles or loads the kernel once
+    signatures = list(fused._kernel.signatures)
+    assert len(signatures) == 1
+    for scene in _scenes():
+        for size, cull in ((17, True), (40, False)):
+            frame = render(scene, size, method="symbolic", cull=cull)
+            assert frame.backend == "fused" and frame.stats["compile_seconds"] == 0.0
+    assert list(fused._kernel.signatures) == signatures
+
+
+def test_the_default_backend_is_the_fused_one_and_equals_the_reference_bit_for_bit():
+    a = render(Scene.default(), 96, method="symbolic")
+    b = render(Scene.default(), 96, method="symbolic", backend="numpy")
+    assert (a.backend, b.backend) == ("fused", "numpy")
+    np.testing.assert_array_equal(a.chambers, b.chambers)
+    np.testing.assert_array_equal(a.image, b.image)
+
+
+def test_options_the_fused_backend_cannot_run_fall_back_to_numpy_under_auto():
+    f = render(Scene.default(), 16, method="symbolic", shadow="naive")
+    assert f.backend == "numpy"
+    with pytest.raises(InvalidArgument, match="fused backend implements select assembly"):
+        render(Scene.default(), 16, method="symbolic", shadow="naive", backend="fused")
+
+
+@pytest.mark.parametrize("options, words", [
+    ({"assembly": "heaviside"}, "unknown assembly 'heaviside'"),
+    ({"shadow": "sturm"}, "unknown shadow test 'sturm'"),
+    ({"backend": "gpu"}, "unknown backend 'gpu'"),
+    ({"cull": "no"}, "cull must be True or False"),
+    ({"plan": "garbage"}, "plan must be a renderers.plan.Plan"),
+])
+def test_a_bad_option_is_the_project_s_error_naming_it(options, words):
+    with pytest.raises(InvalidArgument, match=words):
+        render(Scene.default(), 8, method="symbolic", **options)

@@ -24,36 +24,10 @@ from dataclasses import dataclass
 
 from hypothesis import strategies as st
 
-from .scene import Effects, Light, Scene, Shading, Sphere
+from renderers import Effects, Light, Scene, Shading, Sphere, algebra
+from renderers.camera import pixel_x, pixel_y
 
-
-def log_uniform(lo: float, hi: float) -> st.SearchStrategy[float]:
-    """Floats spread evenly in log10 between ``lo`` and ``hi`` (both > 0).
-
-    Shrinks towards the geometric middle of the range.
-    """
-    if not 0 < lo <= hi:
-        raise ValueError(f"log_uniform needs 0 < lo <= hi, got {lo}, {hi}")
-    a, b = math.log10(lo), math.log10(hi)
-    mid = 0.5 * (a + b)
-    # one draw in [-1, 1] that shrinks to 0, mapped onto [a, b] around the middle
-    return st.floats(-1.0, 1.0, allow_nan=False).map(lambda u: 10.0 ** (mid + u * 0.5 * (b - a)))
-
-
-def unit(v) -> tuple[float, float, float]:
-    """``v`` scaled to length 1, as a tuple of floats."""
-    n = math.sqrt(sum(float(c) * float(c) for c in v))
-    return (float(v[0]) / n, float(v[1]) / n, float(v[2]) / n)
-
-
-_unit = unit
-_COMPONENT = st.floats(-1.0, 1.0, allow_nan=False)
-_DIRECTIONS = st.tuples(_COMPONENT, _COMPONENT, _COMPONENT.map(lambda z: 1.0 - 2.0 * abs(z) + 1e-3)).map(unit)
-
-
-def unit_vectors() -> st.SearchStrategy[tuple[float, float, float]]:
-    """Unit vectors over the whole sphere of directions; shrink towards +z."""
-    return _DIRECTIONS
+from .vectors import log_uniform, orthonormal, unit
 
 
 def _colour() -> st.SearchStrategy[tuple[float, float, float]]:
@@ -86,7 +60,7 @@ def scenes(draw, *, min_spheres: int = 1, max_spheres: int = 3, max_lights: int 
     d0 = math.dist(eye, c0)
     inner_used = False
     for _ in range(1, n):
-        direction = _unit((draw(view), draw(view), -1.0))
+        direction = unit((draw(view), draw(view), -1.0))
         cos = -direction[2]
         if not inner_used and d0 - r0 > 0 and draw(st.booleans()):
             # between the camera and sphere 0, like the chapter's blocker
@@ -109,7 +83,7 @@ def scenes(draw, *, min_spheres: int = 1, max_spheres: int = 3, max_lights: int 
     for k in range(draw(st.integers(0, max_lights))):
         lo, hi = gaps[draw(st.integers(0, len(gaps) - 1))]
         rho = lo + (hi - lo) * draw(st.floats(0.05, 0.95))
-        u = _unit((draw(comp) + 0.5, draw(comp) + 0.5, draw(comp) + 1.0 + 1e-3))
+        u = unit((draw(comp) + 0.5, draw(comp) + 0.5, draw(comp) + 1.0 + 1e-3))
         pos = (eye[0] + rho * u[0], eye[1] + rho * u[1], eye[2] + rho * u[2])
         lights.append(Light(pos, draw(_colour()), f"L{k + 1}"))
     shading = Shading(
@@ -144,18 +118,6 @@ class BoundaryPixel:
     boundary: str           # "silhouette" or "shadow"
 
 
-def _orthonormal(d: tuple[float, float, float]) -> tuple[tuple[float, ...], tuple[float, ...]]:
-    dn = _unit(d)
-    a = (1.0, 0.0, 0.0) if abs(dn[0]) < 0.9 else (0.0, 1.0, 0.0)
-    u = _unit(_cross(dn, a))
-    v = _cross(dn, u)
-    return u, v
-
-
-def _cross(a, b):
-    return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
-
-
 def _chapter_base(e: float) -> Scene:
     base = Scene.default()
     return Scene(e=e, spheres=(base.spheres[0],), lights=base.lights, shading=base.shading)
@@ -170,8 +132,6 @@ def silhouette_pixel_scenes(draw, *, min_size: int = 8, max_size: int = 16) -> B
     that distance computed in float64, so Delta_B at that pixel is zero up to
     rounding.  Valid by construction for e > 3 (see the bounds in the code).
     """
-    from .camera import pixel_x, pixel_y
-
     e = draw(st.floats(3.2, 6.0))
     w = draw(st.integers(min_size, max_size))
     h = draw(st.integers(min_size, max_size))
@@ -182,12 +142,12 @@ def silhouette_pixel_scenes(draw, *, min_size: int = 8, max_size: int = 16) -> B
     t0 = draw(st.floats(0.2, 0.4))
     rho = draw(st.floats(0.02, 0.3))
     phi = draw(st.floats(0.0, 2.0 * math.pi))
-    u, v = _orthonormal(d)
+    u, v = orthonormal(d)
     off = tuple(rho * (math.cos(phi) * u[k] + math.sin(phi) * v[k]) for k in range(3))
     q = (t0 * x, t0 * y, e - t0 * e)
     c = tuple(q[k] + off[k] for k in range(3))
     f = (c[0], c[1], c[2] - e)  # C - E
-    cr = _cross(f, d)
+    cr = algebra.cross(f, d)
     r = math.sqrt(sum(z * z for z in cr)) / math.sqrt(x * x + y * y + e * e)
     b = Sphere("B", c, r, (0.33, 0.44, 0.62))
     scene = Scene(e=e, spheres=(base.spheres[0], b), lights=base.lights, shading=base.shading)
@@ -203,8 +163,6 @@ def shadow_pixel_scenes(draw, *, min_size: int = 8, max_size: int = 16) -> Bound
     from P to B, beyond the tangent point: Delta_s = 0 up to rounding.  The
     bounds in the code make the scene valid by construction.
     """
-    from .camera import pixel_x, pixel_y
-
     e = draw(st.floats(3.2, 6.0))
     n = draw(st.integers(min_size, max_size))
     base = _chapter_base(e)
@@ -218,18 +176,18 @@ def shadow_pixel_scenes(draw, *, min_size: int = 8, max_size: int = 16) -> Bound
     delta = e * e - (e * e - 1.0) * (x * x + y * y)  # the chapter's Delta_A with R = 1
     t = (e * e - math.sqrt(delta)) / aq
     p = (t * x, t * y, e - t * e)
-    nrm = _unit(p)
-    tu, tv = _orthonormal(nrm)
+    nrm = unit(p)
+    tu, tv = orthonormal(nrm)
     # a direction m in the upper hemisphere over P, at least 0.3 up
     up = draw(st.floats(0.3, 1.0))
     ang = draw(st.floats(0.0, 2.0 * math.pi))
     side = math.sqrt(1.0 - up * up)
-    m = _unit(tuple(up * nrm[k] + side * (math.cos(ang) * tu[k] + math.sin(ang) * tv[k]) for k in range(3)))
+    m = unit(tuple(up * nrm[k] + side * (math.cos(ang) * tu[k] + math.sin(ang) * tv[k]) for k in range(3)))
     dist = draw(st.floats(0.5, 1.5))
     r = dist * draw(st.floats(0.05, 0.25))
     c = tuple(p[k] + dist * m[k] for k in range(3))
     alpha = math.asin(r / dist)
-    ku, kv = _orthonormal(m)
+    ku, kv = orthonormal(m)
     beta = draw(st.floats(0.0, 2.0 * math.pi))
     kdir = tuple(math.cos(beta) * ku[k] + math.sin(beta) * kv[k] for k in range(3))
     tau = tuple(math.cos(alpha) * m[k] + math.sin(alpha) * kdir[k] for k in range(3))
@@ -239,3 +197,77 @@ def shadow_pixel_scenes(draw, *, min_size: int = 8, max_size: int = 16) -> Bound
     b = Sphere("B", c, r, (0.33, 0.44, 0.62))
     scene = Scene(e=e, spheres=(base.spheres[0], b), lights=lights, shading=base.shading)
     return BoundaryPixel(scene, n, n, (j, i), "shadow")
+
+
+# ---------------------------------------------------------------------------------------
+# Crowds: many spheres and lights, valid by construction
+# ---------------------------------------------------------------------------------------
+
+
+@st.composite
+def crowds(draw, *, min_spheres: int = 1, max_spheres: int = 40, min_lights: int = 1, max_lights: int = 8,
+           scale: tuple[float, float] = (1e-3, 1e3)) -> Scene:
+    """A big sphere A and up to ``max_spheres - 1`` small ones in front of it, with 1..``max_lights`` lights.
+
+    The small spheres sit one per cell of a grid of cubes of side ``s`` over
+    the view, between A and the camera and around A; each lies inside its own
+    cell (radius below 0.45 s, centre jittered within the slack), so no two
+    can meet, and no cell touches A's ball or reaches the camera plane.
+    Lights sit at the centres of empty cells (at least s/2 from every sphere)
+    or far away.  Everything is scaled by a log-uniform factor.  Shrinks
+    towards few spheres, near the axis, with far lights.
+    """
+    if not 1 <= min_spheres <= max_spheres:
+        raise ValueError(f"need 1 <= min_spheres <= max_spheres, got {min_spheres}, {max_spheres}")
+    if not 0 <= min_lights <= max_lights:
+        raise ValueError(f"need 0 <= min_lights <= max_lights, got {min_lights}, {max_lights}")
+    k = draw(log_uniform(*scale))
+    e = draw(st.floats(3.0, 8.0))
+    h_over_e = 1.25 / math.sqrt(e * e - 1.0)  # the view's half-width over depth, A of radius 1
+    s = draw(st.sampled_from([0.25, 0.4, 0.6]))
+    # cells (i, j, m): centre (i s, j s, z0 + m s) in front of the camera plane
+    cells = []
+    for m in range(int((e - 1.0 - s) / s)):
+        z = -1.5 + (m + 0.5) * s
+        if z + s > e - 0.5:
+            break
+        half = h_over_e * (e - z) * 1.1
+        n_side = int(half / s)
+        for i in range(-n_side, n_side + 1):
+            for j in range(-n_side, n_side + 1):
+                c = (i * s, j * s, z)
+                # the cell's cube stays off A's ball (radius 1 at the origin): its nearest point is > 1 away
+                near = math.sqrt(sum(max(abs(v) - s / 2, 0.0) ** 2 for v in c))
+                if near > 1.0 + 1e-3:
+                    cells.append(c)
+    cells.sort(key=lambda c: (abs(c[0]) + abs(c[1]), c[2], c[0], c[1]))  # shrink towards the axis
+    n = draw(st.integers(min_spheres, min(max_spheres, len(cells) + 1)))
+    picked = draw(st.lists(st.integers(0, len(cells) - 1), min_size=n - 1, max_size=n - 1, unique=True))
+    spheres = [Sphere("A", (0.0, 0.0, 0.0), 1.0, draw(_colour()))]
+    for rank, idx in enumerate(picked):
+        cx, cy, cz = cells[idx]
+        r = s * draw(st.floats(0.05, 0.45))
+        slack = s / 2 - r
+        jit = [draw(st.floats(-0.95, 0.95)) * slack for _ in range(3)]
+        spheres.append(Sphere(_name(rank + 1), (cx + jit[0], cy + jit[1], cz + jit[2]), r, draw(_colour())))
+    free = [c for i, c in enumerate(cells) if i not in set(picked)]
+    lights = []
+    for li in range(draw(st.integers(min_lights, max_lights))):
+        if free and draw(st.booleans()):
+            pos = free[draw(st.integers(0, len(free) - 1))]
+        else:
+            u = unit((draw(st.floats(-1.0, 1.0)), draw(st.floats(-1.0, 1.0)), draw(st.floats(0.2, 1.0))))
+            dist = draw(st.floats(e + 2.0, 6.0 * e))
+            pos = (dist * u[0], dist * u[1], dist * u[2])
+        lights.append(Light(pos, draw(_colour()), f"L{li + 1}"))
+    shading = Shading(ambient=draw(_colour()), ka=draw(st.floats(0.0, 1.0)), kd=draw(st.floats(0.0, 1.0)),
+                      ks=draw(st.floats(0.0, 1.0)), shininess=draw(st.sampled_from([32.0, 1.0, 8.0, 100.0, 12.5])),
+                      model=draw(st.sampled_from(["blinn", "phong"])))
+    scene = Scene(e=e, spheres=tuple(spheres), lights=tuple(lights), shading=shading,
+                  effects=Effects(shadows=draw(st.booleans().map(lambda b: not b))))
+    return scene.scaled(k)
+
+
+def _name(k: int) -> str:
+    """A, B, ..., Z, then S27, S28, ...: the names the scene file format gives unnamed spheres."""
+    return chr(ord("A") + k) if k < 26 else f"S{k + 1}"

@@ -1,0 +1,69 @@
+"""The theorem checks outside pytest: proofs, property checks and necessity searches as one document."""
+
+from __future__ import annotations
+
+import sys
+
+from hypothesis import settings
+
+import theorems
+from renderers import InvalidArgument
+from theorems import profiles
+
+
+def verify_theorems(theorem_id: str | None, profile: str, *, progress: bool = True) -> dict:
+    """Prove, check and search necessity for each theorem; the ``verify`` JSON document."""
+    if profile not in profiles.EXAMPLES:
+        raise InvalidArgument(f"unknown profile {profile!r}; choose one of {', '.join(profiles.EXAMPLES)}")
+    profiles.register()
+    settings.load_profile(profile)  # ci derandomizes: the same commit gives the same numbers
+    chosen = theorems.registry()
+    if theorem_id is not None:
+        try:
+            chosen = (theorems.get(theorem_id),)
+        except KeyError as exc:
+            raise InvalidArgument(str(exc.args[0])) from None
+    out = []
+    for t in chosen:
+        if progress:
+            print(f"  verifying {t.id} {t.title} ...", file=sys.stderr, flush=True)
+        proof = t.prove()
+        evidence = t.verify(max_examples=profiles.EXAMPLES[profile])
+        necessity = t.necessity()
+        out.append({
+            "id": t.id, "title": t.title, "statement": t.statement,
+            "hypotheses": [{"name": h.name, "statement": h.statement} for h in t.hypotheses],
+            "reference": t.reference,
+            "proof": proof.as_dict(),
+            "evidence": evidence.as_dict(),
+            "necessity": [n.as_dict() for n in necessity],
+            "findings": list(t.findings),
+        })
+    return {"profile": profile, "theorems": out}
+
+
+def verify_failed(doc: dict) -> list[str]:
+    bad = []
+    for t in doc["theorems"]:
+        if t["proof"]["status"] != "proved":
+            bad.append(f"{t['id']}: proof {t['proof']['status']} ({t['proof']['error']})")
+        if t["evidence"]["failures"]:
+            bad.append(f"{t['id']}: {t['evidence']['failures']} failing examples, first {t['evidence']['failure_example']}")
+        for n in t["necessity"]:
+            if n["counterexample"] is None:
+                bad.append(f"{t['id']}: no counterexample without hypothesis {n['hypothesis']}")
+    return bad
+
+
+def format_verify(doc: dict) -> str:
+    lines = [f"{'theorem':<8} {'proof':<7} {'examples':>9} {'hard':>6} {'failures':>9}  necessity   title",
+             "-" * 96]
+    for t in doc["theorems"]:
+        nec = t["necessity"]
+        found = sum(n["counterexample"] is not None for n in nec)
+        ev = t["evidence"]
+        lines.append(f"{t['id']:<8} {t['proof']['status']:<7} {ev['examples']:>9} {ev['hard_examples']:>6} "
+                     f"{ev['failures']:>9}  {found}/{len(nec)} found   {t['title']}")
+    n_find = sum(len(t["findings"]) for t in doc["theorems"])
+    lines.append(f"profile {doc['profile']}; {n_find} corrections to the seed's statements (see --json 'findings')")
+    return "\n".join(lines)

@@ -1,0 +1,74 @@
+"""A later chapter adds a theorem as one module: pytest, ``symrender verify`` and the report pick it up.
+
+The module is the template of docs/extending.md, read from the document itself
+(so the template stays true), installed as a package of its own in a temporary
+folder with an entry point in the group ``symrender.theorems``.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+import theorems
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+@pytest.fixture(scope="module")
+def chapter4(tmp_path_factory) -> dict:
+    doc = (ROOT / "docs" / "extending.md").read_text()
+    template = re.search(r"## The template\n\n```python\n(.*?)```", doc, re.S).group(1)
+    base = tmp_path_factory.mktemp("chapter4")
+    pkg = base / "chapter4_demo"
+    pkg.mkdir()
+    (pkg / "__init__.py").write_text('"""A later chapter\'s theorems (a test fixture)."""\n')
+    (pkg / "power_of_a_point.py").write_text(template)
+    info = base / "chapter4_demo-0.1.dist-info"
+    info.mkdir()
+    (info / "METADATA").write_text("Metadata-Version: 2.1\nName: chapter4-demo\nVersion: 0.1\n")
+    (info / "entry_points.txt").write_text("[symrender.theorems]\npower-of-a-point = chapter4_demo.power_of_a_point\n")
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(base), str(ROOT)])}
+    return env
+
+
+def _run(args, env, timeout=600):
+    return subprocess.run([sys.executable, *args], cwd=ROOT, env=env, capture_output=True, text=True,
+                          timeout=timeout, check=False)
+
+
+def test_the_registry_lists_the_new_theorem_after_the_chapter_s(chapter4):
+    proc = _run(["-c", "import theorems; print(' '.join(t.id for t in theorems.registry()))"], chapter4)
+    assert proc.returncode == 0, proc.stderr
+    ids = proc.stdout.split()
+    assert ids == [t.id for t in theorems.registry()] + ["4.1"]
+
+
+def test_pytest_proves_checks_and_searches_the_new_theorem(chapter4):
+    proc = _run(["-m", "pytest", "tests/theorems/test_registry.py", "-q", "-p", "no:cacheprovider",
+                 "-k", "4.1 or chapter4_demo", "-o", "addopts="], chapter4)
+    assert proc.returncode == 0, proc.stdout[-2000:]
+    # proof, property, necessity, pinned counterexample, and the module's completeness
+    assert re.search(r"\b5 passed\b", proc.stdout), proc.stdout[-500:]
+
+
+def test_symrender_verify_runs_the_new_theorem(chapter4):
+    proc = _run(["-m", "reports", "verify", "--theorem", "4.1", "--profile", "dev"], chapter4)
+    assert proc.returncode == 0, proc.stderr
+    assert re.search(r"^4\.1\s+proved\s+\d+\s+\d+\s+0\s+1/1 found", proc.stdout, re.M), proc.stdout
+
+
+@pytest.mark.slow
+def test_the_report_s_theorem_section_includes_the_new_theorem(chapter4):
+    code = ("import json; from reports.report import Settings, theorems_section; "
+            "doc = theorems_section(Settings.make(True), lambda m: None); "
+            "print(json.dumps([(t['id'], t['proof']['status']) for t in doc['theorems']]))")
+    proc = _run(["-c", code], chapter4, timeout=1200)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    assert ["4.1", "proved"] in json.loads(proc.stdout.strip().splitlines()[-1])

@@ -1,0 +1,77 @@
+"""Oracles shared by theorem modules: exact or certain answers to the questions the renderers decide.
+
+* :func:`root_in_open_interval`: does A s^2 + 2 B s + C have a root in the open
+  interval (0, 1)?  Decided from the *explicit roots*, enclosed in mpmath
+  interval arithmetic at rising precision and exactly in Q(sqrt(Delta_s)) past
+  it: an oracle independent of the sign logic it checks;
+* :func:`exact_segment`: the segment quadratic (a2, b2, c2) of float inputs
+  taken as exact rationals (the one formula, :func:`renderers.algebra.segment_quadratic`).
+"""
+
+from __future__ import annotations
+
+from fractions import Fraction
+
+import mpmath
+
+from renderers import algebra
+from renderers.exact import sign_surd
+
+#: digits of the first interval evaluation of the explicit roots; doubled until certain
+START_DIGITS = 50
+MAX_DIGITS = 1600
+
+
+def exact_segment(p, l, c, r) -> algebra.Quadratic:
+    """(a2, b2, c2) of the segment from p to l against the sphere (c, r), in exact rationals."""
+    def fr(v):
+        return tuple(Fraction(x) for x in v)
+
+    return algebra.segment_quadratic(fr(p), fr(l), fr(c), Fraction(r))
+
+
+def root_in_open_interval(A: Fraction, B: Fraction, C: Fraction) -> tuple[bool, int]:
+    """Truth: does A s^2 + 2 B s + C have a root in (0, 1)?  Returns (answer, digits; 0 = exact).
+
+    The explicit roots s = (-b2 -+ sqrt(Delta_s)) / a2 are enclosed with mpmath
+    interval arithmetic at START_DIGITS digits, doubled until every comparison
+    with 0 and 1 is certain; past MAX_DIGITS (a root exactly at 0 or 1, or a
+    double root) the signs are decided exactly in Q(sqrt(Delta_s)).
+    """
+    if A == 0:  # linear: 2 B s + C
+        if B == 0:
+            return C == 0, 0
+        root = -C / (2 * B)
+        return 0 < root < 1, 0
+    if C == 0:  # a root exactly at s = 0: the explicit roots are 0 and -2B/A, rational
+        other = -2 * B / A
+        return 0 < other < 1, 0
+    disc = B * B - A * C
+    if disc < 0:
+        return False, START_DIGITS
+    digits = START_DIGITS
+    iv = mpmath.iv
+    saved = iv.prec
+    try:
+        while digits <= MAX_DIGITS:
+            iv.dps = digits
+            a, b, dd = (iv.mpf(q.numerator) / q.denominator for q in (A, B, disc))
+            sq = iv.sqrt(dd)
+            decided, answer = True, False
+            for root in ((-b - sq) / a, (-b + sq) / a):
+                gt0, le0 = root.a > 0, root.b <= 0
+                lt1, ge1 = root.b < 1, root.a >= 1
+                if (gt0 or le0) and (lt1 or ge1):
+                    answer = answer or (gt0 and lt1)
+                else:
+                    decided = False
+            if decided:
+                return answer, digits
+            digits *= 2
+    finally:
+        iv.prec = saved
+    # exact: s > 0 <=> -B -+ sqrt(disc) > 0 ; s < 1 <=> -B - A -+ sqrt(disc) < 0
+    for sign in (-1, 1):
+        if sign_surd(-B, Fraction(sign), disc) > 0 and sign_surd(-B - A, Fraction(sign), disc) < 0:
+            return True, 0
+    return False, 0
