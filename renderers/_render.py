@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import os
 from collections.abc import Callable
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -55,7 +56,8 @@ def render(scene: Scene, width: int, height: int | None = None, *, method: str =
         raise InvalidArgument(f"method {method!r} takes no option {', '.join(sorted(unknown))} (its options: {allowed})")
     scene.check()
     check_memory(width, height)
-    return _METHODS[method](scene, width, height, **options)
+    frame = _METHODS[method](scene.normalized(), width, height, **options)
+    return replace(frame, scene=scene)  # rendered at the exact power-of-two scale, reported as given
 
 
 #: bytes per pixel of a frame: the float64 image (24), the int64 chamber map (8), the fused kernel's flag (1)

@@ -10,9 +10,13 @@ Margins, each applied once:
   (the rounding of sqrt(Delta) near a silhouette, :mod:`renderers.rounding`;
   checked against exact arithmetic in tests/property/test_rounding.py), so a
   receiver is widened to radius r + ``POINT_SLACK`` |E - C|, ``POINT_SLACK`` = 1e-6;
-* angles are atan2(|u x w|, u . w) and asin(r / d), accurate to 1e-12 rad
-  while r / d <= ``WIDE_CONE`` = 1 - 1e-6; a cone closer to a half-space is
-  never culled; cones must be apart by ``ANGLE_MARGIN`` = 1e-9 rad;
+* half-angles are asin(r / d), accurate to 1e-12 rad while r / d <= ``WIDE_CONE``
+  = 1 - 1e-6; a cone closer to a half-space is never culled; cones must be
+  apart by ``ANGLE_MARGIN`` = 1e-9 rad.  Two cones of half-angles a, b about
+  unit axes u, w can share a direction only if u . w >= cos(a + b); the tests
+  keep a pair when u . w >= cos(a + b + ANGLE_MARGIN) - ``DOT_SLACK``, where
+  ``DOT_SLACK`` = 1e-15 exceeds the rounding of the computed unit vectors and
+  their dot product (a few u), so rounding can only keep more;
 * powers are float sums of three squares minus a square, each within
   gamma(5) of |O - C|^2 + r^2: one power must exceed the other by
   ``POWER_MARGIN`` = 1e-9 times the sum of both scales.
@@ -29,6 +33,8 @@ from .scene import Scene
 ANGLE_MARGIN = 1e-9
 POWER_MARGIN = 1e-9
 POINT_SLACK = 1e-6
+#: the rounding of a dot product of two computed unit vectors is a few u, well inside this
+DOT_SLACK = 1e-15
 #: a cone of half-angle asin(r / d) with r / d above this is treated as a half-space (never culled)
 WIDE_CONE = 1.0 - 1e-6
 

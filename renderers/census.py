@@ -166,6 +166,7 @@ def flip_is_within_rounding(scene: Scene, width: int, height: int, j: int, i: in
     of zero: a float evaluation may then land on either side, and neither
     renderer is at fault.  The exact values come from the oracle.
     """
+    scene = scene.normalized()  # as the renderers and the oracle evaluate it
     n = len(scene.spheres)
     h = scene.half_width
     x, y = float(pixel_x(h, i, width)), float(pixel_y(h, j, height))

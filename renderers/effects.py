@@ -37,7 +37,16 @@ from fractions import Fraction
 import numpy as np
 
 from . import algebra
-from .bounds import ANGLE_MARGIN, POINT_SLACK, POWER_MARGIN, angle_between, cones, powers, silhouette_boxes
+from .bounds import (
+    ANGLE_MARGIN,
+    DOT_SLACK,
+    POINT_SLACK,
+    POWER_MARGIN,
+    angle_between,
+    cones,
+    powers,
+    silhouette_boxes,
+)
 from .plan import Plan
 from .scene import Scene
 
@@ -109,9 +118,13 @@ def camera_order(scene: Scene) -> tuple[int, ...]:
 def shadow_triples(scene: Scene, lights: tuple[int, ...], receivers: np.ndarray):
     """(receiver, light, blocker) rows that can shadow, and the tallies of the culled ones by reason.
 
-    Vectorized over all pairs per light; see the module docstring for the two
-    tests and their margins.  Rows are sorted by receiver, light, then the
-    blocker's power from the light.
+    Vectorized over all pairs per light (:mod:`renderers.bounds` derives the
+    tests and their margins).  Two cones of half-angles a and b about unit axes
+    u and w can share a direction only if u . w >= cos(a + b); with
+    cos(a + b') = cos a cos b' - sin a sin b' (b' = b + ANGLE_MARGIN) the test is a
+    matrix product and two outer products per light, and it keeps a pair when
+    u . w >= cos(a + b') - DOT_SLACK, so rounding can only keep more.  Rows are
+    sorted by receiver, light, then the blocker's power from the light.
     """
     c = np.array([s.center for s in scene.spheres], dtype=np.float64).reshape(-1, 3)
     r = np.array([s.radius for s in scene.spheres], dtype=np.float64)
@@ -119,34 +132,41 @@ def shadow_triples(scene: Scene, lights: tuple[int, ...], receivers: np.ndarray)
     eye = np.array(scene.eye)
     slack = POINT_SLACK * np.sqrt(np.sum((c - eye) ** 2, axis=-1))
     widened = r + slack  # the receiver, as the float hit points may stray from it
-    gap = np.sqrt(np.sum((c[:, None, :] - c[None, :, :]) ** 2, axis=-1)) - widened[:, None] - r[None, :]
-    rows, gaps = [], []
-    apart = behind = 0
-    examples: list[tuple] = []
+    # disjoint (widened receiver, blocker), where the power order applies: |C_i - C_j| > r_i' + r_j, kept
+    # only with a relative margin, since |C_i|^2 + |C_j|^2 - 2 C_i.C_j rounds within gamma(5) of its terms
+    cc = np.sum(c * c, axis=-1)
+    d2 = cc[:, None] + cc[None, :] - 2.0 * (c @ c.T)
+    apart = d2 - (widened[:, None] + r[None, :]) ** 2 > 1e-12 * (cc[:, None] + cc[None, :] + 1.0)
     recv = np.zeros(n, dtype=bool)
     recv[receivers] = True
     pair = recv[:, None] & ~np.eye(n, dtype=bool)
+    rows, gaps = [], []
+    n_apart = n_behind = 0
+    examples: list[tuple] = []
     for l in lights:
         lp = np.asarray(scene.lights[l].position, dtype=np.float64)
         ax_r, half_r = cones(lp, c, widened)
         ax_b, half_b = cones(lp, c, r)
-        ang = angle_between(ax_r[:, None, :], ax_b[None, :, :])
-        cone_gap = ang - half_r[:, None] - half_b[None, :]
-        overlap = cone_gap < ANGLE_MARGIN
+        hb = half_b + ANGLE_MARGIN
+        wide = (half_r[:, None] + hb[None, :]) >= np.pi
+        cos_limit = np.outer(np.cos(half_r), np.cos(hb)) - np.outer(np.sin(half_r), np.sin(hb))
+        overlap = wide | (ax_r @ ax_b.T >= cos_limit - DOT_SLACK)
         pr, sr = powers(lp, c, widened)
         pb, sb = powers(lp, c, r)
         # the receiver (widened) comes first from the light: only where it stays disjoint from the blocker
-        receiver_first = (pb[None, :] - pr[:, None] > POWER_MARGIN * (sr[:, None] + sb[None, :])) & (gap > 0)
+        receiver_first = (pb[None, :] - pr[:, None] > POWER_MARGIN * (sr[:, None] + sb[None, :])) & apart
         keep = pair & overlap & ~receiver_first
-        apart += int((pair & ~overlap).sum())
-        behind += int((pair & overlap & receiver_first).sum())
+        n_apart += int((pair & ~overlap).sum())
+        n_behind += int((pair & overlap & receiver_first).sum())
         kr, kb = np.nonzero(keep)
         order = np.lexsort((pb[kb], kr))
-        rows.append(np.stack([kr[order], np.full(kr.size, l), kb[order]], axis=-1))
-        gaps.append(cone_gap[kr[order], kb[order]])
+        kr, kb = kr[order], kb[order]
+        rows.append(np.stack([kr, np.full(kr.size, l), kb], axis=-1))
+        gaps.append(angle_between(ax_r[kr], ax_b[kb]) - half_r[kr] - half_b[kb])
         if len(examples) < DETAIL:
             for i, j in zip(*np.nonzero(pair & ~keep), strict=True):
-                examples.append((i, l, j, float(cone_gap[i, j]), bool(overlap[i, j]), float(pr[i]), float(pb[j])))
+                gap = float(angle_between(ax_r[i][None], ax_b[j][None])[0] - half_r[i] - half_b[j])
+                examples.append((i, l, j, gap, bool(overlap[i, j]), float(pr[i]), float(pb[j])))
                 if len(examples) >= DETAIL:
                     break
     out = np.concatenate(rows).astype(np.int32) if rows else np.zeros((0, 3), np.int32)
@@ -154,7 +174,7 @@ def shadow_triples(scene: Scene, lights: tuple[int, ...], receivers: np.ndarray)
     if len(out):
         sort = np.lexsort((np.arange(len(out)), out[:, 1], out[:, 0]))
         out, gap_out = out[sort], gap_out[sort]
-    return out, gap_out, {"apart": apart, "behind": behind}, examples
+    return out, gap_out, {"apart": n_apart, "behind": n_behind}, examples
 
 
 def silhouette_in_view(scene: Scene) -> np.ndarray:

@@ -22,6 +22,7 @@ the chamber, never guessed.  Shading is evaluated with mpmath at
 
 from __future__ import annotations
 
+import math
 from collections.abc import Iterable
 from dataclasses import dataclass
 from fractions import Fraction
@@ -32,6 +33,7 @@ import mpmath
 import numpy as np
 
 from . import algebra
+from .assumptions import normalizing_exponent
 from .camera import pixel_x, pixel_y
 from .chambers import light_bit
 from .frame import Frame
@@ -150,8 +152,14 @@ class Oracle:
         self.lights = [tuple(fr(c) for c in li.position) for li in scene.lights]
 
     def pixel_centre(self, i: int, j: int, width: int, height: int) -> tuple[float, float]:
-        h = self.scene.half_width
-        return float(pixel_x(h, i, width)), float(pixel_y(h, j, height))
+        """The pixel centre the renderers evaluate, in the scene's own units.
+
+        They render the exactly normalized scene (:meth:`Scene.normalized`); its
+        centre times the power of two is this one, exactly, at any scale.
+        """
+        k = normalizing_exponent(self.scene)
+        h = self.scene.normalized().half_width
+        return math.ldexp(float(pixel_x(h, i, width)), k), math.ldexp(float(pixel_y(h, j, height)), k)
 
     # -- the camera ray -------------------------------------------------------------------
     def camera(self, x: Fraction, y: Fraction) -> list[algebra.Quadratic]:

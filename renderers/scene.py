@@ -3,23 +3,26 @@
 A scene is immutable data: a pinhole camera at E = (0, 0, e) looking down -z,
 any number of spheres (at least one), any number of point lights, shading
 parameters and effect toggles.  Every theorem of the chapter is exact only
-under the *standing assumptions*, so they are checked when a scene is built
-from a file, stated one by one, never smuggled:
+under the *standing assumptions*, so they are checked, exactly, whenever a
+scene is built from a file or rendered (:mod:`renderers.assumptions`):
 
-1. every number is finite;
+1. every number is finite and of the right type;
 2. radii are positive; vectors have 3 components; colours and materials are
    non-negative;
-3. spheres are pairwise disjoint: neither intersecting nor containing one
-   another (``|C_i - C_j| > r_i + r_j``);
+3. spheres are pairwise disjoint: neither intersecting, touching nor containing
+   one another (``|C_i - C_j| > r_i + r_j``);
 4. the camera is strictly outside every sphere (``|E - C| > r``);
 5. every light is strictly outside every sphere (``|L - C| > r``): a light on a
    sphere's skin makes the Shadow Predicate's ``a2 + b2 > 0`` test degenerate;
 6. every sphere lies fully in front of the camera (``c_z + r < e``);
 7. ``e > R`` for the first sphere, whose radius defines the field of view;
-8. the file has no missing keys, no unknown keys and a known shading model.
+8. the file has no missing keys, no unknown keys and a known shading model;
 
-A violation raises :class:`SceneError` naming the assumption, the objects and
-the numbers; all violations of a scene are reported together.
+and the limits of float64 are respected: the chamber code fits 63 bits, the
+lengths span at most 2^400 either side of e, every sphere subtends at least
+1e-7 from the camera.  A violation raises :class:`SceneError` naming the
+assumption, the objects and the numbers; all violations of a scene are
+reported together.
 """
 
 from __future__ import annotations
@@ -31,12 +34,12 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
-from .chambers import CODE_BITS, code_bits
-from .errors import SceneError, Violation
+from . import assumptions
+from .errors import SceneError, Violation, shown
 
 Vec3 = tuple[float, float, float]
 
-SHADING_MODELS = ("blinn", "phong")
+SHADING_MODELS = assumptions.SHADING_MODELS
 
 
 @dataclass(frozen=True)
@@ -186,6 +189,30 @@ class Scene:
             lights=tuple(replace(li, position=mul(li.position)) for li in self.lights),
         )
 
+    def normalized(self) -> Scene:
+        """The scene itself if float64 carries it, else scaled by the power of two that brings e into [1, 2).
+
+        The image is invariant under a uniform scaling (every mask and term is
+        homogeneous of degree 0: :mod:`theorems.scale_invariance` proves it), and
+        a power of two scales every float exactly and commutes with every
+        correctly rounded operation, so rendering the normalized scene gives the
+        image of the scene itself, bit for bit, while no square under- or
+        overflows (:func:`renderers.assumptions.length_range` bounds the rest).
+        """
+        k = assumptions.normalizing_exponent(self)
+        if k == 0:
+            return self
+
+        def mul(v: Vec3) -> Vec3:
+            return (math.ldexp(v[0], -k), math.ldexp(v[1], -k), math.ldexp(v[2], -k))
+
+        return replace(
+            self,
+            e=math.ldexp(self.e, -k),
+            spheres=tuple(replace(s, center=mul(s.center), radius=math.ldexp(s.radius, -k)) for s in self.spheres),
+            lights=tuple(replace(li, position=mul(li.position)) for li in self.lights),
+        )
+
     def to_toml(self) -> str:
         """The scene in the file format :meth:`from_toml` reads."""
 
@@ -216,115 +243,48 @@ class Scene:
 # ---------------------------------------------------------------------------------------
 
 
-def _dist(p: Sequence[float], q: Sequence[float]) -> float:
-    return math.sqrt(sum((a - b) ** 2 for a, b in zip(p, q, strict=True)))
-
-
-def _finite(values: Sequence[float]) -> bool:
-    return all(math.isfinite(v) for v in values)
+def check_types(scene: Scene) -> list[Violation]:
+    """Every field the right kind of thing: numbers, 3-vectors, strings, booleans."""
+    out: list[Violation] = []
+    assumptions.real("camera distance e", scene.e, out)
+    if not isinstance(scene.spheres, (tuple, list)) or not all(isinstance(s, Sphere) for s in scene.spheres):
+        out.append(Violation("type", "spheres must be a tuple of renderers.Sphere"))
+        return out
+    if not isinstance(scene.lights, (tuple, list)) or not all(isinstance(li, Light) for li in scene.lights):
+        out.append(Violation("type", "lights must be a tuple of renderers.Light"))
+        return out
+    for k, s in enumerate(scene.spheres):
+        label = f"sphere {shown(s.name)}" if isinstance(s.name, str) else f"sphere #{k + 1}"
+        if not isinstance(s.name, str):
+            out.append(Violation("type", f"{label} name must be a string, not {shown(repr(s.name))}"))
+        assumptions.vector(f"{label} center", s.center, out)
+        assumptions.real(f"{label} radius", s.radius, out)
+        assumptions.vector(f"{label} material", s.material, out)
+    for k, li in enumerate(scene.lights):
+        label = f"light {shown(li.name) or k + 1}" if isinstance(li.name, str) else f"light #{k + 1}"
+        if not isinstance(li.name, str):
+            out.append(Violation("type", f"{label} name must be a string, not {shown(repr(li.name))}"))
+        assumptions.vector(f"{label} position", li.position, out)
+        assumptions.vector(f"{label} color", li.color, out)
+        if not isinstance(li.enabled, bool):
+            out.append(Violation("type", f"{label} enabled must be True or False, not {shown(repr(li.enabled))}"))
+    sh = scene.shading
+    if not isinstance(sh, Shading):
+        out.append(Violation("type", "shading must be a renderers.Shading"))
+    else:
+        assumptions.vector("shading ambient", sh.ambient, out)
+        for key in ("ka", "kd", "ks", "shininess"):
+            assumptions.real(f"shading {key}", getattr(sh, key), out)
+        if not isinstance(sh.model, str):
+            out.append(Violation("type", f"shading model must be a string, not {shown(repr(sh.model))}"))
+    if not isinstance(scene.effects, Effects) or not isinstance(scene.effects.shadows, bool):
+        out.append(Violation("type", "effects must be renderers.Effects with shadows True or False"))
+    return out
 
 
 def check_assumptions(scene: Scene) -> list[Violation]:
-    """Every standing assumption the scene breaks, in a stable order."""
-    v: list[Violation] = []
-    # -- 1-2: numbers, shapes, signs ------------------------------------------------------
-    if not math.isfinite(scene.e):
-        v.append(Violation("finite", f"camera distance e = {scene.e} is not finite"))
-    if len(scene.spheres) < 1:
-        v.append(Violation("spheres", "the scene has no sphere; at least one is needed"))
-    names = [s.name for s in scene.spheres]
-    for n in sorted({n for n in names if names.count(n) > 1}):
-        v.append(Violation("names", f"sphere name {n!r} is used {names.count(n)} times"))
-    for s in scene.spheres:
-        for label, vec in (("center", s.center), ("material", s.material)):
-            if len(vec) != 3:
-                v.append(Violation("vector", f"sphere {s.name} {label} has {len(vec)} components, not 3"))
-            elif not _finite(vec):
-                v.append(Violation("finite", f"sphere {s.name} {label} {list(vec)} is not finite"))
-        if not math.isfinite(s.radius):
-            v.append(Violation("finite", f"sphere {s.name} radius {s.radius} is not finite"))
-        elif s.radius <= 0:
-            v.append(Violation("radius", f"sphere {s.name} radius {s.radius:g} is not > 0"))
-        if len(s.material) == 3 and any(c < 0 for c in s.material):
-            v.append(Violation("colour", f"sphere {s.name} material {list(s.material)} has a negative component"))
-    for i, li in enumerate(scene.lights):
-        nm = li.name or f"L{i + 1}"
-        for label, vec in (("position", li.position), ("color", li.color)):
-            if len(vec) != 3:
-                v.append(Violation("vector", f"light {nm} {label} has {len(vec)} components, not 3"))
-            elif not _finite(vec):
-                v.append(Violation("finite", f"light {nm} {label} {list(vec)} is not finite"))
-        if len(li.color) == 3 and any(c < 0 for c in li.color):
-            v.append(Violation("colour", f"light {nm} color {list(li.color)} has a negative component"))
-    sh = scene.shading
-    if len(sh.ambient) != 3:
-        v.append(Violation("vector", f"shading ambient has {len(sh.ambient)} components, not 3"))
-    elif not _finite(sh.ambient) or any(c < 0 for c in sh.ambient):
-        v.append(Violation("colour", f"shading ambient {list(sh.ambient)} must be finite and >= 0"))
-    for key in ("ka", "kd", "ks", "shininess"):
-        val = getattr(sh, key)
-        if not math.isfinite(val) or val < 0:
-            v.append(Violation("shading", f"shading {key} = {val} must be finite and >= 0"))
-    if sh.model not in SHADING_MODELS:
-        v.append(Violation("model", f"shading model {sh.model!r} is unknown; use one of {list(SHADING_MODELS)}"))
-    bits = code_bits(len(scene.spheres), len(scene.lights))
-    if bits > CODE_BITS:
-        v.append(Violation("limits", f"{len(scene.spheres)} spheres and {len(scene.lights)} lights need {bits} bits "
-                           f"of chamber code, more than the {CODE_BITS} an int64 code holds "
-                           f"(the surface index takes {bits - len(scene.lights)}, each light one)"))
-    if v:  # geometry below needs sound numbers
-        return v
-
-    # -- 3: spheres pairwise disjoint ------------------------------------------------------
-    sp = scene.spheres
-    for i in range(len(sp)):
-        for j in range(i + 1, len(sp)):
-            a, b = sp[i], sp[j]
-            d = _dist(a.center, b.center)
-            if d <= abs(a.radius - b.radius):
-                big, small = (a, b) if a.radius >= b.radius else (b, a)
-                v.append(Violation(
-                    "disjoint",
-                    f"sphere {big.name} contains sphere {small.name}: |C_{a.name} - C_{b.name}| = "
-                    f"{d:.6g} <= |r_{a.name} - r_{b.name}| = {abs(a.radius - b.radius):.6g}"))
-            elif d <= a.radius + b.radius:
-                v.append(Violation(
-                    "disjoint",
-                    f"spheres {a.name} and {b.name} intersect: |C_{a.name} - C_{b.name}| = {d:.6g} "
-                    f"<= r_{a.name} + r_{b.name} = {a.radius + b.radius:.6g}"))
-    # -- 4: camera outside every sphere ------------------------------------------------------
-    for s in sp:
-        d = _dist(scene.eye, s.center)
-        if d <= s.radius:
-            v.append(Violation(
-                "camera-outside",
-                f"the camera E = (0, 0, {scene.e:g}) is not outside sphere {s.name}: "
-                f"|E - C_{s.name}| = {d:.6g} <= r_{s.name} = {s.radius:.6g}"))
-    # -- 5: lights outside every sphere ------------------------------------------------------
-    for i, li in enumerate(scene.lights):
-        nm = li.name or f"L{i + 1}"
-        for s in sp:
-            d = _dist(li.position, s.center)
-            if d <= s.radius:
-                where = "on" if d == s.radius else "inside"
-                v.append(Violation(
-                    "light-outside",
-                    f"light {nm} at {list(li.position)} is {where} sphere {s.name}: "
-                    f"|L - C_{s.name}| = {d:.6g} <= r_{s.name} = {s.radius:.6g}"))
-    # -- 6: spheres fully in front of the camera ----------------------------------------------
-    for s in sp:
-        if not s.center[2] + s.radius < scene.e:
-            v.append(Violation(
-                "in-front",
-                f"sphere {s.name} is not fully in front of the camera: "
-                f"c_z + r = {s.center[2] + s.radius:.6g} >= e = {scene.e:.6g}"))
-    # -- 7: the field of view is defined ------------------------------------------------------
-    if not scene.e > sp[0].radius:
-        v.append(Violation(
-            "field-of-view",
-            f"e = {scene.e:.6g} is not > R = {sp[0].radius:.6g} of the first sphere "
-            f"{sp[0].name}, which defines the field of view"))
-    return v
+    """Every standing assumption the scene breaks, in a stable order (:mod:`renderers.assumptions`)."""
+    return check_types(scene) or assumptions.violations(scene)
 
 
 def _summary(source: str, violations: Sequence[Violation]) -> str:

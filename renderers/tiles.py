@@ -26,9 +26,13 @@ largest of the four edge maxima; the tile keeps the surface when that maximum,
 evaluated by the renderers' own formula (:func:`renderers.algebra.camera_quadratic`),
 is >= -rho.
 
-Blockers (cones from the light).  The points sphere k shows through a tile
-lie on the tile's rays at distances from E between |E - C| - r and the tangent
-length sqrt(|E - C|^2 - r^2), widened by the float hit point's slack
+Blockers (cones from the light).  Along a direction at angle theta from the
+axis E -> C, sphere k's near point lies at the distance
+rho(theta) = |E - C| cos(theta) - sqrt(r^2 - |E - C|^2 sin^2(theta)) from E, which
+increases with theta up to the tangent length at the cone's half-angle.  So the
+points sphere k shows through a tile whose rays lie within beta of its central
+ray u_c (at theta_c from the axis) lie at distances between rho(theta_c - beta)
+and rho(theta_c + beta), widened by the float hit point's slack
 (:data:`renderers.bounds.POINT_SLACK` |E - C|).  For rays within an angle
 beta of the tile's central ray u_c and distances rho in [rho_0, rho_1], the
 point E + rho_m u_c with rho_m = (rho_0 + rho_1) cos(beta) / 2 is within
@@ -44,7 +48,16 @@ from __future__ import annotations
 
 import numpy as np
 
-from .bounds import ANGLE_MARGIN, POINT_SLACK, angle_between, cones, max_over_rectangles, silhouette_boxes, spheres
+from .bounds import (
+    ANGLE_MARGIN,
+    DOT_SLACK,
+    POINT_SLACK,
+    angle_between,
+    cones,
+    max_over_rectangles,
+    silhouette_boxes,
+    spheres,
+)
 from .camera import pixel_centres
 from .plan import Plan, Tiles
 from .rounding import delta_radius_over_image
@@ -105,26 +118,38 @@ def _surface_lists(scene: Scene, plan: Plan, xs, ys, size, nx, ny):
     return np.cumsum(ptr), order[rank]
 
 
-def _visible_balls(scene: Scene, xs, ys, size, nx, ny, slot_tile, slot_surface):
-    """Per slot: a ball containing every point its surface shows through its tile (module docstring)."""
+def _rect_balls(scene: Scene, rects, surface):
+    """Per region (a rectangle of pixel centres and a surface): a ball containing every point it shows there."""
     e = float(scene.e)
     c, r = spheres(scene)
-    x0, x1, y0, y1 = (a[slot_tile] for a in _tile_rectangles(xs, ys, size, nx, ny))
+    x0, x1, y0, y1 = rects
     xm, ym = 0.5 * (x0 + x1), 0.5 * (y0 + y1)
     uc = np.stack([xm, ym, np.full_like(xm, -e)], axis=-1)
     uc /= np.linalg.norm(uc, axis=-1, keepdims=True)
-    beta = np.zeros(len(slot_tile))
+    beta = np.zeros(len(x0))
     for cx, cy in ((x0, y0), (x0, y1), (x1, y0), (x1, y1)):
         u = np.stack([cx, cy, np.full_like(cx, -e)], axis=-1)
         u /= np.linalg.norm(u, axis=-1, keepdims=True)
         beta = np.maximum(beta, angle_between(uc, u))
     beta = beta * (1.0 + 1e-9) + 1e-12
-    ck, rk = c[slot_surface], r[slot_surface]
+    ck, rk = c[surface], r[surface]
     eye = np.array([0.0, 0.0, e])
-    dist = np.linalg.norm(ck - eye, axis=-1)
+    to_c = ck - eye
+    dist = np.linalg.norm(to_c, axis=-1)
     slack = POINT_SLACK * dist
-    rho0 = np.maximum(dist - rk - slack, 0.0)
-    rho1 = np.sqrt(np.maximum(dist * dist - rk * rk, 0.0)) + slack
+    # along a direction at angle theta from the axis E -> C the near hit is at
+    # rho(theta) = |EC| cos(theta) - sqrt(r^2 - |EC|^2 sin^2(theta)), increasing in theta up to the cone's
+    # half-angle alpha: the region's rays, within beta of u_c, see only theta in [theta_c - beta, theta_c + beta]
+    alpha = np.arcsin(np.minimum(rk / dist, 1.0))
+    theta_c = angle_between(uc, to_c / dist[:, None])
+    lo = np.clip(theta_c - beta - 1e-9, 0.0, alpha)
+    hi = np.clip(theta_c + beta + 1e-9, 0.0, alpha)
+
+    def near(theta):
+        return dist * np.cos(theta) - np.sqrt(np.maximum(rk * rk - (dist * np.sin(theta)) ** 2, 0.0))
+
+    rho0 = np.maximum(near(lo) - slack, 0.0)
+    rho1 = near(hi) + slack
     cb = np.cos(beta)
     rho_m = 0.5 * (rho0 + rho1) * cb
     rad = np.sqrt(np.maximum(rho0 * rho0 + rho_m * rho_m - 2 * rho0 * rho_m * cb,
@@ -136,50 +161,96 @@ def _visible_balls(scene: Scene, xs, ys, size, nx, ny, slot_tile, slot_surface):
     return centre, rad
 
 
+#: tiles per side of the blocks the blocker lists are first culled over
+BLOCK = 4
+
+
+def _expand(ptr: np.ndarray, values: np.ndarray, rows: np.ndarray):
+    """For each row index, its CSR entries: (owner row of each entry, the entries)."""
+    start, count = ptr[rows], ptr[rows + 1] - ptr[rows]
+    total = int(count.sum())
+    owner = np.repeat(np.arange(rows.size), count)
+    offs = np.repeat(start - (np.cumsum(count) - count), count) + np.arange(total)
+    return owner, values[offs]
+
+
+def _filter(scene: Scene, plan: Plan, centre, rad, pair, blocker):
+    """Keep the (region, light index, blocker) rows whose blocker's cone from the light can meet the region's ball.
+
+    Cones of half-angles a and b about unit axes u and w share a direction only if
+    u . w >= cos(a + b); the test keeps a row when u . w >= cos(a + b + ANGLE_MARGIN) - DOT_SLACK,
+    so the rounding of the unit vectors and of the dot product can only keep more.
+    """
+    c, r = spheres(scene)
+    n_lights = len(plan.lights)
+    region, li = pair // n_lights, pair % n_lights
+    keep = np.ones(pair.size, dtype=bool)
+    for i, l in enumerate(plan.lights):
+        sel = np.flatnonzero(li == i)
+        if not sel.size:
+            continue
+        lp = np.asarray(scene.lights[l].position, dtype=np.float64)
+        axis_b, half_b = cones(lp, c, r)
+        reg = region[sel]
+        uniq, inv = np.unique(reg, return_inverse=True)
+        v = centre[uniq] - lp
+        d = np.linalg.norm(v, axis=-1)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            ratio = rad[uniq] / d
+            half_s = np.where(ratio <= 1.0 - 1e-6, np.arcsin(np.minimum(ratio, 1.0)), np.pi)[inv]
+            axis_s = np.nan_to_num(v / d[:, None])[inv]
+        b = blocker[sel]
+        gamma = half_s + half_b[b] + ANGLE_MARGIN
+        dot = np.sum(axis_s * axis_b[b], axis=-1)
+        keep[sel] = (gamma >= np.pi) | (dot >= np.cos(np.minimum(gamma, np.pi)) - DOT_SLACK)
+    return pair[keep], blocker[keep]
+
+
+def _csr(pair: np.ndarray, values: np.ndarray, n: int):
+    ptr = np.zeros(n + 1, dtype=np.int64)
+    np.add.at(ptr, pair + 1, 1)
+    return np.cumsum(ptr), values
+
+
 def _shadow_lists(scene: Scene, plan: Plan, xs, ys, size, nx, ny, surface_ptr, surfaces):
-    """CSR (ptr, blockers) per (slot, light index)."""
+    """CSR (ptr, blockers) per (slot, light index): the plan's lists, culled over blocks of tiles, then tiles."""
     n_slots, n_lights = len(surfaces), len(plan.lights)
     rows = plan.shadows
     n = len(scene.spheres)
-    # the plan's blockers of (receiver k, light index li): rows[start[k, li]:start[k, li] + count[k, li]]
-    li_of = {l: i for i, l in enumerate(plan.lights)}
-    count = np.zeros((n, max(n_lights, 1)), dtype=np.int64)
-    if len(rows):
-        np.add.at(count, (rows[:, 0], np.array([li_of[int(l)] for l in rows[:, 1]])), 1)
-    start = (np.cumsum(count.ravel()) - count.ravel()).reshape(count.shape)
-    if n_slots == 0 or n_lights == 0:
+    if n_slots == 0 or n_lights == 0 or not len(rows):
         return np.zeros(n_slots * n_lights + 1, dtype=np.int64), np.zeros(0, dtype=np.int64)
-    per = count[surfaces]                      # (slots, lights)
-    st = start[surfaces]
-    total = int(per.sum())
-    offs = np.repeat(st.ravel() - (np.cumsum(per.ravel()) - per.ravel()), per.ravel()) + np.arange(total)
-    blocker = rows[offs, 2].astype(np.int64) if total else np.zeros(0, dtype=np.int64)
-    pair = np.repeat(np.arange(n_slots * n_lights), per.ravel())
-    if plan.cull and total:
-        slot_tile = np.repeat(np.arange(nx * ny), np.diff(surface_ptr))
-        centre, rad = _visible_balls(scene, xs, ys, size, nx, ny, slot_tile, surfaces)
-        slot, li = pair // n_lights, pair % n_lights
-        c, r = spheres(scene)
-        keep = np.ones(total, dtype=bool)
-        for i, l in enumerate(plan.lights):
-            sel = np.flatnonzero(li == i)
-            if not sel.size:
-                continue
-            lp = np.asarray(scene.lights[l].position, dtype=np.float64)
-            s = slot[sel]
-            v = centre[s] - lp
-            d = np.linalg.norm(v, axis=-1)
-            with np.errstate(invalid="ignore", divide="ignore"):
-                ratio = rad[s] / d
-                half_s = np.where(ratio <= 1.0 - 1e-6, np.arcsin(np.minimum(ratio, 1.0)), np.pi)
-                axis_s = np.nan_to_num(v / d[:, None])
-            axis_b, half_b = cones(lp, c, r)
-            ang = angle_between(axis_s, axis_b[blocker[sel]])
-            keep[sel] = ang - half_s - half_b[blocker[sel]] < ANGLE_MARGIN
-        pair, blocker = pair[keep], blocker[keep]
-    ptr = np.zeros(n_slots * n_lights + 1, dtype=np.int64)
-    np.add.at(ptr, pair + 1, 1)
-    return np.cumsum(ptr), blocker
+    li_of = np.full(len(scene.lights), -1, dtype=np.int64)
+    li_of[list(plan.lights)] = np.arange(n_lights)
+    # level 0: the plan's lists per (receiver, light index), as CSR over k * L + li
+    scene_ptr, scene_blk = _csr(rows[:, 0].astype(np.int64) * n_lights + li_of[rows[:, 1]],
+                                rows[:, 2].astype(np.int64), n * n_lights)
+    slot_tile = np.repeat(np.arange(nx * ny), np.diff(surface_ptr))
+    x0, x1, y0, y1 = _tile_rectangles(xs, ys, size, nx, ny)
+    if not plan.cull:
+        pair_rows = surfaces[:, None] * n_lights + np.arange(n_lights)[None, :]
+        owner, blk = _expand(scene_ptr, scene_blk, pair_rows.ravel())
+        return _csr(owner, blk, n_slots * n_lights)
+    # level 1: blocks of BLOCK x BLOCK tiles, one region per (block, surface) that occurs
+    nbx = -(-nx // BLOCK)
+    block_of_slot = ((slot_tile // nx) // BLOCK) * nbx + (slot_tile % nx) // BLOCK
+    key = block_of_slot * n + surfaces
+    regions, slot_region = np.unique(key, return_inverse=True)
+    r_block, r_surface = regions // n, regions % n
+    bx, by = r_block % nbx, r_block // nbx
+    tx0, tx1 = bx * BLOCK, np.minimum(bx * BLOCK + BLOCK, nx) - 1
+    ty0, ty1 = by * BLOCK, np.minimum(by * BLOCK + BLOCK, ny) - 1
+    rect1 = (x0[tx0], x1[tx1], y0[ty1 * nx], y1[ty0 * nx])
+    centre1, rad1 = _rect_balls(scene, rect1, r_surface)
+    pair_rows = r_surface[:, None] * n_lights + np.arange(n_lights)[None, :]
+    owner, blk = _expand(scene_ptr, scene_blk, pair_rows.ravel())
+    pair1, blk1 = _filter(scene, plan, centre1, rad1, owner, blk)  # owner = region * L + li
+    ptr1, blk1 = _csr(pair1, blk1, len(regions) * n_lights)
+    # level 2: each slot tests what its block kept
+    pair_rows = slot_region[:, None] * n_lights + np.arange(n_lights)[None, :]
+    owner, blk = _expand(ptr1, blk1, pair_rows.ravel())
+    centre2, rad2 = _rect_balls(scene, (x0[slot_tile], x1[slot_tile], y0[slot_tile], y1[slot_tile]), surfaces)
+    pair2, blk2 = _filter(scene, plan, centre2, rad2, owner, blk)
+    return _csr(pair2, blk2, n_slots * n_lights)
 
 
 def build(scene: Scene, plan: Plan, width: int, height: int, size: int = TILE) -> Tiles:

@@ -1,0 +1,334 @@
+"""The standing assumptions (chapter §2), checked exactly, and the limits of what float64 can render.
+
+The theorems are exact under the assumptions, so the check is exact too: the
+float inputs are exact rationals, and every comparison below is decided for
+those rationals.  Each is first tried in float64 with a forward error bound
+(Shewchuk's filtered predicates, as in :mod:`renderers.shadow`), vectorized over
+all pairs, and decided in exact rational arithmetic wherever the bound cannot
+decide it: a tangency, a light on a skin, an overlap of one ulp, or a scale
+where squares underflow or overflow.
+
+Squared distances: for rows p, q and s = sum of +-s_k, sign(|p - q|^2 - s^2).
+Each difference p_i - q_i carries u, its square gamma(3), the sum of three
+gamma(5) of d2 = |p - q|^2; s carries u, its square gamma(3) of S^2 with
+S = sum |s_k|; the subtraction one more u.  So |v~ - v| <= gamma(6) (d2 + S^2),
+and the filter decides when |v~| > gamma(8) (d2~ + S~^2), computed in float
+(which undershoots by at most gamma(2)), while d2 + S^2 lies in [2^-900, 2^900]
+so that no square underflows past an absolute 2^-1074, far inside the bound,
+and none overflows.
+
+Limits: a scene is refused, with the bound named, when float64 cannot render it
+right (:func:`code_size`, :func:`length_range`, :func:`angular_size`): its
+chamber code needs more than 63 bits; its lengths cannot all be brought within
+2^+-240 by a power of two (:meth:`renderers.scene.Scene.normalized`), so that
+the degree-4 quantities Delta and Delta_s stay inside float64's range; or a
+sphere subtends so small an angle from the camera that the float hit test's
+rounding exceeds its whole discriminant.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable
+from fractions import Fraction
+from numbers import Real
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from .chambers import CODE_BITS, code_bits
+from .errors import Violation, shown
+
+if TYPE_CHECKING:  # the scene module imports this one
+    from .scene import Scene
+
+U = 2.0**-53
+SHADING_MODELS = ("blinn", "phong")
+#: a sphere whose angular radius from the camera, r / |E - C|, is below this cannot be rendered in float64
+MIN_ANGULAR_RADIUS = 1e-7
+#: Delta and Delta_s are of degree 4 in the lengths: within 2^+-240 every such product stays inside 2^+-960
+LENGTH_RANGE = 2.0**240
+_LO, _HI = 2.0**-900, 2.0**900
+
+
+def _gamma(n: int) -> float:
+    return n * U / (1.0 - n * U)
+
+
+# ---------------------------------------------------------------------------------------
+# Exact signs, filtered
+# ---------------------------------------------------------------------------------------
+
+
+def squared_distance_sign(p: np.ndarray, q: np.ndarray, s_terms: Iterable[np.ndarray],
+                          s_signs: Iterable[int]) -> np.ndarray:
+    """sign(|p - q|^2 - s^2), s = sum of sign_k * s_k, exactly for the float inputs (int8, per row)."""
+    terms, signs = list(s_terms), list(s_signs)
+    with np.errstate(all="ignore"):
+        d = p - q
+        d2 = np.sum(d * d, axis=-1)
+        s = sum(sg * t for sg, t in zip(signs, terms, strict=True))
+        big_s = sum(np.abs(t) for t in terms)
+        v = d2 - s * s
+        scale = d2 + big_s * big_s
+        decided = np.isfinite(v) & np.isfinite(scale) & (scale > _LO) & (scale < _HI) & \
+            (np.abs(v) > _gamma(8) * scale)
+    out = np.sign(np.where(decided, v, 0.0)).astype(np.int8)
+    for i in np.flatnonzero(~decided):
+        pf = [Fraction(float(x)) for x in p[i]]
+        qf = [Fraction(float(x)) for x in q[i]]
+        sf = sum(sg * Fraction(float(t[i])) for sg, t in zip(signs, terms, strict=True))
+        exact = sum((a - b) ** 2 for a, b in zip(pf, qf, strict=True)) - sf * sf
+        out[i] = (exact > 0) - (exact < 0)
+    return out
+
+
+def sum_less_than(a: np.ndarray, b: np.ndarray, c: float) -> np.ndarray:
+    """a + b < c exactly for the float inputs (fl(a + b) is within u |a + b| of the sum)."""
+    with np.errstate(all="ignore"):
+        s = a + b
+        decided = np.isfinite(s) & (np.abs(s - c) > U * (np.abs(a) + np.abs(b)) + 2.0**-1070)
+    out = np.where(decided, s < c, False)
+    for i in np.flatnonzero(~decided):
+        out[i] = Fraction(float(a[i])) + Fraction(float(b[i])) < Fraction(float(c))
+    return out
+
+
+# ---------------------------------------------------------------------------------------
+# Types and numbers
+# ---------------------------------------------------------------------------------------
+
+
+def real(where: str, v: Any, out: list[Violation]) -> bool:
+    if isinstance(v, bool) or not isinstance(v, Real):
+        out.append(Violation("type", f"{where} must be a number, not {shown(repr(v))}"))
+        return False
+    try:
+        float(v)
+    except OverflowError:
+        out.append(Violation("finite", f"{where} = {shown(v, 40)} is too large for a float"))
+        return False
+    return True
+
+
+def vector(where: str, v: Any, out: list[Violation]) -> bool:
+    if isinstance(v, (str, bytes)) or not hasattr(v, "__len__") or len(v) != 3:
+        out.append(Violation("vector", f"{where} must be 3 numbers, not {shown(repr(v))}"))
+        return False
+    return all([real(f"{where}[{k}]", c, out) for k, c in enumerate(v)])
+
+
+def numbers(scene: Scene) -> list[Violation]:
+    """Finite numbers, positive radii, non-negative colours, known model, unique names, at least one sphere."""
+    out: list[Violation] = []
+    if not math.isfinite(scene.e):
+        out.append(Violation("finite", f"camera distance e = {scene.e} is not finite"))
+    if len(scene.spheres) < 1:
+        out.append(Violation("spheres", "the scene has no sphere; at least one is needed"))
+    names = [s.name for s in scene.spheres]
+    for n in sorted({n for n in names if names.count(n) > 1}):
+        out.append(Violation("names", f"sphere name {shown(repr(n))} is used {names.count(n)} times"))
+    for s in scene.spheres:
+        nm = shown(s.name)
+        for label, vec in (("center", s.center), ("material", s.material)):
+            if not all(math.isfinite(c) for c in vec):
+                out.append(Violation("finite", f"sphere {nm} {label} {list(vec)} is not finite"))
+        if not math.isfinite(s.radius):
+            out.append(Violation("finite", f"sphere {nm} radius {s.radius} is not finite"))
+        elif s.radius <= 0:
+            out.append(Violation("radius", f"sphere {nm} radius {s.radius:g} is not > 0"))
+        if any(c < 0 for c in s.material):
+            out.append(Violation("colour", f"sphere {nm} material {list(s.material)} has a negative component"))
+    for i, li in enumerate(scene.lights):
+        nm = shown(li.name) or f"L{i + 1}"
+        for label, vec in (("position", li.position), ("color", li.color)):
+            if not all(math.isfinite(c) for c in vec):
+                out.append(Violation("finite", f"light {nm} {label} {list(vec)} is not finite"))
+        if any(c < 0 for c in li.color):
+            out.append(Violation("colour", f"light {nm} color {list(li.color)} has a negative component"))
+    sh = scene.shading
+    if not all(math.isfinite(c) for c in sh.ambient) or any(c < 0 for c in sh.ambient):
+        out.append(Violation("colour", f"shading ambient {list(sh.ambient)} must be finite and >= 0"))
+    for key in ("ka", "kd", "ks", "shininess"):
+        val = getattr(sh, key)
+        if not math.isfinite(val) or val < 0:
+            out.append(Violation("shading", f"shading {key} = {val} must be finite and >= 0"))
+    if sh.model not in SHADING_MODELS:
+        out.append(Violation("model", f"shading model {shown(repr(sh.model))} is unknown; use one of "
+                                      f"{list(SHADING_MODELS)}"))
+    return out
+
+
+# ---------------------------------------------------------------------------------------
+# Geometry, exactly
+# ---------------------------------------------------------------------------------------
+
+
+def _arrays(scene: Scene):
+    c = np.array([[float(v) for v in s.center] for s in scene.spheres], dtype=np.float64).reshape(-1, 3)
+    r = np.array([float(s.radius) for s in scene.spheres], dtype=np.float64)
+    return c, r
+
+
+def disjoint(scene: Scene, block: int = 512) -> list[Violation]:
+    """Spheres pairwise disjoint: |C_i - C_j| > r_i + r_j, exactly (in blocks of rows, to bound memory)."""
+    c, r = _arrays(scene)
+    n = len(r)
+    out: list[Violation] = []
+    for i0 in range(0, n, block):
+        ii, jj = np.nonzero(np.triu(np.ones((min(block, n - i0), n), dtype=bool), k=i0 + 1))
+        ii = ii + i0
+        if not ii.size:
+            continue
+        meet = squared_distance_sign(c[ii], c[jj], (r[ii], r[jj]), (1, 1)) <= 0
+        for i, j in zip(ii[meet], jj[meet], strict=True):
+            a, b = scene.spheres[i], scene.spheres[j]
+            d = math.dist(a.center, b.center)
+            inside = squared_distance_sign(c[[i]], c[[j]], (r[[i]], r[[j]]), (1, -1))[0] <= 0
+            an, bn = shown(a.name), shown(b.name)
+            if inside:
+                big, small = (an, bn) if a.radius >= b.radius else (bn, an)
+                out.append(Violation("disjoint", f"sphere {big} contains sphere {small}: |C_{an} - C_{bn}| = "
+                                     f"{d:.6g} <= |r_{an} - r_{bn}| = {abs(a.radius - b.radius):.6g}"))
+            else:
+                touch = "touch" if squared_distance_sign(c[[i]], c[[j]], (r[[i]], r[[j]]), (1, 1))[0] == 0 \
+                    else "intersect"
+                out.append(Violation("disjoint", f"spheres {an} and {bn} {touch}: |C_{an} - C_{bn}| = {d:.6g} "
+                                     f"{'=' if touch == 'touch' else '<='} r_{an} + r_{bn} = "
+                                     f"{a.radius + b.radius:.6g}"))
+    return out
+
+
+def camera_outside(scene: Scene) -> list[Violation]:
+    """The camera strictly outside every sphere: |E - C| > r, exactly."""
+    c, r = _arrays(scene)
+    eye = np.tile([0.0, 0.0, float(scene.e)], (len(r), 1))
+    bad = squared_distance_sign(eye, c, (r,), (1,)) <= 0
+    return [Violation("camera-outside", f"the camera E = (0, 0, {scene.e:g}) is not outside sphere "
+                      f"{shown(s.name)}: |E - C| = {math.dist(scene.eye, s.center):.6g} <= r = {s.radius:.6g}")
+            for s, b in zip(scene.spheres, bad, strict=True) if b]
+
+
+def lights_outside(scene: Scene) -> list[Violation]:
+    """Every light strictly outside every sphere: |L - C| > r, exactly (on the skin is refused too)."""
+    c, r = _arrays(scene)
+    out = []
+    for i, li in enumerate(scene.lights):
+        p = np.tile([float(v) for v in li.position], (len(r), 1))
+        sign = squared_distance_sign(p, c, (r,), (1,))
+        for s, sg in zip(scene.spheres, sign, strict=True):
+            if sg <= 0:
+                where = "on" if sg == 0 else "inside"
+                out.append(Violation("light-outside", f"light {shown(li.name) or f'L{i + 1}'} at "
+                                     f"{list(li.position)} is {where} sphere {shown(s.name)}: |L - C| = "
+                                     f"{math.dist(li.position, s.center):.6g} {'=' if sg == 0 else '<'} "
+                                     f"r = {s.radius:.6g}"))
+    return out
+
+
+def in_front(scene: Scene) -> list[Violation]:
+    """Every sphere fully in front of the camera: c_z + r < e, exactly."""
+    c, r = _arrays(scene)
+    ok = sum_less_than(c[:, 2], r, float(scene.e))
+    return [Violation("in-front", f"sphere {shown(s.name)} is not fully in front of the camera: "
+                      f"c_z + r = {s.center[2] + s.radius:.6g} >= e = {scene.e:.6g}")
+            for s, good in zip(scene.spheres, ok, strict=True) if not good]
+
+
+def field_of_view(scene: Scene) -> list[Violation]:
+    """e > R of the first sphere (a float comparison is exact)."""
+    a = scene.spheres[0]
+    if scene.e > a.radius:
+        return []
+    return [Violation("field-of-view", f"e = {scene.e:.6g} is not > R = {a.radius:.6g} of the first sphere "
+                      f"{shown(a.name)}, which defines the field of view")]
+
+
+def code_size(scene: Scene) -> list[Violation]:
+    """The chamber code is int64: surface_bits(N) + K <= 63."""
+    bits = code_bits(len(scene.spheres), len(scene.lights))
+    if bits <= CODE_BITS:
+        return []
+    return [Violation("limits", f"{len(scene.spheres)} spheres and {len(scene.lights)} lights need {bits} bits of "
+                      f"chamber code, more than the {CODE_BITS} an int64 code holds (the surface index takes "
+                      f"{bits - len(scene.lights)}, each light one)")]
+
+
+def _lengths(scene: Scene) -> tuple[list[float], list[float]]:
+    radii = [abs(float(s.radius)) for s in scene.spheres]
+    coords = [abs(float(v)) for s in scene.spheres for v in s.center]
+    coords += [abs(float(v)) for li in scene.lights for v in li.position] + [abs(float(scene.e))]
+    return radii, coords
+
+
+def normalizing_exponent(scene: Scene) -> int:
+    """0 for a scene float64 carries as it is, else k with e / 2^k in [1, 2) (:meth:`Scene.normalized`).
+
+    As it is: every length at most 2^240 and every radius at least 2^-240, so
+    that Delta and Delta_s, of degree 4 in the lengths, stay inside 2^+-960.
+    """
+    radii, coords = _lengths(scene)
+    if max(radii + coords) <= LENGTH_RANGE and min(radii) >= 1.0 / LENGTH_RANGE:
+        return 0
+    return math.frexp(float(scene.e))[1] - 1
+
+
+def length_range(scene: Scene) -> list[Violation]:
+    """What float64 can carry: after the exact normalization, every length within 2^+-240 of 1.
+
+    * every coordinate and radius at most 2^240: degree-4 products stay below 2^960;
+    * every radius at least 2^-240: its fourth power does not underflow;
+    * the normalization is exact: no nonzero number loses a bit when divided by
+      the power of two (only a scene that must be scaled down, holding a number
+      below 2^-1022 times the factor, could).
+    Tiny coordinates are otherwise harmless: their errors are absolute and far
+    below the scene's rounding.
+    """
+    k = normalizing_exponent(scene)
+    radii, coords = _lengths(scene)
+    out = []
+    big = max(radii + coords)
+    if math.ldexp(big, -k) > LENGTH_RANGE:
+        out.append(f"lengths from {min(radii):.3g} to {big:.3g}: no scaling brings {big:.3g} below 2^240 times the "
+                   f"rest")
+    small = min(radii)
+    if math.ldexp(small, -k) < 1.0 / LENGTH_RANGE:
+        out.append(f"lengths from {small:.3g} to {big:.3g}: no scaling brings the radius {small:.3g} above 2^-240 "
+                   f"times the rest")
+    lossy = [v for v in radii + coords if v != 0.0 and math.ldexp(math.ldexp(v, -k), k) != v]
+    if lossy and not out:
+        out.append(f"{min(lossy):.3g} next to lengths of {big:.3g}: the exact scaling of the scene would round it")
+    return [Violation("limits", f"float64 cannot carry {m} (the suite renders lengths within 2^+-240, about "
+                      f"{LENGTH_RANGE:.1g}, after scaling the scene by a power of two)") for m in out]
+
+
+def angular_size(scene: Scene) -> list[Violation]:
+    """Every sphere subtends r / |E - C| >= ``MIN_ANGULAR_RADIUS`` from the camera.
+
+    The float hit test rounds Delta within about 3 gamma(16) A_q |E - C|^2
+    (renderers.rounding), while Delta is at most A_q r^2 (on the silhouette's
+    central ray): below r / |E - C| = sqrt(3 gamma(16)) ~ 7.3e-8 not one pixel's
+    hit is decided by float64.  The bound 1e-7 keeps a margin.  Computed on the
+    normalized scene, so nothing overflows.
+    """
+    e = float(scene.e)
+    scale = 2.0 ** -normalizing_exponent(scene)
+    c, r = _arrays(scene)
+    dist = np.linalg.norm((c - np.array([0.0, 0.0, e])) * scale, axis=-1)
+    out = []
+    for s, ratio in zip(scene.spheres, r * scale / dist, strict=True):
+        if ratio < MIN_ANGULAR_RADIUS:
+            out.append(Violation("limits", f"sphere {shown(s.name)} subtends r / |E - C| = {ratio:.3g} from the "
+                                 f"camera, below {MIN_ANGULAR_RADIUS:g}: float64's hit test cannot resolve it (its "
+                                 "rounding, about 5e-15 |E - C|^2, exceeds r^2 even on the silhouette's central ray)"))
+    return out
+
+
+def violations(scene: Scene) -> list[Violation]:
+    """Every standing assumption a well-typed scene breaks, and every limit, in a stable order."""
+    found = numbers(scene)
+    if found:
+        return found  # the geometry below needs sound numbers
+    span = length_range(scene)
+    return [*disjoint(scene), *camera_outside(scene), *lights_outside(scene), *in_front(scene),
+            *field_of_view(scene), *code_size(scene), *span, *([] if span else angular_size(scene))]
