@@ -8,7 +8,7 @@ of all of ``renderers/*.py``, so any change to the runtime's sources moves
 the cache and nothing stale is ever loaded.  The folder is
 ``$SYMRENDER_CACHE/numba/<digest>`` (default ``~/.cache/symbolic-rendering``).
 The field-agnostic formulas of :mod:`renderers.algebra` and the generated
-functions of ``renderers/_generated.py`` are registered with numba
+functions of ``renderers/generated.py`` are registered with numba
 (``register_jitable``), so kernels call the very functions every other
 arithmetic calls.  The cache folder is set only while this module's decorator runs, so other
 libraries' numba caches are left where they are.
@@ -30,7 +30,7 @@ import numba
 from numba.core import config
 from numba.extending import register_jitable
 
-from . import _generated, algebra
+from . import algebra, generated
 
 CACHE_ENV = "SYMRENDER_CACHE"
 #: IEEE division and NaN as numpy does them; no fast-math, so nothing is contracted or reordered
@@ -84,7 +84,7 @@ def _register(module) -> None:
 
 
 _register(algebra)
-_register(_generated)
+_register(generated)
 
 
 def jit(fn: Callable | None = None, **options) -> Callable:

@@ -33,6 +33,7 @@ from __future__ import annotations
 
 from dataclasses import asdict, dataclass
 from fractions import Fraction
+from functools import lru_cache
 
 import numpy as np
 
@@ -207,8 +208,22 @@ def analyse(scene: Scene, *, cull: bool = True) -> EffectsReport:
     """The effects the scene calls for, the ones it does not, and why; with the plan.
 
     With ``cull=False`` the plan keeps every shadow triple and every sphere
-    (declared effects still apply: a disabled light has no bit).
+    (declared effects still apply: a disabled light has no bit).  The analysis
+    is a function of the (immutable) scene: it is cached per scene, so frames
+    of an unchanged scene pay it once.
     """
+    try:
+        return _cached(scene, cull)
+    except TypeError:  # an unhashable scene (lists inside): no cache
+        return _analyse(scene, cull)
+
+
+@lru_cache(maxsize=32)
+def _cached(scene: Scene, cull: bool) -> EffectsReport:
+    return _analyse(scene, cull)
+
+
+def _analyse(scene: Scene, cull: bool) -> EffectsReport:
     led = _Ledger()
     names = [s.name for s in scene.spheres]
     n = len(names)

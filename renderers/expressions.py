@@ -12,7 +12,7 @@ expression serves every sphere, light and blocker of every scene:
 
 The formulas themselves are :mod:`renderers.algebra`'s, applied to symbols.
 :mod:`renderers.codegen` prints these expressions once into
-``renderers/_generated.py``; both backends of the symbolic renderer run that
+``renderers/generated.py``; both backends of the symbolic renderer run that
 code, and the theorems and derivatives reason about these very objects.
 
 Notation (seed §3)::
@@ -219,7 +219,7 @@ def intensity(hit: CameraHit, l: LightSymbols, model: str, kd, ks, m, colour, li
 
 @dataclass(frozen=True)
 class Generated:
-    """One function of ``renderers/_generated.py``: its name, arguments and outputs."""
+    """One function of ``renderers/generated.py``: its name, arguments and outputs."""
 
     name: str
     args: tuple[sp.Symbol, ...]

@@ -2,7 +2,7 @@
 
 The kernel is data-driven: the scene's numbers, the plan and the tile lists
 are its arguments, so no scene, size or cull ever compiles anything.  It
-calls the generated functions of ``renderers/_generated.py`` (the text the
+calls the generated functions of ``renderers/generated.py`` (the text the
 numpy reference backend evaluates on arrays) and the certified filter's
 first stage :func:`renderers.shadow.stage1`, so both backends evaluate the
 same operations.  Per tile:
@@ -31,8 +31,8 @@ from itertools import pairwise
 
 import numpy as np
 
-from . import _generated as gen
 from . import algebra
+from . import generated as gen
 from ._jit import jit
 from .plan import Plan, Tiles
 from .shadow import FILTER_GAMMA, TINY_DELTA, TINY_DOT, stage1

@@ -16,7 +16,7 @@ result.  Where a radius feeds a test, the test states which.
 
 * camera ray, per sphere: ``rho(Delta) = gamma(OPS) (b_abs^2 + A_q (|f|^2 + r^2))``
   with f = E - C and b_abs = |f_x x| + |f_y y| + |f_z e| the magnitudes of b's terms.  For the
-  generated hit test (``renderers/_generated.py``: f_z = e - c_z, then b, A_q, c and
+  generated hit test (``renderers/generated.py``: f_z = e - c_z, then b, A_q, c and
   b^2 - A_q c in that order) the standard model gives |b~ - b| <= gamma(4) b_abs,
   |b~^2 - b^2| <= gamma(9) b_abs^2, |c~ - c| <= gamma(6) (|f|^2 + r^2), A_q~ within gamma(3), their
   product within gamma(10), the difference one more u: gamma(11) in all, so gamma(OPS) with

@@ -31,6 +31,7 @@ import math
 import tomllib
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field, replace
+from functools import lru_cache
 from pathlib import Path
 from typing import Any
 
@@ -283,8 +284,24 @@ def check_types(scene: Scene) -> list[Violation]:
 
 
 def check_assumptions(scene: Scene) -> list[Violation]:
-    """Every standing assumption the scene breaks, in a stable order (:mod:`renderers.assumptions`)."""
+    """Every standing assumption the scene breaks, in a stable order (:mod:`renderers.assumptions`).
+
+    Scenes are immutable: the answer is cached per scene (a scene built from
+    lists rather than tuples is unhashable and checked every time).
+    """
+    try:
+        return list(_cached_violations(scene))
+    except TypeError:  # unhashable: lists inside
+        return _violations(scene)
+
+
+def _violations(scene: Scene) -> list[Violation]:
     return check_types(scene) or assumptions.violations(scene)
+
+
+@lru_cache(maxsize=64)
+def _cached_violations(scene: Scene) -> tuple[Violation, ...]:
+    return tuple(_violations(scene))
 
 
 def _summary(source: str, violations: Sequence[Violation]) -> str:

@@ -379,6 +379,24 @@ def certified(p, l, c, r, *, stats: dict | None = None) -> np.ndarray:
 _KERNELS = {"roots": _roots_kernel, "naive": _naive_kernel, "stable": _stable_kernel}
 
 
+def lit(p, l, centers, radii, *, method: str = "certified", stats: dict | None = None) -> np.ndarray:
+    """Cell 8(a), the for-all is a product: is each point lit by L past every blocker?
+
+    lit = prod_j (1 - shadowed_j) over the blockers (C_j, r_j), each factor
+    Theorem 3.1's predicate (:func:`blocked` in the chosen formulation), the
+    product taken as the running AND the renderers use (0/1 masks multiply as
+    they AND).  ``p`` is (n, 3), ``l`` (3,), ``centers`` (k, 3), ``radii`` (k,);
+    with no blocker every point is lit.  Proved in :mod:`theorems.for_all_product`.
+    """
+    p = np.asarray(p, dtype=np.float64).reshape(-1, 3)
+    out = np.ones(p.shape[0], dtype=bool)
+    for c, r in zip(np.asarray(centers, dtype=np.float64).reshape(-1, 3), np.asarray(radii, dtype=np.float64).ravel(),
+                    strict=True):
+        shadowed = certified(p, l, c, r, stats=stats) if method == "certified" else blocked(p, l, c, r, method=method)
+        out &= ~shadowed
+    return out
+
+
 def blocked(p, l, c, r, *, method: str = "certified") -> np.ndarray:
     """Is the open segment from P to L blocked by the sphere (C, r)?  See the module docstring.
 

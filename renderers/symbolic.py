@@ -3,7 +3,7 @@
 The image is a disjoint union of chambers, surface x lit-masks plus the
 background, and every value is one of a handful of generic expressions derived
 once in sympy (:mod:`renderers.expressions`) and printed once into
-``renderers/_generated.py``:
+``renderers/generated.py``:
 
     I = sum_k on_k * I_k,
     I_k = ka*ambient + sum_l lambda_kl * c_l * (kd*m_k*max(0, mu_kl) + ks*spec_kl),
@@ -40,12 +40,13 @@ Assembly modes (option ``assembly``):
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
 from typing import Any
 
 import numpy as np
 
-from . import _generated as gen
 from . import algebra
+from . import generated as gen
 from . import shadow as _shadow
 from .camera import pixel_centres, tiles_by_area
 from .chambers import surface_bits
@@ -154,30 +155,33 @@ def owners(arr: SceneArrays, tiles: Tiles, x, y, tile) -> tuple[np.ndarray, np.n
 
 def lit_masks(arr: SceneArrays, plan: Plan, tiles: Tiles, slots: np.ndarray, p: tuple, shadow: str,
               stats: dict) -> list[np.ndarray]:
-    """Per plan light: the lit mask of each point, the product over its slot's candidate blockers.
+    """Per plan light: the lit mask of each point, Cell 8(a)'s product over its slot's candidate blockers.
 
-    This is Cell 8(a)'s "the for-all is a product": lit = AND over the list of
-    (1 - shadowed), each factor Theorem 3.1's predicate.
+    The points whose slots list the same blockers are evaluated together by
+    :func:`renderers.shadow.lit` (certified), or by the generated signs (naive,
+    stable) multiplied in the same way.
     """
     n_l = len(plan.lights)
+    pt = np.stack(p, axis=-1) if slots.size else np.zeros((0, 3))
     out = []
     for li, l in enumerate(plan.lights):
-        pair = slots * n_l + li
-        b0 = tiles.shadow_ptr[pair]
-        count = tiles.shadow_ptr[pair + 1] - b0
         lit = np.ones(slots.shape[0], dtype=bool)
         lp = arr.light_pos[l]
-        for pos in range(int(count.max()) if count.size else 0):
-            sel = np.flatnonzero(count > pos)
-            b = tiles.blockers[b0[sel] + pos]
-            pt = np.stack([v[sel] for v in p], axis=-1)
+        groups: dict[tuple[int, ...], list[int]] = {}
+        for s in np.unique(slots):
+            lst = tuple(tiles.blockers[tiles.shadow_ptr[s * n_l + li]:tiles.shadow_ptr[s * n_l + li + 1]].tolist())
+            if lst:
+                groups.setdefault(lst, []).append(int(s))
+        for blockers, group in groups.items():
+            sel = np.flatnonzero(np.isin(slots, group))
+            b = np.asarray(blockers, dtype=np.int64)
             if shadow == "certified":
-                shadowed = _shadow.certified(pt, lp, arr.centers[b], arr.radii[b], stats=stats)
+                lit[sel] = _shadow.lit(pt[sel], lp, arr.centers[b], arr.radii[b], stats=stats)
             else:
                 fn = gen.shadowed_naive if shadow == "naive" else gen.shadowed_stable
-                shadowed = np.asarray(fn(*(pt[:, m] for m in range(3)), *lp, *arr.sphere(b)), dtype=bool)
-                stats["evaluated"] = stats.get("evaluated", 0) + int(sel.size)
-            lit[sel] &= ~shadowed
+                for k in b:
+                    lit[sel] &= ~np.asarray(fn(*(pt[sel, m] for m in range(3)), *lp, *arr.sphere(k)), dtype=bool)
+                stats["evaluated"] = stats.get("evaluated", 0) + int(sel.size * b.size)
         out.append(lit)
     return out
 
@@ -235,6 +239,19 @@ def _total(arr: SceneArrays, plan: Plan, x, y, sphere, owned, lits, assembly) ->
     return image
 
 
+def _tiles(scene: Scene, cull: bool, width: int, height: int) -> Tiles:
+    """The tile lists of the scene's own plan, cached per (scene, cull, size): frames of one scene pay them once."""
+    try:
+        return _cached_tiles(scene, cull, width, height)
+    except TypeError:  # an unhashable scene
+        return build(scene, analyse(scene, cull=cull).plan, width, height)
+
+
+@lru_cache(maxsize=16)
+def _cached_tiles(scene: Scene, cull: bool, width: int, height: int) -> Tiles:
+    return build(scene, analyse(scene, cull=cull).plan, width, height)
+
+
 def _check(assembly: str, shadow: str, backend: str) -> str:
     if assembly not in ASSEMBLIES:
         raise InvalidArgument(f"unknown assembly {assembly!r}; choose one of {', '.join(ASSEMBLIES)}")
@@ -272,7 +289,9 @@ def render_symbolic(scene: Scene, width: int, height: int, *, assembly: str = "s
     if plan is None:
         effects = analyse(scene, cull=cull)
         plan = effects.plan
-    tiles = build(scene, plan, width, height)
+        tiles = _tiles(scene, cull, width, height)
+    else:
+        tiles = build(scene, plan, width, height)
     arr = SceneArrays.of(scene)
     xs, ys = pixel_centres(scene, width, height)
     options = {"assembly": assembly, "shadow": shadow, "cull": cull, "backend": chosen}

@@ -16,6 +16,7 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from renderers import InvalidArgument, Scene, chamber_colours, methods, render
+from renderers.effects import analyse
 
 from ._files import OutputError, atomic_outputs, png_bytes, to_uint8
 from .ledger import census_ledger, format_ledger
@@ -64,17 +65,22 @@ def cmd_render(args: argparse.Namespace) -> int:
             pic = chamber_colours(frame.chambers, len(scene.spheres), len(scene.lights))
             write(Path(args.chambers), png_bytes(pic))
     compiled = frame.stats.get("compile_seconds", 0.0)
-    timing = f"{seconds - compiled:.3f} s" + (f" after {compiled:.1f} s compiling the kernel" if compiled else "")
+    timing = f"{seconds - compiled:.3f} s" + (f" after {compiled:.1f} s loading or compiling the kernel"
+                                              if compiled else "")
     print(f"wrote {args.out} ({width}x{height}, method {args.method}"
-          + (f", backend {args.backend}" if args.backend else "") + f", {timing})"
+          + (f", backend {frame.backend}" if frame.backend else "") + f", {timing})"
           + (f" and {args.chambers}" if args.chambers else ""))
     if args.verbose:
-        from renderers.effects import analyse
-
         report = frame.effects or analyse(scene)
-        uses = "compiled only what is simulated" if frame.effects is not None else \
-            "per-pixel branching: honours the declared toggles, evaluates the rest (the baseline)"
-        print(f"effects ({args.method}: {uses})")
+        if frame.effects is not None:
+            px = width * height
+            n, k = len(scene.spheres), len(report.plan.lights)
+            print(f"effects ({args.method}: simulates only what the plan and its tiles call for; per pixel "
+                  f"{frame.stats['surface_tests'] / px:.2f} hit tests of {n} and {frame.stats['shadow_tests'] / px:.2f} "
+                  f"shadow tests of {k * max(n - 1, 0)} in the full form)")
+        else:
+            print(f"effects ({args.method}: per-pixel branching: honours the declared toggles, evaluates the rest "
+                  "(the baseline))")
         print(report.describe())
     return 0
 
@@ -167,8 +173,9 @@ def cmd_report(args: argparse.Namespace) -> int:
     proved = sum(t["proof"]["status"] == "proved" for t in th)
     failures = doc["theorems"]["failures"]
     chapter = doc["scenes"][0]["census"][-1]
-    perf = doc["performance"]["benchmarks"]
-    ratio = f", certified/naive {perf['certified_over_naive']:.2f}x" if perf.get("ran") else ""
+    cert = doc["performance"].get("claims", {}).get("certified_over_naive", {})
+    ratio = f", certified/naive {cert['ratio']:.2f}x [{cert['low']:.2f}, {cert['high']:.2f}]" \
+        if cert.get("ratio") is not None else ""
     print(f"report: {out}/index.html - {proved}/{len(th)} theorems proved, "
           f"{sum(t['evidence']['examples'] for t in th)} examples, {len(failures)} failures; "
           f"{doc['scenes'][0]['scene']} at {chapter['size'][0]}^2: interior max {chapter['interior_max']:.2e}, "
@@ -190,8 +197,9 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--method", default="numeric", choices=methods())
     r.add_argument("--out", default="render.png", metavar="FILE.png", help="image output (default render.png)")
     r.add_argument("--chambers", metavar="FILE.png", help="also write the chamber map (seed's 9-colour palette)")
-    r.add_argument("--backend", choices=("numpy", "fused"),
-                   help="symbolic renderer's backend: numpy (the reference, default) or fused (one compiled kernel)")
+    r.add_argument("--backend", choices=("auto", "numpy", "fused"),
+                   help="symbolic renderer's backend: auto (default: fused where the options allow), numpy (the "
+                        "reference) or fused (one kernel, compiled once per machine)")
     r.add_argument("--verbose", action="store_true", help="say which effects were simulated and why others were culled")
     r.set_defaults(run=cmd_render)
 

@@ -30,6 +30,15 @@ CENSUS_HEAD = ["size", "interior max |dI|", "in eps", "flips", "arbitration num/
                "raw NaN px", "raw NaN on a sphere"]
 
 
+def swell_rows(notes: dict) -> tuple[list[str], list[list]] | None:
+    """Cell 8(a)'s swell, measured (the for-all theorem's evidence notes), as a table."""
+    rows = notes.get("swell") if notes else None
+    if not rows:
+        return None
+    head = ["blockers k", "monolithic (ops)", "staged (ops)", "monolithic after CSE", "staged after CSE"]
+    return head, [[r["blockers"], r["monolithic"], r["staged"], r["monolithic_cse"], r["staged_cse"]] for r in rows]
+
+
 def _theorem_rows(doc: dict) -> list[list]:
     out = []
     for t in doc["theorems"]["theorems"]:
@@ -63,37 +72,99 @@ def _render_rows(acc: dict) -> list[list]:
 RENDER_HEAD = ["scene", "renderer", "wrong chambers", "ties", "max |dI| / eps", "s per megapixel"]
 
 
-def _perf_rows(perf: dict) -> list[list]:
+def _ms(v) -> str:
+    return "-" if v is None else f"{v:.1f}"
+
+
+def _interval(q) -> str:
+    if not q or q.get("ratio") is None:
+        return "not measured"
+    return f"{q['ratio']:.2f}x [{q['low']:.2f}, {q['high']:.2f}] ({q['pairs']} pairs)"
+
+
+def _percent(q) -> str:
+    if not q or q.get("ratio") is None:
+        return "not measured"
+    return f"{100 * q['ratio']:.0f}% [{100 * q['low']:.0f}%, {100 * q['high']:.0f}%] ({q['pairs']} pairs)"
+
+
+def performance_blocks(perf: dict) -> list[tuple]:
+    """The performance and scale sections as blocks: ("h", text), ("p", text), ("table", head, rows), ("img", src)."""
     b = perf["benchmarks"]
+    load = (f"Load average before {perf['load_before']['1min']}, after {perf['load_after']['1min']} (1 min)"
+            + (": the machine was busy, read every timing with care." if perf.get("busy") else "."))
     if not b.get("ran"):
-        return []
-    return [[r["group"], r["name"], f"{r['min_s'] * 1e3:.2f}", f"{r['median_s'] * 1e3:.2f}", r["rounds"],
-             "-" if r["ratio_to_baseline"] is None else f"{r['ratio_to_baseline']:.2f}x", r["baseline"]]
-            for r in b["rows"]]
+        return [("p", f"Benchmarks not run: {b['reason']}"), ("p", load)]
+    c = perf["claims"]
+    out: list[tuple] = [("p", "Every ratio is a median of pairs of rounds timed interleaved (A, B, A, B...) with a "
+                               "95% bootstrap interval; a claim is stated only when its interval is on one side of "
+                               "1. " + load)]
+    rows = [["certified / naive, 10^6 generic cases", _interval(c["certified_over_naive"]), "<= 1.2",
+             c["certified_over_naive"]["sentence"]]]
+    for size in (256, 1024):
+        q = c.get(f"fused_speedup_{size}")
+        if q and q.get("ratio") is not None:
+            rows.append([f"numeric / fused, chapter scene {size}^2", _interval(q), "", q["sentence"]])
+    for backend in ("fused", "numpy"):
+        cu = c.get(f"culling_{backend}", {})
+        if cu.get("culled_speedup"):
+            rows.append([f"full / culled ({backend}), chapter scene", _interval(cu["culled_speedup"]), "",
+                         cu["culling"]])
+            rows.append([f"share of the shadow tests ({backend}): 1 - shadows off / full", _percent(cu["shadow_share"]),
+                         "", cu["shadows"]])
+            rows.append([f"full / one light ({backend})", _interval(cu["one_light_speedup"]), "", cu["one_light"]])
+    if c["scale_target"].get("ratio") is not None:
+        rows.append(["numeric / fused, ring N = 128, K = 4, 1024^2", _interval(c["scale_target"]), ">= 50",
+                     c["scale_target"]["sentence"]])
+    out.append(("table", ["ratio", "median [95% interval]", "target", "what it supports"], rows))
+    for st in perf.get("startup", []):
+        out.append(("p", f"A new process's first frame ({st['scene']}, 256^2): with a cold kernel cache "
+                         f"{st['cold']['median_to_first_frame_s']:.2f} s (compiling {st['cold']['median_compile_s']:.1f} s"
+                         f"), with a warm one {st['warm']['median_to_first_frame_s']:.2f} s, of which "
+                         f"{st['warm']['median_overhead_s']:.2f} s (at most {st['warm']['max_overhead_s']:.2f} s) is "
+                         f"not the render (import, analysis, kernel load); medians of {st['warm']['runs']} processes."))
+    mem = perf.get("memory")
+    if mem:
+        out.append(("p", f"Peak memory of a fused {mem['size']}^2 frame: {mem['peak_rss_mib']:.0f} MiB, of which the "
+                         f"frame itself is {mem['frame_mib']:.0f} MiB ({mem['seconds']:.2f} s)."))
+    sc = perf.get("scale")
+    if sc and sc.get("series"):
+        out.append(("h", "Scale: cost against the number of spheres"))
+        timed = any(s["renderer"] == "mitsuba" for s in sc["series"])
+        if timed:
+            note = ("Mitsuba 3 (llvm_ad_rgb, Embree BVH) renders the same rings for timing, not for pixel equality: "
+                    "1 sample per pixel at the pixel centre, K emitter samples (shadow rays) per pixel.")
+        elif sc.get("peer_missing"):
+            note = f"Mitsuba 3 is not in this run: {sc['peer_missing']}."
+        else:
+            note = "Mitsuba 3 is installed but was not timed in this run (the quick report leaves the peer out)."
+        out.append(("p", "Median milliseconds per frame of an unchanged scene; the exponent p fits milliseconds ~ "
+                         "N^p over every round (95% bootstrap interval), over all N and over N >= 32 where the size, "
+                         "not the fixed overhead, sets the cost. A scene's first frame (one measurement, no interval) "
+                         "also pays its exact assumption check, effects analysis and tile lists, which are cached for "
+                         "the frames after it. " + note))
+        ns = sorted({n for s in sc["series"] for n in s["n"]})
+        head = ["renderer", "layout", "K"] + [f"N={n}" for n in ns] + ["p (all N)", "p (N >= 32)"]
+        rows = []
+        for s in sc["series"]:
+            by = dict(zip(s["n"], s["median_ms"], strict=True))
 
+            def fit(f):
+                return "-" if not f or f.get("exponent") is None else \
+                    f"{f['exponent']:.2f} [{f['low']:.2f}, {f['high']:.2f}]"
 
-def _targets(b: dict) -> str:
-    def f(v):
-        return "not measured" if v is None else f"{v:.2f}x"
-
-    def pct(v):
-        return "not measured" if v is None else f"{100 * v:.0f}%"
-
-    text = (f"Targets, measured in this run: certified / naive on 10^6 generic cases "
-            f"{f(b.get('certified_over_naive'))} (target <= 1.5x); fused symbolic over numeric at 1024^2 "
-            f"{f(b.get('fused_speedup_over_numeric_1024'))} faster (target >= 15x); culled over full at 1024^2 "
-            f"(fused) {f(b.get('culled_speedup_over_full_1024'))} faster (target >= 1.3x).")
-    for backend, c in (b.get("culling") or {}).items():
-        if c["culled_speedup_over_full"] is None:
-            continue
-        text += (f" {backend}: culled over full {f(c['culled_speedup_over_full'])}; shadows off saves "
-                 f"{f(c['shadows_off_speedup'])}, one light {f(c['one_light_speedup'])}; all shadow tests are "
-                 f"{pct(c['shadow_share_of_full'])} of the full render, which bounds what culling shadow tests "
-                 "on the chapter scene can save.")
-    return text
-
-
-PERF_HEAD = ["group", "benchmark", "min ms", "median ms", "rounds", "ratio", "baseline"]
+            rows.append([s["renderer"], s["layout"], s["lights"]] + [_ms(by.get(n)) for n in ns]
+                        + [fit(s["exponent"]), fit(s["exponent_n_ge_32"])])
+            if s["renderer"] == "fused" and any(v is not None for v in s.get("first_ms", [])):
+                first = dict(zip(s["n"], s["first_ms"], strict=True))
+                rows.append(["  first frame", s["layout"], s["lights"]] + [_ms(first.get(n)) for n in ns] + ["", ""])
+            if s.get("peer_over_fused"):
+                rows.append(["mitsuba / fused", s["layout"], s["lights"]]
+                            + [_interval(q).split(" (")[0] for q in s["peer_over_fused"]] + ["", ""])
+        out.append(("table", head, rows))
+        if sc.get("figure"):
+            out.append(("img", sc["figure"]))
+    return out
 
 
 def _effects_rows(eff: list | None) -> list[list]:
@@ -131,7 +202,10 @@ def to_markdown(doc: dict) -> str:
         lines += [f"1. {s['establishes']} — *{s['method']}*" for s in t["proof"]["steps"]]
         lines += ["", f"Evidence: {t['evidence']['examples']} examples ({t['evidence']['hard_examples']} hard), "
                   f"{t['evidence']['failures']} failures; oracle: {t['evidence']['oracle']}.", ""]
-        if t["evidence"].get("notes"):
+        sw = swell_rows(t["evidence"].get("notes"))
+        if sw:
+            lines += ["Swell, measured (sympy count_ops of the lit mask):", "", _md_table(*sw), ""]
+        elif t["evidence"].get("notes"):
             lines += [f"Measured alongside: `{t['evidence']['notes']}`", ""]
         lines += [f"- without **{n['hypothesis']}**: `{n['counterexample']}`" for n in t["necessity"]]
         if t["findings"]:
@@ -150,13 +224,15 @@ def to_markdown(doc: dict) -> str:
         lines += [f"## What accuracy costs — {title}", "", _md_table(head, rows), ""]
     lines += ["### Renders against the exact oracle", "", _md_table(RENDER_HEAD, _render_rows(acc)), "",
               f"![accuracy]({acc['figure']})", "", "## Performance", ""]
-    perf = doc["performance"]
-    if perf["benchmarks"].get("ran"):
-        lines += [_md_table(PERF_HEAD, _perf_rows(perf)), "", _targets(perf["benchmarks"]), ""]
-    else:
-        lines += [f"Benchmarks not run: {perf['benchmarks']['reason']}", ""]
-    for m, v in perf["compile_and_memory"]["by_method"].items():
-        lines.append(f"- {m}: " + ", ".join(f"{k} {_fmt(x)}" for k, x in v.items()))
+    for block in performance_blocks(doc["performance"]):
+        if block[0] == "h":
+            lines += [f"## {block[1]}", ""]
+        elif block[0] == "p":
+            lines += [block[1], ""]
+        elif block[0] == "table":
+            lines += [_md_table(block[1], block[2]), ""]
+        else:
+            lines += [f"![scale]({block[1]})", ""]
     pit = doc["pitfalls"]
     lines += ["", "## Pitfalls, measured", "", _md_table(["claim (seed)", "measured here"],
                                                         [[r["claim"], r["measured"]] for r in pit["seed_vs_measured"]]),
@@ -188,6 +264,13 @@ window.addEventListener('load', function () {
 </script>"""
 
 
+def _notes_html(notes) -> str:
+    sw = swell_rows(notes)
+    if sw:
+        return "<p>Swell, measured (sympy count_ops of the lit mask):</p>" + _html_table(*sw)
+    return f"<p>Measured alongside: <code>{_e(notes)}</code></p>" if notes else ""
+
+
 def to_html(doc: dict) -> str:
     env = doc["environment"]
     parts = [f"<!doctype html><html lang=en><head><meta charset=utf-8><title>Chapter 3 report</title>"
@@ -205,8 +288,7 @@ def to_html(doc: dict) -> str:
         parts.append(f"<h3>{_e(t['id'])} {_e(t['title'])}</h3><p>{_e(t['statement'])}</p><ol>{steps}</ol>"
                      f"<p>Evidence: {t['evidence']['examples']} examples ({t['evidence']['hard_examples']} hard), "
                      f"{t['evidence']['failures']} failures; oracle: {_e(t['evidence']['oracle'])}.</p>"
-                     + (f"<p>Measured alongside: <code>{_e(t['evidence']['notes'])}</code></p>"
-                        if t["evidence"].get("notes") else "") + f"<ul>{nec}</ul>"
+                     + _notes_html(t["evidence"].get("notes")) + f"<ul>{nec}</ul>"
                      + (f"<p>Corrections to the seed:</p><ul>{finds}</ul>" if finds else ""))
     parts.append("<h2>Renders and the ledger</h2>")
     for s in doc["scenes"]:
@@ -221,15 +303,15 @@ def to_html(doc: dict) -> str:
     parts += ["<h3>Renders against the exact oracle</h3>", _html_table(RENDER_HEAD, _render_rows(acc)),
               f"<img src='{_e(acc['figure'])}' alt='accuracy against time' style='max-width:720px'>",
               "<h2>Performance</h2>"]
-    perf = doc["performance"]
-    if perf["benchmarks"].get("ran"):
-        parts += [_html_table(PERF_HEAD, _perf_rows(perf)), f"<p>{_e(_targets(perf['benchmarks']))}</p>"]
-    else:
-        parts.append(f"<p>Benchmarks not run: {_e(perf['benchmarks']['reason'])}</p>")
-    mem = perf["compile_and_memory"]
-    parts.append(_html_table(["render", "compile times, render time and peak memory (subprocess)"],
-                             [[m, ", ".join(f"{k} {_fmt(x)}" for k, x in v.items())]
-                              for m, v in mem["by_method"].items()]))
+    for block in performance_blocks(doc["performance"]):
+        if block[0] == "h":
+            parts.append(f"<h2>{_e(block[1])}</h2>")
+        elif block[0] == "p":
+            parts.append(f"<p>{_e(block[1])}</p>")
+        elif block[0] == "table":
+            parts.append(_html_table(block[1], block[2]))
+        else:
+            parts.append(f"<img src='{_e(block[1])}' alt='cost against scene size' style='max-width:720px'>")
     pit = doc["pitfalls"]
     parts += ["<h2>Pitfalls, measured</h2>",
               _html_table(["claim (seed)", "measured here"], [[r["claim"], r["measured"]] for r in pit["seed_vs_measured"]]),

@@ -35,6 +35,7 @@ READING_ORDER = (
     "theorems.constant_order",      # 3.3
     "theorems.power_order",         # 3.3c, the constructive form
     "theorems.conic_silhouette",    # 3.4
+    "theorems.for_all_product",     # 3.C8a, Cell 8(a)
 )
 #: modules of this package that are building blocks, not theorems
 SUPPORT = ("theorems.profiles", "theorems.oracles", "theorems.inputs")

@@ -39,8 +39,8 @@ import z3
 from hypothesis import strategies as st
 
 from renderers import Scene, Sphere, algebra
-from renderers import _generated as gen
 from renderers import expressions as ex
+from renderers import generated as gen
 from renderers.exact import Surd, to_mpf
 from renderers.rounding import SAFETY, camera_radii
 

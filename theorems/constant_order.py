@@ -35,8 +35,8 @@ import numpy as np
 from hypothesis import strategies as st
 
 from renderers import Scene, Sphere, algebra
-from renderers import _generated as gen
 from renderers import expressions as ex
+from renderers import generated as gen
 from renderers.effects import camera_order
 from renderers.exact import Oracle, sign_u_plus_root_minus_root
 from renderers.rounding import SAFETY, camera_radii

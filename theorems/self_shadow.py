@@ -41,8 +41,8 @@ import z3
 from hypothesis import strategies as st
 
 from renderers import Scene, algebra
-from renderers import _generated as gen
 from renderers import expressions as ex
+from renderers import generated as gen
 from renderers.camera import pixel_grid
 from renderers.shadow import gamma
 

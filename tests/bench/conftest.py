@@ -1,10 +1,17 @@
-"""Benchmark fixtures: fixed, seeded inputs shared by every benchmark."""
+"""Benchmark fixtures: fixed, seeded inputs shared by every benchmark, and the round budget."""
 
 from __future__ import annotations
+
+import os
 
 import pytest
 
 from theorems.inputs.families import population
+
+
+def rounds(n: int) -> int:
+    """Rounds per variant: ``n``, or a quarter (at least 3) when SYMRENDER_BENCH_QUICK is set (the quick report)."""
+    return max(3, n // 4) if os.environ.get("SYMRENDER_BENCH_QUICK") else n
 
 
 @pytest.fixture(scope="session")

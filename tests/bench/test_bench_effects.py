@@ -1,17 +1,15 @@
-"""The fused backend and the effects culling, timed in one run (groups "fused-1024", "cull-1024").
-
-Ratios (fused / numeric, culled / full, shadows off / on, one light / two) are
-computed from these timings by ``symrender report``; none is asserted.
-Compilation happens before the timing: its cost is reported on its own.
-"""
+"""What the effects cost and what culling saves on the chapter scene, interleaved (measure "effects-<backend>")."""
 
 from __future__ import annotations
 
 from dataclasses import replace
+from functools import partial
 
 import pytest
 
 from renderers import Effects, Scene, render
+from tests.bench._interleave import interleaved
+from tests.bench.conftest import rounds
 
 SCENES = {
     "chapter3": Scene.default(),
@@ -20,22 +18,13 @@ SCENES = {
 }
 
 
-@pytest.mark.parametrize("method, opts", [("numeric", {}), ("symbolic", {"backend": "fused"})],
-                         ids=["numeric", "symbolic-fused"])
-def test_fused_against_numeric_at_1024(benchmark, method, opts):
-    scene = Scene.default()
-    render(scene, 8, method=method, **opts)
-    benchmark.group = "fused-1024"
-    frame = benchmark(render, scene, 1024, method=method, **opts)
-    assert frame.chambers.shape == (1024, 1024)
-
-
-@pytest.mark.parametrize("scene_name", sorted(SCENES))
-@pytest.mark.parametrize("cull", [True, False], ids=["culled", "full"])
-@pytest.mark.parametrize("backend", ["numpy", "fused"])
-def test_culled_against_full(benchmark, scene_name, cull, backend):
-    scene = SCENES[scene_name]
-    render(scene, 8, method="symbolic", cull=cull, backend=backend)
-    benchmark.group = f"cull-{backend}-1024"
-    frame = benchmark(render, scene, 1024, method="symbolic", cull=cull, backend=backend)
-    assert frame.chambers.shape == (1024, 1024)
+@pytest.mark.parametrize("backend", ["fused", "numpy"])
+def test_culling_and_declared_effects_on_the_chapter_scene(benchmark, backend):
+    size = 1024 if backend == "fused" else 512
+    variants = {"culled": partial(render, SCENES["chapter3"], size, method="symbolic", backend=backend),
+                "full": partial(render, SCENES["chapter3"], size, method="symbolic", backend=backend, cull=False),
+                "shadows-off": partial(render, SCENES["shadows-off"], size, method="symbolic", backend=backend),
+                "one-light": partial(render, SCENES["one-light"], size, method="symbolic", backend=backend)}
+    interleaved(benchmark, variants, rounds=rounds(24 if backend == "fused" else 6), measure=f"effects-{backend}",
+                baseline="full", size=size)
+    assert variants["culled"]().chambers.shape == (size, size)

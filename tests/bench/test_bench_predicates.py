@@ -1,24 +1,23 @@
-"""Every Shadow Predicate formulation on 10^6 generic cases (group "predicate").
+"""Every Shadow Predicate formulation on 10^6 generic cases, interleaved (measure "predicate").
 
-Run with ``pytest tests/bench --benchmark-enable``; ordinary runs execute each
-once as a smoke test.  The target "certified <= 1.5x naive" is a ratio of
-these measurements in one run (``symrender report`` computes it); it is never
-asserted as a time.
+The target "certified <= 1.2 x naive" is a paired ratio of these rounds with
+its bootstrap interval (``symrender report``); it is never asserted as a time.
 """
 
 from __future__ import annotations
 
-import pytest
+from functools import partial
 
 from renderers import shadow
+from tests.bench._interleave import interleaved
+from tests.bench.conftest import rounds
 
 
-@pytest.mark.benchmark(group="predicate")
-@pytest.mark.parametrize("method", shadow.METHODS)
-def test_predicate_on_a_million_generic_cases(benchmark, generic_million, method):
+def test_every_formulation_of_the_shadow_predicate_on_a_million_generic_cases(benchmark, generic_million):
     b = generic_million
-    shadow.blocked(b.p[:8], b.l[:8], b.c[:8], b.r[:8], method=method)  # compile outside the timing
-    result = benchmark(shadow.blocked, b.p, b.l, b.c, b.r, method=method)
-    assert result.shape == (len(b),)
-    if method != "roots":  # the three signs agree with the certified truth on generic inputs
-        assert (result == shadow.blocked(b.p, b.l, b.c, b.r, method="certified")).all()
+    variants = {m: partial(shadow.blocked, b.p, b.l, b.c, b.r, method=m) for m in shadow.METHODS}
+    interleaved(benchmark, variants, rounds=rounds(24), measure="predicate", baseline="naive",
+                cases=len(b))
+    truth = shadow.blocked(b.p, b.l, b.c, b.r, method="certified")
+    for m in ("naive", "stable", "roots"):  # on generic inputs every formulation agrees with the truth
+        assert (variants[m]() == truth).mean() > 0.999

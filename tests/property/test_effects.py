@@ -9,7 +9,7 @@
   culled from a tile has Delta < 0 at every pixel of it, and no blocker missing
   from a (tile, surface, light) list shadows any hit point the tile shows;
 * the fused backend equals the numpy reference bit for bit: both evaluate the
-  same generated text (renderers/_generated.py) and the same exponentiation by
+  same generated text (renderers/generated.py) and the same exponentiation by
   squaring, so the bound derived for their difference is 0.  For a
   non-integral shininess both call ``**``, whose rounding numpy's SIMD loop and
   libm may do apart by an ulp; the image bound is then
@@ -26,7 +26,7 @@ from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from renderers import Effects, Light, Scene, Shading, Sphere, render, shadow
-from renderers import _generated as gen
+from renderers import generated as gen
 from renderers.bounds import angle_between, cones
 from renderers.camera import pixel_centres
 from renderers.effects import analyse

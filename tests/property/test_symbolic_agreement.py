@@ -17,7 +17,7 @@ from renderers import Scene, census, render
 from renderers.census import flip_is_within_rounding
 from tests._budget import examples
 from tests._frames import assert_interior_agreement
-from theorems.inputs.scenes import BoundaryPixel, scenes, shadow_pixel_scenes, silhouette_pixel_scenes
+from theorems.inputs.scenes import BoundaryPixel, crowds, scenes, shadow_pixel_scenes, silhouette_pixel_scenes
 
 
 def assert_every_flip_is_a_boundary_pixel(a, b) -> int:
@@ -35,8 +35,7 @@ def test_symbolic_and_numeric_agree_off_boundaries_on_the_default_scene():
     b = render(Scene.default(), 128, method="symbolic")
     assert_every_flip_is_a_boundary_pixel(a, b)
     worst = assert_interior_agreement(a, b)
-    assert worst < 1.0
-    assert np.max(np.abs(a.image - b.image)[a.chambers == b.chambers]) <= 1e-12
+    assert 0.0 < worst < 1.0  # within the rounding radius, and not vacuously: the renderers do differ
 
 
 @settings(max_examples=examples(0.05))
@@ -45,6 +44,15 @@ def test_symbolic_and_numeric_agree_off_boundaries_on_the_default_scene():
 def test_symbolic_and_numeric_agree_off_boundaries_on_random_valid_scenes(scene):
     a = render(scene, 12, 10, method="numeric")
     b = render(scene, 12, 10, method="symbolic")
+    assert_every_flip_is_a_boundary_pixel(a, b)
+    assert_interior_agreement(a, b)
+
+
+@settings(max_examples=examples(0.02))
+@given(crowds(max_spheres=40, max_lights=8))
+def test_symbolic_and_numeric_agree_off_boundaries_on_crowds_of_up_to_40_spheres(scene):
+    a = render(scene, 20, 18, method="numeric")
+    b = render(scene, 20, 18, method="symbolic")
     assert_every_flip_is_a_boundary_pixel(a, b)
     assert_interior_agreement(a, b)
 

@@ -35,7 +35,7 @@ def test_render_with_the_fused_backend_reports_its_compile_time_apart(tmp_path, 
     code, out, _ = run(["render", "--size", "32", "--method", "symbolic", "--backend", "fused", "--out", str(img)],
                        capsys)
     assert code == 0 and img.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
-    assert "backend fused" in out and re.search(r", \d+\.\d{3} s( after \d+\.\d s compiling the kernel)?\)", out)
+    assert "backend fused" in out and re.search(r", \d+\.\d{3} s( after \d+\.\d s loading or compiling the kernel)?\)", out)
 
 
 @pytest.mark.parametrize("edit, words", [

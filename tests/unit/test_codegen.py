@@ -1,4 +1,4 @@
-"""renderers/_generated.py is the sympy expressions, printed so that numpy and numba round alike."""
+"""renderers/generated.py is the sympy expressions, printed so that numpy and numba round alike."""
 
 from __future__ import annotations
 
@@ -9,7 +9,7 @@ from fractions import Fraction
 
 import sympy as sp
 
-from renderers import _generated, codegen
+from renderers import codegen, generated
 from renderers import expressions as ex
 
 
@@ -58,4 +58,4 @@ def test_the_generated_text_has_no_power_operator():
     """numpy takes an array power with pow() while numba multiplies out integer powers: they round apart."""
     body = codegen.TARGET.read_text().split("import numpy as np", 1)[1]
     assert "**" not in body
-    assert set(_generated.JITABLE) == {g.name for g in ex.generated()}
+    assert set(generated.JITABLE) == {g.name for g in ex.generated()}
