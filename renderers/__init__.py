@@ -15,6 +15,7 @@ Building blocks for theorem modules and tools live in the submodules named in
 from . import exact as _exact
 from . import numeric as _numeric
 from . import symbolic as _symbolic
+from ._jit import cache_problem, cache_root
 from ._render import methods, register_method, render
 from .census import Census, OracleComparison, against_oracle, census
 from .chambers import PALETTE_2x2, chamber_colours, light_bit, lit_of, surface_of
@@ -41,6 +42,8 @@ __all__ = [
     "Sphere",
     "Violation",
     "against_oracle",
+    "cache_problem",
+    "cache_root",
     "census",
     "chamber_colours",
     "light_bit",

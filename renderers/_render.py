@@ -66,10 +66,10 @@ FRAME_BYTES_PER_PIXEL = 33
 WORKING_BYTES = 512 << 20
 
 
-def _cgroup_limit() -> int | None:
-    """The memory this process's control group may still use (cgroup v2, else v1), or None."""
+def cgroup_limit(proc: Path = Path("/proc/self/cgroup"), root: Path = Path("/sys/fs/cgroup")) -> int | None:
+    """The memory this process's control group may still use (cgroup v2, else v1), or None for no limit."""
     try:
-        line = Path("/proc/self/cgroup").read_text().splitlines()
+        line = proc.read_text().splitlines()
     except OSError:
         return None
     for entry in line:
@@ -78,10 +78,10 @@ def _cgroup_limit() -> int | None:
             continue
         rel = parts[2].lstrip("/")
         if parts[1] == "":  # v2
-            base = Path("/sys/fs/cgroup") / rel
+            base = root / rel
             limit, used = base / "memory.max", base / "memory.current"
         elif "memory" in parts[1].split(","):  # v1
-            base = Path("/sys/fs/cgroup/memory") / rel
+            base = root / "memory" / rel
             limit, used = base / "memory.limit_in_bytes", base / "memory.usage_in_bytes"
         else:
             continue
@@ -115,7 +115,7 @@ def available_memory() -> int:
             have = os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
         except (ValueError, OSError, AttributeError):
             have = 1 << 62
-    limit = _cgroup_limit()
+    limit = cgroup_limit()
     return have if limit is None else min(have, limit)
 
 

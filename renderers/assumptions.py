@@ -262,15 +262,19 @@ def _lengths(scene: Scene) -> tuple[list[float], list[float]]:
 
 
 def normalizing_exponent(scene: Scene) -> int:
-    """0 for a scene float64 carries as it is, else k with e / 2^k in [1, 2) (:meth:`Scene.normalized`).
+    """k with e / 2^k in [1, 2): the exact scaling of :meth:`Scene.normalized`; 0 if it would round a number.
 
-    As it is: every length at most 2^240 and every radius at least 2^-240, so
-    that Delta and Delta_s, of degree 4 in the lengths, stay inside 2^+-960.
+    Dividing by a power of two is exact unless a number falls into the
+    subnormal range: a scene holding such a tiny number next to a large e is
+    left at its own scale (then :func:`length_range` checks that float64 carries it).
     """
+    k = math.frexp(float(scene.e))[1] - 1
+    if k <= 0:
+        return k  # scaling up is exact: nothing becomes subnormal
     radii, coords = _lengths(scene)
-    if max(radii + coords) <= LENGTH_RANGE and min(radii) >= 1.0 / LENGTH_RANGE:
-        return 0
-    return math.frexp(float(scene.e))[1] - 1
+    if all(v == 0.0 or math.ldexp(math.ldexp(v, -k), k) == v for v in radii + coords):
+        return k
+    return 0
 
 
 def length_range(scene: Scene) -> list[Violation]:
@@ -278,11 +282,9 @@ def length_range(scene: Scene) -> list[Violation]:
 
     * every coordinate and radius at most 2^240: degree-4 products stay below 2^960;
     * every radius at least 2^-240: its fourth power does not underflow;
-    * the normalization is exact: no nonzero number loses a bit when divided by
-      the power of two (only a scene that must be scaled down, holding a number
-      below 2^-1022 times the factor, could).
-    Tiny coordinates are otherwise harmless: their errors are absolute and far
-    below the scene's rounding.
+    (the normalization never rounds: :func:`normalizing_exponent` leaves a scene
+    at its own scale rather than round a tiny number).  Tiny coordinates are
+    otherwise harmless: their errors are absolute and far below the scene's rounding.
     """
     k = normalizing_exponent(scene)
     radii, coords = _lengths(scene)
@@ -295,9 +297,6 @@ def length_range(scene: Scene) -> list[Violation]:
     if math.ldexp(small, -k) < 1.0 / LENGTH_RANGE:
         out.append(f"lengths from {small:.3g} to {big:.3g}: no scaling brings the radius {small:.3g} above 2^-240 "
                    f"times the rest")
-    lossy = [v for v in radii + coords if v != 0.0 and math.ldexp(math.ldexp(v, -k), k) != v]
-    if lossy and not out:
-        out.append(f"{min(lossy):.3g} next to lengths of {big:.3g}: the exact scaling of the scene would round it")
     return [Violation("limits", f"float64 cannot carry {m} (the suite renders lengths within 2^+-240, about "
                       f"{LENGTH_RANGE:.1g}, after scaling the scene by a power of two)") for m in out]
 
@@ -314,9 +313,11 @@ def angular_size(scene: Scene) -> list[Violation]:
     e = float(scene.e)
     scale = 2.0 ** -normalizing_exponent(scene)
     c, r = _arrays(scene)
-    dist = np.linalg.norm((c - np.array([0.0, 0.0, e])) * scale, axis=-1)
+    with np.errstate(all="ignore"):  # a centre at the camera is the camera-outside check's to report
+        dist = np.linalg.norm((c - np.array([0.0, 0.0, e])) * scale, axis=-1)
+        ratios = np.where(dist > 0, r * scale / np.where(dist > 0, dist, 1.0), np.inf)
     out = []
-    for s, ratio in zip(scene.spheres, r * scale / dist, strict=True):
+    for s, ratio in zip(scene.spheres, ratios, strict=True):
         if ratio < MIN_ANGULAR_RADIUS:
             out.append(Violation("limits", f"sphere {shown(s.name)} subtends r / |E - C| = {ratio:.3g} from the "
                                  f"camera, below {MIN_ANGULAR_RADIUS:g}: float64's hit test cannot resolve it (its "

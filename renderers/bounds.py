@@ -74,7 +74,12 @@ def spheres(scene: Scene) -> tuple[np.ndarray, np.ndarray]:
 
 
 def silhouette_boxes(scene: Scene) -> np.ndarray:
-    """(n, 4) boxes [x_0, x_1, y_0, y_1] of each widened silhouette ellipse (module docstring)."""
+    """(n, 4) boxes [x_0, x_1, y_0, y_1] of each widened silhouette ellipse (renderers.tiles derives them).
+
+    Written so that no intermediate is of degree above 4 in the lengths (the
+    half-width as (e r / w)^2 m + (rho / c)(m / w), m = f_x^2 + f_z^2 - r^2), so nothing
+    under- or overflows at any scale the scene checks accept.
+    """
     c, r = spheres(scene)
     e = float(scene.e)
     fx, fy, fz = -c[:, 0], -c[:, 1], e - c[:, 2]
@@ -82,13 +87,14 @@ def silhouette_boxes(scene: Scene) -> np.ndarray:
     w = fz * fz - r * r
     rho = 2.0 * delta_radius_over_image(scene)
     with np.errstate(divide="ignore", invalid="ignore"):
-        xc, yc = -fx * fz * e / w, -fy * fz * e / w
-        delta_c = e * e * r * r * cc / w
-        hx = np.sqrt((delta_c + rho) * (fx * fx + fz * fz - r * r) / (cc * w))
-        hy = np.sqrt((delta_c + rho) * (fy * fy + fz * fz - r * r) / (cc * w))
+        xc, yc = -fx * (fz / w) * e, -fy * (fz / w) * e
+        er_w = e * r / w
+        mx, my = fx * fx + fz * fz - r * r, fy * fy + fz * fz - r * r
+        hx = np.sqrt(er_w * er_w * mx + (rho / cc) * (mx / w))
+        hy = np.sqrt(er_w * er_w * my + (rho / cc) * (my / w))
     # the closed forms' own rounding (a few ulps) is far inside a relative 1e-9
-    sx = 1e-9 * (np.abs(xc) + hx) + 1e-300
-    sy = 1e-9 * (np.abs(yc) + hy) + 1e-300
+    sx = 1e-9 * (np.abs(xc) + hx) + np.finfo(float).tiny
+    sy = 1e-9 * (np.abs(yc) + hy) + np.finfo(float).tiny
     box = np.stack([xc - hx - sx, xc + hx + sx, yc - hy - sy, yc + hy + sy], axis=-1)
     bad = ~np.all(np.isfinite(box), axis=-1) | (w <= 0) | (cc <= 0)
     box[bad] = (-np.inf, np.inf, -np.inf, np.inf)  # outside the theorem's hypotheses: no cull
@@ -108,7 +114,7 @@ def max_over_rectangles(e, c, r, x0, x1, y0, y1) -> np.ndarray:
     lx, ly = -fx * fz * e, -fy * fz * e
     with np.errstate(divide="ignore", invalid="ignore"):
         w = fz * fz - r * r
-        xc, yc = -fx * fz * e / w, -fy * fz * e / w
+        xc, yc = -fx * (fz / w) * e, -fy * (fz / w) * e
         inside = (xc >= x0) & (xc <= x1) & (yc >= y0) & (yc <= y1)
         best = np.where(inside, delta(e, np.clip(xc, x0, x1), np.clip(yc, y0, y1), c, r), -np.inf)
         for xe in (x0, x1):  # edges x = const: the maximizer in y, clamped

@@ -80,6 +80,10 @@ class Census:
 
 
 def _same_frame(a: Frame, b: Frame) -> None:
+    for label, f in (("first", a), ("second", b)):
+        if not isinstance(f, Frame):
+            raise InvalidArgument(f"the {label} argument must be a renderers.Frame (from render), not "
+                                  f"{type(f).__name__}")
     if a.chambers.shape != b.chambers.shape:
         raise InvalidArgument(f"cannot compare frames of shapes {a.chambers.shape} and {b.chambers.shape}")
     if a.scene != b.scene:

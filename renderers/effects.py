@@ -137,7 +137,8 @@ def shadow_triples(scene: Scene, lights: tuple[int, ...], receivers: np.ndarray)
     # only with a relative margin, since |C_i|^2 + |C_j|^2 - 2 C_i.C_j rounds within gamma(5) of its terms
     cc = np.sum(c * c, axis=-1)
     d2 = cc[:, None] + cc[None, :] - 2.0 * (c @ c.T)
-    apart = d2 - (widened[:, None] + r[None, :]) ** 2 > 1e-12 * (cc[:, None] + cc[None, :] + 1.0)
+    reach = (widened[:, None] + r[None, :]) ** 2
+    apart = d2 - reach > 1e-12 * (cc[:, None] + cc[None, :] + reach)
     recv = np.zeros(n, dtype=bool)
     recv[receivers] = True
     pair = recv[:, None] & ~np.eye(n, dtype=bool)

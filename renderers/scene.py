@@ -28,6 +28,7 @@ reported together.
 from __future__ import annotations
 
 import math
+import stat
 import tomllib
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field, replace
@@ -117,13 +118,7 @@ class Scene:
         where ``scene`` is built whenever the file is well-formed (even if it
         breaks the geometric assumptions) and is ``None`` otherwise.
         """
-        path = Path(path)
-        try:
-            text = path.read_text(encoding="utf-8")
-        except FileNotFoundError:
-            raise SceneError(f"scene file {str(path)!r} does not exist") from None
-        except (OSError, UnicodeDecodeError) as exc:
-            raise SceneError(f"scene file {str(path)!r} cannot be read: {exc}") from None
+        text = _read_scene_file(Path(path))
         try:
             data = tomllib.loads(text)
         except tomllib.TOMLDecodeError as exc:
@@ -191,7 +186,7 @@ class Scene:
         )
 
     def normalized(self) -> Scene:
-        """The scene itself if float64 carries it, else scaled by the power of two that brings e into [1, 2).
+        """The scene scaled by the power of two that brings e into [1, 2) (itself if that would round a number).
 
         The image is invariant under a uniform scaling (every mask and term is
         homogeneous of degree 0: :mod:`theorems.scale_invariance` proves it), and
@@ -222,19 +217,19 @@ class Scene:
 
         out = ["[camera]", f"e = {float(self.e)!r}", ""]
         for s in self.spheres:
-            out += ["[[spheres]]", f"name = {s.name!r}".replace("'", '"'), f"center = {vec(s.center)}",
+            out += ["[[spheres]]", f"name = {toml_string(s.name)}", f"center = {vec(s.center)}",
                     f"radius = {float(s.radius)!r}", f"material = {vec(s.material)}", ""]
         for li in self.lights:
             out += ["[[lights]]", f"position = {vec(li.position)}", f"color = {vec(li.color)}"]
             if li.name:
-                out.append(f'name = "{li.name}"')
+                out.append(f"name = {toml_string(li.name)}")
             if not li.enabled:
                 out.append("enabled = false")
             out.append("")
         sh = self.shading
         out += ["[shading]", f"ambient = {vec(sh.ambient)}", f"ka = {float(sh.ka)!r}",
                 f"kd = {float(sh.kd)!r}", f"ks = {float(sh.ks)!r}",
-                f"shininess = {float(sh.shininess)!r}", f'model = "{sh.model}"', "",
+                f"shininess = {float(sh.shininess)!r}", f"model = {toml_string(sh.model)}", "",
                 "[effects]", f"shadows = {'true' if self.effects.shadows else 'false'}", ""]
         return "\n".join(out)
 
@@ -258,6 +253,8 @@ def check_types(scene: Scene) -> list[Violation]:
         label = f"sphere {shown(s.name)}" if isinstance(s.name, str) else f"sphere #{k + 1}"
         if not isinstance(s.name, str):
             out.append(Violation("type", f"{label} name must be a string, not {shown(repr(s.name))}"))
+        elif not _writable(s.name):
+            out.append(Violation("type", f"{label} name holds a lone surrogate, which no file can store"))
         assumptions.vector(f"{label} center", s.center, out)
         assumptions.real(f"{label} radius", s.radius, out)
         assumptions.vector(f"{label} material", s.material, out)
@@ -283,6 +280,14 @@ def check_types(scene: Scene) -> list[Violation]:
     return out
 
 
+def _writable(text: str) -> bool:
+    try:
+        text.encode("utf-8")
+    except UnicodeEncodeError:
+        return False
+    return True
+
+
 def check_assumptions(scene: Scene) -> list[Violation]:
     """Every standing assumption the scene breaks, in a stable order (:mod:`renderers.assumptions`).
 
@@ -302,6 +307,52 @@ def _violations(scene: Scene) -> list[Violation]:
 @lru_cache(maxsize=64)
 def _cached_violations(scene: Scene) -> tuple[Violation, ...]:
     return tuple(_violations(scene))
+
+
+def toml_string(text: str) -> str:
+    """A TOML basic string holding ``text`` exactly: quote, backslash and control characters escaped."""
+    out = []
+    for ch in text:
+        code = ord(ch)
+        if ch == '"':
+            out.append('\\"')
+        elif ch == "\\":
+            out.append("\\\\")
+        elif code < 0x20 or code == 0x7F:
+            out.append(f"\\u{code:04X}")
+        else:
+            out.append(ch)
+    return '"' + "".join(out) + '"'
+
+
+#: a scene file larger than this is refused before it is read (a 512-sphere scene is about 80 KB)
+MAX_SCENE_BYTES = 16 << 20
+
+
+def _read_scene_file(path: Path) -> str:
+    """The file's text: a regular file of at most MAX_SCENE_BYTES, UTF-8; refused otherwise, before reading."""
+    where = shown(str(path))
+    try:
+        st = path.stat()
+    except FileNotFoundError:
+        raise SceneError(f"scene file {where!r} does not exist") from None
+    except OSError as exc:
+        raise SceneError(f"scene file {where!r} cannot be read: {exc.strerror}") from None
+    if not stat.S_ISREG(st.st_mode):
+        raise SceneError(f"scene file {where!r} is not a regular file (a device, FIFO or folder is refused)")
+    if st.st_size > MAX_SCENE_BYTES:
+        raise SceneError(f"scene file {where!r} has {st.st_size:,} bytes, more than the {MAX_SCENE_BYTES:,} a scene "
+                         "file may have")
+    try:
+        with open(path, "rb") as fh:
+            raw = fh.read(MAX_SCENE_BYTES + 1)
+        if len(raw) > MAX_SCENE_BYTES:
+            raise SceneError(f"scene file {where!r} grew past {MAX_SCENE_BYTES:,} bytes while it was read")
+        return raw.decode("utf-8")
+    except OSError as exc:
+        raise SceneError(f"scene file {where!r} cannot be read: {exc.strerror}") from None
+    except UnicodeDecodeError as exc:
+        raise SceneError(f"scene file {where!r} is not UTF-8 text: {exc.reason} at byte {exc.start}") from None
 
 
 def _summary(source: str, violations: Sequence[Violation]) -> str:
@@ -335,85 +386,116 @@ class _Parser:
             self.fail(f"{where} is missing the key {k!r}", "missing-key")
         for k in sorted(table.keys() - required - optional):
             allowed = sorted(required | optional)
-            self.fail(f"{where} has an unknown key {k!r} (allowed: {', '.join(allowed)})", "unknown-key")
+            self.fail(f"{where} has an unknown key {shown(repr(k))} (allowed: {', '.join(allowed)})", "unknown-key")
         return not (required - table.keys())
 
     def number(self, where: str, value: Any) -> float | None:
         if isinstance(value, bool) or not isinstance(value, (int, float)):
-            self.fail(f"{where} must be a number, not {value!r}")
+            self.fail(f"{where} must be a number, not {shown(repr(value))}")
             return None
-        return float(value)
+        try:
+            return float(value)
+        except OverflowError:
+            self.fail(f"{where} = {shown(value, 40)} is too large for a float", "finite")
+            return None
 
     def vector(self, where: str, value: Any) -> Vec3 | None:
         if not isinstance(value, list) or len(value) != 3:
-            self.fail(f"{where} must be a list of 3 numbers, not {value!r}", "vector")
+            self.fail(f"{where} must be a list of 3 numbers, not {shown(repr(value))}", "vector")
             return None
         comps = [self.number(f"{where}[{k}]", c) for k, c in enumerate(value)]
         if any(c is None for c in comps):
             return None
         return (comps[0], comps[1], comps[2])  # type: ignore[return-value]
 
-    def scene(self, data: Mapping[str, Any]) -> Scene | None:
-        n0 = len(self.violations)
-        self.keys("the scene file", data, {"camera", "spheres", "shading"}, {"lights", "effects"})
-        e = None
-        if isinstance(data.get("camera"), Mapping) and self.keys("[camera]", data["camera"], {"e"}, set()):
-            e = self.number("[camera] e", data["camera"]["e"])
-        spheres = []
-        raw_spheres = data.get("spheres", [])
-        if not isinstance(raw_spheres, list):
-            self.fail("spheres must be an array of tables ([[spheres]])")
-            raw_spheres = []
-        for k, t in enumerate(raw_spheres):
+    def name(self, where: str, table: Mapping[str, Any], default: str) -> str | None:
+        name = table.get("name", default)
+        if not isinstance(name, str):
+            self.fail(f"{where} name must be a string, not {shown(repr(name))}")
+            return None
+        return name
+
+    def camera(self, data: Mapping[str, Any]) -> float | None:
+        if "camera" in data and self.keys("[camera]", data["camera"], {"e"}, set()):
+            return self.number("[camera] e", data["camera"]["e"])
+        return None
+
+    def spheres(self, data: Mapping[str, Any]) -> list[Sphere]:
+        raw = data.get("spheres", [])
+        if not isinstance(raw, list):
+            self.fail(f"spheres must be an array of tables ([[spheres]]), not {shown(repr(raw))}")
+            return []
+        out = []
+        for k, t in enumerate(raw):
             where = f"[[spheres]] #{k + 1}"
             if not self.keys(where, t, {"center", "radius", "material"}, {"name"}):
                 continue
-            name = t.get("name", chr(ord("A") + k) if k < 26 else f"S{k + 1}")
-            if not isinstance(name, str):
-                self.fail(f"{where} name must be a string, not {name!r}")
+            name = self.name(where, t, chr(ord("A") + k) if k < 26 else f"S{k + 1}")
+            if name is None:
                 continue
-            c = self.vector(f"sphere {name} center", t["center"])
-            r = self.number(f"sphere {name} radius", t["radius"])
-            m = self.vector(f"sphere {name} material", t["material"])
+            label = f"sphere {shown(name)}"
+            c, r, m = (self.vector(f"{label} center", t["center"]), self.number(f"{label} radius", t["radius"]),
+                       self.vector(f"{label} material", t["material"]))
             if c is not None and r is not None and m is not None:
-                spheres.append(Sphere(name, c, r, m))
-        lights = []
-        raw_lights = data.get("lights", [])
-        if not isinstance(raw_lights, list):
-            self.fail("lights must be an array of tables ([[lights]])")
-            raw_lights = []
-        for k, t in enumerate(raw_lights):
+                out.append(Sphere(name, c, r, m))
+        return out
+
+    def lights(self, data: Mapping[str, Any]) -> list[Light]:
+        raw = data.get("lights", [])
+        if not isinstance(raw, list):
+            self.fail(f"lights must be an array of tables ([[lights]]), not {shown(repr(raw))}")
+            return []
+        out = []
+        for k, t in enumerate(raw):
             where = f"[[lights]] #{k + 1}"
             if not self.keys(where, t, {"position", "color"}, {"name", "enabled"}):
                 continue
-            name = t.get("name", f"L{k + 1}")
+            name = self.name(where, t, f"L{k + 1}")
             enabled = t.get("enabled", True)
-            if not isinstance(name, str) or not isinstance(enabled, bool):
-                self.fail(f"{where}: name must be a string and enabled a boolean")
+            if not isinstance(enabled, bool):
+                self.fail(f"{where} enabled must be true or false, not {shown(repr(enabled))}")
                 continue
-            p = self.vector(f"light {name} position", t["position"])
-            col = self.vector(f"light {name} color", t["color"])
+            if name is None:
+                continue
+            p = self.vector(f"light {shown(name)} position", t["position"])
+            col = self.vector(f"light {shown(name)} color", t["color"])
             if p is not None and col is not None:
-                lights.append(Light(p, col, name, enabled))
-        shading = None
-        if isinstance(data.get("shading"), Mapping):
-            sh = data["shading"]
-            req = {"ambient", "ka", "kd", "ks", "shininess", "model"}
-            if self.keys("[shading]", sh, req, set()):
-                amb = self.vector("[shading] ambient", sh["ambient"])
-                nums = {k: self.number(f"[shading] {k}", sh[k]) for k in ("ka", "kd", "ks", "shininess")}
-                model = sh["model"]
-                if not isinstance(model, str):
-                    self.fail(f"[shading] model must be a string, not {model!r}", "model")
-                elif amb is not None and all(x is not None for x in nums.values()):
-                    shading = Shading(amb, nums["ka"], nums["kd"], nums["ks"], nums["shininess"], model)  # type: ignore[arg-type]
-        effects = Effects()
-        if "effects" in data and self.keys("[effects]", data["effects"], set(), {"shadows"}):
-            sh_on = data["effects"].get("shadows", True)
-            if not isinstance(sh_on, bool):
-                self.fail(f"[effects] shadows must be true or false, not {sh_on!r}")
-            else:
-                effects = Effects(shadows=sh_on)
+                out.append(Light(p, col, name, enabled))
+        return out
+
+    def shading(self, data: Mapping[str, Any]) -> Shading | None:
+        req = {"ambient", "ka", "kd", "ks", "shininess", "model"}
+        if "shading" not in data or not self.keys("[shading]", data["shading"], req, set()):
+            return None
+        sh = data["shading"]
+        amb = self.vector("[shading] ambient", sh["ambient"])
+        nums = {k: self.number(f"[shading] {k}", sh[k]) for k in ("ka", "kd", "ks", "shininess")}
+        model = sh["model"]
+        if not isinstance(model, str):
+            self.fail(f"[shading] model must be a string, not {shown(repr(model))}", "model")
+            return None
+        if amb is None or any(x is None for x in nums.values()):
+            return None
+        return Shading(amb, nums["ka"], nums["kd"], nums["ks"], nums["shininess"], model)  # type: ignore[arg-type]
+
+    def effects(self, data: Mapping[str, Any]) -> Effects:
+        if "effects" not in data or not self.keys("[effects]", data["effects"], set(), {"shadows"}):
+            return Effects()
+        shadows = data["effects"].get("shadows", True)
+        if not isinstance(shadows, bool):
+            self.fail(f"[effects] shadows must be true or false, not {shown(repr(shadows))}")
+            return Effects()
+        return Effects(shadows=shadows)
+
+    def scene(self, data: Any) -> Scene | None:
+        """The scene, or None with at least one violation recorded saying why."""
+        n0 = len(self.violations)
+        if not self.keys("the scene file", data, {"camera", "spheres", "shading"}, {"lights", "effects"}):
+            return None
+        e, spheres, lights = self.camera(data), self.spheres(data), self.lights(data)
+        shading, effects = self.shading(data), self.effects(data)
         if len(self.violations) > n0 or e is None or shading is None:
+            if len(self.violations) == n0:  # never None without a reason
+                self.fail("the scene file does not describe a complete scene")
             return None
         return Scene(e, tuple(spheres), tuple(lights), shading, effects)

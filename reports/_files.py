@@ -1,10 +1,35 @@
-"""Writing output files atomically: a failed run never leaves a partial file."""
+"""Writing outputs safely: whole regular files, never over something the program didn't write.
+
+Rules (each refusal is an :class:`OutputError`, exit code 2 on the command line):
+
+* an output is written only as a whole regular file: it is staged under a short
+  temporary name in the same folder (so a 250-character name still fits the
+  file-name limit) and renamed over the target only when every output of the
+  command is complete;
+* the target must be absent or a regular file: a device (``/dev/null``), a FIFO,
+  a socket, a folder or a symbolic link is refused, never replaced;
+* no output may be an input of the same command (``--out`` naming the
+  ``--scene`` file), and no two outputs may be the same file;
+* only ``.png`` images are written (``--out x.jpg`` is refused, never written as PNG bytes);
+* written files get the permissions the umask gives a new file (0644 under 022),
+  a written folder the umask's folder permissions;
+* on an exception, SIGINT or SIGTERM nothing staged is left behind.
+
+A report folder (:func:`replace_folder`) is replaced only if it is empty or
+holds a manifest (``MANIFEST``) a previous report wrote, listing every file in
+it: a folder holding anything else is refused.
+"""
 
 from __future__ import annotations
 
+import contextlib
+import json
 import os
+import secrets
+import shutil
+import signal
+import stat
 import struct
-import tempfile
 import zlib
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
@@ -12,9 +37,14 @@ from pathlib import Path
 
 import numpy as np
 
+from renderers import InvalidArgument
 
-class OutputError(OSError):
-    """An output path cannot be written (a user mistake: exit code 2)."""
+MANIFEST = ".symrender-report.json"
+IMAGE_SUFFIXES = (".png",)
+
+
+class OutputError(InvalidArgument):
+    """An output path cannot or must not be written (a user mistake: exit code 2)."""
 
 
 def png_bytes(rgb: np.ndarray) -> bytes:
@@ -31,51 +61,200 @@ def png_bytes(rgb: np.ndarray) -> bytes:
     return b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", header) + chunk(b"IDAT", zlib.compress(raw, 6)) + chunk(b"IEND", b"")
 
 
-def to_uint8(image: np.ndarray) -> np.ndarray:
-    """[0, 1] floats to 8-bit, rounding to nearest."""
-    return np.clip(np.rint(image * 255.0), 0, 255).astype(np.uint8)
+#: the colour a NaN pixel is written in (raw assembly), so it is never silently black
+NAN_COLOUR = (255, 0, 255)
 
 
-def _check_parent(path: Path) -> None:
+def to_uint8(image: np.ndarray) -> tuple[np.ndarray, int]:
+    """[0, 1] floats to 8-bit, rounding to nearest; NaN or inf pixels become NAN_COLOUR. Returns (image, count)."""
+    bad = ~np.isfinite(image).all(axis=-1)
+    with np.errstate(invalid="ignore"):
+        out = np.clip(np.rint(np.nan_to_num(image) * 255.0), 0, 255).astype(np.uint8)
+    out[bad] = NAN_COLOUR
+    return out, int(bad.sum())
+
+
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
+
+
+def _describe(mode: int) -> str:
+    for test, name in ((stat.S_ISCHR, "a character device"), (stat.S_ISBLK, "a block device"),
+                       (stat.S_ISFIFO, "a FIFO"), (stat.S_ISSOCK, "a socket"), (stat.S_ISDIR, "a folder")):
+        if test(mode):
+            return name
+    return "not a regular file"
+
+
+def check_target(path: Path, *, image: bool = False) -> None:
+    """Refuse, before any work, a target that is not absent-or-regular, or sits in a folder we cannot write."""
+    if image and path.suffix.lower() not in IMAGE_SUFFIXES:
+        raise OutputError(f"cannot write {str(path)!r}: symrender writes PNG images, so the name must end in .png")
+    try:
+        st = os.lstat(path)
+    except FileNotFoundError:
+        st = None
+    except OSError as exc:
+        raise OutputError(f"cannot write {str(path)!r}: {exc.strerror}") from None
+    if st is not None:
+        if stat.S_ISLNK(st.st_mode):
+            raise OutputError(f"cannot write {str(path)!r}: it is a symbolic link, and symrender replaces only "
+                              "regular files")
+        if not stat.S_ISREG(st.st_mode):
+            raise OutputError(f"cannot write {str(path)!r}: it is {_describe(st.st_mode)}, and symrender writes only "
+                              "regular files")
     parent = path.parent if str(path.parent) else Path(".")
     if not parent.is_dir():
         raise OutputError(f"cannot write {str(path)!r}: the folder {str(parent)!r} does not exist")
-    if path.is_dir():
-        raise OutputError(f"cannot write {str(path)!r}: it is a folder")
-    if not os.access(parent, os.W_OK):
+    if not os.access(parent, os.W_OK | os.X_OK):
         raise OutputError(f"cannot write {str(path)!r}: the folder {str(parent)!r} is not writable")
 
 
+def _same(a: Path, b: Path) -> bool:
+    try:
+        return os.path.samefile(a, b)
+    except OSError:
+        return os.path.abspath(a) == os.path.abspath(b)
+
+
 @contextmanager
-def atomic_outputs(paths: list[Path]) -> Iterator[Callable[[Path, bytes], None]]:
+def termination_as_interrupt() -> Iterator[None]:
+    """SIGTERM raises KeyboardInterrupt inside the block, so cleanups run (SIGINT already does)."""
+    def handler(signum, frame):
+        raise KeyboardInterrupt(f"signal {signum}")
+
+    try:
+        previous = signal.signal(signal.SIGTERM, handler)
+    except ValueError:  # not the main thread: leave the signal alone
+        yield
+        return
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
+def _temporary(folder: Path, suffix: str) -> Path:
+    return folder / f".symrender-{secrets.token_hex(6)}{suffix}"
+
+
+@contextmanager
+def atomic_outputs(paths: list[Path], *, inputs: tuple[Path, ...] = (),
+                   images: tuple[Path, ...] = ()) -> Iterator[Callable[[Path, bytes], None]]:
     """Stage every output in a temporary file; rename them all only on success.
 
     Paths are checked before any work, so a bad ``--out`` fails fast.
     """
     for p in paths:
-        _check_parent(p)
-    staged: dict[Path, str] = {}
+        check_target(p, image=p in images)
+        for q in inputs:
+            if Path(q).exists() and _same(p, Path(q)):
+                raise OutputError(f"cannot write {str(p)!r}: it is the input file {str(q)!r}, which would be destroyed")
+    for i, p in enumerate(paths):
+        for q in paths[i + 1:]:
+            if _same(p, q):
+                raise OutputError(f"{str(p)!r} is named as two outputs; give each its own file")
+    staged: dict[Path, Path] = {}
+    mode = 0o666 & ~_umask()
 
     def write(path: Path, data: bytes) -> None:
-        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent if str(path.parent) else ".")
-        with os.fdopen(fd, "wb") as fh:
-            fh.write(data)
+        folder = path.parent if str(path.parent) else Path(".")
+        tmp = _temporary(folder, ".tmp")
+        try:
+            fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o600)
+            with os.fdopen(fd, "wb") as fh:
+                fh.write(data)
+            os.chmod(tmp, mode)
+        except OSError as exc:
+            with contextlib.suppress(OSError):
+                os.unlink(tmp)
+            raise OutputError(f"cannot write {str(path)!r}: {exc.strerror or exc}") from None
         staged[path] = tmp
 
     try:
-        yield write
+        with termination_as_interrupt():
+            yield write
+            for path, tmp in staged.items():
+                check_target(path)  # nothing else took the name meanwhile
+                os.replace(tmp, path)
     except BaseException:
         for tmp in staged.values():
-            with _suppress():
+            with contextlib.suppress(OSError):
                 os.unlink(tmp)
         raise
-    for path, tmp in staged.items():
-        os.replace(tmp, path)
+
+
+def _owned_by_a_report(folder: Path) -> tuple[bool, str]:
+    entries = sorted(p.name for p in folder.iterdir())
+    if not entries:
+        return True, ""
+    manifest = folder / MANIFEST
+    if not manifest.is_file() or manifest.is_symlink():
+        return False, f"it holds {len(entries)} entr{'y' if len(entries) == 1 else 'ies'} and no report manifest " \
+                      f"({MANIFEST})"
+    try:
+        listed = set(json.loads(manifest.read_text())["files"])
+    except (OSError, ValueError, KeyError, TypeError):
+        return False, f"its manifest {MANIFEST} is unreadable"
+    found = {str(p.relative_to(folder)) for p in folder.rglob("*") if not p.is_dir()} - {MANIFEST}
+    extra = sorted(found - listed)
+    if extra:
+        return False, f"it holds files no report wrote: {', '.join(extra[:5])}" + (" ..." if len(extra) > 5 else "")
+    return True, ""
+
+
+def check_folder(out: Path) -> None:
+    """Refuse, before any work, a report folder we must not replace."""
+    try:
+        st = os.lstat(out)
+    except FileNotFoundError:
+        parent = out.parent if str(out.parent) else Path(".")
+        if parent.exists() and not os.access(parent, os.W_OK | os.X_OK):
+            raise OutputError(f"cannot write the report to {str(out)!r}: {str(parent)!r} is not writable") from None
+        return
+    if stat.S_ISLNK(st.st_mode) or not stat.S_ISDIR(st.st_mode):
+        raise OutputError(f"--out {str(out)!r} exists and is {'a symbolic link' if stat.S_ISLNK(st.st_mode) else _describe(st.st_mode)}"
+                          ", not a report folder")
+    ok, why = _owned_by_a_report(out)
+    if not ok:
+        raise OutputError(f"refusing to replace {str(out)!r}: {why}; give --out an empty or new folder")
 
 
 @contextmanager
-def _suppress() -> Iterator[None]:
+def replace_folder(out: Path) -> Iterator[Path]:
+    """A staging folder next to ``out``; on success it replaces ``out`` (checked by :func:`check_folder`).
+
+    The staging folder gets a manifest of what it holds; on any failure, SIGINT
+    or SIGTERM it is removed and ``out`` is left as it was.
+    """
+    out = Path(out)
+    check_folder(out)
+    parent = out.parent if str(out.parent) else Path(".")
     try:
-        yield
-    except OSError:
-        pass
+        parent.mkdir(parents=True, exist_ok=True)
+        work = _temporary(parent, "")
+        work.mkdir(mode=0o700)
+    except OSError as exc:
+        raise OutputError(f"cannot write the report to {str(out)!r}: {exc.strerror or exc}") from None
+    try:
+        with termination_as_interrupt():
+            yield work
+            files = sorted(str(p.relative_to(work)) for p in work.rglob("*") if p.is_file())
+            (work / MANIFEST).write_text(json.dumps({"files": files}, indent=1) + "\n")
+            dir_mode, file_mode = 0o777 & ~_umask(), 0o666 & ~_umask()
+            for p in work.rglob("*"):
+                os.chmod(p, dir_mode if p.is_dir() else file_mode)
+            os.chmod(work, dir_mode)
+            check_folder(out)
+            old = None
+            if out.exists():
+                old = _temporary(parent, ".old")
+                os.replace(out, old)
+            os.replace(work, out)
+            if old is not None:
+                shutil.rmtree(old, ignore_errors=True)
+    except BaseException:
+        shutil.rmtree(work, ignore_errors=True)
+        raise

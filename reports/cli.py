@@ -8,17 +8,20 @@ stderr with no traceback and no output file written.
 from __future__ import annotations
 
 import argparse
+import errno
 import json
+import signal
 import sys
 import time
 import traceback
 from collections.abc import Sequence
 from pathlib import Path
 
-from renderers import InvalidArgument, Scene, chamber_colours, methods, render
+from renderers import InvalidArgument, Scene, cache_problem, chamber_colours, methods, render
 from renderers.effects import analyse
+from renderers.errors import shown
 
-from ._files import OutputError, atomic_outputs, png_bytes, to_uint8
+from ._files import OutputError, atomic_outputs, check_folder, png_bytes, to_uint8
 from .ledger import census_ledger, format_ledger
 from .verify import format_verify, verify_failed, verify_theorems
 
@@ -56,11 +59,13 @@ def cmd_render(args: argparse.Namespace) -> int:
             raise UsageError(f"--backend applies to --method symbolic, not {args.method}")
         opts["backend"] = args.backend
     outputs = [Path(args.out)] + ([Path(args.chambers)] if args.chambers else [])
-    with atomic_outputs(outputs) as write:
+    inputs = (Path(args.scene),) if args.scene else ()
+    with atomic_outputs(outputs, inputs=inputs, images=tuple(outputs)) as write:
         t0 = time.perf_counter()
         frame = render(scene, width, height, method=args.method, **opts)
         seconds = time.perf_counter() - t0
-        write(Path(args.out), png_bytes(to_uint8(frame.image)))
+        pixels, bad = to_uint8(frame.image)
+        write(Path(args.out), png_bytes(pixels))
         if args.chambers:
             pic = chamber_colours(frame.chambers, len(scene.spheres), len(scene.lights))
             write(Path(args.chambers), png_bytes(pic))
@@ -70,6 +75,8 @@ def cmd_render(args: argparse.Namespace) -> int:
     print(f"wrote {args.out} ({width}x{height}, method {args.method}"
           + (f", backend {frame.backend}" if frame.backend else "") + f", {timing})"
           + (f" and {args.chambers}" if args.chambers else ""))
+    if bad:
+        print(f"{bad} pixel(s) are NaN or infinite (the raw assembly's cross-chamber poisoning): written in magenta")
     if args.verbose:
         report = frame.effects or analyse(scene)
         if frame.effects is not None:
@@ -103,7 +110,7 @@ def cmd_census(args: argparse.Namespace) -> int:
             raise UsageError(f"--size must be positive, not {n}")
     scenes = args.scene or [None]
     outputs = [Path(args.json)] if args.json else []
-    with atomic_outputs(outputs) as write:
+    with atomic_outputs(outputs, inputs=tuple(Path(p) for p in scenes if p)) as write:
         ledgers = []
         for path in scenes:
             scene = load_scene(path)
@@ -137,7 +144,7 @@ def cmd_accuracy(args: argparse.Namespace) -> int:
     from ._progress import Progress
 
     outputs = [Path(args.plot)] + ([Path(args.json)] if args.json else [])
-    with atomic_outputs(outputs) as write:
+    with atomic_outputs(outputs, images=(Path(args.plot),)) as write:
         cfg = accuracy.Config.quick() if args.quick else accuracy.Config()
         scenes = accuracy.default_scenes()
         with Progress(accuracy.steps(scenes), "accuracy") as bar:
@@ -163,8 +170,7 @@ def cmd_report(args: argparse.Namespace) -> int:
     else:
         scenes = default_scenes()
     out = Path(args.out)
-    if out.exists() and not out.is_dir():
-        raise UsageError(f"--out {str(out)!r} exists and is not a folder")
+    check_folder(out)
     plan = report.Settings.make(args.quick)
     steps = 1 + len(scenes) * (len(plan.sizes) + 1) + 40 + 2
     with Progress(steps, "report") as bar:
@@ -232,17 +238,34 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
+#: errors of the file system that are the user's situation, not a bug: exit 2 with the message
+USER_ERRNOS = {errno.ENOSPC, errno.EDQUOT, errno.EROFS, errno.EACCES, errno.EPERM, errno.ENOTDIR, errno.EISDIR,
+               errno.ENAMETOOLONG, errno.ELOOP}
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
+    problem = cache_problem()
+    if problem:
+        print(f"symrender: error: {shown(problem, 4000)}; unset SYMRENDER_CACHE or point it at a folder",
+              file=sys.stderr)
+        return 2
     try:
         return int(args.run(args))
     except (InvalidArgument, OutputError) as exc:
-        print(f"symrender: error: {exc}", file=sys.stderr)
+        print(f"symrender: error: {shown(str(exc), 4000)}", file=sys.stderr)
         return 2
-    except KeyboardInterrupt:
+    except KeyboardInterrupt as exc:
+        signum = int(str(exc).split()[-1]) if str(exc).startswith("signal ") else signal.SIGINT
         print("symrender: interrupted; no output was written", file=sys.stderr)
-        return 130
+        return 128 + signum
+    except OSError as exc:
+        if exc.errno not in USER_ERRNOS:
+            raise
+        where = f" {exc.filename!r}" if exc.filename else ""
+        print(f"symrender: error: cannot write{where}: {exc.strerror}; nothing was written", file=sys.stderr)
+        return 2
     except Exception:  # a bug, not a user mistake
         traceback.print_exc()
         print("symrender: internal error (exit 1): please report the traceback above", file=sys.stderr)

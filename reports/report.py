@@ -1,9 +1,10 @@
 """``symrender report``: the chapter's evidence as JSON, Markdown and an HTML page with figures.
 
 Every number is computed in the run that writes it, from the scenes given and
-the fixed seeds of the suite.  The report is built in a temporary folder next
+the fixed seeds of the suite.  The report is built in a staging folder next
 to the output and swapped in only when complete, so an interrupted or failed
-run leaves the previous report whole.
+run leaves the previous report whole; a folder a report did not write is
+never replaced (:func:`reports._files.replace_folder`).
 """
 
 from __future__ import annotations
@@ -12,9 +13,7 @@ import datetime as _dt
 import json
 import os
 import platform
-import shutil
 import sys
-import tempfile
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -30,6 +29,7 @@ from renderers import Scene, census, render
 from renderers.effects import analyse
 
 from . import accuracy, figures, peers, performance
+from ._files import replace_folder
 from .render_doc import to_html, to_markdown
 from .seed_checks import cell2_skipped
 from .verify import verify_failed, verify_theorems
@@ -198,23 +198,6 @@ def _json_default(o):
 
 
 def write(scenes: list[tuple[str, Scene]], out: Path, *, quick: bool, progress=lambda m: None) -> dict:
-    """Build in a sibling temporary folder, then swap it in atomically."""
-    out = Path(out)
-    parent = out.parent if str(out.parent) else Path(".")
-    parent.mkdir(parents=True, exist_ok=True)
-    work = Path(tempfile.mkdtemp(prefix=f".{out.name}.", dir=parent))
-    try:
-        doc = build(scenes, Settings.make(quick), work, progress)
-        old = None
-        if out.exists():
-            old = Path(tempfile.mkdtemp(prefix=f".{out.name}.old.", dir=parent))
-            old.rmdir()
-            os.replace(out, old)
-        os.replace(work, out)
-        if old is not None:
-            shutil.rmtree(old, ignore_errors=True)
-        return doc
-    except BaseException:
-        shutil.rmtree(work, ignore_errors=True)
-        raise
-
+    """Build in a staging folder beside ``out`` and swap it in whole (reports._files.replace_folder)."""
+    with replace_folder(Path(out)) as work:
+        return build(scenes, Settings.make(quick), work, progress)

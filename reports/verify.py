@@ -5,9 +5,10 @@ from __future__ import annotations
 import sys
 
 from hypothesis import settings
+from hypothesis.configuration import set_hypothesis_home_dir
 
 import theorems
-from renderers import InvalidArgument
+from renderers import InvalidArgument, cache_root
 from theorems import profiles
 
 
@@ -16,7 +17,13 @@ def verify_theorems(theorem_id: str | None, profile: str, *, progress: bool = Tr
     if profile not in profiles.EXAMPLES:
         raise InvalidArgument(f"unknown profile {profile!r}; choose one of {', '.join(profiles.EXAMPLES)}")
     profiles.register()
-    settings.load_profile(profile)  # ci derandomizes: the same commit gives the same numbers
+    # Hypothesis keeps a cache of source constants in its home folder, ./.hypothesis by default: move it into the
+    # suite's own cache, so verify and the report write nothing where they run
+    set_hypothesis_home_dir(cache_root() / "hypothesis")
+    # ci derandomizes: the same commit gives the same numbers; no example database, so that verify and the
+    # report write nothing (no .hypothesis folder) where they run
+    settings.register_profile(f"{profile}-no-database", settings.get_profile(profile), database=None)
+    settings.load_profile(f"{profile}-no-database")
     chosen = theorems.registry()
     if theorem_id is not None:
         try:

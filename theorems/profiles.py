@@ -20,7 +20,9 @@ _COMMON = dict(deadline=None, suppress_health_check=[HealthCheck.too_slow, Healt
 
 def register() -> None:
     settings.register_profile("dev", max_examples=EXAMPLES["dev"], **_COMMON)
-    settings.register_profile("ci", max_examples=EXAMPLES["ci"], derandomize=True, print_blob=True, **_COMMON)
+    # ci is derandomized, so an example database adds nothing; off, so parallel workers share no files
+    settings.register_profile("ci", max_examples=EXAMPLES["ci"], derandomize=True, print_blob=True, database=None,
+                              **_COMMON)
     settings.register_profile("deep", max_examples=EXAMPLES["deep"], **_COMMON)
 
 

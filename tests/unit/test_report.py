@@ -66,9 +66,11 @@ def test_the_report_s_numbers_are_what_the_api_returns(built):
 
 
 def test_a_failed_report_leaves_the_previous_one_whole(tmp_path, monkeypatch):
+    from reports._files import replace_folder
+
     out = tmp_path / "latest"
-    out.mkdir()
-    (out / "index.html").write_text("previous")
+    with replace_folder(out) as work:  # a previous report, with its manifest
+        (work / "index.html").write_text("previous")
 
     def boom(*args, **kwargs):
         (args[2] / "report.json").write_text("{partial")

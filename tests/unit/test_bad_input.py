@@ -1,0 +1,199 @@
+"""Bad input never harms and never lies: typed errors, exact assumption checks, files refused before reading (issue 12)."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+from pathlib import Path
+
+import pytest
+from hypothesis import given
+from hypothesis import strategies as st
+
+from renderers import Effects, InvalidArgument, Light, Scene, SceneError, Sphere, census, render
+from renderers.scene import MAX_SCENE_BYTES
+
+ROOT = Path(__file__).resolve().parents[2]
+A = Scene.default().spheres[0]
+
+
+def _with(**changes) -> Scene:
+    return replace(Scene.default(), **changes)
+
+
+@pytest.mark.parametrize("call, words", [
+    (lambda: render(Scene.default(), 8, method="symbolic", plan="garbage"), "plan must be"),
+    (lambda: census(render(Scene.default(), 8), "b"), "must be a renderers.Frame"),
+    (lambda: render(_with(e="4"), 8), "camera distance e must be a number"),
+    (lambda: render(_with(spheres=(replace(A, radius=None),)), 8), "radius must be a number"),
+    (lambda: render(_with(spheres=(replace(A, radius=10**400),)), 8), "too large for a float"),
+    (lambda: render(_with(effects=Effects("no")), 8), "shadows True or False"),
+    (lambda: render(_with(lights=(replace(Scene.default().lights[0], enabled="no"),)), 8), "enabled must be True"),
+    (lambda: render(Scene.default(), 8, method="symbolic", cull="no"), "cull must be True or False"),
+    (lambda: render("scene", 8), "needs a renderers.Scene"),
+    (lambda: Scene.from_dict({"camera": 4.0, "spheres": [], "shading": "abc"}), "[camera] must be a table"),
+    (lambda: Scene.from_dict([1, 2]), "the scene file must be a table"),
+])
+def test_api_misuse_is_the_project_s_error_naming_the_problem(call, words):
+    with pytest.raises(InvalidArgument) as info:
+        call()
+    assert words in str(info.value)
+
+
+def test_issue_12_a_malformed_table_names_the_key_never_returns_none(tmp_path):
+    for text, words in (("camera = 4.0\nspheres = []\n[shading]\n", "[camera] must be a table"),
+                        ('shading = "abc"\n[camera]\ne = 4\n[[spheres]]\ncenter = [0,0,0]\nradius = 1\n'
+                         "material = [1,1,1]\n", "[shading] must be a table")):
+        path = tmp_path / "s.toml"
+        path.write_text(text)
+        with pytest.raises(SceneError, match=words.replace("[", r"\[")):
+            Scene.from_toml(path)
+        scene, violations = Scene.from_toml(path, strict=False)
+        assert scene is None and violations
+
+
+def test_issue_12_a_device_or_an_oversized_file_is_refused_before_it_is_read(tmp_path):
+    with pytest.raises(SceneError, match="not a regular file"):
+        Scene.from_toml("/dev/zero")
+    big = tmp_path / "big.toml"
+    with open(big, "wb") as fh:
+        fh.truncate(MAX_SCENE_BYTES + 1)  # sparse: no disk used
+    with pytest.raises(SceneError, match="more than the"):
+        Scene.from_toml(big)
+
+
+@given(st.text(min_size=1, max_size=40).filter(lambda t: not any(0xD800 <= ord(c) <= 0xDFFF for c in t)))
+def test_issue_12_to_toml_round_trips_any_name(name):
+    scene = _with(spheres=(replace(A, name=name), replace(Scene.default().spheres[1], name=name + "'")),
+                  lights=(replace(Scene.default().lights[0], name=name),))
+    import tomllib
+
+    from renderers.scene import _Parser  # the file format's own reader, on the text to_toml writes
+
+    back = Scene.from_dict(tomllib.loads(scene.to_toml()), strict=False)[0]
+    assert back == scene
+    assert _Parser is not None
+
+
+def test_issue_12_names_with_control_characters_are_shown_escaped():
+    bad = _with(spheres=(replace(A, name="A\x1b[31m"), replace(A, name="A\x1b[31m", center=(9.0, 9.0, -9.0))))
+    with pytest.raises(SceneError) as info:
+        bad.check()
+    assert "\x1b" not in str(info.value) and "\\x1b" in str(info.value)
+
+
+# -- the standing assumptions, exactly ---------------------------------------------------
+
+
+def _two(c2, r2, r1=1.0) -> Scene:
+    return _with(spheres=(replace(A, radius=r1), Sphere("B", c2, r2, (0.3, 0.4, 0.6))), lights=())
+
+
+def test_issue_12_exactly_tangent_spheres_are_refused():
+    assert [v.assumption for v in _two((0.0, 0.0, -3.0), 2.0).violations()] == ["disjoint"]
+    assert "touch" in _two((0.0, 0.0, -3.0), 2.0).violations()[0].message
+
+
+def test_issue_12_spheres_overlapping_by_one_ulp_are_refused_and_one_ulp_apart_accepted():
+    assert [v.assumption for v in _two((0.0, 0.0, -3.0), math.nextafter(2.0, 3.0)).violations()] == ["disjoint"]
+    assert _two((0.0, 0.0, -3.0), math.nextafter(2.0, 1.0)).violations() == []
+    # off the axis, where |C_A - C_B| is irrational: 3-4-5 makes it exact, one ulp either way decides
+    assert [v.assumption for v in _two((3.0, 0.0, -4.0), 4.0).violations()] == ["disjoint"]
+    assert _two((3.0, 0.0, -4.0), math.nextafter(4.0, 0.0)).violations() == []
+
+
+def test_issue_12_a_light_exactly_on_a_skin_is_refused():
+    on = _with(lights=(Light((0.0, 0.0, 1.0), (1.0, 1.0, 1.0)),))  # |L| = 1 exactly: on A
+    (v,) = on.violations()
+    assert v.assumption == "light-outside" and " on sphere A" in v.message
+    assert _with(lights=(Light((0.0, 0.0, math.nextafter(1.0, 2.0)), (1.0, 1.0, 1.0)),)).violations() == []
+    # 0.6 and 0.8 are not 3/5 and 4/5: in floats 0.6^2 + 0.8^2 rounds to 1, on the skin, yet exactly the light
+    # lies outside A, and the exact check accepts it
+    assert 0.6**2 + 0.8**2 == 1.0
+    assert _with(lights=(Light((0.6, 0.8, 0.0), (1.0, 1.0, 1.0)),)).violations() == []
+
+
+def test_issue_12_a_sphere_touching_the_camera_plane_is_refused_exactly():
+    touching = _with(spheres=(A, replace(Scene.default().spheres[1], center=(2.0, 2.0, 3.5), radius=0.5)))
+    assert [v.assumption for v in touching.violations()] == ["in-front"]
+
+
+@pytest.mark.parametrize("k", [-540, -300, 300, 600])
+def test_issue_12_a_valid_scene_at_any_scale_is_accepted(k):
+    assert Scene.default().scaled(2.0**k).violations() == []
+
+
+@pytest.mark.parametrize("scene, words", [
+    (_with(lights=(Light((1e200, 0.0, 0.0), (1.0, 1.0, 1.0)),)), "float64 cannot carry"),
+    (_with(spheres=(A, replace(Scene.default().spheres[1], radius=5e-324))), "float64 cannot carry"),
+    (_with(spheres=(A, replace(Scene.default().spheres[1], center=(0.0, 0.0, -1e6), radius=1e-2))),
+     "subtends"),
+])
+def test_issue_12_what_float64_cannot_render_is_refused_naming_the_bound(scene, words):
+    with pytest.raises(SceneError) as info:
+        render(scene, 8)
+    assert words in str(info.value) and all(v.assumption == "limits" for v in info.value.violations)
+
+
+def test_the_scene_check_is_exact_and_fast_on_512_spheres():
+    from renderers import layouts
+
+    scene = layouts.field(512, 16)
+    assert scene.violations() == []
+    moved = replace(scene, spheres=(*scene.spheres[:-1], replace(scene.spheres[-1], center=scene.spheres[-2].center)))
+    assert any("intersect" in v.message or "contains" in v.message for v in moved.violations())
+
+
+# -- memory -------------------------------------------------------------------------------
+
+
+def test_issue_12_the_memory_check_honours_a_cgroup_v2_limit(tmp_path):
+    from renderers._render import cgroup_limit
+
+    (tmp_path / "cgroup").write_text("0::/job\n")
+    job = tmp_path / "fs" / "job"
+    job.mkdir(parents=True)
+    (job / "memory.max").write_text(f"{1 << 30}\n")
+    (job / "memory.current").write_text(f"{200 << 20}\n")
+    assert cgroup_limit(tmp_path / "cgroup", tmp_path / "fs") == (1 << 30) - (200 << 20)
+    (job / "memory.max").write_text("max\n")
+    assert cgroup_limit(tmp_path / "cgroup", tmp_path / "fs") is None
+
+
+def test_issue_12_the_memory_check_honours_a_cgroup_v1_limit(tmp_path):
+    from renderers._render import cgroup_limit
+
+    (tmp_path / "cgroup").write_text("12:cpu,cpuacct:/x\n4:memory:/job\n")
+    job = tmp_path / "fs" / "memory" / "job"
+    job.mkdir(parents=True)
+    (job / "memory.limit_in_bytes").write_text(f"{1 << 30}\n")
+    (job / "memory.usage_in_bytes").write_text("0\n")
+    assert cgroup_limit(tmp_path / "cgroup", tmp_path / "fs") == 1 << 30
+
+
+def test_issue_12_a_frame_the_cgroup_cannot_hold_is_refused_before_any_work(monkeypatch):
+    import renderers._render as r
+
+    monkeypatch.setattr(r, "cgroup_limit", lambda: 1 << 30)  # a 1 GiB container
+    with pytest.raises(InvalidArgument, match="available to this process"):
+        render(Scene.default(), 6000)
+
+
+def test_issue_12_a_frame_one_pixel_high_is_tiled_by_area():
+    """Working memory beyond the frame stays within the reserve the memory check counts on, whatever the width."""
+    import tracemalloc
+
+    from renderers._render import WORKING_BYTES
+
+    def working(width: int) -> int:
+        tracemalloc.start()
+        try:
+            frame = render(Scene.default(), width, 1, method="numeric")
+            _now, peak = tracemalloc.get_traced_memory()
+        finally:
+            tracemalloc.stop()
+        return peak - frame.image.nbytes - frame.chambers.nbytes
+
+    narrow, wide = working(1_000_000), working(4_000_000)
+    assert wide < WORKING_BYTES, f"{wide / 2**20:.0f} MiB beyond the frame, more than the {WORKING_BYTES >> 20} reserved"
+    assert wide < 1.5 * narrow + (8 << 20), f"working memory grew with the width: {narrow >> 20} -> {wide >> 20} MiB"

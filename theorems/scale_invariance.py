@@ -1,0 +1,189 @@
+"""Scale invariance: the image does not change when every length of the scene is multiplied by one lambda > 0.
+
+Statement
+    Multiply every length of a scene (the camera distance e, every centre and
+    radius, every light position, and so the pixel grid) by one lambda > 0.
+    Then every quantity the renderers evaluate is homogeneous in lambda:
+    Delta and Delta_s of degree 4, b, c, a2, b2, c2 and sqrt(Delta) of degree 2,
+    the hit point of degree 1, and the near root t, mu, the specular cosine and
+    every sign condition of degree 0.  So every chamber and every colour is
+    unchanged: the image is invariant.  For lambda a power of two the float
+    evaluation is invariant too, bit for bit (every correctly rounded operation
+    commutes with an exact scaling, while nothing under- or overflows), which is
+    what lets the renderers normalize a scene's scale before any arithmetic.
+
+Hypotheses
+    uniform: one factor lambda for every length (colours and shading unchanged);
+    positive: lambda > 0.
+
+Notation
+    The generated functions of renderers/generated.py, as sympy expressions
+    (:func:`renderers.expressions.generated`); lambda scales x, y, e, the sphere's
+    and blocker's centres and radii, the light and the point.
+    :meth:`renderers.scene.Scene.normalized` applies the power of two.
+
+Reference
+    Chapter 3, §2 (the scene) and §3 (the quantities); a claim of this suite, behind the renderers'
+    normalization of scale (issue 12).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import sympy as sp
+from hypothesis import strategies as st
+
+from renderers import InvalidArgument, Scene, render
+from renderers import expressions as ex
+
+from ._core import (
+    Evidence,
+    Hypothesis,
+    NecessityCase,
+    ProofRecord,
+    ProofStep,
+    Theorem,
+    check,
+    run_property,
+    run_steps,
+    section,
+    step,
+)
+from .inputs.scenes import scenes
+
+lam = sp.Symbol("lambda", positive=True)
+
+#: the lengths among the generated functions' arguments (everything but the staged t and q, which are outputs)
+LENGTHS = {ex.x, ex.y, ex.e, *ex.SPHERE.params, *ex.LIGHT.params, *ex.BLOCKER.params, *ex.POINT}
+#: the degree each generated output has in lambda
+DEGREES = {"camera_hit": (4, 0, 2), "camera_hit_regularized": (4, 0, 2), "hit_point": (1, 1, 1), "light_mu": (0,),
+           "light_terms_blinn": (0, 0), "light_terms_phong": (0, 0)}
+#: staged inputs scale as the outputs they stand for: t is of degree 0, q = sqrt(Delta) of degree 2
+STAGED = {ex.t_staged: ex.t_staged, ex.q_staged: lam**2 * ex.q_staged}
+
+# ---------------------------------------------------------------------------------------
+# Proof
+# ---------------------------------------------------------------------------------------
+
+
+def _scaled(expr):
+    return expr.xreplace({**{s: lam * s for s in LENGTHS}, **STAGED})
+
+
+def every_generated_quantity_is_homogeneous() -> ProofStep:
+    gens = {g.name: g for g in ex.generated()}
+    checked = 0
+    for name, degrees in DEGREES.items():
+        for out, d in zip(gens[name].outputs, degrees, strict=True):
+            # max(v, 0) is v wherever the regularized root is read (Delta >= 0: a hit); where Delta < 0 its t
+            # belongs to no pixel.  And max(lambda^4 v, 0) = lambda^4 max(v, 0) for lambda > 0 in any case.
+            out = out.replace(sp.Max, lambda *args: args[0] if args[1] == 0 else args[1])
+            check(sp.simplify(_scaled(out) - lam**d * out) == 0, f"{name}: an output is not of degree {d}")
+            checked += 1
+    return step(f"each of the {checked} numeric outputs the renderers evaluate is homogeneous of its degree in lambda",
+                "sympy identity", "simplify(f(lambda v) - lambda^d f(v)) == 0; the proof's first half")
+
+
+def every_sign_condition_is_invariant() -> ProofStep:
+    gens = {g.name: g for g in ex.generated()}
+    checked = 0
+    for name in ("shadowed_naive", "shadowed_stable"):
+        (pred,) = gens[name].outputs
+        for rel in pred.atoms(sp.Rel):
+            diff = rel.lhs - rel.rhs
+            d = sp.degree(sp.Poly(sp.expand(_scaled(diff)), lam))
+            check(sp.expand(_scaled(diff) - lam**d * diff) == 0, f"{name}: {rel} is not homogeneous")
+            checked += 1
+    delta = gens["camera_hit"].outputs[0]
+    check(sp.expand(_scaled(delta) - lam**4 * delta) == 0, "the hit test Delta >= 0 is not homogeneous")
+    return step(f"each of the {checked + 1} sign conditions (the hit test, Theorem 3.1's signs) compares a "
+                "homogeneous polynomial with 0: with lambda > 0 its sign is unchanged", "sympy identity",
+                "lambda^d > 0 multiplies each side; the proof's second half")
+
+
+def prove() -> ProofRecord:
+    return run_steps([every_generated_quantity_is_homogeneous, every_sign_condition_is_invariant])
+
+
+# ---------------------------------------------------------------------------------------
+# Check: power-of-two scalings render bit for bit, or are refused
+# ---------------------------------------------------------------------------------------
+
+
+def check_scaling(case: tuple[Scene, int]) -> tuple[bool, bool]:
+    scene, k = case
+    scaled = scene.scaled(2.0**k)
+    try:
+        scaled.check()
+    except InvalidArgument as exc:
+        # refused only for float64's limits, never as a broken assumption
+        return all(v.assumption == "limits" for v in getattr(exc, "violations", ())), True
+    for method in ("symbolic", "numeric"):
+        a, b = render(scene, 7, 6, method=method), render(scaled, 7, 6, method=method)
+        if not (np.array_equal(a.chambers, b.chambers) and np.array_equal(a.image, b.image, equal_nan=True)):
+            return False, abs(k) > 240
+    return True, abs(k) > 240
+
+
+def scalings():
+    return st.tuples(scenes(max_spheres=3, max_lights=2), st.integers(-500, 500))
+
+
+def verify(max_examples: int = 1000) -> Evidence:
+    tally = run_property(scalings(), check_scaling, max_examples, explicit=((Scene.default(), 300), (Scene.default(), -300),
+                                                                  (Scene.default(), 600), (Scene.default(), -540)))
+    return Evidence(examples=tally.examples, hard_examples=tally.hard, failures=tally.failures,
+                    oracle="the unscaled scene's own frames, symbolic and numeric, compared bit for bit",
+                    precision="exact (bit for bit)", failure_example=tally.first_failure)
+
+
+# ---------------------------------------------------------------------------------------
+# Necessity
+# ---------------------------------------------------------------------------------------
+
+
+def _mu_invariant(case: tuple[dict, dict]) -> bool:
+    """mu at a point, with the given scalings of the sphere's and the light's lengths, equals mu unscaled."""
+    values, factors = case
+    mu = next(g for g in ex.generated() if g.name == "light_mu").outputs[0]
+    base = mu.subs(values)
+    scaled = mu.subs({s: v * factors.get(s, factors["all"]) for s, v in values.items()})
+    return bool(abs(sp.N(scaled - base, 30)) < 1e-20)
+
+
+def _point() -> dict:
+    return {ex.x: sp.Rational(1, 10), ex.y: sp.Rational(-1, 5), ex.e: 4, ex.t_staged: sp.Rational(3, 4),
+            ex.SPHERE.params[0]: 0, ex.SPHERE.params[1]: 0, ex.SPHERE.params[2]: 0, ex.SPHERE.params[3]: 1,
+            ex.LIGHT.params[0]: 5, ex.LIGHT.params[1]: 5, ex.LIGHT.params[2]: 10}
+
+
+@st.composite
+def _non_uniform(draw):
+    other = draw(st.sampled_from([sp.Rational(1, 2), 2, 3]))
+    return _point(), {"all": 1, ex.SPHERE.params[3]: other}  # only the radius scales
+
+
+@st.composite
+def _negative(draw):
+    return _point(), {"all": -draw(st.sampled_from([sp.Integer(1), sp.Integer(2), sp.Rational(1, 2)]))}
+
+
+def necessity_cases() -> list[NecessityCase]:
+    return [
+        NecessityCase("uniform", _non_uniform(), _mu_invariant, pinned=(_point(), {"all": 1, ex.SPHERE.params[3]: 2})),
+        NecessityCase("positive", _negative(), _mu_invariant, pinned=(_point(), {"all": -1}),
+                      describe=lambda c: f"lambda = {c[1]['all']}: w = (L - P)/|L - P| flips, so mu changes sign"),
+    ]
+
+
+THEOREM = Theorem(
+    id="3.S1",
+    title="The image is invariant under a uniform scaling (the renderers' normalization)",
+    statement=section(__doc__, "Statement"),
+    hypotheses=(Hypothesis("uniform", "one factor lambda for every length"), Hypothesis("positive", "lambda > 0")),
+    reference=section(__doc__, "Reference"),
+    prove=prove,
+    verify=verify,
+    necessity_cases=necessity_cases,
+)
+
