@@ -41,10 +41,16 @@ Stage 1, the quantities as printed, with bounds that need no more than they do:
 * by Cauchy-Schwarz Bt <= |F| |D| <= (|F|^2 + A2) / 2 and Bt^2 <= |F|^2 A2, so
   the errors are at most gamma(13) A2 (2 |F|^2 + r^2), gamma(5) (|F|^2 + A2) / 2
   and gamma(6) (A2 + (|F|^2 + A2) / 2): no absolute values are needed;
+* one magnitude bounds all three: with s = |F|^2 + A2 + r^2, A2 (2 |F|^2 + r^2) <= 2 s^2,
+  (|F|^2 + A2) / 2 <= s and A2 + (|F|^2 + A2) / 2 <= 1.5 s <= 2 s;
 * the bounds are computed in float64 from computed terms, which undershoot
   by at most a relative gamma(14); gamma(16) (1 - gamma(14)) >= gamma(13), so
-  with g = ``FILTER_GAMMA`` = gamma(16): e_d = g a2 (2 ff + rr),
-  e_b = (g / 2) (ff + a2), e_ab = e_b + g a2.
+  with g = ``FILTER_GAMMA`` = gamma(16): e_d = 2 g s^2, e_b = g s, e_ab = 2 g s.
+  A quantity whose computed value lies outside its bound has a certain sign;
+  when all three do, the seed's formula (Delta_s >= 0, b2 < 0, a2 + b2 > 0) on the
+  computed values *is* the exact answer, and otherwise the element is flagged.
+  This costs the seed's formula plus a handful of operations (the stage's
+  timing against ``"naive"`` is in the report).
 
 Stage 2, the stable forms:
 
@@ -187,46 +193,56 @@ def _stage1_terms(px, py, pz, lx, ly, lz, cx, cy, cz, r, g, tiny_delta, tiny_dot
 
     Delta_s = b2^2 - a2 (|f|^2 - r^2), b2 = f.d and a2 + b2 (algebra's one
     quadratic), with the bounds of the module docstring's stage 1 (``g`` =
-    FILTER_GAMMA).  ``sane`` is False when |f|^2, a2 or r^2 exceeds 2^500,
-    where the underflow terms would not cover the amplified error: such
-    elements are undecided.
+    FILTER_GAMMA), all from the one magnitude s = |f|^2 + a2 + r^2.  ``sane``
+    is False when s exceeds 2^500, where the underflow terms would not cover
+    the amplified error: such elements are undecided.
     """
     p = (px, py, pz)
     q = algebra.segment_quadratic(p, (lx, ly, lz), (cx, cy, cz), r)
     f = algebra.sub(p, (cx, cy, cz))
-    ff = algebra.dot(f, f)
-    rr = r * r
-    delta = algebra.discriminant(q)
-    ab = q.a + q.b
-    e_d = g * (q.a * (2.0 * ff + rr)) + tiny_delta
-    e_b = (0.5 * g) * (ff + q.a) + tiny_dot
-    e_ab = e_b + g * q.a
-    sane = max(max(ff, q.a), rr) <= STAGE1_MAX
-    return delta, q.b, ab, e_d, e_b, e_ab, sane
+    s = algebra.dot(f, f) + q.a + r * r
+    gs = g * s
+    return (algebra.discriminant(q), q.b, q.a + q.b, 2.0 * gs * s + tiny_delta, gs + tiny_dot, 2.0 * gs + tiny_dot,
+            s <= STAGE1_MAX)
 
 
 @jit(inline="always")
 def stage1(px, py, pz, lx, ly, lz, cx, cy, cz, r, g, tiny_delta, tiny_dot):
     """The certified filter's first stage for one segment, branch-free: (surely blocked, surely lit).
 
-    Neither means undecided.  The fused renderer's kernel calls this very
-    function (:mod:`renderers.fused`), so both evaluate the same code.
+    Neither means undecided: some quantity lies within its bound of 0.  The
+    fused renderer's kernel calls this very function (:mod:`renderers.fused`).
     """
     delta, b2, ab, e_d, e_b, e_ab, sane = _stage1_terms(px, py, pz, lx, ly, lz, cx, cy, cz, r, g,
                                                         tiny_delta, tiny_dot)
-    blocked = sane & (delta > e_d) & (b2 < -e_b) & (ab > e_ab)
-    lit = sane & ((delta < -e_d) | (b2 > e_b) | (ab < -e_ab))
-    return blocked, lit
+    certain = sane & (abs(delta) > e_d) & (abs(b2) > e_b) & (abs(ab) > e_ab)
+    seed = algebra.shadow_signs(delta, b2, ab)
+    return certain & seed, certain & (not seed)
 
 
 @jit
-def _filter_kernel(P, L, C, R, g, tiny_delta, tiny_dot, out, flag):
-    """Stage 1 over arrays (vectorizes): ``flag`` marks what it cannot decide."""
+def _filter_kernel(P, L, C, R, g, tiny_delta, tiny_dot, out):
+    """Stage 1 over arrays (vectorizes): the answers, and how many it could not decide."""
+    n = 0
     for i in range(P.shape[0]):
         blocked, lit = stage1(P[i, 0], P[i, 1], P[i, 2], L[i, 0], L[i, 1], L[i, 2], C[i, 0], C[i, 1], C[i, 2],
                               R[i], g, tiny_delta, tiny_dot)
         out[i] = blocked
-        flag[i] = not (blocked | lit)
+        n += not (blocked | lit)
+    return n
+
+
+@jit
+def _undecided_kernel(P, L, C, R, g, tiny_delta, tiny_dot, idx):
+    """The indices stage 1 could not decide (run only when there are some: usually there are none)."""
+    n = 0
+    for i in range(P.shape[0]):
+        blocked, lit = stage1(P[i, 0], P[i, 1], P[i, 2], L[i, 0], L[i, 1], L[i, 2], C[i, 0], C[i, 1], C[i, 2],
+                              R[i], g, tiny_delta, tiny_dot)
+        if not (blocked | lit):
+            idx[n] = i
+            n += 1
+    return n
 
 
 @jit
@@ -361,9 +377,10 @@ def certified(p, l, c, r, *, stats: dict | None = None) -> np.ndarray:
     P, L, C, R, shape = _flat(np.asarray(p, dtype=f64), np.asarray(l, dtype=f64), np.asarray(c, dtype=f64),
                               np.asarray(r, dtype=f64))
     out = np.empty(P.shape[0], dtype=np.bool_)
-    flag = np.empty(P.shape[0], dtype=np.bool_)
-    _filter_kernel(P, L, C, R, FILTER_GAMMA, TINY_DELTA, TINY_DOT, out, flag)
-    flagged = np.flatnonzero(flag)
+    n_flagged = _filter_kernel(P, L, C, R, FILTER_GAMMA, TINY_DELTA, TINY_DOT, out)
+    flagged = np.empty(n_flagged, dtype=np.int64)
+    if n_flagged:
+        _undecided_kernel(P, L, C, R, FILTER_GAMMA, TINY_DELTA, TINY_DOT, flagged)
     left = np.empty(flagged.shape[0], dtype=np.int64)
     n_left = _refine_kernel(P, L, C, R, flagged, FILTER_GAMMA, SAFE_MAX, TINY_DELTA, TINY_DOT, out, left) \
         if flagged.size else 0
