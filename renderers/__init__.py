@@ -16,7 +16,7 @@ from . import exact as _exact
 from . import numeric as _numeric
 from . import symbolic as _symbolic
 from ._jit import cache_problem, cache_root
-from ._render import methods, register_method, render
+from ._render import method_options, methods, register_method, render
 from .census import Census, OracleComparison, against_oracle, census
 from .chambers import PALETTE_2x2, chamber_colours, light_bit, lit_of, surface_of
 from .errors import InvalidArgument, SceneError, Violation
@@ -48,6 +48,7 @@ __all__ = [
     "chamber_colours",
     "light_bit",
     "lit_of",
+    "method_options",
     "methods",
     "register_method",
     "render",

@@ -35,7 +35,7 @@ from . import algebra
 from . import generated as gen
 from ._jit import jit
 from .plan import Plan, Tiles
-from .shadow import FILTER_GAMMA, TINY_DELTA, TINY_DOT, stage1
+from .shadow import stage1
 
 
 @jit(inline="always")
@@ -84,8 +84,8 @@ def _light_pass(n_own, gx, gy, gt, gq, e, cx, cy, cz, r, lx, ly, lz, specular, m
 
 @jit
 def _kernel(t0, t1, xs, ys, size, nx, surface_ptr, surfaces, shadow_ptr, blockers, plan_lights, shaded, specular,
-            model, e, ns, centers, radii, materials, light_pos, light_col, amb, kd, ks, surface_bits, g, tiny_d,
-            tiny_b, image, code, flag, counts):
+            model, e, ns, centers, radii, materials, light_pos, light_col, amb, kd, ks, surface_bits, image, code,
+            flag, counts):
     width, height = xs.shape[0], ys.shape[0]
     cap = size * size
     px, py, tt, qq = np.empty(cap), np.empty(cap), np.empty(cap), np.empty(cap)
@@ -168,10 +168,9 @@ def _kernel(t0, t1, xs, ys, size, nx, surface_ptr, surfaces, shadow_ptr, blocker
                     bx, by, bz, br = centers[bk, 0], centers[bk, 1], centers[bk, 2], radii[bk]
                     shadow_tests += n_own
                     for b in range(n_own):
-                        blocked, surely_lit = stage1(ppx[b], ppy[b], ppz[b], lx, ly, lz, bx, by, bz, br, g, tiny_d,
-                                                     tiny_b)
+                        decided, blocked = stage1(ppx[b], ppy[b], ppz[b], lx, ly, lz, bx, by, bz, br)
                         lit[b] = lit[b] & (not blocked)
-                        undb[b] = undb[b] | (not (blocked | surely_lit))
+                        undb[b] = undb[b] | (not decided)
                 bit = np.int64(1) << np.int64(surface_bits + l)
                 for b in range(n_own):
                     cd[own[b]] |= bit if lit[b] else np.int64(0)
@@ -213,7 +212,7 @@ def _arguments(arr, plan: Plan, tiles: Tiles, xs, ys) -> tuple:
             np.int64(tiles.size), np.int64(tiles.nx), tiles.surface_ptr, tiles.surfaces, tiles.shadow_ptr,
             tiles.blockers, lights, shaded, bool(plan.specular), np.int64(arr.model), arr.e, arr.shininess,
             arr.centers, arr.radii, arr.materials, arr.light_pos, arr.light_col, arr.ambient, arr.kd, arr.ks,
-            np.int64(arr.surface_bits), FILTER_GAMMA, TINY_DELTA, TINY_DOT)
+            np.int64(arr.surface_bits))
 
 
 def compiled() -> bool:

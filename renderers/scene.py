@@ -172,6 +172,21 @@ class Scene:
     def light_name(self, index: int) -> str:
         return self.lights[index].name or f"L{index + 1}"
 
+    def toggled(self, *, shadows: bool | None = None, disabled: Sequence[str] = ()) -> Scene:
+        """The scene with its effect toggles changed: shadows on or off, the named lights turned off.
+
+        The chapter's Try 1 (cast shadows off) and Try 2 (light 2 off) as data;
+        an unknown light name raises :class:`SceneError` listing the names.
+        """
+        names = [self.light_name(i) for i in range(len(self.lights))]
+        unknown = [n for n in disabled if n not in names]
+        if unknown:
+            raise SceneError(f"no light named {', '.join(map(repr, unknown))}; the scene's lights are "
+                             f"{', '.join(names) or 'none'}")
+        lights = tuple(replace(li, enabled=False) if names[i] in disabled else li for i, li in enumerate(self.lights))
+        effects = self.effects if shadows is None else replace(self.effects, shadows=shadows)
+        return replace(self, lights=lights, effects=effects)
+
     def scaled(self, factor: float) -> Scene:
         """Every length multiplied by ``factor`` (colours and shading unchanged)."""
 

@@ -42,15 +42,25 @@ Stage 1, the quantities as printed, with bounds that need no more than they do:
   the errors are at most gamma(13) A2 (2 |F|^2 + r^2), gamma(5) (|F|^2 + A2) / 2
   and gamma(6) (A2 + (|F|^2 + A2) / 2): no absolute values are needed;
 * one magnitude bounds all three: with s = |F|^2 + A2 + r^2, A2 (2 |F|^2 + r^2) <= 2 s^2,
-  (|F|^2 + A2) / 2 <= s and A2 + (|F|^2 + A2) / 2 <= 1.5 s <= 2 s;
-* the bounds are computed in float64 from computed terms, which undershoot
-  by at most a relative gamma(14); gamma(16) (1 - gamma(14)) >= gamma(13), so
-  with g = ``FILTER_GAMMA`` = gamma(16): e_d = 2 g s^2, e_b = g s, e_ab = 2 g s.
-  A quantity whose computed value lies outside its bound has a certain sign;
-  when all three do, the seed's formula (Delta_s >= 0, b2 < 0, a2 + b2 > 0) on the
-  computed values *is* the exact answer, and otherwise the element is flagged.
-  This costs the seed's formula plus a handful of operations (the stage's
-  timing against ``"naive"`` is in the report).
+  (|F|^2 + A2) / 2 <= s and A2 + (|F|^2 + A2) / 2 <= 1.5 s;
+* so one bound serves: with e = 2 g s^2 + ``STAGE1_TINY`` (g = ``FILTER_GAMMA`` =
+  gamma(16)), |Delta_s| > e and min(|b2|, |a2 + b2|) s > e decide all three
+  signs, since e / s >= 2 g s covers the dot products' rounding;
+* no overflow while s s is finite: a2 + |c2| <= s and |b2| <= s / 2, so every
+  intermediate stays below s^2 / 2; past that e is infinite and nothing is
+  decided.  Infinities and NaNs fail the strict comparison: undecided too;
+* underflow: each product is then off by at most 2^-1075 absolutely, which
+  the products b2 b2 and a2 c2 amplify by at most s < 2^512, so Delta_s is
+  off by less than 2^-560 more and each dot product by less than 2^-1072:
+  STAGE1_TINY = 2^-550 covers the first, and STAGE1_TINY / s > 2^-1062 the second;
+* the test is computed in float64 from computed terms: s (seven roundings),
+  s s, the product with 2 g, the sum and the product by s undershoot by at
+  most a relative gamma(11); gamma(16) (1 - gamma(11)) >= gamma(13).
+
+  When the test holds, the seed's formula (Delta_s >= 0, b2 < 0, a2 + b2 > 0)
+  on the computed values *is* the exact answer; otherwise the element is
+  flagged.  This costs the seed's formula plus about ten operations, with
+  no branch (the stage's timing against ``"naive"`` is in the report).
 
 Stage 2, the stable forms:
 
@@ -64,12 +74,11 @@ Stage 2, the stable forms:
   ``FILTER_GAMMA = gamma(16)`` covers the derivation and that.
 
 Tests check both stages' bounds against exact arithmetic on every hard
-family (``tests/property/test_shadow_methods.py``).  The derivations assume
-no overflow, and underflow only as an absolute error: each product off by at
-most 2^-1075, amplified by factors below 2^503 while |f|^2, a2 and r^2 stay
-below 2^500 (``TINY_DELTA``, ``TINY_DOT``).  Elements outside that range are
-left undecided by stage 1 and, past 2^250 in any difference, by stage 2:
-they go exact.
+family (``tests/property/test_shadow_methods.py``).  Stage 2's derivation
+assumes no overflow, and underflow only as an absolute error: each product
+off by at most 2^-1075, amplified by factors below 2^503 while |f|^2, a2 and
+r^2 stay below 2^500 (``TINY_DELTA``, ``TINY_DOT``).  Past 2^250 in any
+difference stage 2 decides nothing: those elements go exact.
 
 Every quantity is :mod:`renderers.algebra`'s one formula (the quadratic,
 Lagrange's forms), compiled with numba (:mod:`renderers._jit`: one pass per
@@ -101,8 +110,8 @@ FILTER_GAMMA = gamma(16)
 SAFE_MAX = 2.0**250
 #: absolute error of gradual underflow (each product off by <= 2^-1075, amplified by factors <= 2^503)
 TINY_DELTA, TINY_DOT = 2.0**-560, 2.0**-1072
-#: stage 1 decides only while |f|^2, a2 and r^2 stay below this, so that those factors stay below 2^503
-STAGE1_MAX = 2.0**500
+#: stage 1's absolute term for gradual underflow (module docstring, stage 1)
+STAGE1_TINY = 2.0**-550
 
 
 def _flat(p, l, c, r):
@@ -188,71 +197,72 @@ def _bounds_kernel(P, L, C, R, g, vals, errs):
 
 
 @jit(inline="always")
-def _stage1_terms(px, py, pz, lx, ly, lz, cx, cy, cz, r, g, tiny_delta, tiny_dot):
-    """Stage 1's values and forward error bounds: the seed's quantities as printed.
+def _stage1_terms(px, py, pz, lx, ly, lz, cx, cy, cz, r):
+    """Stage 1's values (Delta_s as printed, b2, a2 + b2), the magnitude s and the one bound e.
 
-    Delta_s = b2^2 - a2 (|f|^2 - r^2), b2 = f.d and a2 + b2 (algebra's one
-    quadratic), with the bounds of the module docstring's stage 1 (``g`` =
-    FILTER_GAMMA), all from the one magnitude s = |f|^2 + a2 + r^2.  ``sane``
-    is False when s exceeds 2^500, where the underflow terms would not cover
-    the amplified error: such elements are undecided.
+    Delta_s = b2^2 - a2 (|f|^2 - r^2), b2 = f.d and a2 + b2 are algebra's one
+    quadratic; s = |f|^2 + a2 + r^2 and e = 2 g s^2 + STAGE1_TINY as in the
+    module docstring's stage 1.
     """
     p = (px, py, pz)
     q = algebra.segment_quadratic(p, (lx, ly, lz), (cx, cy, cz), r)
     f = algebra.sub(p, (cx, cy, cz))
     s = algebra.dot(f, f) + q.a + r * r
-    gs = g * s
-    return (algebra.discriminant(q), q.b, q.a + q.b, 2.0 * gs * s + tiny_delta, gs + tiny_dot, 2.0 * gs + tiny_dot,
-            s <= STAGE1_MAX)
+    return algebra.discriminant(q), q.b, q.a + q.b, s, (s * s) * (2.0 * FILTER_GAMMA) + STAGE1_TINY
 
 
 @jit(inline="always")
-def stage1(px, py, pz, lx, ly, lz, cx, cy, cz, r, g, tiny_delta, tiny_dot):
-    """The certified filter's first stage for one segment, branch-free: (surely blocked, surely lit).
+def _stage1_decides(delta, b2, ab, s, e):
+    """Whether every sign is certain: |Delta_s| > e and min(|b2|, |a2 + b2|) s > e (branch-free)."""
+    return min(abs(delta), min(abs(b2), abs(ab)) * s) > e
 
-    Neither means undecided: some quantity lies within its bound of 0.  The
-    fused renderer's kernel calls this very function (:mod:`renderers.fused`).
+
+@jit(inline="always")
+def stage1(px, py, pz, lx, ly, lz, cx, cy, cz, r):
+    """The certified filter's first stage for one segment, branch-free: (decided, blocked).
+
+    Where ``decided``, ``blocked`` is the exact answer; elsewhere some quantity
+    lies within its bound of 0 and ``blocked`` is False.  The fused renderer's
+    kernel calls this very function (:mod:`renderers.fused`).
     """
-    delta, b2, ab, e_d, e_b, e_ab, sane = _stage1_terms(px, py, pz, lx, ly, lz, cx, cy, cz, r, g,
-                                                        tiny_delta, tiny_dot)
-    certain = sane & (abs(delta) > e_d) & (abs(b2) > e_b) & (abs(ab) > e_ab)
-    seed = algebra.shadow_signs(delta, b2, ab)
-    return certain & seed, certain & (not seed)
+    delta, b2, ab, s, e = _stage1_terms(px, py, pz, lx, ly, lz, cx, cy, cz, r)
+    decided = _stage1_decides(delta, b2, ab, s, e)
+    return decided, decided & algebra.shadow_signs(delta, b2, ab)
 
 
 @jit
-def _filter_kernel(P, L, C, R, g, tiny_delta, tiny_dot, out):
+def _filter_kernel(P, L, C, R, out):
     """Stage 1 over arrays (vectorizes): the answers, and how many it could not decide."""
     n = 0
     for i in range(P.shape[0]):
-        blocked, lit = stage1(P[i, 0], P[i, 1], P[i, 2], L[i, 0], L[i, 1], L[i, 2], C[i, 0], C[i, 1], C[i, 2],
-                              R[i], g, tiny_delta, tiny_dot)
+        decided, blocked = stage1(P[i, 0], P[i, 1], P[i, 2], L[i, 0], L[i, 1], L[i, 2], C[i, 0], C[i, 1], C[i, 2],
+                                  R[i])
         out[i] = blocked
-        n += not (blocked | lit)
+        n += not decided
     return n
 
 
 @jit
-def _undecided_kernel(P, L, C, R, g, tiny_delta, tiny_dot, idx):
+def _undecided_kernel(P, L, C, R, idx):
     """The indices stage 1 could not decide (run only when there are some: usually there are none)."""
     n = 0
     for i in range(P.shape[0]):
-        blocked, lit = stage1(P[i, 0], P[i, 1], P[i, 2], L[i, 0], L[i, 1], L[i, 2], C[i, 0], C[i, 1], C[i, 2],
-                              R[i], g, tiny_delta, tiny_dot)
-        if not (blocked | lit):
+        decided, _blocked = stage1(P[i, 0], P[i, 1], P[i, 2], L[i, 0], L[i, 1], L[i, 2], C[i, 0], C[i, 1],
+                                   C[i, 2], R[i])
+        if not decided:
             idx[n] = i
             n += 1
     return n
 
 
 @jit
-def _stage1_bounds_kernel(P, L, C, R, g, vals, errs, sane):
+def _stage1_bounds_kernel(P, L, C, R, vals, errs, in_range):
     for i in range(P.shape[0]):
-        delta, b2, ab, e_d, e_b, e_ab, ok = _stage1_terms(P[i, 0], P[i, 1], P[i, 2], L[i, 0], L[i, 1], L[i, 2],
-                                                          C[i, 0], C[i, 1], C[i, 2], R[i], g, TINY_DELTA, TINY_DOT)
+        delta, b2, ab, s, e = _stage1_terms(P[i, 0], P[i, 1], P[i, 2], L[i, 0], L[i, 1], L[i, 2],
+                                            C[i, 0], C[i, 1], C[i, 2], R[i])
         vals[i, 0], vals[i, 1], vals[i, 2] = delta, b2, ab
-        errs[i, 0], errs[i, 1], errs[i, 2] = e_d, e_b, e_ab
-        sane[i] = ok
+        errs[i, 0], errs[i, 1], errs[i, 2] = e, e / s, e / s
+        in_range[i] = np.isfinite(e)
 
 
 @jit(inline="always")
@@ -362,13 +372,18 @@ def stable_terms(p, l, c, r) -> tuple[np.ndarray, np.ndarray]:
 
 
 def stage1_terms(p, l, c, r) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Stage 1's values (Delta_s as printed, b2, a2 + b2), their error bounds, and where stage 1 may decide."""
+    """Stage 1's values (Delta_s as printed, b2, a2 + b2), the bounds it holds them to, and where it may decide.
+
+    The bounds are e, e / s, e / s (the kernel compares min(|b2|, |a2 + b2|) s
+    with e, which is the same test without a division); where e is not finite
+    (s s overflows) stage 1 decides nothing.
+    """
     P, L, C, R, shape = _flat(np.asarray(p, dtype=np.float64), l, c, r)
     vals = np.empty((P.shape[0], 3))
     errs = np.empty((P.shape[0], 3))
-    sane = np.empty(P.shape[0], dtype=np.bool_)
-    _stage1_bounds_kernel(P, L, C, R, FILTER_GAMMA, vals, errs, sane)
-    return vals.reshape(shape + (3,)), errs.reshape(shape + (3,)), sane.reshape(shape)
+    in_range = np.empty(P.shape[0], dtype=np.bool_)
+    _stage1_bounds_kernel(P, L, C, R, vals, errs, in_range)
+    return vals.reshape(shape + (3,)), errs.reshape(shape + (3,)), in_range.reshape(shape)
 
 
 def certified(p, l, c, r, *, stats: dict | None = None) -> np.ndarray:
@@ -377,10 +392,10 @@ def certified(p, l, c, r, *, stats: dict | None = None) -> np.ndarray:
     P, L, C, R, shape = _flat(np.asarray(p, dtype=f64), np.asarray(l, dtype=f64), np.asarray(c, dtype=f64),
                               np.asarray(r, dtype=f64))
     out = np.empty(P.shape[0], dtype=np.bool_)
-    n_flagged = _filter_kernel(P, L, C, R, FILTER_GAMMA, TINY_DELTA, TINY_DOT, out)
+    n_flagged = _filter_kernel(P, L, C, R, out)
     flagged = np.empty(n_flagged, dtype=np.int64)
     if n_flagged:
-        _undecided_kernel(P, L, C, R, FILTER_GAMMA, TINY_DELTA, TINY_DOT, flagged)
+        _undecided_kernel(P, L, C, R, flagged)
     left = np.empty(flagged.shape[0], dtype=np.int64)
     n_left = _refine_kernel(P, L, C, R, flagged, FILTER_GAMMA, SAFE_MAX, TINY_DELTA, TINY_DOT, out, left) \
         if flagged.size else 0

@@ -13,12 +13,14 @@ Three tables, every number computed here from fixed, seeded inputs:
   max |dI| against it in units of float64 epsilon.
 
 The generic populations are timed tiled to ``GENERIC_TIMED`` elements, the
-hard families on their own population: fast methods are called
-repeatedly until a batch lasts at least ``MIN_BATCH_SECONDS`` and the best of
-three batches is kept (the machine is shared; the minimum is the least noisy
-estimate); the slow arithmetics are timed once.  On a hard family the
-certified method's time includes its exact fallbacks: that is its real cost
-there.
+hard families on their own population.  Every time is the median of
+``BATCHES`` samples with its bootstrap interval (:func:`reports.timing.median_interval`):
+a fast method's sample is one batch of calls lasting at least
+``MIN_BATCH_SECONDS``, and the batches of all the fast methods of a family are
+interleaved (A, B, C, A, B, C, ...) so that drift hits them alike; a slow
+arithmetic's sample is one of ``BATCHES`` equal slices of the population, so it
+is timed once over all.  On a hard family the certified method's time
+includes its exact fallbacks: that is its real cost there.
 """
 
 from __future__ import annotations
@@ -34,7 +36,13 @@ import numpy as np
 from renderers import Scene, against_oracle, render, shadow
 from theorems.inputs import families as fam
 
+from . import timing
+
 MIN_BATCH_SECONDS = 0.05
+#: timing samples per method and family (fast: interleaved batches; slow: slices of the population)
+BATCHES = 7
+#: interleaved rounds of whole renders per scene (each renderer once per round)
+RENDER_ROUNDS = 5
 GENERIC_TIMED = 1_000_000
 
 
@@ -115,29 +123,39 @@ HIT_METHODS: dict[str, tuple[str, Callable[[fam.Batch], np.ndarray]]] = {
 }
 
 
-def _time(fn: Callable[[], object], repeats: int) -> float:
-    """Best of ``repeats`` single calls."""
-    best = np.inf
-    for _ in range(repeats):
+def _interleaved(fns: dict[str, Callable[[], object]], per_call: int) -> dict[str, list[float]]:
+    """Seconds per element of each fast method: BATCHES rounds, each method once per round, in turn."""
+    calls = {}
+    for name, fn in fns.items():
         t0 = time.perf_counter()
         fn()
-        best = min(best, time.perf_counter() - t0)
-    return best
+        calls[name] = max(1, int(MIN_BATCH_SECONDS / max(time.perf_counter() - t0, 1e-7)))
+    out: dict[str, list[float]] = {name: [] for name in fns}
+    for _ in range(BATCHES):
+        for name, fn in fns.items():
+            t0 = time.perf_counter()
+            for _ in range(calls[name]):
+                fn()
+            out[name].append((time.perf_counter() - t0) / calls[name] / per_call)
+    return out
 
 
-def _time_per_call(fn: Callable[[], object]) -> float:
-    """Best of three batches, each of enough calls to last MIN_BATCH_SECONDS."""
-    t0 = time.perf_counter()
-    fn()
-    once = max(time.perf_counter() - t0, 1e-7)
-    calls = max(1, int(MIN_BATCH_SECONDS / once))
-    best = np.inf
-    for _ in range(3):
+def _sliced(fn: Callable[[fam.Batch], np.ndarray], batch: fam.Batch) -> tuple[np.ndarray, list[float]]:
+    """A slow method's answers on the whole population, and seconds per element of each of BATCHES slices."""
+    parts, samples = [], []
+    for idx in np.array_split(np.arange(len(batch)), BATCHES):
+        piece = fam.Batch(batch.p[idx], batch.l[idx], batch.c[idx], batch.r[idx])
         t0 = time.perf_counter()
-        for _ in range(calls):
-            fn()
-        best = min(best, (time.perf_counter() - t0) / calls)
-    return best
+        parts.append(fn(piece))
+        samples.append((time.perf_counter() - t0) / max(len(idx), 1))
+    return np.concatenate(parts), samples
+
+
+def _timed_row(family: str, method: str, n: int, wrong: int, samples: list[float]) -> dict:
+    t = timing.median_interval(samples)
+    return {"family": family, "method": method, "n": n, "wrong": wrong,
+            "seconds_per_million": t["value"] * 1e6, "seconds_per_million_low": t["low"] * 1e6,
+            "seconds_per_million_high": t["high"] * 1e6, "samples": t["n"]}
 
 
 def _table(methods: dict, family_names: list[str], truth_fn: Callable[[fam.Batch], np.ndarray], cfg: Config,
@@ -150,17 +168,21 @@ def _table(methods: dict, family_names: list[str], truth_fn: Callable[[fam.Batch
         # hard families on their own population, so certified's time includes its exact fallbacks there
         timed = _tile(batch, GENERIC_TIMED) if family in ("generic", "camera-generic") else batch
         f32 = fam.Batch(*_f32(timed))
+        fast, wrong = {}, {}
         for name, (speed, fn) in methods.items():
             progress(f"{family}: {name}")
-            got = fn(fam.Batch(*_f32(batch)) if name.startswith("float32") else batch)
-            inputs = f32 if name.startswith("float32") else timed  # converted outside the timing
             if speed == "fast":
-                seconds = _time_per_call(lambda fn=fn, b=inputs: fn(b)) / len(inputs)
+                got = fn(fam.Batch(*_f32(batch)) if name.startswith("float32") else batch)
+                inputs = f32 if name.startswith("float32") else timed  # converted outside the timing
+                fast[name] = lambda fn=fn, b=inputs: fn(b)
+                wrong[name] = int((got != truth).sum())
             else:
-                seconds = _time(lambda fn=fn, b=batch: fn(b), 1) / len(batch)
-            row = {"family": family, "method": name, "n": len(batch), "wrong": int((got != truth).sum()),
-                   "seconds_per_million": seconds * 1e6}
-            rows.append(row)
+                got, samples = _sliced(fn, batch)
+                rows.append(_timed_row(family, name, len(batch), int((got != truth).sum()), samples))
+        for name, samples in _interleaved(fast, len(timed)).items():
+            rows.append(_timed_row(family, name, len(batch), wrong[name], samples))
+        order = list(methods)
+        rows.sort(key=lambda r: (family_names.index(r["family"]), order.index(r["method"])))
         stats: dict = {}
         if "certified" in " ".join(methods):
             if family in fam.SHADOW_FAMILIES:
@@ -181,21 +203,31 @@ RENDER_METHODS = (
 
 
 def _render_table(scenes: list[tuple[str, Scene]], cfg: Config, progress) -> list[dict]:
+    """Per scene: each renderer against the oracle, then all of them timed interleaved, RENDER_ROUNDS rounds."""
     rows = []
     for label, scene in scenes:
         progress(f"oracle for {label} at {cfg.oracle_size}^2")
         oracle = render(scene, cfg.oracle_size, method="exact", progress=False)
+        timed = {}
         for method, opts in RENDER_METHODS:
             name = f"{method} [{', '.join(opts.values())}]"
             progress(f"{label}: {name}")
-            frame = render(scene, cfg.oracle_size, method=method, **opts)
-            cmp = against_oracle(frame, oracle)
+            cmp = against_oracle(render(scene, cfg.oracle_size, method=method, **opts), oracle)
             render(scene, 16, method=method, **opts)  # compile outside the timing
-            seconds = _time(lambda m=method, o=opts, s=scene: render(s, cfg.timing_size, method=m, **o), 2)
+            timed[name] = lambda m=method, o=opts, s=scene: render(s, cfg.timing_size, method=m, **o)
             rows.append({"scene": label, "method": name, "oracle_size": cfg.oracle_size,
                          "wrong_chambers": cmp.wrong_chambers, "ties": cmp.ties, "max_error_eps": cmp.max_error_eps,
-                         "timing_size": cfg.timing_size,
-                         "seconds_per_megapixel": seconds / (cfg.timing_size**2) * 1e6})
+                         "timing_size": cfg.timing_size})
+        samples: dict[str, list[float]] = {name: [] for name in timed}
+        for _ in range(RENDER_ROUNDS):
+            for name, fn in timed.items():
+                t0 = time.perf_counter()
+                fn()
+                samples[name].append((time.perf_counter() - t0) / cfg.timing_size**2 * 1e6)
+        for row in rows[-len(timed):]:
+            t = timing.median_interval(samples[row["method"]])
+            row.update(seconds_per_megapixel=t["value"], seconds_per_megapixel_low=t["low"],
+                       seconds_per_megapixel_high=t["high"], samples=t["n"])
     return rows
 
 
@@ -218,16 +250,24 @@ def measure(scenes: list[tuple[str, Scene]], cfg: Config, progress=lambda msg: N
 
 
 def summary(doc: dict) -> dict[str, dict]:
-    """Per method: seconds per million (generic population) and wrong answers over every hard family."""
+    """Per method: seconds per million on the generic population (with its interval) and wrong answers
+    over every hard family."""
     out: dict[str, dict] = {}
     for row in doc["predicate"]:
         m = out.setdefault(row["method"], {"wrong": 0, "n": 0, "seconds_per_million": None})
         if row["family"] == "generic":
-            m["seconds_per_million"] = row["seconds_per_million"]
+            for key in ("seconds_per_million", "seconds_per_million_low", "seconds_per_million_high"):
+                m[key] = row[key]
         else:
             m["wrong"] += row["wrong"]
             m["n"] += row["n"]
     return out
+
+
+def seconds_cell(row: dict) -> str:
+    """A time per million with its interval."""
+    return timing.interval_cell(row["seconds_per_million"], row["seconds_per_million_low"],
+                                row["seconds_per_million_high"])
 
 
 def format_tables(doc: dict) -> str:
@@ -237,13 +277,13 @@ def format_tables(doc: dict) -> str:
         fams = sorted({r["family"] for r in rows})
         methods = list(dict.fromkeys(r["method"] for r in rows))
         lines.append(f"{title}: wrong answers against exact rationals (of {rows[0]['n']} per family) "
-                     "and seconds per million evaluations")
-        lines.append(f"  {'method':<19}" + "".join(f"{f[:14]:>15}" for f in fams) + f"{'s / 1e6':>11}")
+                     "and seconds per million evaluations (median of generic timings, 95% interval)")
+        lines.append(f"  {'method':<19}" + "".join(f"{f[:14]:>15}" for f in fams) + f"  {'s / 1e6 [interval]'}")
         for m in methods:
             cells = {r["family"]: r for r in rows if r["method"] == m}
             generic = cells.get("generic") or cells.get("camera-generic")
             lines.append(f"  {m:<19}" + "".join(f"{cells[f]['wrong']:>15}" for f in fams)
-                         + f"{generic['seconds_per_million']:>11.3g}")
+                         + f"  {seconds_cell(generic)}")
         fb = {r["family"]: r.get("exact_fallbacks") for r in rows if r["method"] == "float64 certified"}
         lines.append("  exact fallbacks of certified: " + ", ".join(f"{k} {v}" for k, v in fb.items()))
         lines.append("")
@@ -253,41 +293,105 @@ def format_tables(doc: dict) -> str:
     for r in doc["renders"]:
         lines.append(f"  {r['scene']:<24} {r['method']:<28} {r['wrong_chambers']:>6} {r['ties']:>5} "
                      f"{r['max_error_eps']:>15.1f} {r['seconds_per_megapixel']:>9.3f}")
+    lines.append("  (s / Mpx: median of interleaved rounds; intervals in report.json)")
     return "\n".join(lines)
 
 
+#: label positions tried in turn, in points from the marker: right, left, then further above and below
+_OFFSETS = tuple((dx, dy) for dy in (4, -12, 16, -24, 28, -36, 40, -48) for dx in (7, -7))
+
+
+def _place_labels(ax, points: list[tuple[float, float, str]]) -> None:
+    """Label every point where its text overlaps no other label, no marker and stays inside the axes.
+
+    Greedy, in display coordinates: each label takes the first offset of
+    ``_OFFSETS`` that is free (with a thin leader line when it sits away
+    from its marker); if none is, the last one.
+    """
+    from matplotlib.text import Text
+
+    fig = ax.figure
+    fig.canvas.draw()
+    renderer = fig.canvas.get_renderer()
+    frame = ax.get_window_extent(renderer)
+    taken = []
+    for x, y, _ in points:  # the markers themselves, 8 points across
+        cx, cy = ax.transData.transform((x, y))
+        half = 4 * fig.dpi / 72
+        taken.append(matplotlib_bbox(cx - half, cy - half, cx + half, cy + half))
+    for x, y, name in points:
+        for k, (dx, dy) in enumerate(_OFFSETS):
+            text = ax.annotate(name, (x, y), textcoords="offset points", xytext=(dx, dy), fontsize=8,
+                               ha="left" if dx > 0 else "right", va="bottom",
+                               arrowprops=dict(arrowstyle="-", lw=0.5, color="0.5", shrinkA=0, shrinkB=4)
+                               if abs(dy) > 12 else None)
+            text.update_positions(renderer)
+            box = Text.get_window_extent(text, renderer).expanded(1.04, 1.15)  # the words, not the leader
+            free = not any(box.overlaps(t) for t in taken)
+            inside = frame.contains(box.x0, box.y0) and frame.contains(box.x1, box.y1)
+            if (free and inside) or k == len(_OFFSETS) - 1:
+                taken.append(box)
+                break
+            text.remove()
+
+
+def matplotlib_bbox(x0: float, y0: float, x1: float, y1: float):
+    from matplotlib.transforms import Bbox
+
+    return Bbox([[x0, y0], [x1, y1]])
+
+
 def plot(doc: dict) -> bytes:
-    """Accuracy against time, log-log: one point per predicate method (hard families pooled)."""
+    """The accuracy-versus-time figure (:func:`figure`) as PNG bytes."""
     import io
 
+    import matplotlib.pyplot as plt
+
+    fig = figure(doc)
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png")
+    plt.close(fig)
+    return buf.getvalue()
+
+
+def figure(doc: dict):
+    """Accuracy against time, log-log: one point per predicate method (hard families pooled).
+
+    Each point carries its timing interval as a horizontal bar; methods never
+    wrong are drawn as triangles on a floor line at half of one case.
+    """
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     s = summary(doc)
-    fig, ax = plt.subplots(figsize=(7.5, 4.8), dpi=110)
+    fig, ax = plt.subplots(figsize=(8.0, 5.2), dpi=110)
     floor = 0.5 / max(v["n"] for v in s.values())
+    points = []
     for name, v in s.items():
         rate = v["wrong"] / v["n"]
         y = rate if rate > 0 else floor
-        marker = "o" if rate > 0 else "v"
-        ax.scatter(v["seconds_per_million"], y, s=60, marker=marker, zorder=3)
-        ax.annotate(name, (v["seconds_per_million"], y), textcoords="offset points", xytext=(6, 4), fontsize=8)
+        x = v["seconds_per_million"]
+        err = [[x - v["seconds_per_million_low"]], [v["seconds_per_million_high"] - x]]
+        ax.errorbar(x, y, xerr=err, fmt="o" if rate > 0 else "v", ms=7, capsize=3, zorder=3)
+        points.append((x, y, name))
     ax.axhline(floor, color="0.7", lw=0.8, ls="--")
-    x_min = min(v["seconds_per_million"] for v in s.values())
-    ax.text(x_min, floor * 1.25, "triangles: never wrong (drawn at half of one case in all)", fontsize=7, color="0.4")
     ax.set_xscale("log")
     ax.set_yscale("log")
-    ax.set_xlabel("seconds per million evaluations (generic inputs)")
+    xs = [p[0] for p in points]
+    ax.set_xlim(min(xs) / 4, max(xs) * 4)  # room for labels on either side
+    ys = [p[1] for p in points]
+    ax.set_ylim(floor / 20, max(max(ys), floor) * 8)
+    ax.text(min(xs) / 3.5, floor / 1.6, "triangles: never wrong (drawn at half of one case in all)", fontsize=7,
+            color="0.4", va="top")
+    ax.set_xlabel("seconds per million evaluations (generic inputs; bars: 95% interval)")
     ax.set_ylabel("wrong-answer rate on the hard families")
     ax.set_title("What accuracy costs: the Shadow Predicate's formulations")
     ax.grid(True, which="both", alpha=0.3)
     fig.tight_layout()
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png")
-    plt.close(fig)
-    return buf.getvalue()
+    _place_labels(ax, sorted(points))
+    return fig
 
 
 def default_scenes(root: Path | None = None) -> list[tuple[str, Scene]]:

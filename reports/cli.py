@@ -17,7 +17,7 @@ import traceback
 from collections.abc import Sequence
 from pathlib import Path
 
-from renderers import InvalidArgument, Scene, cache_problem, chamber_colours, methods, render
+from renderers import InvalidArgument, Scene, cache_problem, chamber_colours, method_options, methods, render
 from renderers.effects import analyse
 from renderers.errors import shown
 
@@ -50,14 +50,28 @@ def _size(args: argparse.Namespace, default: int) -> tuple[int, int]:
     return n, n
 
 
-def cmd_render(args: argparse.Namespace) -> int:
-    scene = load_scene(args.scene)
-    width, height = _size(args, 256)
+#: render options on the command line, and the flag that sets each
+RENDER_FLAGS = {"backend": "--backend", "assembly": "--assembly", "shadow": "--shadow"}
+
+
+def _render_options(args: argparse.Namespace) -> dict:
+    """The options given, each checked against what the method takes (the values are the renderer's to check)."""
     opts = {}
-    if args.backend is not None:
-        if args.method != "symbolic":
-            raise UsageError(f"--backend applies to --method symbolic, not {args.method}")
-        opts["backend"] = args.backend
+    for option, flag in RENDER_FLAGS.items():
+        value = getattr(args, option)
+        if value is None:
+            continue
+        if option not in method_options(args.method):
+            takers = [m for m in methods() if option in method_options(m)]
+            raise UsageError(f"{flag} applies to --method {' or '.join(takers)}, not {args.method}")
+        opts[option] = value
+    return opts
+
+
+def cmd_render(args: argparse.Namespace) -> int:
+    scene = toggled(load_scene(args.scene), args)
+    width, height = _size(args, 256)
+    opts = _render_options(args)
     outputs = [Path(args.out)] + ([Path(args.chambers)] if args.chambers else [])
     inputs = (Path(args.scene),) if args.scene else ()
     with atomic_outputs(outputs, inputs=inputs, images=tuple(outputs)) as write:
@@ -113,9 +127,9 @@ def cmd_census(args: argparse.Namespace) -> int:
     with atomic_outputs(outputs, inputs=tuple(Path(p) for p in scenes if p)) as write:
         ledgers = []
         for path in scenes:
-            scene = load_scene(path)
+            scene = toggled(load_scene(path), args)
             ledger = census_ledger(scene, sizes, pair, arbiter=None if args.arbiter == "none" else "exact",
-                                   label=path or "chapter-3 default scene")
+                                   label=(path or "chapter-3 default scene") + _toggle_note(args))
             print(format_ledger(ledger), flush=True)
             ledgers.append(ledger)
         if args.json:
@@ -191,6 +205,22 @@ def cmd_report(args: argparse.Namespace) -> int:
     return 1 if failures else 0
 
 
+def _toggles(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--no-shadows", action="store_true", help="cast shadows off: every lit mask is 1 (Try 1)")
+    p.add_argument("--disable-light", action="append", metavar="NAME",
+                   help="turn the named light off, e.g. L2 (repeatable; Try 2)")
+
+
+def toggled(scene: Scene, args: argparse.Namespace) -> Scene:
+    """The scene with the command line's --no-shadows and --disable-light applied."""
+    return scene.toggled(shadows=False if args.no_shadows else None, disabled=args.disable_light or ())
+
+
+def _toggle_note(args: argparse.Namespace) -> str:
+    notes = (["shadows off"] if args.no_shadows else []) + [f"{n} off" for n in args.disable_light or ()]
+    return f" ({', '.join(notes)})" if notes else ""
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = _Parser(prog="symrender", description="Chapter 3 of Symbolic Rendering, proved by testing.")
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
@@ -206,6 +236,12 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--backend", choices=("auto", "numpy", "fused"),
                    help="symbolic renderer's backend: auto (default: fused where the options allow), numpy (the "
                         "reference) or fused (one kernel, compiled once per machine)")
+    r.add_argument("--assembly", choices=("select", "regularized", "raw"),
+                   help="symbolic chamber assembly (Try 5: raw shows the cross-chamber NaNs, regularized heals them)")
+    r.add_argument("--shadow", choices=("certified", "naive", "stable", "roots"),
+                   help="the shadow test's formulation (numeric: roots, naive, stable, certified; symbolic: "
+                        "certified, naive, stable)")
+    _toggles(r)
     r.add_argument("--verbose", action="store_true", help="say which effects were simulated and why others were culled")
     r.set_defaults(run=cmd_render)
 
@@ -215,6 +251,7 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("--methods", default="numeric,symbolic", metavar="A,B", help="the two renderers compared")
     c.add_argument("--arbiter", default="exact", choices=("exact", "none"), help="who decides each flip")
     c.add_argument("--json", metavar="FILE", help="write the ledger as JSON")
+    _toggles(c)
     c.set_defaults(run=cmd_census)
 
     v = sub.add_parser("verify", help="prove and check the theorems (the pytest checks, outside pytest)")

@@ -49,14 +49,18 @@ def run_benchmarks(quick: bool, progress) -> dict:
         out = Path(tmp) / "bench.json"
         cmd = [sys.executable, "-m", "pytest", str(bench_dir), "-q", "-p", "no:cacheprovider", "-p", "no:xdist",
                "--benchmark-enable", f"--benchmark-json={out}", "-o", "addopts=", "-W", "ignore"]
-        env = dict(os.environ)
+        # a child pytest of its own: not an xdist worker even when the report runs inside one
+        env = {k: v for k, v in os.environ.items() if not k.startswith(("PYTEST_XDIST_", "PYTEST_CURRENT_TEST"))}
         if quick:
             cmd += ["-k", QUICK]
             env["SYMRENDER_BENCH_QUICK"] = "1"
         proc = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, check=False, env=env)
         if proc.returncode != 0 or not out.exists():
             return {"ran": False, "reason": f"pytest-benchmark exited {proc.returncode}: {proc.stdout[-800:]}"}
-        data = json.loads(out.read_text())
+        try:
+            data = json.loads(out.read_text())
+        except json.JSONDecodeError:
+            return {"ran": False, "reason": f"pytest-benchmark wrote no results: {proc.stdout[-800:]}"}
     measures = {}
     for bm in data["benchmarks"]:
         info = bm.get("extra_info", {})

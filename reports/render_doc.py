@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import html
 
+from .timing import interval_cell
+
 
 def _e(x) -> str:
     return html.escape(str(x))
@@ -60,16 +62,18 @@ def _accuracy_rows(acc: dict, key: str) -> tuple[list[str], list[list]]:
     out = []
     for m in methods:
         cells = {r["family"]: r for r in rows if r["method"] == m}
-        out.append([m] + [cells[f]["wrong"] for f in fams] + [f"{cells[generic]['seconds_per_million']:.3g}"])
-    return ["method"] + fams + ["s per 1e6 (generic)"], out
+        out.append([m] + [cells[f]["wrong"] for f in fams] + [interval_cell(cells[generic]["seconds_per_million"], cells[generic]["seconds_per_million_low"],
+                                  cells[generic]["seconds_per_million_high"])])
+    return ["method"] + fams + ["s per 1e6 (generic) [95% interval]"], out
 
 
 def _render_rows(acc: dict) -> list[list]:
     return [[r["scene"], r["method"], r["wrong_chambers"], r["ties"], f"{r['max_error_eps']:.1f}",
-             f"{r['seconds_per_megapixel']:.3f}"] for r in acc["renders"]]
+             interval_cell(r["seconds_per_megapixel"], r["seconds_per_megapixel_low"], r["seconds_per_megapixel_high"])]
+            for r in acc["renders"]]
 
 
-RENDER_HEAD = ["scene", "renderer", "wrong chambers", "ties", "max |dI| / eps", "s per megapixel"]
+RENDER_HEAD = ["scene", "renderer", "wrong chambers", "ties", "max |dI| / eps", "s per megapixel [95% interval]"]
 
 
 def _ms(v) -> str:

@@ -41,6 +41,22 @@ def paired_ratio(numerator: Sequence[float], denominator: Sequence[float]) -> di
     return {"ratio": float(np.median(r)), "low": float(lo), "high": float(hi), "pairs": int(n)}
 
 
+def median_interval(samples: Sequence[float]) -> dict:
+    """The median of repeated timings with its percentile-bootstrap interval (seeded): {value, low, high, n}."""
+    x = np.asarray(samples, dtype=np.float64)
+    if x.size == 0:
+        return {"value": None, "low": None, "high": None, "n": 0}
+    rng = np.random.default_rng(SEED)
+    medians = np.median(x[rng.integers(0, x.size, size=(RESAMPLES, x.size))], axis=1)
+    lo, hi = np.quantile(medians, [(1 - COVERAGE) / 2, (1 + COVERAGE) / 2])
+    return {"value": float(np.median(x)), "low": float(lo), "high": float(hi), "n": int(x.size)}
+
+
+def interval_cell(value: float, low: float, high: float) -> str:
+    """'1.23 [1.2, 1.3]': a measured time with its interval, for tables."""
+    return f"{value:.3g} [{low:.2g}, {high:.2g}]"
+
+
 def share(part: Sequence[float], whole: Sequence[float]) -> dict:
     """1 - part / whole from paired rounds (what removing ``part``'s work saves of ``whole``), with its interval."""
     q = paired_ratio(part, whole)

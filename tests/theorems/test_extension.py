@@ -34,7 +34,8 @@ def chapter4(tmp_path_factory) -> dict:
     info.mkdir()
     (info / "METADATA").write_text("Metadata-Version: 2.1\nName: chapter4-demo\nVersion: 0.1\n")
     (info / "entry_points.txt").write_text("[symrender.theorems]\npower-of-a-point = chapter4_demo.power_of_a_point\n")
-    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(base), str(ROOT)])}
+    env = {k: v for k, v in os.environ.items() if not k.startswith(("PYTEST_XDIST_", "PYTEST_CURRENT_TEST"))}
+    env["PYTHONPATH"] = os.pathsep.join([str(base), str(ROOT)])  # the child pytests are not xdist workers
     return env
 
 

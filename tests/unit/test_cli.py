@@ -128,3 +128,75 @@ def test_verify_one_theorem_writes_the_documented_json(tmp_path, capsys):
 def test_verify_rejects_an_unknown_theorem_or_profile(capsys):
     assert run(["verify", "--theorem", "9.9"], capsys)[0] == 2
     assert run(["verify", "--profile", "fast"], capsys)[0] == 2
+
+
+def _png_pixels(path: Path):
+    import zlib
+
+    import numpy as np
+
+    data = path.read_bytes()
+    chunks, i = [], 8
+    width = height = 0
+    while i < len(data):
+        n = int.from_bytes(data[i:i + 4], "big")
+        kind, body = data[i + 4:i + 8], data[i + 8:i + 8 + n]
+        if kind == b"IHDR":
+            width, height = int.from_bytes(body[:4], "big"), int.from_bytes(body[4:8], "big")
+        elif kind == b"IDAT":
+            chunks.append(body)
+        i += 12 + n
+    raw = np.frombuffer(zlib.decompress(b"".join(chunks)), dtype=np.uint8).reshape(height, 1 + 3 * width)
+    assert (raw[:, 0] == 0).all(), "the project writes unfiltered rows"
+    return raw[:, 1:].reshape(height, width, 3).astype(int)
+
+
+def test_try_1_from_the_cli_shadows_off_lifts_the_shadow_and_leaves_agreement_untouched(tmp_path, capsys):
+    on, off = tmp_path / "on.png", tmp_path / "off.png"
+    assert run(["render", "--size", "64", "--method", "symbolic", "--out", str(on)], capsys)[0] == 0
+    assert run(["render", "--size", "64", "--method", "symbolic", "--no-shadows", "--out", str(off)], capsys)[0] == 0
+    a, b = _png_pixels(on), _png_pixels(off)
+    assert (b >= a).all(), "turning shadows off darkened a pixel"
+    assert (b > a).any(), "turning shadows off changed nothing: no shadow to lift"
+    code, out, _ = run(["census", "--size", "64", "--no-shadows"], capsys)
+    assert code == 0 and "(shadows off)" in out
+    assert re.search(r"\b64\s+\S+\s+\S+\s+0\s", out), f"flips appeared with shadows off:\n{out}"
+
+
+def test_try_2_from_the_cli_light_2_off_removes_its_chambers(tmp_path, capsys):
+    import numpy as np
+
+    from renderers import Scene, chamber_colours, lit_of, render
+
+    cham = tmp_path / "c.png"
+    code, _, _ = run(["render", "--size", "48", "--method", "symbolic", "--disable-light", "L2",
+                      "--out", str(tmp_path / "i.png"), "--chambers", str(cham)], capsys)
+    assert code == 0
+    off = render(Scene.default().toggled(disabled=["L2"]), 48, method="symbolic")
+    full = render(Scene.default(), 48, method="symbolic")
+    assert (_png_pixels(cham) == np.asarray(chamber_colours(off.chambers, 2, 2), dtype=int)).all()
+    assert lit_of(full.chambers, 2, 1).any() and not lit_of(off.chambers, 2, 1).any(), "light 2's lit bit survived"
+    assert set(np.unique(off.chambers)) != set(np.unique(full.chambers)), "the chamber set did not change"
+
+
+def test_try_5_from_the_cli_raw_assembly_shows_cross_chamber_nans_and_regularized_heals_them(tmp_path, capsys):
+    code, out, _ = run(["render", "--size", "32", "--method", "symbolic", "--assembly", "raw",
+                        "--out", str(tmp_path / "raw.png")], capsys)
+    assert code == 0 and re.search(r"[1-9]\d* pixel\(s\) are NaN", out)
+    code, out, _ = run(["render", "--size", "32", "--method", "symbolic", "--assembly", "regularized",
+                        "--out", str(tmp_path / "reg.png")], capsys)
+    assert code == 0 and "NaN" not in out
+
+
+@pytest.mark.parametrize("args, words", [
+    (["render", "--assembly", "raw"], "--assembly applies to --method symbolic, not numeric"),
+    (["render", "--method", "exact", "--shadow", "naive"], "--shadow applies to --method numeric or symbolic"),
+    (["render", "--method", "symbolic", "--shadow", "roots"], "unknown shadow test 'roots'"),
+    (["render", "--disable-light", "L9"], "no light named 'L9'; the scene's lights are L1, L2"),
+    (["census", "--disable-light", "sun"], "no light named 'sun'"),
+])
+def test_a_bad_experiment_flag_exits_2_naming_it(tmp_path, capsys, args, words):
+    code, _, err = run([*args, "--size", "8"] + (["--out", str(tmp_path / "x.png")] if args[0] == "render" else []),
+                       capsys)
+    assert code == 2 and words in err and "Traceback" not in err
+    assert list(tmp_path.iterdir()) == []
