@@ -67,6 +67,13 @@ def _accuracy_rows(acc: dict, key: str) -> tuple[list[str], list[list]]:
     return ["method"] + fams + ["s per 1e6 (generic) [95% interval]"], out
 
 
+PENUMBRA_HEAD = ["surface", "pixels", "lit by every light", "penumbra (some)", "umbra (none)"]
+
+
+def _penumbra_rows(scene: dict) -> list[list]:
+    return [[r["surface"], r["pixels"], r["lit_by_all"], r["penumbra"], r["umbra"]] for r in scene["penumbra"]]
+
+
 def _render_rows(acc: dict) -> list[list]:
     return [[r["scene"], r["method"], r["wrong_chambers"], r["ties"], f"{r['max_error_eps']:.1f}",
              interval_cell(r["seconds_per_megapixel"], r["seconds_per_megapixel_low"], r["seconds_per_megapixel_high"])]
@@ -218,6 +225,9 @@ def to_markdown(doc: dict) -> str:
     lines += ["## Renders and the ledger", ""]
     for s in doc["scenes"]:
         lines += [f"### {s['scene']}", "", _md_table(CENSUS_HEAD, _census_rows(s)), ""]
+        if s.get("penumbra"):
+            lines += ["Cell 5(b), penumbra as XOR (pixels at the figure size):", "",
+                      _md_table(PENUMBRA_HEAD, _penumbra_rows(s)), ""]
         lines += [f"![{k}]({v})" for k, v in s["figures"].items()]
         lines.append("")
     if doc.get("effects"):
@@ -297,7 +307,10 @@ def to_html(doc: dict) -> str:
     parts.append("<h2>Renders and the ledger</h2>")
     for s in doc["scenes"]:
         imgs = "".join(f"<img src='{_e(v)}' alt='{_e(k)}'>" for k, v in s["figures"].items())
-        parts.append(f"<h3>{_e(s['scene'])}</h3>{_html_table(CENSUS_HEAD, _census_rows(s))}<div class=grid>{imgs}</div>")
+        pen = (f"<p>Cell 5(b), penumbra as XOR (pixels at the figure size):</p>"
+               f"{_html_table(PENUMBRA_HEAD, _penumbra_rows(s))}") if s.get("penumbra") else ""
+        parts.append(f"<h3>{_e(s['scene'])}</h3>{_html_table(CENSUS_HEAD, _census_rows(s))}{pen}"
+                     f"<div class=grid>{imgs}</div>")
     if doc.get("effects"):
         parts += ["<h2>Effects</h2>", _html_table(EFFECTS_HEAD, _effects_rows(doc["effects"]))]
     acc = doc["accuracy"]

@@ -25,7 +25,7 @@ import numpy as np
 import sympy
 import z3
 
-from renderers import Scene, census, render
+from renderers import Scene, boundaries, census, render
 from renderers.effects import analyse
 
 from . import accuracy, figures, peers, performance
@@ -94,6 +94,7 @@ def scene_section(label: str, scene: Scene, plan: Settings, fig_dir: Path, progr
         "chambers": figures.chambers(b),
         "flips": figures.flips(a, b),
         "penumbra": figures.penumbra(b),
+        "shadow_boundary": figures.shadow_boundary(b),
         "silhouettes": figures.silhouettes(b),
         "raw_nan": figures.nan_support(raw),
     }
@@ -104,7 +105,7 @@ def scene_section(label: str, scene: Scene, plan: Settings, fig_dir: Path, progr
         names[key] = f"figures/{name}"
     present = sorted({int(c) for c in np.unique(b.chambers)})
     return {"scene": label, "spheres": len(scene.spheres), "lights": len(scene.lights), "census": rows,
-            "figures": names, "chambers_present": present}
+            "figures": names, "chambers_present": present, "penumbra": boundaries.penumbra_census(b)}
 
 
 def effects_section(scenes: list[tuple[str, Scene]]) -> list[dict]:
