@@ -32,8 +32,10 @@ from typing import Any, NamedTuple
 Vector = Any  # a 3-sequence over some arithmetic
 
 #: the functions numba kernels may call (registered by renderers._jit)
-JITABLE = ("dot", "sub", "cross", "discriminant", "value", "power", "segment_quadratic", "eye", "image_point",
-           "camera_quadratic", "near_root", "hit_point", "stable_terms", "shadow_signs", "specular_power")
+JITABLE = ("dot", "sub", "cross", "discriminant", "value", "power", "ray_quadratic", "segment_quadratic", "eye",
+           "image_point",
+           "camera_quadratic", "near_root", "hit_point", "stable_terms", "shadow_signs", "specular_power",
+           "mirror_direction", "ray_meets_ahead")
 
 
 def dot(u: Vector, v: Vector) -> Any:
@@ -72,11 +74,31 @@ def power(o: Vector, c: Vector, r: Any) -> Any:
     return dot(f, f) - r * r
 
 
-def segment_quadratic(p: Vector, l: Vector, c: Vector, r: Any) -> Quadratic:
-    """The segment P + s (L - P) against the sphere (C, r): (a2, b2, c2)."""
-    d = sub(l, p)
-    f = sub(p, c)
+def ray_quadratic(o: Vector, d: Vector, c: Vector, r: Any) -> Quadratic:
+    """The ray O + s D against the sphere (C, r): (D.D, (O - C).D, |O - C|^2 - r^2)."""
+    f = sub(o, c)
     return Quadratic(dot(d, d), dot(f, d), dot(f, f) - r * r)
+
+
+def segment_quadratic(p: Vector, l: Vector, c: Vector, r: Any) -> Quadratic:
+    """The segment P + s (L - P) against the sphere (C, r): (a2, b2, c2), the ray from P along L - P."""
+    return ray_quadratic(p, sub(l, p), c, r)
+
+
+def mirror_direction(d: Vector, p: Vector, c: Vector, r: Any) -> tuple[Any, Any, Any]:
+    """D reflected about the normal of the sphere (C, r) at its point P: D - 2 (D.F) F / r^2, F = P - C.
+
+    F / r is the unit normal because |F| = r on the sphere; written with r^2
+    so that no square root or normalization enters (Cell 8(b)).
+    """
+    f = sub(p, c)
+    k = dot(d, f) * (2 / (r * r))
+    return (d[0] - k * f[0], d[1] - k * f[1], d[2] - k * f[2])
+
+
+def ray_meets_ahead(q: Quadratic) -> Any:
+    """For a ray starting outside the sphere (c > 0): it meets the sphere at some s > 0 iff Delta >= 0 and b < 0."""
+    return (discriminant(q) >= 0) & (q.b < 0)
 
 
 def eye(e: Any) -> tuple[Any, Any, Any]:

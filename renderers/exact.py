@@ -107,6 +107,24 @@ class Surd:
     def sign(self) -> int:
         return sign_surd(self.a, self.b, self.d)
 
+    # exact comparisons, so that renderers.algebra's sign formulas run on surds as on floats
+    def __lt__(self, o: Surd | Fraction | int) -> bool:
+        return (self - o).sign() < 0
+
+    def __le__(self, o: Surd | Fraction | int) -> bool:
+        return (self - o).sign() <= 0
+
+    def __gt__(self, o: Surd | Fraction | int) -> bool:
+        return (self - o).sign() > 0
+
+    def __ge__(self, o: Surd | Fraction | int) -> bool:
+        return (self - o).sign() >= 0
+
+
+def near_root_surd(quad: algebra.Quadratic) -> Surd:
+    """The near root t = (-b - sqrt(Delta)) / a of a rational quadratic, as an element of Q(sqrt(Delta))."""
+    return Surd(-quad.b / quad.a, Fraction(-1) / quad.a, algebra.discriminant(quad))
+
 
 def sign(v: Surd | Fraction | int) -> int:
     """The exact sign of a rational or a surd."""
@@ -168,7 +186,7 @@ class Oracle:
 
     def near_root(self, quad: algebra.Quadratic) -> Surd:
         """t = (-b - sqrt(Delta)) / A_q as an element of Q(sqrt(Delta))."""
-        return Surd(-quad.b / quad.a, Fraction(-1) / quad.a, algebra.discriminant(quad))
+        return near_root_surd(quad)
 
     def shadow_signs(self, p, light: int, blocker: int) -> tuple[int, int, int]:
         """Exact signs of (Delta_s, b2, a2 + b2) for the segment from p to the light, against the blocker."""

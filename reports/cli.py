@@ -10,6 +10,7 @@ from __future__ import annotations
 import argparse
 import errno
 import json
+import shlex
 import signal
 import sys
 import time
@@ -22,7 +23,7 @@ from renderers.effects import analyse
 from renderers.errors import shown
 
 from ._files import OutputError, atomic_outputs, check_folder, png_bytes, to_uint8
-from .ledger import census_ledger, format_ledger
+from .ledger import census_ledger, format_ledger, markdown
 from .verify import format_verify, verify_failed, verify_theorems
 
 
@@ -123,7 +124,7 @@ def cmd_census(args: argparse.Namespace) -> int:
         if n <= 0:
             raise UsageError(f"--size must be positive, not {n}")
     scenes = args.scene or [None]
-    outputs = [Path(args.json)] if args.json else []
+    outputs = [Path(p) for p in (args.json, args.markdown) if p]
     with atomic_outputs(outputs, inputs=tuple(Path(p) for p in scenes if p)) as write:
         ledgers = []
         for path in scenes:
@@ -134,6 +135,9 @@ def cmd_census(args: argparse.Namespace) -> int:
             ledgers.append(ledger)
         if args.json:
             write(Path(args.json), (json.dumps({"census": ledgers}, indent=2) + "\n").encode())
+        if args.markdown:
+            command = "symrender " + " ".join(shlex.quote(a) for a in args.argv)
+            write(Path(args.markdown), markdown(ledgers, command, time.strftime("%Y-%m-%d")).encode())
     return 0
 
 
@@ -251,6 +255,8 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("--methods", default="numeric,symbolic", metavar="A,B", help="the two renderers compared")
     c.add_argument("--arbiter", default="exact", choices=("exact", "none"), help="who decides each flip")
     c.add_argument("--json", metavar="FILE", help="write the ledger as JSON")
+    c.add_argument("--markdown", metavar="FILE.md", help="write the ledger and its findings as Markdown "
+                   "(how docs/census.md is made)")
     _toggles(c)
     c.set_defaults(run=cmd_census)
 
@@ -282,7 +288,9 @@ USER_ERRNOS = {errno.ENOSPC, errno.EDQUOT, errno.EROFS, errno.EACCES, errno.EPER
 
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
+    argv = list(sys.argv[1:] if argv is None else argv)
     args = parser.parse_args(argv)
+    args.argv = argv
     problem = cache_problem()
     if problem:
         print(f"symrender: error: {shown(problem, 4000)}; unset SYMRENDER_CACHE or point it at a folder",

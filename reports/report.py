@@ -67,7 +67,7 @@ class Settings:
 
 def theorems_section(plan: Settings, progress) -> dict:
     progress("theorems: proofs, property checks, necessity")
-    doc = verify_theorems(None, plan.profile, progress=False)
+    doc = verify_theorems(None, plan.profile, progress=False, slow=not plan.quick)
     doc["failures"] = verify_failed(doc)
     return doc
 

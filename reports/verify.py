@@ -12,8 +12,11 @@ from renderers import InvalidArgument, cache_root
 from theorems import profiles
 
 
-def verify_theorems(theorem_id: str | None, profile: str, *, progress: bool = True) -> dict:
-    """Prove, check and search necessity for each theorem; the ``verify`` JSON document."""
+def verify_theorems(theorem_id: str | None, profile: str, *, progress: bool = True, slow: bool = False) -> dict:
+    """Prove, check and search necessity for each theorem; the ``verify`` JSON document.
+
+    ``slow`` also runs each theorem's slow measurements into its evidence notes (the full report does).
+    """
     if profile not in profiles.EXAMPLES:
         raise InvalidArgument(f"unknown profile {profile!r}; choose one of {', '.join(profiles.EXAMPLES)}")
     profiles.register()
@@ -35,14 +38,16 @@ def verify_theorems(theorem_id: str | None, profile: str, *, progress: bool = Tr
         if progress:
             print(f"  verifying {t.id} {t.title} ...", file=sys.stderr, flush=True)
         proof = t.prove()
-        evidence = t.verify(max_examples=profiles.EXAMPLES[profile])
+        evidence = t.verify(max_examples=profiles.EXAMPLES[profile]).as_dict()
+        if slow and t.slow_measurements is not None:
+            evidence["notes"] = {**(evidence.get("notes") or {}), **t.slow_measurements()}
         necessity = t.necessity()
         out.append({
             "id": t.id, "title": t.title, "statement": t.statement,
             "hypotheses": [{"name": h.name, "statement": h.statement} for h in t.hypotheses],
             "reference": t.reference,
             "proof": proof.as_dict(),
-            "evidence": evidence.as_dict(),
+            "evidence": evidence,
             "necessity": [n.as_dict() for n in necessity],
             "findings": list(t.findings),
         })

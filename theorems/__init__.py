@@ -36,6 +36,7 @@ READING_ORDER = (
     "theorems.power_order",         # 3.3c, the constructive form
     "theorems.conic_silhouette",    # 3.4
     "theorems.for_all_product",     # 3.C8a, Cell 8(a)
+    "theorems.mirror_composition",  # 3.C8b, Cell 8(b)
     "theorems.scale_invariance",    # 3.S1, the renderers' normalization of scale
 )
 #: modules of this package that are building blocks, not theorems

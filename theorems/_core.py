@@ -112,6 +112,9 @@ class Theorem:
     verify: Callable[..., Evidence]
     necessity_cases: Callable[[], list[NecessityCase]]
     findings: tuple[str, ...] = ()
+    #: measurements too slow for every check (e.g. the seed's own count of an expanded expression): the full
+    #: report runs them and adds them to the evidence's notes, under their own keys
+    slow_measurements: Callable[[], dict] | None = None
 
     def necessity(self) -> list[Necessity]:
         """For each hypothesis, the counterexample Hypothesis finds once it is dropped."""

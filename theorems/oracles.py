@@ -5,7 +5,10 @@
   interval arithmetic at rising precision and exactly in Q(sqrt(Delta_s)) past
   it: an oracle independent of the sign logic it checks;
 * :func:`exact_segment`: the segment quadratic (a2, b2, c2) of float inputs
-  taken as exact rationals (the one formula, :func:`renderers.algebra.segment_quadratic`).
+  taken as exact rationals (the one formula, :func:`renderers.algebra.segment_quadratic`);
+* :func:`root_ahead`: does a ray's quadratic, with coefficients rational or in
+  Q(sqrt(d)) (:class:`renderers.exact.Surd`), have a root s > 0?  Decided from
+  the explicit roots the same way (Cell 8(b)'s mirror ray).
 """
 
 from __future__ import annotations
@@ -15,7 +18,7 @@ from fractions import Fraction
 import mpmath
 
 from renderers import algebra
-from renderers.exact import sign_surd
+from renderers.exact import Surd, sign, sign_surd
 
 #: digits of the first interval evaluation of the explicit roots; doubled until certain
 START_DIGITS = 50
@@ -71,7 +74,48 @@ def root_in_open_interval(A: Fraction, B: Fraction, C: Fraction) -> tuple[bool, 
     finally:
         iv.prec = saved
     # exact: s > 0 <=> -B -+ sqrt(disc) > 0 ; s < 1 <=> -B - A -+ sqrt(disc) < 0
-    for sign in (-1, 1):
-        if sign_surd(-B, Fraction(sign), disc) > 0 and sign_surd(-B - A, Fraction(sign), disc) < 0:
+    for root_sign in (-1, 1):
+        if sign_surd(-B, Fraction(root_sign), disc) > 0 and sign_surd(-B - A, Fraction(root_sign), disc) < 0:
             return True, 0
     return False, 0
+
+
+def _interval(v: Fraction | Surd):
+    """An mpmath interval around a rational or a surd a + b sqrt(d), at the current iv precision."""
+    iv = mpmath.iv
+    if isinstance(v, Surd):
+        return _interval(v.a) + _interval(v.b) * iv.sqrt(_interval(v.d))
+    v = Fraction(v)
+    return iv.mpf(v.numerator) / v.denominator
+
+
+def root_ahead(q: algebra.Quadratic) -> tuple[bool, int]:
+    """Truth: does a s^2 + 2 b s + c (a > 0) have a real root s > 0?  Returns (answer, digits; 0 = exact).
+
+    The explicit roots (-b -+ sqrt(b^2 - a c)) / a are enclosed in interval
+    arithmetic at START_DIGITS, doubled until the discriminant's sign and each
+    root's sign are certain; past MAX_DIGITS (a tangency or a root at s = 0)
+    the signs are decided exactly: a real root exists iff b^2 - a c >= 0, and
+    then the far root is positive iff b < 0 or c < 0.
+    """
+    iv = mpmath.iv
+    saved = iv.prec
+    digits = START_DIGITS
+    try:
+        while digits <= MAX_DIGITS:
+            iv.dps = digits
+            a, b, c = (_interval(v) for v in q)
+            disc = b * b - a * c
+            if disc.b < 0:
+                return False, digits
+            if disc.a > 0:
+                sq = iv.sqrt(disc)
+                roots = ((-b - sq) / a, (-b + sq) / a)
+                if all(r.a > 0 or r.b < 0 for r in roots):
+                    return any(r.a > 0 for r in roots), digits
+            digits *= 2
+    finally:
+        iv.prec = saved
+    if sign(algebra.discriminant(q)) < 0:
+        return False, 0
+    return sign(q.b) < 0 or sign(q.c) < 0, 0

@@ -200,3 +200,21 @@ def test_a_bad_experiment_flag_exits_2_naming_it(tmp_path, capsys, args, words):
                        capsys)
     assert code == 2 and words in err and "Traceback" not in err
     assert list(tmp_path.iterdir()) == []
+
+
+def test_the_census_writes_docs_census_md_from_its_own_run(tmp_path, capsys):
+    md = tmp_path / "census.md"
+    code, _, _ = run(["census", "--size", "16", "--size", "24", "--markdown", str(md)], capsys)
+    assert code == 0
+    text = md.read_text()
+    assert "symrender census --size 16 --size 24 --markdown" in text and "do not edit by hand" in text
+    rows = [line for line in text.splitlines() if line.startswith("| chapter-3 default scene |")]
+    assert [r.split("|")[2].strip() for r in rows] == ["16", "24"]
+    assert "grows on" in text
+
+
+def test_the_shipped_docs_census_md_is_generated_not_hand_kept():
+    text = (ROOT / "docs" / "census.md").read_text()
+    assert "do not edit by hand" in text
+    command = text.split("```sh\n", 1)[1].split("\n```", 1)[0]
+    assert command.startswith("symrender census ") and "--markdown docs/census.md" in command
