@@ -17,7 +17,7 @@ def census_ledger(scene: Scene, sizes: Sequence[int], pair: tuple[str, str], *, 
         c = census(a, b, arbiter=arbiter)
         row = c.as_dict()
         if "symbolic" in pair:  # the pitfall, counted for real (seed Cell 7 hides it with nan_to_num)
-            raw = render(scene, n, method="symbolic", assembly="raw")
+            raw = render(scene, n, method="symbolic", assembly="raw", cull=False)  # the seed: every chamber everywhere
             row["raw_assembly"] = dict(raw.stats)
         rows.append(row)
     return {"scene": label, "methods": list(pair), "rows": rows}
@@ -87,7 +87,9 @@ def markdown(ledgers: Sequence[dict], command: str, when: str) -> str:
     if raws:
         scene, r = max(raws, key=lambda sr: sr[1]["raw_assembly"]["nan_on_surface"])
         raw = r["raw_assembly"]
-        lines.append(f"* **Raw assembly poisons across chambers**, counted before any clipping: on {scene} at "
-                     f"{r['size'][0]}² {raw['nan_pixels']:,} NaN pixels, {raw['nan_on_surface']:,} of them on a "
-                     "sphere. The seed's Cell 7 counts after `nan_to_num` and reports 0.")
+        lines.append(f"* **Raw assembly poisons across chambers**, counted before any clipping with every chamber "
+                     f"evaluated at every pixel as the seed does (`cull=False`): on {scene} at {r['size'][0]}² "
+                     f"{raw['nan_pixels']:,} NaN pixels, {raw['nan_on_surface']:,} of them on a sphere. The seed's "
+                     "Cell 7 counts after `nan_to_num` and reports 0. With culling on, a tile evaluates only the "
+                     "surfaces that can reach it, so fewer pixels meet another chamber's NaN.")
     return "\n".join(lines) + "\n"

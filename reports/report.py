@@ -79,14 +79,14 @@ def scene_section(label: str, scene: Scene, plan: Settings, fig_dir: Path, progr
         a = render(scene, n, method="numeric")
         b = render(scene, n, method="symbolic")
         row = census(a, b, arbiter="exact").as_dict()
-        raw = render(scene, n, method="symbolic", assembly="raw")
+        raw = render(scene, n, method="symbolic", assembly="raw", cull=False)  # the seed: every chamber everywhere
         row["raw_assembly"] = dict(raw.stats)
         rows.append(row)
     progress(f"{label}: figures at {plan.figure_size}^2")
     n = plan.figure_size
     a = render(scene, n, method="numeric")
     b = render(scene, n, method="symbolic")
-    raw = render(scene, n, method="symbolic", assembly="raw")
+    raw = render(scene, n, method="symbolic", assembly="raw", cull=False)  # the seed: every chamber everywhere
     pictures = {
         "numeric": figures.image(a, "numeric (explicit roots)"),
         "symbolic": figures.image(b, "symbolic (chambers, certified signs)"),

@@ -52,7 +52,7 @@ def test_the_report_s_numbers_are_what_the_api_returns(built):
     n = row["size"][0]
     c = census(render(scene, n, method="numeric"), render(scene, n, method="symbolic"))
     assert row["interior_max"] == c.interior_max and row["flips"] == c.flips
-    assert row["raw_assembly"]["nan_pixels"] == render(scene, n, method="symbolic", assembly="raw").stats["nan_pixels"]
+    assert row["raw_assembly"]["nan_pixels"] == render(scene, n, method="symbolic", assembly="raw", cull=False).stats["nan_pixels"]
     assert [t["id"] for t in doc["theorems"]["theorems"]] == [t.id for t in theorems.registry()]
     assert all(t["proof"]["status"] == "proved" for t in doc["theorems"]["theorems"])
     from renderers import shadow
