@@ -79,8 +79,7 @@ def difference(a: Frame, b: Frame) -> bytes:
     flip = a.chambers != b.chambers
     agree = ~flip
     shown = np.ma.masked_where(flip | (d < 1.0), np.maximum(d, 1.0))
-    cmap = plt.get_cmap("inferno").copy()
-    cmap.set_bad("black")
+    cmap = plt.get_cmap("inferno").with_extremes(bad="black")
     fig, ax = plt.subplots(figsize=(4.3, 3.6), dpi=100)
     ax.set_facecolor("black")
     im = ax.imshow(shown, cmap=cmap, norm=LogNorm(vmin=1.0, vmax=ULPS_TOP), interpolation="nearest")
