@@ -32,15 +32,22 @@ import math
 from collections.abc import Iterable
 from fractions import Fraction
 from numbers import Real
-from typing import TYPE_CHECKING, Any
+from typing import Any, Protocol
 
 import numpy as np
 
 from .chambers import CODE_BITS, code_bits
 from .errors import Violation, shown
 
-if TYPE_CHECKING:  # the scene module imports this one
-    from .scene import Scene
+
+class SceneLike(Protocol):
+    """What the checks read of a scene: :class:`renderers.scene.Scene`, which imports this module (so this
+    module names it only by the fields it reads, and the import graph has no circle)."""
+
+    e: float
+    spheres: tuple
+    lights: tuple
+    shading: Any
 
 U = 2.0**-53
 SHADING_MODELS = ("blinn", "phong")
@@ -118,7 +125,7 @@ def vector(where: str, v: Any, out: list[Violation]) -> bool:
     return all([real(f"{where}[{k}]", c, out) for k, c in enumerate(v)])
 
 
-def numbers(scene: Scene) -> list[Violation]:
+def numbers(scene: SceneLike) -> list[Violation]:
     """Finite numbers, positive radii, non-negative colours, known model, unique names, at least one sphere."""
     out: list[Violation] = []
     if not math.isfinite(scene.e):
@@ -164,13 +171,13 @@ def numbers(scene: Scene) -> list[Violation]:
 # ---------------------------------------------------------------------------------------
 
 
-def _arrays(scene: Scene):
+def _arrays(scene: SceneLike):
     c = np.array([[float(v) for v in s.center] for s in scene.spheres], dtype=np.float64).reshape(-1, 3)
     r = np.array([float(s.radius) for s in scene.spheres], dtype=np.float64)
     return c, r
 
 
-def disjoint(scene: Scene, block: int = 512) -> list[Violation]:
+def disjoint(scene: SceneLike, block: int = 512) -> list[Violation]:
     """Spheres pairwise disjoint: |C_i - C_j| > r_i + r_j, exactly (in blocks of rows, to bound memory)."""
     c, r = _arrays(scene)
     n = len(r)
@@ -199,7 +206,7 @@ def disjoint(scene: Scene, block: int = 512) -> list[Violation]:
     return out
 
 
-def camera_outside(scene: Scene) -> list[Violation]:
+def camera_outside(scene: SceneLike) -> list[Violation]:
     """The camera strictly outside every sphere: |E - C| > r, exactly."""
     c, r = _arrays(scene)
     eye = np.tile([0.0, 0.0, float(scene.e)], (len(r), 1))
@@ -209,7 +216,7 @@ def camera_outside(scene: Scene) -> list[Violation]:
             for s, b in zip(scene.spheres, bad, strict=True) if b]
 
 
-def lights_outside(scene: Scene) -> list[Violation]:
+def lights_outside(scene: SceneLike) -> list[Violation]:
     """Every light strictly outside every sphere: |L - C| > r, exactly (on the skin is refused too)."""
     c, r = _arrays(scene)
     out = []
@@ -226,7 +233,7 @@ def lights_outside(scene: Scene) -> list[Violation]:
     return out
 
 
-def in_front(scene: Scene) -> list[Violation]:
+def in_front(scene: SceneLike) -> list[Violation]:
     """Every sphere fully in front of the camera: c_z + r < e, exactly."""
     c, r = _arrays(scene)
     ok = sum_less_than(c[:, 2], r, float(scene.e))
@@ -235,7 +242,7 @@ def in_front(scene: Scene) -> list[Violation]:
             for s, good in zip(scene.spheres, ok, strict=True) if not good]
 
 
-def field_of_view(scene: Scene) -> list[Violation]:
+def field_of_view(scene: SceneLike) -> list[Violation]:
     """e > R of the first sphere (a float comparison is exact)."""
     a = scene.spheres[0]
     if scene.e > a.radius:
@@ -244,7 +251,7 @@ def field_of_view(scene: Scene) -> list[Violation]:
                       f"{shown(a.name)}, which defines the field of view")]
 
 
-def code_size(scene: Scene) -> list[Violation]:
+def code_size(scene: SceneLike) -> list[Violation]:
     """The chamber code is int64: surface_bits(N) + K <= 63."""
     bits = code_bits(len(scene.spheres), len(scene.lights))
     if bits <= CODE_BITS:
@@ -254,14 +261,14 @@ def code_size(scene: Scene) -> list[Violation]:
                       f"{bits - len(scene.lights)}, each light one)")]
 
 
-def _lengths(scene: Scene) -> tuple[list[float], list[float]]:
+def _lengths(scene: SceneLike) -> tuple[list[float], list[float]]:
     radii = [abs(float(s.radius)) for s in scene.spheres]
     coords = [abs(float(v)) for s in scene.spheres for v in s.center]
     coords += [abs(float(v)) for li in scene.lights for v in li.position] + [abs(float(scene.e))]
     return radii, coords
 
 
-def normalizing_exponent(scene: Scene) -> int:
+def normalizing_exponent(scene: SceneLike) -> int:
     """k with e / 2^k in [1, 2): the exact scaling of :meth:`Scene.normalized`; 0 if it would round a number.
 
     Dividing by a power of two is exact unless a number falls into the
@@ -277,7 +284,7 @@ def normalizing_exponent(scene: Scene) -> int:
     return 0
 
 
-def length_range(scene: Scene) -> list[Violation]:
+def length_range(scene: SceneLike) -> list[Violation]:
     """What float64 can carry: after the exact normalization, every length within 2^+-240 of 1.
 
     * every coordinate and radius at most 2^240: degree-4 products stay below 2^960;
@@ -301,7 +308,7 @@ def length_range(scene: Scene) -> list[Violation]:
                       f"{LENGTH_RANGE:.1g}, after scaling the scene by a power of two)") for m in out]
 
 
-def angular_size(scene: Scene) -> list[Violation]:
+def angular_size(scene: SceneLike) -> list[Violation]:
     """Every sphere subtends r / |E - C| >= ``MIN_ANGULAR_RADIUS`` from the camera.
 
     The float hit test rounds Delta within about 3 gamma(16) A_q |E - C|^2
@@ -325,7 +332,7 @@ def angular_size(scene: Scene) -> list[Violation]:
     return out
 
 
-def violations(scene: Scene) -> list[Violation]:
+def violations(scene: SceneLike) -> list[Violation]:
     """Every standing assumption a well-typed scene breaks, and every limit, in a stable order."""
     found = numbers(scene)
     if found:
