@@ -44,10 +44,20 @@ class SceneLike(Protocol):
     """What the checks read of a scene: :class:`renderers.scene.Scene`, which imports this module (so this
     module names it only by the fields it reads, and the import graph has no circle)."""
 
-    e: float
-    spheres: tuple
-    lights: tuple
-    shading: Any
+    @property
+    def e(self) -> float: ...
+
+    @property
+    def spheres(self) -> tuple: ...
+
+    @property
+    def lights(self) -> tuple: ...
+
+    @property
+    def shading(self) -> Any: ...
+
+    @property
+    def eye(self) -> tuple[float, float, float]: ...
 
 U = 2.0**-53
 SHADING_MODELS = ("blinn", "phong")
