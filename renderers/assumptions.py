@@ -61,6 +61,11 @@ class SceneLike(Protocol):
 
 U = 2.0**-53
 SHADING_MODELS = ("blinn", "phong")
+#: the largest colour component or shading coefficient accepted.  A pixel's colour is a sum over at most 64
+#: lights (the chamber code's bits) of products of at most four of these (light colour, coefficient, material,
+#: ambient) with geometric factors of magnitude at most 1, so below 64 * 2^256, far from overflow; a larger
+#: value (a light of colour 1e308) would overflow to inf in float64 and be drawn wrong by every method
+COLOUR_MAX = 2.0**64
 #: a sphere whose angular radius from the camera, r / |E - C|, is below this cannot be rendered in float64
 MIN_ANGULAR_RADIUS = 1e-7
 #: Delta and Delta_s are of degree 4 in the lengths: within 2^+-240 every such product stays inside 2^+-960
@@ -156,6 +161,9 @@ def numbers(scene: SceneLike) -> list[Violation]:
             out.append(Violation("radius", f"sphere {nm} radius {s.radius:g} is not > 0"))
         if any(c < 0 for c in s.material):
             out.append(Violation("colour", f"sphere {nm} material {list(s.material)} has a negative component"))
+        elif any(c > COLOUR_MAX for c in s.material):
+            out.append(Violation("colour", f"sphere {nm} material {list(s.material)} has a component above "
+                                           f"2^64, where the shading would overflow"))
     for i, li in enumerate(scene.lights):
         nm = shown(li.name) or f"L{i + 1}"
         for label, vec in (("position", li.position), ("color", li.color)):
@@ -163,13 +171,19 @@ def numbers(scene: SceneLike) -> list[Violation]:
                 out.append(Violation("finite", f"light {nm} {label} {list(vec)} is not finite"))
         if any(c < 0 for c in li.color):
             out.append(Violation("colour", f"light {nm} color {list(li.color)} has a negative component"))
+        elif any(c > COLOUR_MAX for c in li.color):
+            out.append(Violation("colour", f"light {nm} color {list(li.color)} has a component above 2^64, "
+                                           f"where the shading would overflow"))
     sh = scene.shading
-    if not all(math.isfinite(c) for c in sh.ambient) or any(c < 0 for c in sh.ambient):
-        out.append(Violation("colour", f"shading ambient {list(sh.ambient)} must be finite and >= 0"))
+    if not all(math.isfinite(c) and 0 <= c <= COLOUR_MAX for c in sh.ambient):
+        out.append(Violation("colour", f"shading ambient {list(sh.ambient)} must be finite, >= 0 and <= 2^64"))
     for key in ("ka", "kd", "ks", "shininess"):
         val = getattr(sh, key)
         if not math.isfinite(val) or val < 0:
             out.append(Violation("shading", f"shading {key} = {val} must be finite and >= 0"))
+        elif key != "shininess" and val > COLOUR_MAX:
+            out.append(Violation("shading", f"shading {key} = {val:g} is above 2^64, where the shading would "
+                                            f"overflow"))
     if sh.model not in SHADING_MODELS:
         out.append(Violation("model", f"shading model {shown(repr(sh.model))} is unknown; use one of "
                                       f"{list(SHADING_MODELS)}"))

@@ -197,3 +197,19 @@ def test_issue_12_a_frame_one_pixel_high_is_tiled_by_area():
     narrow, wide = working(1_000_000), working(4_000_000)
     assert wide < WORKING_BYTES, f"{wide / 2**20:.0f} MiB beyond the frame, more than the {WORKING_BYTES >> 20} reserved"
     assert wide < 1.5 * narrow + (8 << 20), f"working memory grew with the width: {narrow >> 20} -> {wide >> 20} MiB"
+
+
+@pytest.mark.parametrize("where", ["light", "material", "ambient", "kd"])
+def test_a_colour_so_large_that_shading_overflows_is_refused(where):
+    s = Scene.default()
+    huge = 1e308  # found by the deep profile: accepted, then every method overflowed to inf
+    if where == "light":
+        s = replace(s, lights=(replace(s.lights[0], color=(huge, 1.0, 1.0)),) + s.lights[1:])
+    elif where == "material":
+        s = replace(s, spheres=(replace(s.spheres[0], material=(huge, 0.1, 0.1)),) + s.spheres[1:])
+    elif where == "ambient":
+        s = replace(s, shading=replace(s.shading, ambient=(huge, 0.1, 0.1)))
+    else:
+        s = replace(s, shading=replace(s.shading, kd=huge))
+    with pytest.raises(SceneError, match="2\\^64"):
+        render(s, 8, method="numeric")
