@@ -6,6 +6,7 @@ Public surface::
     frame = render(Scene.default(), 256, method="symbolic")     # the fused backend, certified shadows
     frame.image, frame.chambers, frame.backend, frame.effects.describe()
     ledger = census(render(Scene.default(), 256, method="numeric"), frame)
+    d = derivative(Scene.default(), "B.center.x", 128)          # Cell 6: d.smooth, d.boundary, d.total, d.swept(h)
 
 Building blocks for theorem modules and tools live in the submodules named in
 ``docs/extending.md`` (``renderers.algebra``, ``renderers.expressions``,
@@ -19,6 +20,7 @@ from ._jit import cache_problem, cache_root
 from ._render import method_options, methods, register_method, render
 from .census import Census, OracleComparison, against_oracle, census
 from .chambers import PALETTE_2x2, chamber_colours, light_bit, lit_of, surface_of
+from .derivatives import Derivative, derivative, parameters
 from .errors import InvalidArgument, SceneError, Violation
 from .frame import Frame
 from .scene import Effects, Light, Scene, Shading, Sphere
@@ -30,6 +32,7 @@ register_method("exact", ("progress",))(_exact.render_exact)
 
 __all__ = [
     "Census",
+    "Derivative",
     "Effects",
     "Frame",
     "InvalidArgument",
@@ -46,10 +49,12 @@ __all__ = [
     "cache_root",
     "census",
     "chamber_colours",
+    "derivative",
     "light_bit",
     "lit_of",
     "method_options",
     "methods",
+    "parameters",
     "register_method",
     "render",
     "surface_of",

@@ -101,6 +101,11 @@ def ray_meets_ahead(q: Quadratic) -> Any:
     return (discriminant(q) >= 0) & (q.b < 0)
 
 
+def half_width(e: Any, r: Any, sqrt: Any) -> Any:
+    """h = 1.25 e R / sqrt(e^2 - R^2): the image plane's half-width (seed Cell 1), ``sqrt`` the caller's root."""
+    return 1.25 * e * r / sqrt(e * e - r * r)
+
+
 def eye(e: Any) -> tuple[Any, Any, Any]:
     """The camera E = (0, 0, e)."""
     return (0 * e, 0 * e, e)

@@ -49,7 +49,7 @@ class _Printer(PythonCodePrinter):
         q = Fraction(int(expr.p), int(expr.q))
         if q.denominator & (q.denominator - 1):
             raise ValueError(f"the constant {expr} is not dyadic: it has no exact float")
-        return f"({float(q)!r})"
+        return repr(float(q)) if q > 0 else f"({float(q)!r})"  # a negative literal is not an atom
 
     def _print_Float(self, expr):
         return repr(float(expr))

@@ -246,6 +246,7 @@ def generated() -> tuple[Generated, ...]:
                              (lt.mu, lt.spec_cos),
                              f"(mu, specular cosine) of a light at the staged hit point ({model}); the specular term "
                              "is renderers.algebra.specular_power of the cosine"))
+    out += gradients()
     seg = (*POINT, *LIGHT.params, *BLOCKER.params)
     out.append(Generated("shadowed_naive", seg,
                          (shadow_predicate(shadow_quadratic(POINT, LIGHT.position, BLOCKER.center, BLOCKER.radius)),),
@@ -254,3 +255,44 @@ def generated() -> tuple[Generated, ...]:
                          (shadow_predicate_stable(POINT, LIGHT.position, BLOCKER.center, BLOCKER.radius),),
                          "Theorem 3.1's three signs from Lagrange's forms"))
     return tuple(out)
+
+
+# ---------------------------------------------------------------------------------------
+# Cell 6: the same expressions, differentiated (renderers.derivatives runs them)
+# ---------------------------------------------------------------------------------------
+
+#: the arguments of the gradient functions, in the order of their derivative outputs
+LIGHT_GRADIENT_ARGS = (x, y, e, *SPHERE.params, *LIGHT.params)
+SILHOUETTE_GRADIENT_ARGS = (x, y, e, *SPHERE.params)
+SHADOW_GRADIENT_ARGS = (x, y, e, *SPHERE.params, *LIGHT.params, *BLOCKER.params)
+
+
+def gradients() -> list[Generated]:
+    """The chamber expressions' derivatives, differentiated by sympy with the near root written out.
+
+    * ``light_gradient_<model>``: mu and the specular cosine of a light at the
+      receiver's hit point, then d mu / d a and d cos / d a for every a of
+      LIGHT_GRADIENT_ARGS (t depends on x, y, e and the receiver);
+    * ``silhouette_gradient``: Delta and its derivatives (Theorem 3.4's conic);
+    * ``shadow_gradient``: the Shadow Predicate's three quantities (Delta_s, b2,
+      a2 + b2) at the receiver's hit point, then each one's derivatives.
+    """
+    hit = camera_hit(SPHERE, raw_root)
+    out = []
+    for model in MODELS:
+        lt = light_terms(hit, LIGHT.position, model)
+        outs = (lt.mu, lt.spec_cos, *(sp.diff(lt.mu, a) for a in LIGHT_GRADIENT_ARGS),
+                *(sp.diff(lt.spec_cos, a) for a in LIGHT_GRADIENT_ARGS))
+        out.append(Generated(f"light_gradient_{model}", LIGHT_GRADIENT_ARGS, outs,
+                             f"mu, the specular cosine ({model}) and their derivatives by x, y, e, the receiver and "
+                             "the light (the near root written out)"))
+    out.append(Generated("silhouette_gradient", SILHOUETTE_GRADIENT_ARGS,
+                         (hit.delta, *(sp.diff(hit.delta, a) for a in SILHOUETTE_GRADIENT_ARGS)),
+                         "Delta and its derivatives by x, y, e and the sphere"))
+    q = shadow_quadratic(hit.point, LIGHT.position, BLOCKER.center, BLOCKER.radius)
+    terms = (algebra.discriminant(q), q.b, q.a + q.b)
+    out.append(Generated("shadow_gradient", SHADOW_GRADIENT_ARGS,
+                         (*terms, *(sp.diff(tm, a) for tm in terms for a in SHADOW_GRADIENT_ARGS)),
+                         "Delta_s, b2 and a2 + b2 at the receiver's hit point, then the derivatives of each by x, y, "
+                         "e, the receiver, the light and the blocker"))
+    return out

@@ -36,7 +36,7 @@ from functools import lru_cache
 from pathlib import Path
 from typing import Any
 
-from . import assumptions
+from . import algebra, assumptions
 from .errors import SceneError, Violation, shown
 
 Vec3 = tuple[float, float, float]
@@ -160,8 +160,7 @@ class Scene:
     @property
     def half_width(self) -> float:
         """h = 1.25 e R / sqrt(e^2 - R^2), with R the first sphere's radius."""
-        r = self.spheres[0].radius
-        return 1.25 * self.e * r / math.sqrt(self.e * self.e - r * r)
+        return algebra.half_width(self.e, self.spheres[0].radius, math.sqrt)
 
     def sphere_index(self, name: str) -> int:
         for i, s in enumerate(self.spheres):

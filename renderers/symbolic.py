@@ -189,8 +189,13 @@ def lit_masks(arr: SceneArrays, plan: Plan, tiles: Tiles, slots: np.ndarray, p: 
 def evaluate(arr: SceneArrays, plan: Plan, tiles: Tiles, xs: np.ndarray, ys: np.ndarray, cols: np.ndarray,
              rows: np.ndarray, assembly: str = "select", shadow: str = "certified") -> tuple[np.ndarray, ...]:
     """The reference backend on the listed pixels (columns ``cols``, rows ``rows``): colours, codes, stats."""
-    x, y = xs[cols], ys[rows]
     tile = (rows // tiles.size) * tiles.nx + cols // tiles.size
+    return evaluate_points(arr, plan, tiles, xs[cols], ys[rows], tile, assembly, shadow)
+
+
+def evaluate_points(arr: SceneArrays, plan: Plan, tiles: Tiles, x: np.ndarray, y: np.ndarray, tile: np.ndarray,
+                    assembly: str = "select", shadow: str = "certified") -> tuple[np.ndarray, ...]:
+    """The reference backend at image-plane points (x, y), each in the given tile: colours, codes, stats."""
     slot_of, t_hit, q_hit, tests = owners(arr, tiles, x, y, tile)
     stats: dict[str, int] = {"surface_tests": tests}
     owned = np.flatnonzero(slot_of >= 0)
@@ -237,6 +242,23 @@ def _total(arr: SceneArrays, plan: Plan, x, y, sphere, owned, lits, assembly) ->
             colour += lit[:, None] * shade_term(arr, l, k, mu, spec)
         image += (sphere == k).astype(np.float64)[:, None] * colour
     return image
+
+
+def shade_points(scene: Scene, x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Colour (n, 3), unclipped, and chamber code (n,) at any image-plane points of a checked scene.
+
+    The reference backend with the full form (``cull=False``: one tile that
+    lists every surface and every blocker, so no cull depends on where a point
+    is), select assembly and certified shadows; the points are in the scene's
+    own units (render the normalized scene's points for bit-identity with
+    :func:`renderers.render`).
+    """
+    tiles = _tiles(scene, False, 1, 1)
+    x = np.ascontiguousarray(x, dtype=np.float64).ravel()
+    y = np.ascontiguousarray(y, dtype=np.float64).ravel()
+    image, code, _stats = evaluate_points(SceneArrays.of(scene), analyse(scene, cull=False).plan, tiles, x, y,
+                                          np.zeros(x.shape, dtype=np.int64))
+    return image, code
 
 
 def _tiles(scene: Scene, cull: bool, width: int, height: int) -> Tiles:

@@ -107,6 +107,32 @@ def cmd_render(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_derivative(args: argparse.Namespace) -> int:
+    from renderers import derivative
+    from renderers.derivatives import validate
+
+    from . import figures
+
+    scene = toggled(load_scene(args.scene), args)
+    width, height = _size(args, 64)
+    validate(scene, args.param, width, height)
+    inputs = (Path(args.scene),) if args.scene else ()
+    out = Path(args.out)
+    with atomic_outputs([out], inputs=inputs, images=(out,)) as write:
+        print(f"differentiating a {width}x{height} render by {args.param} (seconds to a minute: every pixel a "
+              "curve crosses is integrated adaptively)", file=sys.stderr, flush=True)
+        t0 = time.perf_counter()
+        d = derivative(scene, args.param, width, height)
+        seconds = time.perf_counter() - t0
+        write(out, figures.derivative(d))
+    pieces = sum(len(c.points) for c in d.curves)
+    kinds = sorted({c.kind for c in d.curves})
+    print(f"wrote {args.out} (d/d {args.param} at {width}x{height}, {seconds:.1f} s): smooth part in "
+          f"[{d.smooth.min():.4g}, {d.smooth.max():.4g}], boundary part on {len(d.curves)} traced curve(s) "
+          f"({', '.join(kinds) or 'none'}; {pieces} pieces), largest |total| {abs(d.total).max():.4g}")
+    return 0
+
+
 def _methods_pair(text: str) -> tuple[str, str]:
     parts = [m.strip() for m in text.split(",") if m.strip()]
     if len(parts) != 2:
@@ -248,6 +274,20 @@ def build_parser() -> argparse.ArgumentParser:
     _toggles(r)
     r.add_argument("--verbose", action="store_true", help="say which effects were simulated and why others were culled")
     r.set_defaults(run=cmd_render)
+
+    dv = sub.add_parser("derivative", help="Cell 6: the image's derivative by one scene parameter, smooth and "
+                        "boundary parts, as a figure")
+    dv.add_argument("--param", required=True, metavar="P", help="the parameter, e.g. B.center.x, B.radius, "
+                    "L1.position.y or e (a wrong name lists the scene's)")
+    dv.add_argument("--scene", metavar="FILE", help="scene TOML file (default: the chapter-3 scene)")
+    dv.add_argument("--size", type=int, metavar="N", help="square image of N x N pixels (default 64)")
+    dv.add_argument("--width", type=int, metavar="W")
+    dv.add_argument("--height", type=int, metavar="H")
+    dv.add_argument("--out", default="derivative.png", metavar="FILE.png",
+                    help="the figure: the smooth map and the boundary curves coloured by [I] v_n (default "
+                         "derivative.png)")
+    _toggles(dv)
+    dv.set_defaults(run=cmd_derivative)
 
     c = sub.add_parser("census", help="interior agreement, flip census and arbitration of two renderers")
     c.add_argument("--scene", metavar="FILE", action="append", help="scene file (repeatable; default chapter 3)")

@@ -164,3 +164,85 @@ def silhouettes(frame: Frame) -> bytes:
 def nan_support(frame: Frame) -> bytes:
     nan = np.isnan(frame.image).any(axis=-1)
     return _show(nan.astype(float), f"raw assembly: NaN support ({int(nan.sum())} px)")
+
+
+# ---------------------------------------------------------------------------------------
+# Cell 6: derivatives
+# ---------------------------------------------------------------------------------------
+
+
+def _luminance(rgb: np.ndarray) -> np.ndarray:
+    """The channels' sum: one signed number per pixel or point for a diverging colour scale."""
+    return np.asarray(rgb).sum(axis=-1)
+
+
+def _symmetric(values: np.ndarray) -> float:
+    """A diverging scale's half-range: the 99th percentile of |values| (a few silhouette pixels, where the smooth
+    part is unbounded like 1 / sqrt(distance), would otherwise wash out the rest), at least the smallest normal."""
+    finite = np.abs(values[np.isfinite(values)])
+    return float(max(np.percentile(finite, 99), np.finfo(np.float64).tiny)) if finite.size else 1.0
+
+
+def derivative(d, title: str | None = None) -> bytes:
+    """Cell 6's figure: the smooth part (sum of channels) on a diverging scale, and the boundary curves over the
+    render, coloured by (I_+ - I_-) G_theta / |grad G| (the Dirac part's density along them)."""
+    fig, (left, right) = plt.subplots(1, 2, figsize=(7.6, 3.7), dpi=100)
+    smooth = _luminance(d.smooth)
+    top = _symmetric(smooth)
+    im = left.imshow(smooth, cmap="RdBu_r", vmin=-top, vmax=top, interpolation="nearest")
+    fig.colorbar(im, ax=left, fraction=0.046, pad=0.03).ax.tick_params(labelsize=7)
+    left.set_title(f"smooth part d I / d {d.parameter}", fontsize=9)
+    right.imshow(np.nan_to_num(d.frame.image).mean(axis=-1), cmap="gray", vmin=0, vmax=1, interpolation="nearest")
+    density = [_luminance(c.weight) for c in d.curves]
+    peak = _symmetric(np.concatenate(density)) if density else 1.0
+    from matplotlib.collections import LineCollection
+
+    line = None
+    for c, w in zip(d.curves, density, strict=True):
+        segments = np.stack([c.points[:-1], c.points[1:]], axis=1)
+        near = np.hypot(*(c.points[1:] - c.points[:-1]).T) < 2.0  # not across a gap where the curve was cut
+        line = LineCollection(segments[near], cmap="PuOr_r", norm=plt.Normalize(-peak, peak), linewidths=2.0)
+        line.set_array(0.5 * (w[:-1] + w[1:])[near])
+        right.add_collection(line)
+    if line is not None:
+        fig.colorbar(line, ax=right, fraction=0.046, pad=0.03).ax.tick_params(labelsize=7)
+    right.set_xlim(-0.5, d.frame.width - 0.5)
+    right.set_ylim(d.frame.height - 0.5, -0.5)
+    right.set_title("boundary curves, coloured by [I] v_n", fontsize=9)
+    for ax in (left, right):
+        ax.axis("off")
+    if title:
+        fig.suptitle(title, fontsize=9)
+    return _png(fig)
+
+
+def swept(d, h: float, exact: np.ndarray | None = None) -> bytes:
+    """Cell 6(b): the pixels whose chamber changes between theta and theta + h, predicted to first order (and,
+    given, where the exact oracle's changes differ from the prediction)."""
+    predicted = d.swept(h)
+    img = np.nan_to_num(d.frame.image).mean(axis=-1)[..., None].repeat(3, axis=-1) * 0.6
+    img[predicted] = (1.0, 0.55, 0.0)
+    if exact is not None:
+        img[exact & ~predicted] = (0.0, 0.8, 1.0)
+        img[predicted & ~exact] = (1.0, 0.0, 1.0)
+    return _show(img, f"swept pixels for {d.parameter} + {h:.3g} (orange)", None)
+
+
+def transport_check(rows: list[dict]) -> bytes:
+    """Check (c) on a window of boundary pixels: the derivative of the box-filtered image by finite differences
+    of independently integrated pixel averages, against ``total``, and the point-sampled differences that miss
+    the boundary part."""
+    fig, ax = plt.subplots(figsize=(6.4, 3.4), dpi=100)
+    n = np.arange(len(rows))
+    ax.bar(n - 0.27, [r["fd_averages"] for r in rows], 0.27, label="FD of pixel averages (independent)",
+           color="#4c72b0")
+    ax.bar(n, [r["total"] for r in rows], 0.27, label="total = smooth average + boundary", color="#55a868")
+    ax.bar(n + 0.27, [r["fd_points"] for r in rows], 0.27, label="FD of point samples", color="#c44e52")
+    ax.axhline(0.0, color="black", lw=0.5)
+    ax.set_xticks(n, [f"({r['pixel'][0]}, {r['pixel'][1]})" for r in rows], fontsize=7)
+    ax.set_xlabel("pixel (row, column)", fontsize=8)
+    ax.set_ylabel("d I / d theta, sum of channels", fontsize=8)
+    ax.tick_params(labelsize=7)
+    ax.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.2), ncol=3, frameon=False)
+    ax.set_title("check (c): the box-filtered image's derivative on the boundary window", fontsize=9)
+    return _png(fig)

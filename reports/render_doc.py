@@ -200,6 +200,37 @@ def _md_table(head, rows) -> str:
     return "\n".join(out)
 
 
+DERIVATIVE_HEAD = ["pixel (row, column)", "FD of pixel averages", "total", "boundary part", "|total - FD|",
+                   "tolerance", "within", "FD of point samples", "|points - FD|"]
+
+
+def _derivative_text(d: dict) -> list[str]:
+    """The Derivatives section's paragraphs (the numbers of this run)."""
+    sm, sw = d["smooth_vs_numeric"], d["swept"]
+    curves = ", ".join(f"{n} {k}" for k, n in sorted(d["curves"].items())) or "none"
+    return [
+        f"d I / d {d['parameter']} on the chapter scene at {d['size']}^2 (Cell 6): the smooth part is sympy's "
+        "derivative of each pixel's chamber expression; the boundary part integrates [I] v_n along the traced "
+        f"curves ({curves}).",
+        f"Smooth part against central differences of the numeric renderer (step {_fmt(sm['step'])}) at "
+        f"{sm['pixels']} interior pixels (where the largest channel's derivative is at least 1% of the frame's "
+        f"largest): median relative difference {_fmt(sm['median_relative'])}, largest {_fmt(sm['max_relative'])}.",
+        f"Swept pixels for a step of {_fmt(sw['step'])}: {sw['predicted']} predicted to first order, {sw['exact']} "
+        f"by the exact oracle; {sw['disagree']} disagree, {sw['disagree_outside_ambiguous']} of them outside the "
+        f"{sw['ambiguous']} pixels where the linearization is not guaranteed (orange: predicted; blue: missed; "
+        "magenta: predicted wrongly).",
+        "Check (c) of theorem 3.C6 on the pixels with the largest boundary part: `total` against central "
+        "differences of the pixel averages integrated independently, within the check's a posteriori tolerance "
+        "(the worst channel; the other columns sum the channels), and the differences of point samples at the "
+        "same step:",
+    ]
+
+
+def _derivative_rows(d: dict) -> list[list]:
+    return [[f"({r['pixel'][0]}, {r['pixel'][1]})", r["fd_averages"], r["total"], r["boundary"], r["total_error"],
+             r["tolerance"], "yes" if r["within"] else "NO", r["fd_points"], r["points_error"]] for r in d["window"]]
+
+
 def to_markdown(doc: dict) -> str:
     env = doc["environment"]
     lines = ["# Chapter 3, proved by testing — report", "",
@@ -230,6 +261,12 @@ def to_markdown(doc: dict) -> str:
                       _md_table(PENUMBRA_HEAD, _penumbra_rows(s)), ""]
         lines += [f"![{k}]({v})" for k, v in s["figures"].items()]
         lines.append("")
+    if doc.get("derivatives"):
+        d = doc["derivatives"]
+        text = _derivative_text(d)
+        lines += ["## Derivatives", ""] + [x for t in text for x in (t, "")]
+        lines += [_md_table(DERIVATIVE_HEAD, _derivative_rows(d)), ""]
+        lines += [f"![{k}]({v})" for k, v in d["figures"].items()] + [""]
     if doc.get("effects"):
         lines += ["## Effects", "", _md_table(EFFECTS_HEAD, _effects_rows(doc["effects"])), ""]
     acc = doc["accuracy"]
@@ -311,6 +348,12 @@ def to_html(doc: dict) -> str:
                f"{_html_table(PENUMBRA_HEAD, _penumbra_rows(s))}") if s.get("penumbra") else ""
         parts.append(f"<h3>{_e(s['scene'])}</h3>{_html_table(CENSUS_HEAD, _census_rows(s))}{pen}"
                      f"<div class=grid>{imgs}</div>")
+    if doc.get("derivatives"):
+        d = doc["derivatives"]
+        parts += ["<h2>Derivatives</h2>"] + [f"<p>{_e(t)}</p>" for t in _derivative_text(d)]
+        parts += [_html_table(DERIVATIVE_HEAD, _derivative_rows(d)), "<div class=grid>"
+                  + "".join(f"<img src='{_e(v)}' alt='{_e(k)}' style='width:auto;max-width:560px'>"
+                            for k, v in d["figures"].items()) + "</div>"]
     if doc.get("effects"):
         parts += ["<h2>Effects</h2>", _html_table(EFFECTS_HEAD, _effects_rows(doc["effects"]))]
     acc = doc["accuracy"]

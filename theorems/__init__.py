@@ -35,6 +35,7 @@ READING_ORDER = (
     "theorems.constant_order",      # 3.3
     "theorems.power_order",         # 3.3c, the constructive form
     "theorems.conic_silhouette",    # 3.4
+    "theorems.boundary_transport",  # 3.C6, Cell 6
     "theorems.for_all_product",     # 3.C8a, Cell 8(a)
     "theorems.mirror_composition",  # 3.C8b, Cell 8(b)
     "theorems.scale_invariance",    # 3.S1, the renderers' normalization of scale

@@ -8,6 +8,7 @@ one :class:`Theorem`, registered in :mod:`theorems` in reading order.
 
 from __future__ import annotations
 
+import math
 import textwrap
 import time
 from collections.abc import Callable
@@ -115,6 +116,9 @@ class Theorem:
     #: measurements too slow for every check (e.g. the seed's own count of an expanded expression): the full
     #: report runs them and adds them to the evidence's notes, under their own keys
     slow_measurements: Callable[[], dict] | None = None
+    #: how many examples ``verify(max_examples)`` draws: the profile's count, unless each example is costly
+    #: (see :func:`costly_examples`)
+    examples_for: Callable[[int], int] = lambda n: n
 
     def necessity(self) -> list[Necessity]:
         """For each hypothesis, the counterexample Hypothesis finds once it is dropped."""
@@ -124,6 +128,13 @@ class Theorem:
 # ---------------------------------------------------------------------------------------
 # Running proofs
 # ---------------------------------------------------------------------------------------
+
+
+def costly_examples(max_examples: int) -> int:
+    """The draws of a property whose every example costs seconds (whole frames differentiated and integrated):
+    the square root of the profile's count, a third of it, at least 4; ci's 1,000 give 11, deep's 100,000 give
+    105, so that deep is 10 times ci rather than 100."""
+    return max(4, round(math.sqrt(max_examples) / 3))
 
 
 def run_steps(steps: list[Callable[[], ProofStep]]) -> ProofRecord:

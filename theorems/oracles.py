@@ -8,7 +8,9 @@
   taken as exact rationals (the one formula, :func:`renderers.algebra.segment_quadratic`);
 * :func:`root_ahead`: does a ray's quadratic, with coefficients rational or in
   Q(sqrt(d)) (:class:`renderers.exact.Surd`), have a root s > 0?  Decided from
-  the explicit roots the same way (Cell 8(b)'s mirror ray).
+  the explicit roots the same way (Cell 8(b)'s mirror ray);
+* :func:`pixel_averages`: the box-filtered image, integrated from the
+  renderer's image function alone (Cell 6's check of the derivative).
 """
 
 from __future__ import annotations
@@ -16,9 +18,12 @@ from __future__ import annotations
 from fractions import Fraction
 
 import mpmath
+import numpy as np
 
-from renderers import algebra
+from renderers import algebra, quadrature
+from renderers.camera import pixel_centres
 from renderers.exact import Surd, sign, sign_surd
+from renderers.symbolic import shade_points
 
 #: digits of the first interval evaluation of the explicit roots; doubled until certain
 START_DIGITS = 50
@@ -119,3 +124,25 @@ def root_ahead(q: algebra.Quadratic) -> tuple[bool, int]:
     if sign(algebra.discriminant(q)) < 0:
         return False, 0
     return sign(q.b) < 0 or sign(q.c) < 0, 0
+
+
+
+def _clipped(scene, x, y):
+    colour, code = shade_points(scene, x, y)
+    return np.clip(np.nan_to_num(colour), 0.0, 1.0), code
+
+
+def pixel_averages(scene, width: int, height: int, pixels: list[tuple[int, int]], *, tol: float = 1e-10) -> np.ndarray:
+    """(len(pixels), 3): the average of the clipped image over each pixel (j, i), independently of the derivative.
+
+    The image is the reference backend's (:func:`renderers.symbolic.shade_points`, clipped as a frame is), its
+    chambers give the breakpoints, and :func:`renderers.quadrature.box_averages` integrates it to ``tol``: the
+    image is continuous inside a chamber and goes like sqrt(distance) at a silhouette.  The scene is the one the
+    renderers evaluate (normalized); no curve function, gradient or derivative enters.
+    """
+    xs, ys = pixel_centres(scene, width, height)
+    hx, hy = xs[1] - xs[0], ys[0] - ys[1]
+    j = np.array([p[0] for p in pixels])
+    i = np.array([p[1] for p in pixels])
+    return quadrature.box_averages(lambda x, y: _clipped(scene, x, y), xs[i] - hx / 2, xs[i] + hx / 2,
+                                   ys[j] - hy / 2, ys[j] + hy / 2, tol)[0]

@@ -2,7 +2,8 @@
 
 Parametrized over ``theorems.registry()``, so a new theorem module brings its
 own ``test_proof[ID]``, ``test_property[ID]`` and ``test_necessity[ID]``.  The
-property check runs the active profile's example count (ci: 1,000; deep: 100,000).
+property check runs the active profile's example count (ci: 1,000; deep: 100,000), or a theorem's own
+``examples_for`` of it where each example costs seconds.
 """
 
 from __future__ import annotations
@@ -33,7 +34,7 @@ def test_property(theorem):
     n = settings.default.max_examples
     evidence = theorem.verify(max_examples=n)
     assert evidence.failures == 0, f"{evidence.failures} failures; first: {evidence.failure_example}"
-    assert evidence.examples >= n
+    assert evidence.examples >= theorem.examples_for(n)
     assert evidence.oracle and evidence.precision
 
 

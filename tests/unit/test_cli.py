@@ -218,3 +218,31 @@ def test_the_shipped_docs_census_md_is_generated_not_hand_kept():
     assert "do not edit by hand" in text
     command = text.split("```sh\n", 1)[1].split("\n```", 1)[0]
     assert command.startswith("symrender census ") and "--markdown docs/census.md" in command
+
+
+def test_derivative_writes_its_figure_and_says_what_it_traced(tmp_path, capsys):
+    fig = tmp_path / "d.png"
+    code, out, err = run(["derivative", "--param", "B.center.x", "--size", "16", "--out", str(fig)], capsys)
+    assert code == 0, err
+    assert fig.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert "d/d B.center.x at 16x16" in out and "silhouette" in out and "shadow" in out
+
+
+@pytest.mark.parametrize("args, words", [
+    (["--param", "B.centre.x"], "unknown scene parameter 'B.centre.x'; this scene has e, A.center.x"),
+    (["--param", "e", "--size", "0"], "must be positive"),
+    (["--param", "e", "--size", "600"], "more than this module differentiates"),
+    (["--param", "e", "--size", "8", "--width", "8", "--height", "8"], "not both"),
+])
+def test_derivative_refuses_a_bad_parameter_or_size_with_exit_2_and_no_file(tmp_path, capsys, args, words):
+    fig = tmp_path / "d.png"
+    code, _, err = run(["derivative", *args, "--out", str(fig)], capsys)
+    assert code == 2 and words in err and "Traceback" not in err
+    assert "differentiating" not in err, "the work was announced before the arguments were checked"
+    assert not fig.exists()
+
+
+def test_derivative_refuses_a_non_png_name_before_any_work(tmp_path, capsys):
+    code, _, err = run(["derivative", "--param", "e", "--out", str(tmp_path / "d.jpg")], capsys)
+    assert code == 2 and "must end in .png" in err and "differentiating" not in err
+    assert list(tmp_path.iterdir()) == []

@@ -65,6 +65,16 @@ def test_the_report_s_numbers_are_what_the_api_returns(built):
     assert doc["effects"][0]["culled"], "the chapter scene culls two shadow tests"
 
 
+@pytest.mark.slow
+def test_the_derivatives_section_states_checks_that_held_in_its_own_run(built):
+    d = built[1]["derivatives"]
+    assert d["window"] and all(r["within"] for r in d["window"])
+    assert all(r["points_error"] > r["tolerance"] for r in d["window"]), "point samples miss the boundary part"
+    assert d["swept"]["disagree_outside_ambiguous"] == 0 and d["swept"]["exact"] > 0
+    assert d["smooth_vs_numeric"]["max_relative"] < 1e-6
+    assert set(d["figures"]) == {"derivative", "swept", "transport"}
+
+
 def test_a_failed_report_leaves_the_previous_one_whole(tmp_path, monkeypatch):
     from reports._files import replace_folder
 

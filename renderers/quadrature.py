@@ -1,0 +1,154 @@
+"""Adaptive averages over pixels of a function that is smooth inside each chamber and jumps across chambers.
+
+One integrator, used for two integrands: the pixel average of the rendered
+image (the box filter, :func:`theorems.oracles.pixel_averages`) and that of
+the image's derivative (:mod:`renderers.derivatives`, whose smooth part is
+unbounded like 1 / sqrt(distance) at a silhouette).  The function is given as
+``f(x, y) -> (values (n, c), codes (n,))``: its values and the chamber of each
+point, so the integrator can find where the pieces meet.
+
+Along a line y, the chamber breakpoints are found by bisection on the codes
+(from a ``search``-point scan), and each smooth piece [a, b] is integrated with
+Gauss-Legendre after the substitution x = a + (b - a) (1 - cos(pi u)) / 2,
+whose vanishing derivative at both ends cancels a 1 / sqrt singularity at a
+breakpoint.  A piece is halved wherever orders LOW and HIGH disagree by more
+than the tolerance (a singularity just beyond the piece, where no breakpoint
+is, needs this).  Across lines the line integral is continuous with kinks and
+square-root points, and is integrated with the same adaptive rule in y.  All
+the open intervals of one round are evaluated together.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import numpy as np
+
+#: Gauss-Legendre orders of the adaptive rules (each one's error estimate is the difference of its two orders).
+#: Along a line the rule integrates (pi / 2) sin(pi u) (the substitution's weight) even for a constant, at every
+#: scale alike, so its lower order must already be exact to far below any tolerance: 10 points leave 4e-15 of it
+#: (6 would leave 1e-9, and halving would never improve on that).  Across lines there is no substitution.
+LOW, HIGH = 10, 20
+LOW_Y, HIGH_Y = 6, 12
+#: the scan that finds breakpoints, and the halvings of each bracket: to 2^-40 of a pixel, below any tolerance
+SEARCH, BISECTIONS = 32, 35
+#: the deepest halving of a piece (2^-20 of a pixel) and of a pixel's y-range (2^-14): a singularity nearer than
+#: that to a piece's end, or a chamber thinner than 1 / SEARCH of a pixel that the scan misses, costs that many
+#: halvings of the one piece that holds it
+DEPTH_X, DEPTH_Y = 20, 14
+
+Integrand = Callable[[np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray]]
+
+_GX, _GW = {}, {}
+for _n in (LOW, HIGH, LOW_Y, HIGH_Y):
+    _GX[_n], _GW[_n] = np.polynomial.legendre.leggauss(_n)
+
+
+def _cosine_rule(n: int) -> tuple[np.ndarray, np.ndarray]:
+    """Nodes in [0, 1] and weights of n-point Gauss-Legendre after x = (1 - cos(pi u)) / 2."""
+    u = 0.5 * (_GX[n] + 1.0)
+    return 0.5 * (1.0 - np.cos(np.pi * u)), 0.25 * np.pi * np.sin(np.pi * u) * _GW[n]
+
+
+#: points per call of the integrand (bounds its temporaries)
+CHUNK = 1 << 17
+
+
+def _evaluate(f: Integrand, x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """f at the points, CHUNK at a time."""
+    if x.size <= CHUNK:
+        return f(x, y)
+    parts = [f(x[a:a + CHUNK], y[a:a + CHUNK]) for a in range(0, x.size, CHUNK)]
+    return np.concatenate([p[0] for p in parts]), np.concatenate([p[1] for p in parts])
+
+
+def _breakpoints(f: Integrand, x0: np.ndarray, x1: np.ndarray, ys: np.ndarray):
+    """Every line's pieces: (a, b, owner) with the chamber constant on each (a, b)."""
+    t = np.linspace(0.0, 1.0, SEARCH)
+    sx = x0[:, None] + (x1 - x0)[:, None] * t[None, :]
+    sy = np.broadcast_to(ys[:, None], sx.shape)
+    code = _evaluate(f, sx.ravel(), np.ascontiguousarray(sy).ravel())[1].reshape(sx.shape)
+    line, k = np.nonzero(code[:, 1:] != code[:, :-1])
+    lo, hi, c_lo, yb = sx[line, k], sx[line, k + 1], code[line, k], ys[line]
+    for _ in range(BISECTIONS):  # every breakpoint at once
+        mid = 0.5 * (lo + hi)
+        left = _evaluate(f, mid, yb)[1] == c_lo
+        lo, hi = np.where(left, mid, lo), np.where(left, hi, mid)
+    cuts = 0.5 * (lo + hi)
+    order = np.lexsort((cuts, line))
+    line, cuts = line[order], cuts[order]
+    bounds = np.searchsorted(line, np.arange(len(ys) + 1))
+    a, b, owner = [], [], []
+    for m in range(len(ys)):
+        edges = np.concatenate([[x0[m]], cuts[bounds[m]:bounds[m + 1]], [x1[m]]])
+        a.append(edges[:-1])
+        b.append(edges[1:])
+        owner.append(np.full(edges.size - 1, m))
+    return np.concatenate(a), np.concatenate(b), np.concatenate(owner)
+
+
+def line_integrals(f: Integrand, x0: np.ndarray, x1: np.ndarray, ys: np.ndarray, atol: float,
+                   depth_x: int = DEPTH_X) -> tuple[np.ndarray, np.ndarray]:
+    """(len(ys), c) twice: the average of f over [x0_m, x1_m] along each line y_m, each within about ``atol``
+    unless a piece reached ``depth_x`` halvings, and the estimate of each one's error (the sum over its pieces
+    of the two orders' difference)."""
+    a, b, owner = _breakpoints(f, x0, x1, ys)
+    depth = np.zeros(a.shape, dtype=np.int64)
+    width = x1 - x0
+    out = err = None
+    while a.size:
+        q = {}
+        for n in (LOW, HIGH):
+            nodes, weights = _cosine_rule(n)
+            px = (a[:, None] + (b - a)[:, None] * nodes[None, :]).ravel()
+            py = np.repeat(ys[owner], n)
+            vals = _evaluate(f, px, py)[0]
+            vals = vals.reshape(a.size, n, -1)
+            q[n] = (vals * weights[None, :, None]).sum(axis=1) * ((b - a) / width[owner])[:, None]
+        if out is None:
+            out, err = np.zeros((len(ys), q[HIGH].shape[1])), np.zeros((len(ys), q[HIGH].shape[1]))
+        diff = np.abs(q[HIGH] - q[LOW])
+        done = ~(diff.max(axis=1) > atol * (b - a) / width[owner]) | (depth >= depth_x)  # a NaN is not halved
+        np.add.at(out, owner[done], q[HIGH][done])
+        np.add.at(err, owner[done], diff[done])
+        a, b, owner, depth = a[~done], b[~done], owner[~done], depth[~done]
+        mid = 0.5 * (a + b)
+        a, b = np.concatenate([a, mid]), np.concatenate([mid, b])
+        owner, depth = np.tile(owner, 2), np.tile(depth + 1, 2)
+    if out is None:
+        return np.zeros((len(ys), 0)), np.zeros((len(ys), 0))
+    return out, err
+
+
+def box_averages(f: Integrand, x0: np.ndarray, x1: np.ndarray, y0: np.ndarray, y1: np.ndarray,
+                 atol: float, depth_x: int = DEPTH_X, depth_y: int = DEPTH_Y) -> tuple[np.ndarray, np.ndarray]:
+    """(len(x0), c) twice: the average of f over each box [x0, x1] x [y0, y1], each within about ``atol``
+    unless the depths were reached, and the estimate of each one's error (the rule's in y plus the lines')."""
+    boxes = np.arange(len(x0))
+    a, b, depth = np.asarray(y0, dtype=np.float64), np.asarray(y1, dtype=np.float64), np.zeros(len(x0), np.int64)
+    height = b - a
+    out = err = None
+    while boxes.size:
+        mid, half = 0.5 * (a + b), 0.5 * (b - a)
+        ys = [(mid[:, None] + half[:, None] * _GX[n][None, :]).ravel() for n in (LOW_Y, HIGH_Y)]
+        rows = np.concatenate([np.repeat(boxes, LOW_Y), np.repeat(boxes, HIGH_Y)])
+        # the lines within a tenth of the tolerance, so that their own error never looks like the rule's
+        vals, line_err = line_integrals(f, x0[rows], x1[rows], np.concatenate(ys), atol / 10.0, depth_x)
+        v_lo = vals[:ys[0].size].reshape(boxes.size, LOW_Y, -1)
+        v_hi = vals[ys[0].size:].reshape(boxes.size, HIGH_Y, -1)
+        share = (half / height[boxes])[:, None]
+        q_lo = (v_lo * _GW[LOW_Y][None, :, None]).sum(axis=1) * share
+        q_hi = (v_hi * _GW[HIGH_Y][None, :, None]).sum(axis=1) * share
+        e_hi = (line_err[ys[0].size:].reshape(boxes.size, HIGH_Y, -1) * _GW[HIGH_Y][None, :, None]).sum(axis=1) * share
+        if out is None:
+            out, err = np.zeros((len(x0), q_hi.shape[1])), np.zeros((len(x0), q_hi.shape[1]))
+        diff = np.abs(q_hi - q_lo)
+        done = ~(diff.max(axis=1) > atol * 2.0 * share[:, 0]) | (depth >= depth_y)
+        np.add.at(out, boxes[done], q_hi[done])
+        np.add.at(err, boxes[done], (diff + e_hi)[done])
+        boxes, a, b, depth = boxes[~done], a[~done], b[~done], depth[~done]
+        c = 0.5 * (a + b)
+        boxes, a, b, depth = np.tile(boxes, 2), np.concatenate([a, c]), np.concatenate([c, b]), np.tile(depth + 1, 2)
+    if out is None:
+        return np.zeros((0, 0)), np.zeros((0, 0))
+    return out, err

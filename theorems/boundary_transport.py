@@ -1,0 +1,327 @@
+"""Cell 6: inside a chamber the derivative is the chamber expression's; a moving boundary adds [I] v_n along it.
+
+Statement
+    Let theta be a scalar of the scene and fix the pixel grid in normalized
+    coordinates.  At a point inside a chamber, dI/dtheta is the derivative of
+    that chamber's expression.  For the box-filtered image (the average of I
+    over a pixel p), whose chamber boundaries are zero sets of curve functions G
+    (silhouettes, shadow boundaries),
+
+        d/dtheta avg_p I = avg_p dI/dtheta + (1/|p|) sum_curves  integral_{G = 0, in p} (I_+ - I_-) G_theta / |grad G| ds,
+
+    with I_+ and I_- the image on the sides G > 0 and G < 0: Reynolds transport
+    in the image plane, the Dirac part of the gradient living on the curves.
+    To first order in a step h, a pixel centre changes chamber exactly where
+    some decision quantity G has G and G + h G_theta of opposite signs.
+
+Hypotheses
+    regular: grad G != 0 on the part of each curve inside the pixel (a curve that is a point or has a
+    cusp there has no normal, and its G_theta / |grad G| is undefined).  The scenes are those the
+    standing assumptions admit: disjoint spheres, so the order curve t_A = t_B never enters (Theorem 3.3).
+
+Notation
+    :func:`renderers.derivatives.derivative` returns ``smooth``, ``boundary``,
+    ``total`` and ``swept``; its derivatives are sympy's of
+    :func:`renderers.expressions.gradients`, printed into
+    ``renderers/generated.py`` beside the expressions the renderer runs.
+
+Reference
+    Chapter 3, §5 Cell 6; §1 ("shadows add jump discontinuities ... Dirac sheets living on curves"); §6, the
+    ledger's row "Derivatives".
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import sympy as sp
+from hypothesis import strategies as st
+
+from renderers import Scene, lit_of, render, surface_of
+from renderers import derivatives as dv
+from renderers.camera import pixel_grid
+from renderers.exact import Oracle
+from renderers.rounding import shading_radius
+
+from . import oracles
+from ._core import (
+    Evidence,
+    Hypothesis,
+    NecessityCase,
+    ProofRecord,
+    ProofStep,
+    Theorem,
+    check,
+    costly_examples,
+    run_property,
+    run_steps,
+    section,
+    step,
+)
+from .inputs.scenes import scenes
+
+# ---------------------------------------------------------------------------------------
+# Proof
+# ---------------------------------------------------------------------------------------
+
+x, y, theta, c, d = sp.symbols("x y theta c d", real=True)
+
+
+def leibniz_moves_a_graph_boundary() -> ProofStep:
+    # sympy, with f_+, f_- and the boundary y = phi(x, theta) arbitrary functions: the column of the pixel at x
+    f_p, f_m, phi = sp.Function("f_p"), sp.Function("f_m"), sp.Function("phi")
+    column = sp.Integral(f_p(x, y, theta), (y, c, phi(x, theta))) + sp.Integral(f_m(x, y, theta), (y, phi(x, theta), d))
+    claimed = (sp.Integral(sp.diff(f_p(x, y, theta), theta), (y, c, phi(x, theta)))
+               + sp.Integral(sp.diff(f_m(x, y, theta), theta), (y, phi(x, theta), d))
+               + (f_p(x, phi(x, theta), theta) - f_m(x, phi(x, theta), theta)) * sp.diff(phi(x, theta), theta))
+    gap = sp.simplify(sp.diff(column, theta) - claimed)
+    check(gap == 0, f"Leibniz's rule for the column does not give the jump term: {gap}")
+    return step("for a boundary y = phi(x, theta) inside a pixel's column: d/dtheta of the column's integral is the "
+                "integral of the derivative plus (f_+ - f_-) phi_theta at the boundary",
+                "sympy, arbitrary functions f_+, f_-, phi (Leibniz's rule)", "integrate over x for the pixel")
+
+
+def the_graph_term_is_the_curve_term() -> ProofStep:
+    # where G_y != 0 the curve G = 0 is a graph y = phi(x, theta) (implicit function theorem), with
+    # phi_theta = -G_theta / G_y and phi_x = -G_x / G_y; take G > 0 below it (G_y < 0, the f_+ side)
+    gx, gt = sp.symbols("G_x G_theta", real=True)
+    k = sp.Symbol("k", positive=True)  # G_y = -k < 0
+    gy = -k
+    phi_theta, phi_x = -gt / gy, -gx / gy
+    ds_dx = sp.sqrt(1 + phi_x**2)
+    gap = sp.simplify(phi_theta - gt / sp.sqrt(gx**2 + gy**2) * ds_dx)
+    check(gap == 0, f"phi_theta dx is not G_theta / |grad G| ds: {gap}")
+    return step("phi_theta dx = G_theta / |grad G| ds on the curve, with G > 0 on the f_+ side",
+                "sympy, implicit differentiation (G_y < 0)", "the other orientation (G_y > 0) swaps f_+ and f_- and the "
+                "sign of phi_theta together; where G_y = 0 but G_x != 0 exchange x and y (hypothesis 'regular')")
+
+
+def first_order_sweep_is_a_sign_change() -> ProofStep:
+    # the chamber is a function of the decision quantities' signs; to first order G(theta + h) = G + h G_theta
+    h = sp.Symbol("h", real=True)
+    g = sp.Function("G")
+    series = sp.series(g(theta + h), h, 0, 2).removeO()
+    claim = sp.simplify(series - g(theta) - h * sp.diff(g(theta), theta))
+    check(claim == 0, f"the first-order expansion is not G + h G_theta: {claim}")
+    return step("to first order in h, G(theta + h) = G + h G_theta: a centre changes chamber where some decision "
+                "quantity's sign does", "sympy series", "exactly so where |G + h G_theta| exceeds the remainder "
+                "(renderers.derivatives.ambiguous)")
+
+
+def prove() -> ProofRecord:
+    return run_steps([leibniz_moves_a_graph_boundary, the_graph_term_is_the_curve_term,
+                      first_order_sweep_is_a_sign_change])
+
+
+# ---------------------------------------------------------------------------------------
+# Check
+# ---------------------------------------------------------------------------------------
+
+#: the frame the checks differentiate, and the relative finite-difference step
+SIZE, STEP = 24, 1e-5
+#: the float64 evaluation of the derivative expressions, relative (tests/property/test_derivative.py measures it
+#: against the same generated text evaluated in mpmath)
+EVALUATION = 1e-10
+
+
+@dataclass(frozen=True)
+class Case:
+    scene: Scene
+    parameter: str
+
+
+def _steps(scene: Scene, parameter: str) -> float:
+    return STEP * max(1.0, abs(dv.value_of(scene, parameter)))
+
+
+def _radius(frame) -> np.ndarray:
+    """The renderer's own per-pixel rounding bound on |I_float - I_exact| (renderers.rounding), (H, W, 1)."""
+    scene = frame.scene
+    n, k = len(scene.spheres), len(scene.lights)
+    gx, gy = pixel_grid(scene, frame.width, frame.height)
+    lit = np.zeros(frame.chambers.shape + (k,), dtype=bool)
+    for l in range(k):
+        lit[..., l] = lit_of(frame.chambers, n, l).astype(bool)
+    return shading_radius(scene, gx, gy, surface_of(frame.chambers, n) - 1, lit)[..., None]
+
+
+def interior_pixels(chambers: list[np.ndarray]) -> np.ndarray:
+    """(H, W) bool: pixels whose chamber is the same in every map and in all 8 neighbours (no chamber boundary
+    within a pixel of the centre)."""
+    base = chambers[0]
+    same = np.all([c == base for c in chambers], axis=0) & (base > 0)
+    pad = np.pad(base, 1, mode="edge")
+    h, w = base.shape
+    for dj in (-1, 0, 1):
+        for di in (-1, 0, 1):
+            same &= pad[1 + dj:1 + dj + h, 1 + di:1 + di + w] == base
+    return same
+
+
+def _fd(scene: Scene, parameter: str, h: float, size: int):
+    """Central differences of the symbolic render at h and 2h, their rounding bound, and where all five frames
+    share the chambers."""
+    v = dv.value_of(scene, parameter)
+    frames = {k: render(dv.moved(scene, parameter, v + k * h), size, method="symbolic") for k in (-2, -1, 1, 2)}
+    base = render(scene, size, method="symbolic")
+    same = np.all([f.chambers == base.chambers for f in frames.values()], axis=0) & (base.chambers > 0)
+    fd1 = (frames[1].image - frames[-1].image) / (2 * h)
+    fd2 = (frames[2].image - frames[-2].image) / (4 * h)
+    rounding = (_radius(frames[1]) + _radius(frames[-1])) / (2 * h) + (_radius(frames[2]) + _radius(frames[-2])) / (4 * h)
+    return fd1, fd2, rounding, same
+
+
+def check_smooth(case: Case, deriv: dv.Derivative) -> bool:
+    """(a): smooth = central differences wherever the chamber holds over the step, within the Richardson
+    estimate of the differences' truncation (|FD_h - FD_2h| is about 3 times FD_h's error), the frames'
+    rounding bound over the step (renderers.rounding) and the derivative's own evaluation."""
+    h = _steps(case.scene, case.parameter)
+    fd1, fd2, rounding, same = _fd(case.scene, case.parameter, h, SIZE)
+    tol = 4.0 * np.abs(fd1 - fd2) + 2.0 * rounding + EVALUATION * (1.0 + np.abs(deriv.smooth))
+    return bool((np.abs(deriv.smooth - fd1) <= tol)[same].all())
+
+
+def check_swept(case: Case, deriv: dv.Derivative, step_h: float) -> tuple[bool, int]:
+    """(b): swept(h) = the pixels whose exact chamber changes, except where the linearization is ambiguous."""
+    later = dv.moved(case.scene, case.parameter, dv.value_of(case.scene, case.parameter) + step_h)
+    o1, o2 = Oracle(case.scene), Oracle(later)
+    w = h_ = SIZE
+    exact = np.array([[o1.decide(*o1.pixel_centre(i, j, w, h_)).code != o2.decide(*o2.pixel_centre(i, j, w, h_)).code
+                       for i in range(w)] for j in range(h_)])
+    wrong = exact != deriv.swept(step_h)
+    unsure = dv.ambiguous(case.scene, case.parameter, w, h_, step_h)
+    return bool(not (wrong & ~unsure).any()), int(unsure.sum())
+
+
+def transport_reference(case: Case, deriv: dv.Derivative,
+                        pixels: list[tuple[int, int]]) -> tuple[np.ndarray, np.ndarray]:
+    """(c)'s reference and tolerance at the pixels (j, i), (len(pixels), 3) each: central differences of the
+    independently integrated pixel averages, and the a posteriori bound on |total - reference|: FD at h and 2h
+    (Richardson), the derivative's own tracing at two oversamplings, its quadrature's own error estimate, and
+    the integrator's tolerance divided by the step."""
+    h = 1e-4 * max(1.0, abs(dv.value_of(case.scene, case.parameter)))
+    v = dv.value_of(case.scene, case.parameter)
+    w, hh = deriv.frame.width, deriv.frame.height
+
+    def fd(step_h):
+        plus = oracles.pixel_averages(dv.moved(case.scene, case.parameter, v + step_h).normalized(), w, hh, pixels)
+        minus = oracles.pixel_averages(dv.moved(case.scene, case.parameter, v - step_h).normalized(), w, hh, pixels)
+        return (plus - minus) / (2 * step_h)
+
+    f_h, f_2h = fd(h), fd(2 * h)
+    finer = dv.derivative(case.scene, case.parameter, w, hh, oversample=2 * deriv.oversample)
+    got = np.array([deriv.total[j, i] for j, i in pixels])
+    got_fine = np.array([finer.total[j, i] for j, i in pixels])
+    # the integrator's own error is below 1e-10 of a pixel average (its adaptive tolerance), 2e-6 after the
+    # difference quotient's 1 / (2 h)
+    quad = np.array([deriv.quadrature_error[j, i] + finer.quadrature_error[j, i] for j, i in pixels])
+    return f_h, 4.0 * (np.abs(f_h - f_2h) + np.abs(got - got_fine) + quad) + 2e-10 / h
+
+
+def check_total(case: Case, deriv: dv.Derivative, pixels: list[tuple[int, int]]) -> bool:
+    """(c): total = central differences of the independently integrated pixel averages on boundary pixels,
+    within :func:`transport_reference`'s a posteriori bound."""
+    if not pixels:
+        return True
+    reference, tol = transport_reference(case, deriv, pixels)
+    got = np.array([deriv.total[j, i] for j, i in pixels])
+    return bool((np.abs(got - reference) <= tol).all())
+
+
+def boundary_pixels(deriv: dv.Derivative, most: int = 3) -> list[tuple[int, int]]:
+    """A few pixels with the largest boundary part (the checks' window)."""
+    size = np.abs(deriv.boundary).max(axis=-1)
+    order = np.argsort(size.ravel())[::-1][:most]
+    return [(int(k // size.shape[1]), int(k % size.shape[1])) for k in order if size.ravel()[k] > 0]
+
+
+def check_case(case: Case) -> tuple[bool, bool]:
+    deriv = dv.derivative(case.scene, case.parameter, SIZE)
+    ok_a = check_smooth(case, deriv)
+    ok_b, unsure = check_swept(case, deriv, 100 * _steps(case.scene, case.parameter))
+    ok_c = check_total(case, deriv, boundary_pixels(deriv))
+    return ok_a and ok_b and ok_c, unsure > 0
+
+
+@st.composite
+def cases(draw) -> Case:
+    scene = draw(scenes(max_spheres=2, max_lights=2))
+    return Case(scene, draw(st.sampled_from(dv.parameters(scene))))
+
+
+EXAMPLES = tuple(Case(Scene.default(), p) for p in ("B.center.x", "L1.position.y", "A.radius", "e"))
+
+
+def verify(max_examples: int = 1000) -> Evidence:
+    # each example differentiates a whole frame twice and integrates boundary pixels independently (about 12 s):
+    # costly_examples of the profile's count (ci: 11, deep: 105), after the chapter scene's four parameters
+    tally = run_property(cases(), check_case, max(1, costly_examples(max_examples) - len(EXAMPLES)),
+                         explicit=EXAMPLES)
+    return Evidence(examples=tally.examples, hard_examples=tally.hard, failures=tally.failures,
+                    oracle="central differences of the symbolic renders (a); the exact oracle's chambers at "
+                           "theta and theta + h (b); the box-filtered image integrated independently by scanlines "
+                           "and Gauss-Legendre, differenced (c)",
+                    precision="Richardson and refinement estimates per pixel", failure_example=tally.first_failure,
+                    notes={"frame": SIZE, "relative step": STEP})
+
+
+# ---------------------------------------------------------------------------------------
+# Necessity
+# ---------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class Disc:
+    """The region G = theta - (x - a)^2 - (y - b)^2 > 0 in the unit pixel [0, 1]^2, at theta."""
+
+    a: float
+    b: float
+    theta: float
+
+
+def _transport_holds(disc: Disc) -> bool:
+    """d/dtheta of the region's area = the curve term, both exactly (sympy), for a disc that may be a point."""
+    a, b, t = (sp.nsimplify(v) for v in (disc.a, disc.b, disc.theta))
+    inside = 0 < a < 1 and 0 < b < 1
+    if not inside:
+        return True
+    # area = pi theta while the disc fits (theta small); its derivative pi.  The curve term: the circle of radius
+    # sqrt(theta), G_theta / |grad G| = 1 / (2 sqrt(theta)), times the length 2 pi sqrt(theta): pi, for theta > 0
+    # only; at theta = 0 the curve is a point with grad G = 0 and the integral over it is 0
+    if t == 0:
+        curve = sp.Integer(0)
+    else:
+        r = sp.sqrt(t)
+        curve = (1 / (2 * r)) * 2 * sp.pi * r
+    return bool(sp.simplify(curve - sp.pi) == 0)
+
+
+def necessity_cases() -> list[NecessityCase]:
+    points = st.builds(Disc, st.floats(0.2, 0.8), st.floats(0.2, 0.8), st.just(0.0))
+    return [
+        NecessityCase("regular", points, _transport_holds,
+                      # a disc being born at the pixel's centre: its area grows at pi, the curve term sees no curve
+                      pinned=Disc(0.5, 0.5, 0.0), describe=lambda d: f"G = theta - (x - {d.a})^2 - (y - {d.b})^2 "
+                                                                     f"at theta = {d.theta}: area rate pi, curve term 0"),
+    ]
+
+
+THEOREM = Theorem(
+    id="3.C6",
+    title="Derivatives in the presence of visibility (Cell 6)",
+    statement=section(__doc__, "Statement"),
+    hypotheses=(Hypothesis("regular", "grad G != 0 on each curve inside the pixel"),),
+    reference=section(__doc__, "Reference"),
+    prove=prove,
+    verify=verify,
+    necessity_cases=necessity_cases,
+    examples_for=costly_examples,
+    findings=("The seed's Cell 6 shows finite differences of point samples, whose 'fringes' along the shadow "
+              "boundary are the Dirac part seen through a step: a point-sampled difference is 0 or [I] / (2 h) at a "
+              "boundary pixel, never the derivative of the filtered image; here the Dirac part is computed as a "
+              "curve integral and checked against differences of the exactly filtered image.",
+              "The smooth part is unbounded at a silhouette (dt/dtheta carries 1 / sqrt(Delta)); it is integrable, "
+              "and its pixel average needs a quadrature that cancels the singularity and adapts to it "
+              "(renderers.quadrature)."),
+)
