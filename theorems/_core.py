@@ -52,9 +52,9 @@ class ProofRecord:
         return {"status": self.status, "steps": [asdict(s) for s in self.steps], "error": self.error}
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class Evidence:
-    """What the property check saw."""
+    """What the property check saw (built with keywords: the fields are keyword-only)."""
 
     examples: int
     hard_examples: int

@@ -38,7 +38,7 @@ import numpy as np
 import sympy as sp
 from hypothesis import strategies as st
 
-from renderers import Scene, lit_of, render, surface_of
+from renderers import Scene, algebra, lit_of, render, surface_of
 from renderers import derivatives as dv
 from renderers.camera import pixel_grid
 from renderers.exact import Oracle
@@ -120,9 +120,33 @@ def prove() -> ProofRecord:
 
 #: the frame the checks differentiate, and the relative finite-difference step
 SIZE, STEP = 24, 1e-5
-#: the float64 evaluation of the derivative expressions, relative (tests/property/test_derivative.py measures it
-#: against the same generated text evaluated in mpmath)
-EVALUATION = 1e-10
+#: the float64 evaluation of the derivative expressions: within EVALUATION_ULPS * eps * kappa of each output's
+#: largest magnitude, kappa = (b^2 + |a c|) / Delta the camera quadratic's condition at the point (Delta's
+#: cancellation, which dt/dtheta's 1 / sqrt(Delta) carries into every derivative).  A measured constant:
+#: tests/property/test_derivative.py checks it against the same expressions in 40-digit mpmath (the largest
+#: ratio seen in 400 random scenes was 81; a flat 1e-10 failed under the deep profile at 3.4e-10, on a sphere
+#: 0.03 across seen from 68 times as far)
+EVALUATION_ULPS = 256
+
+
+def condition(scene: Scene, x: np.ndarray, y: np.ndarray, surface: np.ndarray) -> np.ndarray:
+    """kappa = (b^2 + |a c|) / Delta of the camera quadratic of each point's surface (0-based; 1 elsewhere)."""
+    out = np.ones(np.shape(x))
+    for k, s in enumerate(scene.spheres):
+        on = surface == k
+        if on.any():
+            q = algebra.camera_quadratic(scene.e, x[on], y[on], s.center, s.radius)
+            with np.errstate(divide="ignore", invalid="ignore"):
+                out[on] = (q.b * q.b + np.abs(q.a * q.c)) / (q.b * q.b - q.a * q.c)
+    return out
+
+
+def evaluation_radius(scene: Scene, frame, smooth: np.ndarray) -> np.ndarray:
+    """(H, W, 1): the bound on the float64 evaluation's error in ``smooth`` (EVALUATION_ULPS), in the frame."""
+    norm = scene.normalized()
+    gx, gy = pixel_grid(norm, frame.width, frame.height)
+    kappa = condition(norm, gx, gy, surface_of(frame.chambers, len(scene.spheres)) - 1)
+    return (EVALUATION_ULPS * np.finfo(np.float64).eps * kappa * (1.0 + np.abs(smooth).max()))[..., None]
 
 
 @dataclass(frozen=True)
@@ -178,7 +202,7 @@ def check_smooth(case: Case, deriv: dv.Derivative) -> bool:
     rounding bound over the step (renderers.rounding) and the derivative's own evaluation."""
     h = _steps(case.scene, case.parameter)
     fd1, fd2, rounding, same = _fd(case.scene, case.parameter, h, SIZE)
-    tol = 4.0 * np.abs(fd1 - fd2) + 2.0 * rounding + EVALUATION * (1.0 + np.abs(deriv.smooth))
+    tol = 4.0 * np.abs(fd1 - fd2) + 2.0 * rounding + evaluation_radius(case.scene, deriv.frame, deriv.smooth)
     return bool((np.abs(deriv.smooth - fd1) <= tol)[same].all())
 
 

@@ -257,10 +257,11 @@ def check_blocker(b: Blocker) -> tuple[bool, bool]:
 
 def verify(max_examples: int = 1000) -> Evidence:
     tally = run_property(blockers(), check_blocker, max_examples)
-    return Evidence(tally.examples, tally.hard, tally.failures,
-                    f"{N_POINTS} points per conic, exact in Q(sqrt(d)): on the renderer's Delta = 0 and tangent by "
-                    "an independent ray-sphere test (Lagrange's |f x D|^2 = r^2 |D|^2); definiteness exactly in "
-                    "rationals", "exact", tally.first_failure)
+    return Evidence(examples=tally.examples, hard_examples=tally.hard, failures=tally.failures,
+                    oracle=f"{N_POINTS} points per conic, exact in Q(sqrt(d)): on the renderer's Delta = 0 and "
+                           "tangent by an independent ray-sphere test (Lagrange's |f x D|^2 = r^2 |D|^2); "
+                           "definiteness exactly in rationals",
+                    precision="exact", failure_example=tally.first_failure)
 
 
 # ---------------------------------------------------------------------------------------

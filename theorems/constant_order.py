@@ -223,10 +223,10 @@ def check_overlap(case: OverlapCase) -> tuple[bool, bool]:
 
 def verify(max_examples: int = 1000) -> Evidence:
     tally = run_property(overlapping_scenes(), check_overlap, max_examples)
-    return Evidence(tally.examples, tally.hard, tally.failures,
-                    "sign(t_A - t_B) exactly in Q(sqrt(Delta_A), sqrt(Delta_B)) on 16 pixels per scene; "
-                    "the symbolic renderer's compiled order on the same pixels",
-                    "exact", tally.first_failure)
+    return Evidence(examples=tally.examples, hard_examples=tally.hard, failures=tally.failures,
+                    oracle="sign(t_A - t_B) exactly in Q(sqrt(Delta_A), sqrt(Delta_B)) on 16 pixels per scene; "
+                           "the symbolic renderer's compiled order on the same pixels",
+                    precision="exact", failure_example=tally.first_failure)
 
 
 # ---------------------------------------------------------------------------------------

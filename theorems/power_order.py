@@ -231,10 +231,12 @@ def _sign_sum_of_roots(u: Fraction, p: Fraction, q: Fraction) -> int:
 def verify(max_examples: int = 1000) -> Evidence:
     tally = run_property(ray_pairs(), nearer_is_smaller_power, max_examples)
     inside = run_property(ray_pairs(inside=True), nearer_is_smaller_power, max(100, max_examples // 10))
-    return Evidence(tally.examples + inside.examples, tally.hard + inside.hard, tally.failures + inside.failures,
-                    "first forward hits compared exactly in Q(sqrt(disc_1), sqrt(disc_2)); powers in rationals",
-                    "exact", tally.first_failure or inside.first_failure,
-                    {"rays_from_inside_one_ball": inside.examples})
+    return Evidence(examples=tally.examples + inside.examples, hard_examples=tally.hard + inside.hard,
+                    failures=tally.failures + inside.failures,
+                    oracle="first forward hits compared exactly in Q(sqrt(disc_1), sqrt(disc_2)); powers in "
+                           "rationals",
+                    precision="exact", failure_example=tally.first_failure or inside.first_failure,
+                    notes={"rays_from_inside_one_ball": inside.examples})
 
 
 # ---------------------------------------------------------------------------------------

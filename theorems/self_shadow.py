@@ -241,9 +241,10 @@ def highlights_on_self_shadowed_points(size: int = 128) -> dict:
 
 def verify(max_examples: int = 1000) -> Evidence:
     tally = run_property(surface_lights(), _check, max_examples)
-    return Evidence(tally.examples, tally.hard, tally.failures,
-                    "explicit roots of a2 s^2 + 2 b2 s (0 and -2 b2/a2) in exact rationals; sign(mu) exactly",
-                    "exact", tally.first_failure, {"specular_on_self_shadow": highlights_on_self_shadowed_points()})
+    return Evidence(examples=tally.examples, hard_examples=tally.hard, failures=tally.failures,
+                    oracle="explicit roots of a2 s^2 + 2 b2 s (0 and -2 b2/a2) in exact rationals; sign(mu) exactly",
+                    precision="exact", failure_example=tally.first_failure,
+                    notes={"specular_on_self_shadow": highlights_on_self_shadowed_points()})
 
 
 # ---------------------------------------------------------------------------------------

@@ -371,11 +371,11 @@ def verify(max_examples: int = 1000) -> Evidence:
     explicit = tuple(e for e in EXAMPLES if e.kind != "both on skin")
     tally = run_property(segments(receiver="any-outside"), lambda g: check_segment(g, misses), max_examples,
                          explicit=explicit)
-    return Evidence(tally.examples, tally.hard, tally.failures,
-                    "explicit roots in mpmath interval arithmetic, doubled from 50 digits until certain, "
-                    "exact in Q(sqrt(Delta_s)) past 1600",
-                    f">= {oracles.START_DIGITS} digits", tally.first_failure,
-                    {"float_wrong_answers": misses})
+    return Evidence(examples=tally.examples, hard_examples=tally.hard, failures=tally.failures,
+                    oracle="explicit roots in mpmath interval arithmetic, doubled from 50 digits until certain, "
+                           "exact in Q(sqrt(Delta_s)) past 1600",
+                    precision=f">= {oracles.START_DIGITS} digits", failure_example=tally.first_failure,
+                    notes={"float_wrong_answers": misses})
 
 
 # ---------------------------------------------------------------------------------------

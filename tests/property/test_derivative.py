@@ -2,7 +2,7 @@
 
 Theorem 3.C6 (theorems/boundary_transport.py) checks (a), (b) and (c) on
 Hypothesis scenes at 24^2; here the issue's own acceptance at 128^2, what
-point-sampled differences miss, the float64 evaluation's bound EVALUATION
+point-sampled differences miss, the float64 evaluation's bound EVALUATION_ULPS
 measured against mpmath, and the errors a user meets.
 """
 
@@ -12,10 +12,10 @@ import mpmath
 import numpy as np
 import pytest
 import sympy as sp
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
-from renderers import InvalidArgument, Scene, derivative, parameters, render
+from renderers import InvalidArgument, Light, Scene, Shading, Sphere, derivative, parameters, render
 from renderers import derivatives as dv
 from renderers import expressions as ex
 from renderers import generated as gen
@@ -27,6 +27,13 @@ from theorems.inputs.scenes import scenes
 from .._budget import examples
 
 CHAPTER = Scene.default()
+#: issue 14 (deep profile): a sphere 0.03 across seen from 68 times as far, where a flat 1e-10 failed
+ISSUE_14_FAR_SPHERE = Scene(
+    e=1.0, spheres=(Sphere(name="A", center=(0.0, 0.014999999999999998, -2.038515625), radius=0.029999999999999995,
+                         material=(0.0, 0.0, 0.0)),),
+    lights=(Light(position=(0.6137090304524396, 0.6137090304524396, 2.228645478965784), color=(0.0, 0.0, 0.0),
+                  name="L1"),),
+    shading=Shading(ambient=(0.0, 0.0, 0.0), ka=0.0, kd=0.0, ks=0.0, shininess=32.0, model="blinn"))
 
 
 @pytest.fixture(scope="module")
@@ -55,10 +62,11 @@ def test_the_smooth_part_agrees_with_differences_of_the_numeric_render_to_a_mill
 def test_the_smooth_part_is_within_the_derived_bound_of_differences_at_every_interior_pixel_at_128(chapter_128):
     # check (a) of theorem 3.C6 at 128^2: within the differences' Richardson estimate (|FD_h - FD_2h| is 3 times
     # FD_h's truncation), the symbolic frames' own rounding bound over the step (renderers.rounding) and the
-    # derivative's evaluation (EVALUATION, measured below)
+    # derivative's evaluation (EVALUATION_ULPS, measured below)
     fd1, fd2, rounding, same = bt._fd(CHAPTER, "B.center.x", bt.STEP, 128)
     inside = same & bt.interior_pixels([chapter_128.frame.chambers])
-    tol = 4.0 * np.abs(fd1 - fd2) + 2.0 * rounding + bt.EVALUATION * (1.0 + np.abs(chapter_128.smooth))
+    tol = 4.0 * np.abs(fd1 - fd2) + 2.0 * rounding + bt.evaluation_radius(CHAPTER, chapter_128.frame,
+                                                                          chapter_128.smooth)
     assert inside.sum() > 2000
     assert (np.abs(chapter_128.smooth - fd1) <= tol)[inside].all()
 
@@ -98,19 +106,19 @@ def mp_light_gradient():
 
 @settings(max_examples=examples(0.005, minimum=4))
 @given(scenes(max_spheres=2, max_lights=1, model="blinn"), st.integers(0, 2**32 - 1))
-def test_the_derivative_expressions_evaluate_within_EVALUATION_of_mpmath(mp_light_gradient, scene, seed):
-    # the generated float64 text against the same expressions in 40-digit mpmath, at pixel centres on sphere 0
-    # away from its silhouette (Delta_0 above 1e-6 of its largest value: nearer, dt/dtheta's 1 / sqrt(Delta)
-    # amplifies rounding without bound, and check (a) keeps only pixels whose chamber holds over the step).
-    # Each derivative output's error is relative to its largest magnitude over the sample
+@example(ISSUE_14_FAR_SPHERE, 0)  # the deep profile's: a flat 1e-10 failed here at 3.4e-10
+def test_the_derivative_expressions_evaluate_within_EVALUATION_ULPS_of_mpmath(mp_light_gradient, scene, seed):
+    # the generated float64 text against the same expressions in 40-digit mpmath, at pixel centres on sphere 0:
+    # each output's error, relative to its largest magnitude over the sample, within EVALUATION_ULPS * eps * kappa
+    # (kappa the camera quadratic's condition at the point)
     if not scene.lights:
         return
     norm = scene.normalized()
     xs, ys = pixel_centres(norm, 24, 24)
     gx, gy = (v.ravel() for v in np.meshgrid(xs, ys))
-    code = dv.shade(norm, gx, gy)[1]
-    delta = np.asarray(gen.silhouette_gradient(gx, gy, norm.e, *dv._sphere_args(norm, 0))[0])
-    on = np.flatnonzero((surface_of(code, len(norm.spheres)) == 1) & (delta > 1e-6 * delta.max(initial=0.0)))
+    surface = surface_of(dv.shade(norm, gx, gy)[1], len(norm.spheres)) - 1
+    kappa = bt.condition(norm, gx, gy, surface)
+    on = np.flatnonzero((surface == 0) & np.isfinite(kappa) & (kappa > 0))
     if not on.size:
         return
     pick = np.random.default_rng(seed).choice(on, size=min(12, on.size), replace=False)
@@ -122,7 +130,8 @@ def test_the_derivative_expressions_evaluate_within_EVALUATION_of_mpmath(mp_ligh
                          for x, y in zip(gx[pick], gy[pick], strict=True)]).T
     scale = np.abs(want).max(axis=1, keepdims=True)
     rel = np.abs(got - want) / np.where(scale > 0, scale, 1.0)
-    assert rel.max() <= bt.EVALUATION
+    bound = bt.EVALUATION_ULPS * np.finfo(np.float64).eps * kappa[pick][None, :]
+    assert (rel <= bound).all(), f"worst {float((rel / bound).max()):.2f} of the bound"
 
 
 def test_every_parameter_name_is_accepted_and_an_unknown_one_is_refused_with_the_list():
