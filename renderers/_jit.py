@@ -92,14 +92,14 @@ def jit(fn: Callable | None = None, **options) -> Callable:
 
     def decorate(f: Callable) -> Callable:
         folder = _numba_cache_dir()
-        saved = config.CACHE_DIR
+        saved = config.CACHE_DIR  # type: ignore[attr-defined]  # numba.config sets its attributes at import
         try:
-            config.CACHE_DIR = folder or ""
+            config.CACHE_DIR = folder or ""  # type: ignore[attr-defined]
             try:
                 return numba.njit(f, cache=folder is not None, **{**OPTIONS, **options})
             except RuntimeError:  # no source file to key a cache on (a function typed at a prompt)
                 return numba.njit(f, cache=False, **{**OPTIONS, **options})
         finally:
-            config.CACHE_DIR = saved
+            config.CACHE_DIR = saved  # type: ignore[attr-defined]
 
     return decorate if fn is None else decorate(fn)

@@ -20,6 +20,8 @@ a message that says so (:func:`renderers.scene.check_assumptions`).
 
 from __future__ import annotations
 
+from typing import overload
+
 import numpy as np
 
 #: The seed's 9-colour palette (Cell 5a), keyed by the two-sphere, two-light code.
@@ -48,12 +50,21 @@ def light_bit(n_spheres: int, light: int) -> int:
     return 1 << (surface_bits(n_spheres) + light)  # a Python int: exact for any light below CODE_BITS
 
 
-def surface_of(code: np.ndarray | int, n_spheres: int) -> np.ndarray | int:
+@overload
+def surface_of(code: int, n_spheres: int) -> int: ...
+@overload
+def surface_of(code: np.ndarray, n_spheres: int) -> np.ndarray: ...
+def surface_of(code, n_spheres):
     """0 for background, k + 1 for sphere k."""
     return code & ((1 << surface_bits(n_spheres)) - 1)
 
 
-def lit_of(code: np.ndarray | int, n_spheres: int, light: int) -> np.ndarray | int:
+@overload
+def lit_of(code: int, n_spheres: int, light: int) -> int: ...
+@overload
+def lit_of(code: np.ndarray, n_spheres: int, light: int) -> np.ndarray: ...
+def lit_of(code, n_spheres, light):
+    """1 where the light is not blocked by another sphere (its bit of the code), else 0."""
     return (code >> (surface_bits(n_spheres) + light)) & 1
 
 

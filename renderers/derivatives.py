@@ -60,7 +60,7 @@ from .chambers import light_bit, lit_of, surface_of
 from .effects import analyse
 from .errors import InvalidArgument
 from .frame import Frame
-from .scene import Scene
+from .scene import Scene, vec3
 from .symbolic import shade_points
 
 #: sub-samples per pixel side on which the curves are traced
@@ -751,12 +751,12 @@ def moved(scene: Scene, parameter: str, value: float) -> Scene:
         else:
             c = list(s.center)
             c[p.axis] = value
-            s = replace(s, center=tuple(c))
+            s = replace(s, center=vec3(c))
         return replace(scene, spheres=scene.spheres[:p.index] + (s,) + scene.spheres[p.index + 1:])
     li = scene.lights[p.index]
     pos = list(li.position)
     pos[p.axis] = value
-    return replace(scene, lights=scene.lights[:p.index] + (replace(li, position=tuple(pos)),)
+    return replace(scene, lights=scene.lights[:p.index] + (replace(li, position=vec3(pos)),)
                    + scene.lights[p.index + 1:])
 
 

@@ -78,20 +78,20 @@ class Surd:
     b: Fraction
     d: Fraction
 
-    def __add__(self, o: Surd | Fraction) -> Surd:
+    def __add__(self, o: Surd | Fraction | int) -> Surd:
         if isinstance(o, Surd):
             return Surd(self.a + o.a, self.b + o.b, self.d)
         return Surd(self.a + o, self.b, self.d)
 
-    def __sub__(self, o: Surd | Fraction) -> Surd:
+    def __sub__(self, o: Surd | Fraction | int) -> Surd:
         if isinstance(o, Surd):
             return Surd(self.a - o.a, self.b - o.b, self.d)
         return Surd(self.a - o, self.b, self.d)
 
-    def __rsub__(self, o: Fraction) -> Surd:
+    def __rsub__(self, o: Fraction | int) -> Surd:
         return Surd(o - self.a, -self.b, self.d)
 
-    def __radd__(self, o: Fraction) -> Surd:
+    def __radd__(self, o: Fraction | int) -> Surd:
         return Surd(o + self.a, self.b, self.d)
 
     def __neg__(self) -> Surd:

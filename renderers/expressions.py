@@ -60,7 +60,7 @@ class SphereSymbols:
 
     @property
     def params(self) -> tuple[sp.Symbol, ...]:
-        return (*self.center, self.radius)  # type: ignore[return-value]
+        return (*self.center, self.radius)
 
 
 @dataclass(frozen=True)
@@ -69,7 +69,7 @@ class LightSymbols:
 
     @property
     def params(self) -> tuple[sp.Symbol, ...]:
-        return tuple(self.position)  # type: ignore[return-value]
+        return tuple(self.position)
 
 
 def _sphere(prefix: str, radius: str) -> SphereSymbols:

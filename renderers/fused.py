@@ -28,6 +28,7 @@ import time
 from concurrent.futures import ThreadPoolExecutor
 from functools import lru_cache
 from itertools import pairwise
+from typing import Any
 
 import numpy as np
 
@@ -217,10 +218,11 @@ def _arguments(arr, plan: Plan, tiles: Tiles, xs, ys) -> tuple:
 
 def compiled() -> bool:
     """Whether the kernel is loaded in this process (from the disk cache or compiled)."""
-    return bool(_kernel.signatures)
+    return bool(_kernel.signatures)  # type: ignore[attr-defined]  # numba's Dispatcher, typed as the function
 
 
-def render(arr, plan: Plan, tiles: Tiles, xs: np.ndarray, ys: np.ndarray):
+def render(arr, plan: Plan, tiles: Tiles, xs: np.ndarray,
+           ys: np.ndarray) -> tuple[np.ndarray, np.ndarray, dict[str, Any]]:
     """Image, chamber codes and stats (``flagged``: flat indices the first stage left undecided)."""
     height, width = ys.shape[0], xs.shape[0]
     image = np.empty((height, width, 3))

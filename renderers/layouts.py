@@ -28,7 +28,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .scene import Light, Scene, Shading, Sphere
+from .scene import Light, Scene, Shading, Sphere, vec3
 
 _A = Sphere("A", (0.0, 0.0, 0.0), 1.0, (0.63, 0.19, 0.16))
 E = 4.0
@@ -90,7 +90,7 @@ def field(n: int, k: int = 4, seed: int = 0) -> Scene:
         r = float(s * rng.uniform(0.1, 0.4))
         slack = s / 2 - r
         jit = rng.uniform(-0.9, 0.9, 3) * slack
-        small.append((tuple(round(float(cells[idx][a] + jit[a]), 12) for a in range(3)), round(r, 12)))
+        small.append((vec3(round(float(cells[idx][a] + jit[a]), 12) for a in range(3)), round(r, 12)))
     return _scene(small, k)
 
 

@@ -77,9 +77,9 @@ def render_loop(scene: Scene, width: int, height: int) -> Frame:
     spheres = [(s.center, s.radius, s.material) for s in scene.spheres]
     lights = [(li.position, li.color, li.enabled) for li in scene.lights]
     for j in range(height):
-        y = pixel_y(h, j, height)
+        y = float(pixel_y(h, j, height))
         for i in range(width):
-            x = pixel_x(h, i, width)
+            x = float(pixel_x(h, i, width))
             aq = x * x + y * y + e * e
             # ---- nearest surface: first listed wins ties ----
             owner, t = -1, math.inf

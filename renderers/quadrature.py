@@ -95,7 +95,8 @@ def line_integrals(f: Integrand, x0: np.ndarray, x1: np.ndarray, ys: np.ndarray,
     a, b, owner = _breakpoints(f, x0, x1, ys)
     depth = np.zeros(a.shape, dtype=np.int64)
     width = x1 - x0
-    out = err = None
+    out: np.ndarray | None = None
+    err: np.ndarray | None = None
     while a.size:
         q = {}
         for n in (LOW, HIGH):
@@ -105,7 +106,7 @@ def line_integrals(f: Integrand, x0: np.ndarray, x1: np.ndarray, ys: np.ndarray,
             vals = _evaluate(f, px, py)[0]
             vals = vals.reshape(a.size, n, -1)
             q[n] = (vals * weights[None, :, None]).sum(axis=1) * ((b - a) / width[owner])[:, None]
-        if out is None:
+        if out is None or err is None:
             out, err = np.zeros((len(ys), q[HIGH].shape[1])), np.zeros((len(ys), q[HIGH].shape[1]))
         diff = np.abs(q[HIGH] - q[LOW])
         done = ~(diff.max(axis=1) > atol * (b - a) / width[owner]) | (depth >= depth_x)  # a NaN is not halved
@@ -115,7 +116,7 @@ def line_integrals(f: Integrand, x0: np.ndarray, x1: np.ndarray, ys: np.ndarray,
         mid = 0.5 * (a + b)
         a, b = np.concatenate([a, mid]), np.concatenate([mid, b])
         owner, depth = np.tile(owner, 2), np.tile(depth + 1, 2)
-    if out is None:
+    if out is None or err is None:
         return np.zeros((len(ys), 0)), np.zeros((len(ys), 0))
     return out, err
 
@@ -127,7 +128,8 @@ def box_averages(f: Integrand, x0: np.ndarray, x1: np.ndarray, y0: np.ndarray, y
     boxes = np.arange(len(x0))
     a, b, depth = np.asarray(y0, dtype=np.float64), np.asarray(y1, dtype=np.float64), np.zeros(len(x0), np.int64)
     height = b - a
-    out = err = None
+    out: np.ndarray | None = None
+    err: np.ndarray | None = None
     while boxes.size:
         mid, half = 0.5 * (a + b), 0.5 * (b - a)
         ys = [(mid[:, None] + half[:, None] * _GX[n][None, :]).ravel() for n in (LOW_Y, HIGH_Y)]
@@ -140,7 +142,7 @@ def box_averages(f: Integrand, x0: np.ndarray, x1: np.ndarray, y0: np.ndarray, y
         q_lo = (v_lo * _GW[LOW_Y][None, :, None]).sum(axis=1) * share
         q_hi = (v_hi * _GW[HIGH_Y][None, :, None]).sum(axis=1) * share
         e_hi = (line_err[ys[0].size:].reshape(boxes.size, HIGH_Y, -1) * _GW[HIGH_Y][None, :, None]).sum(axis=1) * share
-        if out is None:
+        if out is None or err is None:
             out, err = np.zeros((len(x0), q_hi.shape[1])), np.zeros((len(x0), q_hi.shape[1]))
         diff = np.abs(q_hi - q_lo)
         done = ~(diff.max(axis=1) > atol * 2.0 * share[:, 0]) | (depth >= depth_y)
@@ -149,6 +151,6 @@ def box_averages(f: Integrand, x0: np.ndarray, x1: np.ndarray, y0: np.ndarray, y
         boxes, a, b, depth = boxes[~done], a[~done], b[~done], depth[~done]
         c = 0.5 * (a + b)
         boxes, a, b, depth = np.tile(boxes, 2), np.concatenate([a, c]), np.concatenate([c, b]), np.tile(depth + 1, 2)
-    if out is None:
+    if out is None or err is None:
         return np.zeros((0, 0)), np.zeros((0, 0))
     return out, err

@@ -132,8 +132,8 @@ def shadow_radii(p: np.ndarray, rho_p: np.ndarray, l: np.ndarray, c: np.ndarray,
     w = l - p
     f = p - c
     wn, fn = _norm(w), _norm(f)
-    a2, b2, c2 = algebra.segment_quadratic(*(tuple(v[..., k] for k in range(3)) for v in np.broadcast_arrays(p, l, c)),
-                                           r)
+    pb, lb, cb = (tuple(v[..., k] for k in range(3)) for v in np.broadcast_arrays(p, l, c))
+    a2, b2, c2 = algebra.segment_quadratic(pb, lb, cb, r)
     scale_w = wn + _norm(l) + _norm(p)      # |L - P| and the cancellation in forming it
     scale_f = fn + _norm(c) + _norm(p)
     rho_a2 = 2.0 * wn * rho_p + G * scale_w * scale_w

@@ -41,6 +41,12 @@ from .errors import SceneError, Violation, shown
 
 Vec3 = tuple[float, float, float]
 
+
+def vec3(values: Any) -> Vec3:
+    """Three floats from any 3-sequence (a numpy row, a list, a generator's tuple)."""
+    x, y, z = values
+    return float(x), float(y), float(z)
+
 SHADING_MODELS = assumptions.SHADING_MODELS
 
 

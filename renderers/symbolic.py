@@ -39,6 +39,7 @@ Assembly modes (option ``assembly``):
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from functools import lru_cache
 from typing import Any
@@ -178,7 +179,7 @@ def lit_masks(arr: SceneArrays, plan: Plan, tiles: Tiles, slots: np.ndarray, p: 
             if shadow == "certified":
                 lit[sel] = _shadow.lit(pt[sel], lp, arr.centers[b], arr.radii[b], stats=stats)
             else:
-                fn = gen.shadowed_naive if shadow == "naive" else gen.shadowed_stable
+                fn: Callable[..., Any] = gen.shadowed_naive if shadow == "naive" else gen.shadowed_stable
                 for k in b:
                     lit[sel] &= ~np.asarray(fn(*(pt[sel, m] for m in range(3)), *lp, *arr.sphere(k)), dtype=bool)
                 stats["evaluated"] = stats.get("evaluated", 0) + int(sel.size * b.size)
@@ -187,14 +188,16 @@ def lit_masks(arr: SceneArrays, plan: Plan, tiles: Tiles, slots: np.ndarray, p: 
 
 
 def evaluate(arr: SceneArrays, plan: Plan, tiles: Tiles, xs: np.ndarray, ys: np.ndarray, cols: np.ndarray,
-             rows: np.ndarray, assembly: str = "select", shadow: str = "certified") -> tuple[np.ndarray, ...]:
+             rows: np.ndarray, assembly: str = "select",
+             shadow: str = "certified") -> tuple[np.ndarray, np.ndarray, dict[str, int]]:
     """The reference backend on the listed pixels (columns ``cols``, rows ``rows``): colours, codes, stats."""
     tile = (rows // tiles.size) * tiles.nx + cols // tiles.size
     return evaluate_points(arr, plan, tiles, xs[cols], ys[rows], tile, assembly, shadow)
 
 
 def evaluate_points(arr: SceneArrays, plan: Plan, tiles: Tiles, x: np.ndarray, y: np.ndarray, tile: np.ndarray,
-                    assembly: str = "select", shadow: str = "certified") -> tuple[np.ndarray, ...]:
+                    assembly: str = "select",
+                    shadow: str = "certified") -> tuple[np.ndarray, np.ndarray, dict[str, int]]:
     """The reference backend at image-plane points (x, y), each in the given tile: colours, codes, stats."""
     slot_of, t_hit, q_hit, tests = owners(arr, tiles, x, y, tile)
     stats: dict[str, int] = {"surface_tests": tests}
@@ -331,7 +334,7 @@ def render_symbolic(scene: Scene, width: int, height: int, *, assembly: str = "s
         return Frame(image, code, scene, "symbolic", options, stats, effects)
     image = np.empty((height, width, 3))
     code = np.empty((height, width), dtype=np.int64)
-    stats: dict[str, Any] = {}
+    stats = {}
     for j0, j1, i0, i1 in tiles_by_area(width, height):
         jj, ii = np.meshgrid(np.arange(j0, j1), np.arange(i0, i1), indexing="ij")
         img, cd, st = evaluate(arr, plan, tiles, xs, ys, ii.ravel(), jj.ravel(), assembly, shadow)

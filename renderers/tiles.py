@@ -106,16 +106,16 @@ def _surface_lists(scene: Scene, plan: Plan, xs, ys, size, nx, ny):
     if not tiles_l:
         return np.zeros(n_tiles + 1, dtype=np.int64), np.zeros(0, dtype=np.int64)
     t = np.concatenate(tiles_l)
-    rank = np.concatenate(rank_l)
-    k = order[rank]
-    m = max_over_rectangles(float(scene.e), c[k], r[k], x0[t], x1[t], y0[t], y1[t])
-    keep = m >= -rho[k]
-    t, rank = t[keep], rank[keep]
-    srt = np.lexsort((rank, t))
-    t, rank = t[srt], rank[srt]
+    ranks = np.concatenate(rank_l)
+    surface = order[ranks]
+    m = max_over_rectangles(float(scene.e), c[surface], r[surface], x0[t], x1[t], y0[t], y1[t])
+    keep = m >= -rho[surface]
+    t, ranks = t[keep], ranks[keep]
+    srt = np.lexsort((ranks, t))
+    t, ranks = t[srt], ranks[srt]
     ptr = np.zeros(n_tiles + 1, dtype=np.int64)
     np.add.at(ptr, t + 1, 1)
-    return np.cumsum(ptr), order[rank]
+    return np.cumsum(ptr), order[ranks]
 
 
 def _rect_balls(scene: Scene, rects, surface):

@@ -25,10 +25,12 @@ includes its exact fallbacks: that is its real cost there.
 
 from __future__ import annotations
 
+import functools
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import mpmath
 import numpy as np
@@ -158,7 +160,7 @@ def _timed_row(family: str, method: str, n: int, wrong: int, samples: list[float
             "seconds_per_million_high": t["high"] * 1e6, "samples": t["n"]}
 
 
-def _table(methods: dict, family_names: list[str], truth_fn: Callable[[fam.Batch], np.ndarray], cfg: Config,
+def _table(methods: dict[str, tuple[str, Callable[[fam.Batch], np.ndarray]]], family_names: list[str], truth_fn: Callable[[fam.Batch], np.ndarray], cfg: Config,
            progress) -> list[dict]:
     rows = []
     for family in family_names:
@@ -168,13 +170,14 @@ def _table(methods: dict, family_names: list[str], truth_fn: Callable[[fam.Batch
         # hard families on their own population, so certified's time includes its exact fallbacks there
         timed = _tile(batch, GENERIC_TIMED) if family in ("generic", "camera-generic") else batch
         f32 = fam.Batch(*_f32(timed))
-        fast, wrong = {}, {}
+        fast: dict[str, Callable[[], object]] = {}
+        wrong: dict[str, int] = {}
         for name, (speed, fn) in methods.items():
             progress(f"{family}: {name}")
             if speed == "fast":
                 got = fn(fam.Batch(*_f32(batch)) if name.startswith("float32") else batch)
                 inputs = f32 if name.startswith("float32") else timed  # converted outside the timing
-                fast[name] = lambda fn=fn, b=inputs: fn(b)
+                fast[name] = functools.partial(fn, inputs)
                 wrong[name] = int((got != truth).sum())
             else:
                 got, samples = _sliced(fn, batch)
@@ -195,7 +198,7 @@ def _table(methods: dict, family_names: list[str], truth_fn: Callable[[fam.Batch
     return rows
 
 
-RENDER_METHODS = (
+RENDER_METHODS: tuple[tuple[str, dict[str, Any]], ...] = (
     ("numeric", {"shadow": "roots"}), ("numeric", {"shadow": "naive"}), ("numeric", {"shadow": "stable"}),
     ("numeric", {"shadow": "certified"}), ("symbolic", {"shadow": "naive"}), ("symbolic", {"shadow": "stable"}),
     ("symbolic", {"shadow": "certified"}), ("symbolic", {"shadow": "certified", "backend": "fused"}),
@@ -208,13 +211,13 @@ def _render_table(scenes: list[tuple[str, Scene]], cfg: Config, progress) -> lis
     for label, scene in scenes:
         progress(f"oracle for {label} at {cfg.oracle_size}^2")
         oracle = render(scene, cfg.oracle_size, method="exact", progress=False)
-        timed = {}
+        timed: dict[str, Callable[[], object]] = {}
         for method, opts in RENDER_METHODS:
             name = f"{method} [{', '.join(opts.values())}]"
             progress(f"{label}: {name}")
             cmp = against_oracle(render(scene, cfg.oracle_size, method=method, **opts), oracle)
             render(scene, 16, method=method, **opts)  # compile outside the timing
-            timed[name] = lambda m=method, o=opts, s=scene: render(s, cfg.timing_size, method=m, **o)
+            timed[name] = functools.partial(render, scene, cfg.timing_size, method=method, **opts)
             rows.append({"scene": label, "method": name, "oracle_size": cfg.oracle_size,
                          "wrong_chambers": cmp.wrong_chambers, "ties": cmp.ties, "max_error_eps": cmp.max_error_eps,
                          "timing_size": cfg.timing_size})
@@ -225,7 +228,7 @@ def _render_table(scenes: list[tuple[str, Scene]], cfg: Config, progress) -> lis
                 fn()
                 samples[name].append((time.perf_counter() - t0) / cfg.timing_size**2 * 1e6)
         for row in rows[-len(timed):]:
-            t = timing.median_interval(samples[row["method"]])
+            t = timing.median_interval(samples[str(row["method"])])
             row.update(seconds_per_megapixel=t["value"], seconds_per_megapixel_low=t["low"],
                        seconds_per_megapixel_high=t["high"], samples=t["n"])
     return rows
@@ -264,8 +267,10 @@ def summary(doc: dict) -> dict[str, dict]:
     return out
 
 
-def seconds_cell(row: dict) -> str:
-    """A time per million with its interval."""
+def seconds_cell(row: dict | None) -> str:
+    """A time per million with its interval (a dash where no row was timed)."""
+    if row is None:
+        return "-"
     return timing.interval_cell(row["seconds_per_million"], row["seconds_per_million_low"],
                                 row["seconds_per_million_high"])
 

@@ -17,6 +17,7 @@ import time
 import traceback
 from collections.abc import Sequence
 from pathlib import Path
+from typing import NoReturn
 
 from renderers import InvalidArgument, Scene, cache_problem, chamber_colours, method_options, methods, render
 from renderers.effects import analyse
@@ -32,7 +33,7 @@ class UsageError(InvalidArgument):
 
 
 class _Parser(argparse.ArgumentParser):
-    def error(self, message: str) -> None:  # argparse's own: exit 2, but one paragraph
+    def error(self, message: str) -> NoReturn:  # argparse's own: exit 2, but one paragraph
         self.exit(2, f"symrender: error: {message} (see '{self.prog} --help')\n")
 
 

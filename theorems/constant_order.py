@@ -40,6 +40,7 @@ from renderers import generated as gen
 from renderers.effects import camera_order
 from renderers.exact import Oracle, sign_u_plus_root_minus_root
 from renderers.rounding import SAFETY, camera_radii
+from renderers.scene import vec3
 
 from . import power_order
 from ._core import (
@@ -121,8 +122,8 @@ def overlapping_scenes(draw, *, n_pixels: int = 16) -> OverlapCase:
     eye = np.array([0.0, 0.0, e])
     c1 = eye + dist1 * np.array(d0) + f1 * r1 * (np.cos(a1) * e1 + np.sin(a1) * e2)
     c2 = eye + dist2 * np.array(d0) + f2 * r2 * (np.cos(a2) * e1 + np.sin(a2) * e2)
-    spheres = [Sphere("A", tuple(map(float, c1)), float(r1), (0.5, 0.5, 0.5)),
-               Sphere("B", tuple(map(float, c2)), float(r2), (0.5, 0.5, 0.5))]
+    spheres = [Sphere("A", vec3(c1), float(r1), (0.5, 0.5, 0.5)),
+               Sphere("B", vec3(c2), float(r2), (0.5, 0.5, 0.5))]
     if draw(st.booleans()):
         spheres = [Sphere("A", spheres[1].center, spheres[1].radius, (0.5, 0.5, 0.5)),
                    Sphere("B", spheres[0].center, spheres[0].radius, (0.5, 0.5, 0.5))]

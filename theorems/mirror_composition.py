@@ -46,6 +46,7 @@ import z3
 
 from renderers import algebra, visibility
 from renderers.exact import Surd, near_root_surd, sign
+from renderers.scene import vec3
 
 from . import oracles
 from ._core import (
@@ -334,11 +335,11 @@ def _random_rational_case(rng: random.Random, centred: bool = False) -> Mirror:
     """A mirror case from dyadic floats (for the proof's exact steps): a random front hit, B somewhere above."""
     while True:
         e = rng.uniform(3.0, 6.0)
-        a = (0.0, 0.0, 0.0) if centred else tuple(rng.uniform(-0.5, 0.5) for _ in range(3))
+        a = (0.0, 0.0, 0.0) if centred else vec3(rng.uniform(-0.5, 0.5) for _ in range(3))
         x, y = rng.uniform(-0.3, 0.3), rng.uniform(-0.3, 0.3)
         cam = algebra.camera_quadratic(e, x, y, a, 1.0)
         if algebra.discriminant(cam) > 0:
-            return Mirror(e, x, y, a, 1.0, (rng.uniform(2, 4), rng.uniform(2, 4), rng.uniform(-1, 1)), 0.5)
+            return Mirror(e, x, y, a, 1.0, vec3((rng.uniform(2, 4), rng.uniform(2, 4), rng.uniform(-1, 1))), 0.5)
 
 
 EXAMPLES = (

@@ -37,6 +37,7 @@ from hypothesis import strategies as st
 from renderers import algebra
 from renderers import expressions as ex
 from renderers.exact import sign_surd, sign_u_plus_root_minus_root
+from renderers.scene import vec3
 
 from ._core import (
     Evidence,
@@ -167,7 +168,7 @@ def ray_pairs(draw, *, overlap: bool = False, inside: bool = False) -> RayPair:
     c2 = tuple(o[k] + d2 * u[k] + off2[k] for k in range(3))
     if draw(st.booleans()):  # list the far ball first: the claim must not depend on the order given
         c1, r1, c2, r2 = c2, r2, c1, r1
-    return RayPair(o, u, tuple(map(float, c1)), float(r1), tuple(map(float, c2)), float(r2))
+    return RayPair(o, u, vec3(c1), float(r1), vec3(c2), float(r2))
 
 
 # ---------------------------------------------------------------------------------------

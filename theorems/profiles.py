@@ -11,11 +11,12 @@ No profile has a deadline: the machines are shared and timing is noise.
 from __future__ import annotations
 
 import os
+from typing import Any
 
 from hypothesis import HealthCheck, settings
 
 EXAMPLES = {"dev": 100, "ci": 1_000, "deep": 100_000}
-_COMMON = dict(deadline=None, suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
+_COMMON: dict[str, Any] = dict(deadline=None, suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
 
 
 def register() -> None:

@@ -49,6 +49,7 @@ from hypothesis import strategies as st
 
 from renderers import algebra, shadow
 from renderers import expressions as ex
+from renderers.scene import vec3
 
 from . import oracles
 from ._core import (
@@ -296,9 +297,9 @@ def segments(draw, *, min_scale: float = 1e-6, max_scale: float = 1e6,
     p = draw(_skin_point(c, quad, unit)) if receiver == "skin" else around(receiver)
     # -- the light ---------------------------------------------------------------------------
     if light == "on":
-        return Segment(p, draw(_skin_point(c, quad, unit)), c, r, "light on skin")
+        return Segment(vec3(p), vec3(draw(_skin_point(c, quad, unit))), vec3(c), r, "light on skin")
     if light == "inside":
-        return Segment(p, around("inside"), c, r, "light inside")
+        return Segment(vec3(p), vec3(around("inside")), vec3(c), r, "light inside")
     flavour = draw(st.sampled_from(["generic", "grazing", "behind"]))
     fvec = tuple(c[k] - p[k] for k in range(3))
     dist = float(np.sqrt(sum(x * x for x in fvec)))
@@ -318,7 +319,7 @@ def segments(draw, *, min_scale: float = 1e-6, max_scale: float = 1e6,
     else:
         flavour = "generic"
         l = around("outside")
-    return Segment(tuple(map(float, p)), tuple(map(float, l)), tuple(map(float, c)), float(r), flavour)
+    return Segment(vec3(p), vec3(l), vec3(c), float(r), flavour)
 
 
 # ---------------------------------------------------------------------------------------

@@ -17,6 +17,8 @@ from dataclasses import dataclass
 
 from hypothesis import strategies as st
 
+from renderers.scene import vec3
+
 from .vectors import log_uniform, orthonormal, unit_vectors
 
 
@@ -65,5 +67,4 @@ def receivers_with_blockers(draw, *, min_blockers: int = 1, max_blockers: int = 
             c = tuple(end[k] + r * draw(st.floats(0.0, 0.5)) * e1[k] for k in range(3))
             blockers.append((c, r))
             kinds.append("around the " + ("receiver" if end is p else "light"))
-    return Configuration(tuple(map(float, p)), tuple(map(float, l)),
-                         tuple((tuple(map(float, c)), float(r)) for c, r in blockers), tuple(kinds))
+    return Configuration(vec3(p), vec3(l), tuple((vec3(c), float(r)) for c, r in blockers), tuple(kinds))
