@@ -1,0 +1,93 @@
+"""The rounding radii (renderers.rounding) against exact arithmetic: sound, and not vacuous.
+
+A radius too small lets a renderer's honest rounding fail a test; a radius too large lets every test that uses
+it pass without testing anything.  So each radius is checked both ways: at least the true error (computed
+exactly, in rationals for the camera discriminant, by the exact oracle's high-precision shading for the
+pixel), everywhere it is used; and within a stated factor of the worst true error on the shipped hard scenes.
+The factors are measured (the radii count OPS = 16 operations for several orders of evaluation where one
+order needs about 11, and the shading bound adds Lipschitz constants at their worst), and they are the
+statement: a radius that grows past them, or an error that grows past the radius, fails here.
+"""
+
+from __future__ import annotations
+
+from fractions import Fraction
+from pathlib import Path
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from renderers import Scene, algebra, render
+from renderers import generated as gen
+from renderers.camera import pixel_grid
+from renderers.exact import oracle_pixels
+from renderers.rounding import camera_radii
+from tests._frames import interior_tolerance
+from theorems.inputs.scenes import scenes
+
+from .._budget import examples
+
+ROOT = Path(__file__).resolve().parents[2]
+HARD = ("chapter3", "chapter3_scaled_1e6", "far_tiny_blocker", "grazing_shadow", "nearly_touching")
+#: the worst true error over a hard scene reaches at least 1 / FACTOR of its radius (measured: the camera
+#: discriminant's worst error is 0.06-0.18 of rho(Delta), so the radius is 6-17 times the error; the shading's
+#: is 0.006-0.016 of its radius, 60-170 times)
+DELTA_FACTOR, SHADING_FACTOR = 32, 512
+
+
+def _exact_delta_error(scene: Scene, k: int, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """|Delta_float - Delta_exact| of sphere k's camera discriminant at the points, Delta_exact in rationals."""
+    s = scene.spheres[k]
+    with np.errstate(invalid="ignore"):  # sqrt(Delta) of the pixels that miss; only Delta is compared
+        got = np.asarray(gen.camera_hit(x, y, scene.e, *s.center, s.radius)[0], dtype=np.float64)
+    centre = tuple(Fraction(v) for v in s.center)
+    out = np.empty(x.shape)
+    for idx in np.ndindex(x.shape):
+        q = algebra.camera_quadratic(Fraction(scene.e), Fraction(float(x[idx])), Fraction(float(y[idx])), centre,
+                                     Fraction(s.radius))
+        out[idx] = abs(float(algebra.discriminant(q) - Fraction(float(got[idx]))))
+    return out
+
+
+@pytest.mark.parametrize("name", HARD)
+def test_the_camera_discriminant_s_radius_bounds_its_error_and_is_within_a_stated_factor_of_it(name):
+    scene = Scene.from_toml(ROOT / "scenes" / f"{name}.toml").normalized()
+    x, y = pixel_grid(scene, 32, 32)
+    worst = 0.0
+    for k in range(len(scene.spheres)):
+        err = _exact_delta_error(scene, k, x, y)
+        rho = camera_radii(scene, k, x, y).rho_delta
+        assert (err <= rho).all(), f"sphere {k}: error {err.max():.3e} above its radius"
+        worst = max(worst, float((err / rho).max()))
+    assert worst >= 1.0 / DELTA_FACTOR, f"the radius is {1 / worst:.0f} times the worst error: too loose to test"
+
+
+@settings(max_examples=examples(0.02))
+@given(scenes(max_spheres=3, max_lights=0), st.integers(0, 2**32 - 1))
+def test_the_camera_discriminant_s_radius_bounds_its_error_on_random_scenes(scene, seed):
+    norm = scene.normalized()
+    x, y = pixel_grid(norm, 24, 24)
+    pick = np.random.default_rng(seed).choice(x.size, size=24, replace=False)
+    px, py = x.ravel()[pick], y.ravel()[pick]
+    for k in range(len(norm.spheres)):
+        err = _exact_delta_error(norm, k, px, py)
+        assert (err <= camera_radii(norm, k, px, py).rho_delta).all()
+
+
+@pytest.mark.parametrize("name", HARD)
+def test_the_shading_radius_bounds_the_error_against_the_exact_oracle_and_is_within_a_stated_factor(name):
+    scene = Scene.from_toml(ROOT / "scenes" / f"{name}.toml").normalized()
+    n = 24
+    frame = render(scene, n, method="symbolic")
+    codes, _ties, colours = oracle_pixels(scene, n, n, [(j, i) for j in range(n) for i in range(n)], shade=True,
+                                          progress=False)
+    assert colours is not None
+    right = (codes.reshape(n, n) == frame.chambers) & (frame.chambers > 0)
+    err = np.abs(np.clip(frame.image, 0.0, 1.0) - colours.reshape(n, n, 3)).max(axis=-1)
+    rho = interior_tolerance(frame)
+    assert right.sum() > 100
+    assert (err <= rho)[right].all(), f"error {err[right].max():.3e} above the shading radius"
+    worst = float((err / np.maximum(rho, np.finfo(np.float64).tiny))[right].max())
+    assert worst >= 1.0 / SHADING_FACTOR, f"the radius is {1 / worst:.0f} times the worst error: too loose to test"
