@@ -35,7 +35,7 @@ from typing import Any
 import mpmath
 import numpy as np
 
-from renderers import Scene, against_oracle, render, shadow
+from renderers import Scene, against_oracle, algebra, render, shadow
 from theorems.inputs import families as fam
 
 from . import timing
@@ -69,15 +69,9 @@ def _mp_naive(p, l, c, r, digits: int) -> np.ndarray:
     with mpmath.workdps(digits):
         mpf = mpmath.mpf
         for i in range(len(r)):
-            P = [mpf(float(v)) for v in p[i]]
-            L = [mpf(float(v)) for v in l[i]]
-            C = [mpf(float(v)) for v in c[i]]
-            d = [L[k] - P[k] for k in range(3)]
-            f = [P[k] - C[k] for k in range(3)]
-            a2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2]
-            b2 = f[0] * d[0] + f[1] * d[1] + f[2] * d[2]
-            c2 = f[0] * f[0] + f[1] * f[1] + f[2] * f[2] - mpf(float(r[i])) ** 2
-            out[i] = (b2 * b2 - a2 * c2 >= 0) and (b2 < 0) and (a2 + b2 > 0)
+            q = algebra.segment_quadratic([mpf(float(v)) for v in p[i]], [mpf(float(v)) for v in l[i]],
+                                          [mpf(float(v)) for v in c[i]], mpf(float(r[i])))
+            out[i] = (algebra.discriminant(q) >= 0) and (q.b < 0) and (q.a + q.b > 0)
     return out
 
 

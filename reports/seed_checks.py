@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from renderers import shadow
+from renderers import algebra, shadow
 
 
 def cell2_population(m: int = 200_000, seed: int = 7):
@@ -30,7 +30,7 @@ def cell2_population(m: int = 200_000, seed: int = 7):
 def cell2_skipped() -> dict:
     p, l, c, r = cell2_population()
     a2, b2, c2 = shadow.coefficients(p, l, c, r)
-    dsc = b2 * b2 - a2 * c2
+    dsc = algebra.discriminant(algebra.Quadratic(a2, b2, c2))
     outside = (c2 >= 0) & (a2 + 2 * b2 + c2 >= 0)
     with np.errstate(invalid="ignore"):
         sq = np.sqrt(np.maximum(dsc, 0))

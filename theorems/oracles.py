@@ -110,7 +110,7 @@ def root_ahead(q: algebra.Quadratic) -> tuple[bool, int]:
         while digits <= MAX_DIGITS:
             iv.dps = digits
             a, b, c = (_interval(v) for v in q)
-            disc = b * b - a * c
+            disc = algebra.discriminant(algebra.Quadratic(a, b, c))
             if disc.b < 0:
                 return False, digits
             if disc.a > 0:
