@@ -36,6 +36,10 @@ SEARCH, BISECTIONS = 32, 35
 #: that to a piece's end, or a chamber thinner than 1 / SEARCH of a pixel that the scan misses, costs that many
 #: halvings of the one piece that holds it
 DEPTH_X, DEPTH_Y = 20, 14
+#: the most pieces one round of a line rule refines (with its 30 nodes and 3 channels, about 200 MB): past it the
+#: open pieces are accepted as they stand, their two orders' difference in the error estimate, so that an
+#: integrand the rule cannot resolve costs bounded memory and says so instead of exhausting the machine
+MAX_PIECES = 1 << 18
 
 Integrand = Callable[[np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray]]
 
@@ -110,6 +114,8 @@ def line_integrals(f: Integrand, x0: np.ndarray, x1: np.ndarray, ys: np.ndarray,
             out, err = np.zeros((len(ys), q[HIGH].shape[1])), np.zeros((len(ys), q[HIGH].shape[1]))
         diff = np.abs(q[HIGH] - q[LOW])
         done = ~(diff.max(axis=1) > atol * (b - a) / width[owner]) | (depth >= depth_x)  # a NaN is not halved
+        if 2 * int((~done).sum()) > MAX_PIECES:
+            done[:] = True
         np.add.at(out, owner[done], q[HIGH][done])
         np.add.at(err, owner[done], diff[done])
         a, b, owner, depth = a[~done], b[~done], owner[~done], depth[~done]
@@ -146,6 +152,8 @@ def box_averages(f: Integrand, x0: np.ndarray, x1: np.ndarray, y0: np.ndarray, y
             out, err = np.zeros((len(x0), q_hi.shape[1])), np.zeros((len(x0), q_hi.shape[1]))
         diff = np.abs(q_hi - q_lo)
         done = ~(diff.max(axis=1) > atol * 2.0 * share[:, 0]) | (depth >= depth_y)
+        if 2 * int((~done).sum()) * (LOW_Y + HIGH_Y) * SEARCH > MAX_PIECES:  # the next round's scan, bounded
+            done[:] = True
         np.add.at(out, boxes[done], q_hi[done])
         np.add.at(err, boxes[done], (diff + e_hi)[done])
         boxes, a, b, depth = boxes[~done], a[~done], b[~done], depth[~done]

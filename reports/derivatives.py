@@ -16,7 +16,7 @@ import numpy as np
 from renderers import Scene, render
 from renderers import derivatives as dv
 from renderers.exact import Oracle
-from theorems.boundary_transport import STEP, Case, interior_pixels, transport_reference
+from theorems.boundary_transport import AVERAGE_STEP, Case, fd_step, interior_pixels, transport_reference
 
 from . import figures
 
@@ -32,7 +32,7 @@ def smooth_against_numeric(scene: Scene, d: dv.Derivative) -> dict:
     """Relative error of ``smooth`` against central differences of ``render(method="numeric")``."""
     n = d.frame.width
     v = dv.value_of(scene, PARAMETER)
-    h = STEP * max(1.0, abs(v))
+    h = fd_step(scene, PARAMETER)
     frames = [render(dv.moved(scene, PARAMETER, v + s * h), n, method="numeric") for s in (1, -1)]
     fd = (frames[0].image - frames[1].image) / (2 * h)
     inside = interior_pixels([d.frame.chambers] + [f.chambers for f in frames])
@@ -67,7 +67,7 @@ def transport_window(scene: Scene, d: dv.Derivative) -> list[dict]:
     pixels = [(int(k // n), int(k % n)) for k in order if size.ravel()[k] > 0]
     reference, tol = transport_reference(Case(scene, PARAMETER), d, pixels)
     v = dv.value_of(scene, PARAMETER)
-    h = 1e-4 * max(1.0, abs(v))  # transport_reference's step
+    h = fd_step(scene, PARAMETER, AVERAGE_STEP)  # transport_reference's
     points = (render(dv.moved(scene, PARAMETER, v + h), n, method="symbolic").image
               - render(dv.moved(scene, PARAMETER, v - h), n, method="symbolic").image) / (2 * h)
     rows = []

@@ -118,8 +118,9 @@ def prove() -> ProofRecord:
 # Check
 # ---------------------------------------------------------------------------------------
 
-#: the frame the checks differentiate, and the relative finite-difference step
-SIZE, STEP = 24, 1e-5
+#: the frame the checks differentiate; the relative steps of the smooth part's differences (a), of the sweep (b)
+#: and of the pixel averages' differences (c) (the integrator's 1e-10 over the step stays below 1e-6)
+SIZE, STEP, SWEEP_STEP, AVERAGE_STEP = 24, 1e-5, 1e-3, 1e-4
 #: the float64 evaluation of the derivative expressions: within EVALUATION_ULPS * eps * kappa of each output's
 #: largest magnitude, kappa = (b^2 + |a c|) / Delta the camera quadratic's condition at the point (Delta's
 #: cancellation, which dt/dtheta's 1 / sqrt(Delta) carries into every derivative).  A measured constant:
@@ -155,8 +156,12 @@ class Case:
     parameter: str
 
 
-def _steps(scene: Scene, parameter: str) -> float:
-    return STEP * max(1.0, abs(dv.value_of(scene, parameter)))
+def fd_step(scene: Scene, parameter: str, relative: float = STEP) -> float:
+    """A finite-difference step for the parameter: ``relative`` of its value, or of the first sphere's radius
+    (which fixes the field of view) where that is larger.  Every parameter is a length, so the step scales with
+    the scene (a floor of 1 moved a sphere of radius 5e-5 right out of its frame, and made every pixel of check
+    (b) ambiguous: the deep profile found it)."""
+    return relative * max(abs(dv.value_of(scene, parameter)), scene.spheres[0].radius)
 
 
 def _radius(frame) -> np.ndarray:
@@ -200,7 +205,7 @@ def check_smooth(case: Case, deriv: dv.Derivative) -> bool:
     """(a): smooth = central differences wherever the chamber holds over the step, within the Richardson
     estimate of the differences' truncation (|FD_h - FD_2h| is about 3 times FD_h's error), the frames'
     rounding bound over the step (renderers.rounding) and the derivative's own evaluation."""
-    h = _steps(case.scene, case.parameter)
+    h = fd_step(case.scene, case.parameter)
     fd1, fd2, rounding, same = _fd(case.scene, case.parameter, h, SIZE)
     tol = 4.0 * np.abs(fd1 - fd2) + 2.0 * rounding + evaluation_radius(case.scene, deriv.frame, deriv.smooth)
     return bool((np.abs(deriv.smooth - fd1) <= tol)[same].all())
@@ -224,23 +229,25 @@ def transport_reference(case: Case, deriv: dv.Derivative,
     independently integrated pixel averages, and the a posteriori bound on |total - reference|: FD at h and 2h
     (Richardson), the derivative's own tracing at two oversamplings, its quadrature's own error estimate, and
     the integrator's tolerance divided by the step."""
-    h = 1e-4 * max(1.0, abs(dv.value_of(case.scene, case.parameter)))
+    h = fd_step(case.scene, case.parameter, AVERAGE_STEP)
     v = dv.value_of(case.scene, case.parameter)
     w, hh = deriv.frame.width, deriv.frame.height
 
     def fd(step_h):
-        plus = oracles.pixel_averages(dv.moved(case.scene, case.parameter, v + step_h).normalized(), w, hh, pixels)
-        minus = oracles.pixel_averages(dv.moved(case.scene, case.parameter, v - step_h).normalized(), w, hh, pixels)
-        return (plus - minus) / (2 * step_h)
+        plus, e_plus = oracles.pixel_averages(dv.moved(case.scene, case.parameter, v + step_h).normalized(), w, hh,
+                                              pixels, errors=True)
+        minus, e_minus = oracles.pixel_averages(dv.moved(case.scene, case.parameter, v - step_h).normalized(), w, hh,
+                                                pixels, errors=True)
+        return (plus - minus) / (2 * step_h), (e_plus + e_minus) / (2 * step_h)
 
-    f_h, f_2h = fd(h), fd(2 * h)
+    (f_h, e_h), (f_2h, e_2h) = fd(h), fd(2 * h)
     finer = dv.derivative(case.scene, case.parameter, w, hh, oversample=2 * deriv.oversample)
     got = np.array([deriv.total[j, i] for j, i in pixels])
     got_fine = np.array([finer.total[j, i] for j, i in pixels])
-    # the integrator's own error is below 1e-10 of a pixel average (its adaptive tolerance), 2e-6 after the
-    # difference quotient's 1 / (2 h)
+    # the integrator's tolerance is 1e-10 of a pixel average (2e-6 after the difference quotient's 1 / (2 h) at
+    # the chapter's scale); where it could not reach it (its depth or piece budget), its own estimate says so
     quad = np.array([deriv.quadrature_error[j, i] + finer.quadrature_error[j, i] for j, i in pixels])
-    return f_h, 4.0 * (np.abs(f_h - f_2h) + np.abs(got - got_fine) + quad) + 2e-10 / h
+    return f_h, 4.0 * (np.abs(f_h - f_2h) + np.abs(got - got_fine) + quad + e_h + e_2h) + 2e-10 / h
 
 
 def check_total(case: Case, deriv: dv.Derivative, pixels: list[tuple[int, int]]) -> bool:
@@ -263,7 +270,7 @@ def boundary_pixels(deriv: dv.Derivative, most: int = 3) -> list[tuple[int, int]
 def check_case(case: Case) -> tuple[bool, bool]:
     deriv = dv.derivative(case.scene, case.parameter, SIZE)
     ok_a = check_smooth(case, deriv)
-    ok_b, unsure = check_swept(case, deriv, 100 * _steps(case.scene, case.parameter))
+    ok_b, unsure = check_swept(case, deriv, fd_step(case.scene, case.parameter, SWEEP_STEP))
     ok_c = check_total(case, deriv, boundary_pixels(deriv))
     return ok_a and ok_b and ok_c, unsure > 0
 
@@ -287,7 +294,7 @@ def verify(max_examples: int = 1000) -> Evidence:
                            "theta and theta + h (b); the box-filtered image integrated independently by scanlines "
                            "and Gauss-Legendre, differenced (c)",
                     precision="Richardson and refinement estimates per pixel", failure_example=tally.first_failure,
-                    notes={"frame": SIZE, "relative step": STEP})
+                    notes={"frame": SIZE, "relative steps (a, b, c)": [STEP, SWEEP_STEP, AVERAGE_STEP]})
 
 
 # ---------------------------------------------------------------------------------------

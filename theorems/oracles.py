@@ -132,8 +132,10 @@ def _clipped(scene, x, y):
     return np.clip(np.nan_to_num(colour), 0.0, 1.0), code
 
 
-def pixel_averages(scene, width: int, height: int, pixels: list[tuple[int, int]], *, tol: float = 1e-10) -> np.ndarray:
-    """(len(pixels), 3): the average of the clipped image over each pixel (j, i), independently of the derivative.
+def pixel_averages(scene, width: int, height: int, pixels: list[tuple[int, int]], *, tol: float = 1e-10,
+                   errors: bool = False):
+    """(len(pixels), 3): the average of the clipped image over each pixel (j, i), independently of the derivative
+    (with ``errors``, also the integrator's own estimate of each one's error).
 
     The image is the reference backend's (:func:`renderers.symbolic.shade_points`, clipped as a frame is), its
     chambers give the breakpoints, and :func:`renderers.quadrature.box_averages` integrates it to ``tol``: the
@@ -144,5 +146,6 @@ def pixel_averages(scene, width: int, height: int, pixels: list[tuple[int, int]]
     hx, hy = xs[1] - xs[0], ys[0] - ys[1]
     j = np.array([p[0] for p in pixels])
     i = np.array([p[1] for p in pixels])
-    return quadrature.box_averages(lambda x, y: _clipped(scene, x, y), xs[i] - hx / 2, xs[i] + hx / 2,
-                                   ys[j] - hy / 2, ys[j] + hy / 2, tol)[0]
+    values, error = quadrature.box_averages(lambda x, y: _clipped(scene, x, y), xs[i] - hx / 2, xs[i] + hx / 2,
+                                            ys[j] - hy / 2, ys[j] + hy / 2, tol)
+    return (values, error) if errors else values
