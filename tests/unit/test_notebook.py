@@ -23,7 +23,7 @@ def test_the_lab_notebook_is_committed_without_outputs():
     nbformat.validate(nb)
     code = [c for c in nb.cells if c.cell_type == "code"]
     assert code and all(not c.outputs and c.execution_count is None for c in code), \
-        "strip the outputs before committing (jupyter nbconvert --clear-output --inplace notebooks/lab.ipynb)"
+        "strip the outputs before committing: python3 tests/unit/test_notebook.py --strip"
 
 
 @pytest.fixture(scope="module")
@@ -72,3 +72,20 @@ def test_the_lab_s_cell_2_agrees_with_the_exact_answer_wherever_the_two_formulat
     cell = next(c for c in executed.cells if c.cell_type == "code" and "cell2_population()" in c.source)
     m = re.search(r"disagree on (\d+); the exact answer sides with certified on (\d+)", _text(cell))
     assert m and m.group(1) == m.group(2)
+
+
+def strip(path: Path = LAB) -> None:
+    """Clear every code cell's outputs and execution count, in place."""
+    nb = nbformat.read(path, as_version=4)
+    for cell in nb.cells:
+        if cell.cell_type == "code":
+            cell.outputs, cell.execution_count = [], None
+    nbformat.write(nb, path)
+
+
+if __name__ == "__main__":
+    import sys
+
+    if sys.argv[1:] != ["--strip"]:
+        sys.exit("usage: python3 tests/unit/test_notebook.py --strip")
+    strip()
