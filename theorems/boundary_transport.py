@@ -38,7 +38,7 @@ import numpy as np
 import sympy as sp
 from hypothesis import strategies as st
 
-from renderers import Scene, algebra, lit_of, render, surface_of
+from renderers import Light, Scene, Shading, Sphere, algebra, lit_of, render, surface_of
 from renderers import derivatives as dv
 from renderers.camera import pixel_grid
 from renderers.exact import Oracle
@@ -281,7 +281,20 @@ def cases(draw) -> Case:
     return Case(scene, draw(st.sampled_from(dv.parameters(scene))))
 
 
-EXAMPLES = tuple(Case(Scene.default(), p) for p in ("B.center.x", "L1.position.y", "A.radius", "e"))
+#: issue 14: the ci profile's scene where the midpoint rule along the curve summed to 1e-4 of a pixel (A's
+#: silhouette against a large B behind it): pinned, so that check (c) fails if the pieces' rule regresses
+ISSUE_14_MIDPOINT = Case(Scene(
+    e=1.00028111678778,
+    spheres=(Sphere("A", (0.1250819530614846, 0.017868850437354943, -1.91506300708639), 0.1786885043735494,
+                    (0.8037502511356449, 0.0, 0.0)),
+             Sphere("B", (1.2083816841648772e-270, 0.8638387890838708, -14.70964396834514), 12.625820793733455,
+                    (0.056154184330440074, 8.598776668508196e-254, 0.5698926668502985))),
+    lights=(Light((2.1943281496435225, 1.8731013325612964, 2.1524621290414743),
+                  (0.3333333333333333, 0.6337091684758326, 0.09781052928212633), "L1"),),
+    shading=Shading((0.4949947621268195, 0.7711257557054334, 0.45939053129707486), 5.944932540973831e-210,
+                    0.5985823887374965, 2.5942942219027462e-242, 100.0, "phong")), "A.radius")
+EXAMPLES = tuple(Case(Scene.default(), p) for p in ("B.center.x", "L1.position.y", "A.radius", "e")) + (
+    ISSUE_14_MIDPOINT,)
 
 
 def verify(max_examples: int = 1000) -> Evidence:

@@ -77,7 +77,10 @@ def test_point_sampled_differences_miss_the_boundary_part_that_total_carries():
     pixels = bt.boundary_pixels(d, most=4)
     reference, tol = bt.transport_reference(case, d, pixels)
     total = np.array([d.total[j, i] for j, i in pixels])
-    assert (np.abs(total - reference) <= tol).all()
+    off = np.abs(total - reference) > tol
+    assert not off.any(), (f"total is off the independent differences at pixels (row, col) "
+                           f"{[pixels[k] for k in np.flatnonzero(off.any(axis=1))]}: total {total[off]}, "
+                           f"reference {reference[off]}, tolerance {tol[off]}")
     # the point samples' central difference at the same step: the moving curve changes no sampled centre's
     # chamber, so it sees the smooth part only, and misses the boundary part (more than half the value)
     v, h = dv.value_of(CHAPTER, "B.center.x"), 1e-4
@@ -88,7 +91,7 @@ def test_point_sampled_differences_miss_the_boundary_part_that_total_carries():
     assert (missed > 0.5 * np.abs(reference).sum(axis=1)).all()
 
 
-def test_total_is_smooth_average_plus_boundary_and_the_boundary_part_lies_on_curves(chapter_128):
+def test_the_boundary_part_is_finite_and_nonzero_only_in_pixels_a_traced_curve_crosses(chapter_128):
     d = chapter_128
     assert np.isfinite(d.total).all() and np.isfinite(d.boundary).all()
     on_curves = np.zeros(d.boundary.shape[:2], dtype=bool)
