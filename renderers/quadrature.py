@@ -14,8 +14,14 @@ whose vanishing derivative at both ends cancels a 1 / sqrt singularity at a
 breakpoint.  A piece is halved wherever orders LOW and HIGH disagree by more
 than the tolerance (a singularity just beyond the piece, where no breakpoint
 is, needs this).  Across lines the line integral is continuous with kinks and
-square-root points, and is integrated with the same adaptive rule in y.  All
-the open intervals of one round are evaluated together.
+square-root points, and is integrated with the same adaptive rule in y, after
+splitting each box where the sequence of chambers along its lines changes
+(:func:`_line_breakpoints`): a kink there, as where a curve leaves through
+the box's left or right edge, is invisible to the rule when it falls between
+its last node and an interval's end (both orders then integrate the smooth
+continuation and agree on a wrong value; issue 14's deep failure: 1.5e-7 of a
+pixel average at a claimed 1e-12).  All the open intervals of one round are
+evaluated together.
 """
 
 from __future__ import annotations
@@ -32,6 +38,8 @@ LOW, HIGH = 10, 20
 LOW_Y, HIGH_Y = 6, 12
 #: the scan that finds breakpoints, and the halvings of each bracket: to 2^-40 of a pixel, below any tolerance
 SEARCH, BISECTIONS = 32, 35
+#: the lines per box whose chamber sequences are compared to find where a box's line integral may kink
+SEARCH_Y = 32
 #: the deepest halving of a piece (2^-20 of a pixel) and of a pixel's y-range (2^-14): a singularity nearer than
 #: that to a piece's end, or a chamber thinner than 1 / SEARCH of a pixel that the scan misses, costs that many
 #: halvings of the one piece that holds it
@@ -91,6 +99,47 @@ def _breakpoints(f: Integrand, x0: np.ndarray, x1: np.ndarray, ys: np.ndarray):
     return np.concatenate(a), np.concatenate(b), np.concatenate(owner)
 
 
+def _sequences(codes: np.ndarray) -> list[tuple[int, ...]]:
+    """Each row's chambers in order, consecutive repeats dropped: what a line crosses, not where."""
+    keep = np.ones(codes.shape, dtype=bool)
+    keep[:, 1:] = codes[:, 1:] != codes[:, :-1]
+    return [tuple(row[k].tolist()) for row, k in zip(codes, keep, strict=True)]
+
+
+def _line_breakpoints(f: Integrand, x0: np.ndarray, x1: np.ndarray, y0: np.ndarray,
+                      y1: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Every box's y-pieces (a, b, box): the box [x0, x1] x [y0, y1] split wherever the sequence of chambers
+    along a line changes between two of SEARCH_Y lines (scanned at SEARCH points, both ends included, so a
+    curve leaving through the left or right edge changes it exactly there), each change found by bisection."""
+    t = np.linspace(0.0, 1.0, SEARCH)
+
+    def scan(box: np.ndarray, y: np.ndarray) -> list[tuple[int, ...]]:
+        sx = x0[box][:, None] + (x1 - x0)[box][:, None] * t[None, :]
+        sy = np.broadcast_to(y[:, None], sx.shape)
+        return _sequences(_evaluate(f, sx.ravel(), np.ascontiguousarray(sy).ravel())[1].reshape(sx.shape))
+
+    n = len(x0)
+    u = np.linspace(0.0, 1.0, SEARCH_Y)
+    box = np.repeat(np.arange(n), SEARCH_Y)
+    ys = (y0[:, None] + (y1 - y0)[:, None] * u[None, :]).ravel()
+    seq = scan(box, ys)
+    change = [m for m in range(ys.size - 1) if box[m] == box[m + 1] and seq[m] != seq[m + 1]]
+    lo, hi = ys[change], ys[np.array(change, dtype=np.int64) + 1]
+    owner, low = box[change], [seq[m] for m in change]
+    for _ in range(BISECTIONS):  # every change at once
+        mid = 0.5 * (lo + hi)
+        same = np.array([s == s0 for s, s0 in zip(scan(owner, mid), low, strict=True)], dtype=bool)
+        lo, hi = np.where(same, mid, lo), np.where(same, hi, mid)
+    cuts = 0.5 * (lo + hi)
+    a, b, out = [], [], []
+    for k in range(n):
+        edges = np.concatenate([[y0[k]], np.sort(cuts[owner == k]), [y1[k]]])
+        a.append(edges[:-1])
+        b.append(edges[1:])
+        out.append(np.full(edges.size - 1, k))
+    return np.concatenate(a), np.concatenate(b), np.concatenate(out)
+
+
 def line_integrals(f: Integrand, x0: np.ndarray, x1: np.ndarray, ys: np.ndarray, atol: float,
                    depth_x: int = DEPTH_X) -> tuple[np.ndarray, np.ndarray]:
     """(len(ys), c) twice: the average of f over [x0_m, x1_m] along each line y_m, each within about ``atol``
@@ -131,9 +180,10 @@ def box_averages(f: Integrand, x0: np.ndarray, x1: np.ndarray, y0: np.ndarray, y
                  atol: float, depth_x: int = DEPTH_X, depth_y: int = DEPTH_Y) -> tuple[np.ndarray, np.ndarray]:
     """(len(x0), c) twice: the average of f over each box [x0, x1] x [y0, y1], each within about ``atol``
     unless the depths were reached, and the estimate of each one's error (the rule's in y plus the lines')."""
-    boxes = np.arange(len(x0))
-    a, b, depth = np.asarray(y0, dtype=np.float64), np.asarray(y1, dtype=np.float64), np.zeros(len(x0), np.int64)
-    height = b - a
+    y0, y1 = np.asarray(y0, dtype=np.float64), np.asarray(y1, dtype=np.float64)
+    height = y1 - y0
+    a, b, boxes = _line_breakpoints(f, np.asarray(x0, dtype=np.float64), np.asarray(x1, dtype=np.float64), y0, y1)
+    depth = np.zeros(len(a), np.int64)
     out: np.ndarray | None = None
     err: np.ndarray | None = None
     while boxes.size:

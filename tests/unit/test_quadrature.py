@@ -1,0 +1,47 @@
+"""The adaptive box rule of renderers.quadrature against areas known exactly."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from renderers import quadrature
+
+
+def half_plane(c: float, slope: float):
+    """The indicator of x + slope * y > c, its chamber the indicator itself."""
+    def f(x, y):
+        inside = x + slope * y > c
+        return inside.astype(np.float64)[:, None], inside.astype(np.int64)
+    return f
+
+
+def unit_box_area(c: float, slope: float) -> float:
+    """The exact area of {x + slope y > c} in [0, 1]^2 for 0 < c - slope < 1 < c (the line leaves through x = 1 at
+    y = (c - 1) / slope and through y = 1 at x = c - slope): a triangle."""
+    y_exit, x_top = (c - 1.0) / slope, c - slope
+    return 0.5 * (1.0 - x_top) * (1.0 - y_exit)
+
+
+@pytest.mark.parametrize("gap", [1.7e-3, 1e-4, 1e-6, 0.0, -1e-6, -1.7e-3])
+def test_a_kink_where_a_curve_leaves_through_the_box_s_side_just_off_a_halving_point_is_integrated_to_tolerance(gap):
+    # the line integral along y kinks where the line leaves through x = 1, at y = 1/2 - gap: right beside the
+    # rule's first halving point, between the last node of each half and its end (issue 14's deep failure: the
+    # two orders agreed on the smooth continuation, 1.5e-7 off at a claimed 1e-12)
+    slope = 1.7
+    c = 1.0 + slope * (0.5 - gap)
+    area = unit_box_area(c, slope)
+    one = np.array([0.0]), np.array([1.0])
+    got, err = quadrature.box_averages(half_plane(c, slope), *one, *one, 1e-10)
+    assert abs(got[0, 0] - area) <= 1e-10 + err[0, 0], (
+        f"box average {got[0, 0]!r} against the exact {area!r}: off by {abs(got[0, 0] - area):.3g}, "
+        f"estimate {err[0, 0]:.3g}")
+
+
+def test_the_sequence_of_chambers_along_a_line_changes_exactly_where_the_curve_leaves_through_the_side():
+    slope, y_exit = 1.7, 0.5 - 1.7e-3
+    c = 1.0 + slope * y_exit
+    a, b, box = quadrature._line_breakpoints(half_plane(c, slope), np.array([0.0]), np.array([1.0]),
+                                             np.array([0.0]), np.array([1.0]))
+    assert box.tolist() == [0, 0]
+    assert abs(b[0] - y_exit) <= 2.0 ** -quadrature.BISECTIONS, f"split at {b[0]!r}, the exit is at {y_exit!r}"
