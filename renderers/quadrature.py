@@ -20,8 +20,12 @@ splitting each box where the sequence of chambers along its lines changes
 the box's left or right edge, is invisible to the rule when it falls between
 its last node and an interval's end (both orders then integrate the smooth
 continuation and agree on a wrong value; issue 14's deep failure: 1.5e-7 of a
-pixel average at a claimed 1e-12).  All the open intervals of one round are
-evaluated together.
+pixel average at a claimed 1e-12).  Where a chamber is born inside the box (a
+curve's horizontal tangent), the split is the tangency itself, and every
+line samples its x, or the lines beside it would step over the sliver they
+cross (4e-6 of a pixel average at a claimed 1e-9, on the chapter scene's
+shadow of B from L1).  All the open intervals of one round are evaluated
+together.
 """
 
 from __future__ import annotations
@@ -40,6 +44,10 @@ LOW_Y, HIGH_Y = 6, 12
 SEARCH, BISECTIONS = 32, 35
 #: the lines per box whose chamber sequences are compared to find where a box's line integral may kink
 SEARCH_Y = 32
+#: a tangency's sliver is re-centred every RECENTRE_EVERY halvings of its bracket in y, its ends to 2^-20 of
+#: a scan step: once centred to 3e-8 of a pixel, its centre stays inside it (the sliver's half-width shrinks
+#: like sqrt(d) while its centre drifts like d), so a few re-centrings carry the bisection to the tangency
+RECENTRE_EVERY, RECENTRE_BISECTIONS = 6, 20
 #: the deepest halving of a piece (2^-20 of a pixel) and of a pixel's y-range (2^-14): a singularity nearer than
 #: that to a piece's end, or a chamber thinner than 1 / SEARCH of a pixel that the scan misses, costs that many
 #: halvings of the one piece that holds it
@@ -74,12 +82,24 @@ def _evaluate(f: Integrand, x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, n
     return np.concatenate([p[0] for p in parts]), np.concatenate([p[1] for p in parts])
 
 
-def _breakpoints(f: Integrand, x0: np.ndarray, x1: np.ndarray, ys: np.ndarray):
-    """Every line's pieces: (a, b, owner) with the chamber constant on each (a, b)."""
+def _scan(f: Integrand, x0: np.ndarray, x1: np.ndarray, ys: np.ndarray,
+          extra: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Each line's SEARCH evenly spaced points (both ends included) and its ``extra`` points (len(ys), k; NaN for
+    none), sorted, with the chamber codes there."""
     t = np.linspace(0.0, 1.0, SEARCH)
     sx = x0[:, None] + (x1 - x0)[:, None] * t[None, :]
+    if extra is not None and extra.shape[1]:
+        inside = np.isfinite(extra) & (extra > x0[:, None]) & (extra < x1[:, None])
+        sx = np.sort(np.concatenate([sx, np.where(inside, extra, x0[:, None])], axis=1), axis=1)
     sy = np.broadcast_to(ys[:, None], sx.shape)
     code = _evaluate(f, sx.ravel(), np.ascontiguousarray(sy).ravel())[1].reshape(sx.shape)
+    return sx, code
+
+
+def _breakpoints(f: Integrand, x0: np.ndarray, x1: np.ndarray, ys: np.ndarray, extra: np.ndarray | None = None):
+    """Every line's pieces: (a, b, owner) with the chamber constant on each (a, b), the changes found by bisection
+    between scanned points (:func:`_scan`; ``extra`` points catch a thin chamber the even scan steps over)."""
+    sx, code = _scan(f, x0, x1, ys, extra)
     line, k = np.nonzero(code[:, 1:] != code[:, :-1])
     lo, hi, c_lo, yb = sx[line, k], sx[line, k + 1], code[line, k], ys[line]
     for _ in range(BISECTIONS):  # every breakpoint at once
@@ -106,46 +126,105 @@ def _sequences(codes: np.ndarray) -> list[tuple[int, ...]]:
     return [tuple(row[k].tolist()) for row, k in zip(codes, keep, strict=True)]
 
 
+def _differing(sx_a: np.ndarray, code_a: np.ndarray, sx_b: np.ndarray, code_b: np.ndarray) -> np.ndarray:
+    """For two scans of the same x points (rows), the middle of the stretch where their codes differ (NaN where
+    they agree everywhere): where a chamber that one line crosses and the other does not is, within a step."""
+    diff = code_a != code_b
+    lo = np.where(diff.any(axis=1), np.where(diff, sx_a, np.inf).min(axis=1), np.nan)
+    hi = np.where(diff.any(axis=1), np.where(diff, sx_b, -np.inf).max(axis=1), np.nan)
+    return 0.5 * (lo + hi)
+
+
+def _recentre(f: Integrand, ys: np.ndarray, sx: np.ndarray, code: np.ndarray, site: np.ndarray,
+              rows: np.ndarray) -> np.ndarray:
+    """The site moved, on the given rows, to the middle of the run of its own chamber around it on that line
+    (bounded on both sides by another chamber); the run's ends are found by bisection between the scan's
+    points."""
+    n, w = sx.shape
+    idx = np.arange(n)
+    k = np.argmax(sx == site[:, None], axis=1)
+    c = code[idx, k]
+    cols = np.arange(w)[None, :]
+    other = code != c[:, None]
+    left = np.where(other & (cols < k[:, None]), cols, -1).max(axis=1)
+    right = np.where(other & (cols > k[:, None]), cols, w).min(axis=1)
+    ok = rows & np.isfinite(site) & (sx[idx, k] == site) & (left >= 0) & (right < w)
+    if not ok.any():
+        return site
+    m = np.flatnonzero(ok)
+    out_l, in_l = sx[m, left[m]], sx[m, left[m] + 1]   # the run's first and last scanned points, and beyond
+    in_r, out_r = sx[m, right[m] - 1], sx[m, right[m]]
+    for _ in range(RECENTRE_BISECTIONS):
+        a, b = 0.5 * (out_l + in_l), 0.5 * (in_r + out_r)
+        codes = _evaluate(f, np.concatenate([a, b]), np.concatenate([ys[m], ys[m]]))[1]
+        left_in, right_in = codes[:m.size] == c[m], codes[m.size:] == c[m]
+        in_l, out_l = np.where(left_in, a, in_l), np.where(left_in, out_l, a)
+        in_r, out_r = np.where(right_in, b, in_r), np.where(right_in, out_r, b)
+    out = site.copy()
+    out[m] = 0.5 * (in_l + in_r)
+    return out
+
+
 def _line_breakpoints(f: Integrand, x0: np.ndarray, x1: np.ndarray, y0: np.ndarray,
-                      y1: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Every box's y-pieces (a, b, box): the box [x0, x1] x [y0, y1] split wherever the sequence of chambers
-    along a line changes between two of SEARCH_Y lines (scanned at SEARCH points, both ends included, so a
-    curve leaving through the left or right edge changes it exactly there), each change found by bisection."""
-    t = np.linspace(0.0, 1.0, SEARCH)
+                      y1: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Every box's y-pieces (a, b, box) and the x-points (per box, NaN-padded) its lines must sample.
 
-    def scan(box: np.ndarray, y: np.ndarray) -> list[tuple[int, ...]]:
-        sx = x0[box][:, None] + (x1 - x0)[box][:, None] * t[None, :]
-        sy = np.broadcast_to(y[:, None], sx.shape)
-        return _sequences(_evaluate(f, sx.ravel(), np.ascontiguousarray(sy).ravel())[1].reshape(sx.shape))
-
+    The box [x0, x1] x [y0, y1] is split wherever the sequence of chambers
+    along a line changes between two of SEARCH_Y lines (:func:`_scan`: a
+    curve leaving through the left or right edge changes it exactly there),
+    each change found by bisection.  Where a chamber is born or dies inside
+    the box (a curve's tangent is horizontal there), the lines near that y
+    cross it in a sliver of width about sqrt(distance): the bisection follows
+    the sliver by scanning at its last seen middle too, so it converges on
+    the tangency itself, and that point's x is returned for every line of the
+    box to sample (the sliver always contains it, its half-width sqrt(d)
+    outgrowing its drift d), where the even scan would step over it.
+    """
     n = len(x0)
     u = np.linspace(0.0, 1.0, SEARCH_Y)
     box = np.repeat(np.arange(n), SEARCH_Y)
     ys = (y0[:, None] + (y1 - y0)[:, None] * u[None, :]).ravel()
-    seq = scan(box, ys)
-    change = [m for m in range(ys.size - 1) if box[m] == box[m + 1] and seq[m] != seq[m + 1]]
-    lo, hi = ys[change], ys[np.array(change, dtype=np.int64) + 1]
-    owner, low = box[change], [seq[m] for m in change]
-    for _ in range(BISECTIONS):  # every change at once
+    sx, code = _scan(f, x0[box], x1[box], ys)
+    seq = _sequences(code)
+    change = np.array([m for m in range(ys.size - 1) if box[m] == box[m + 1] and seq[m] != seq[m + 1]],
+                      dtype=np.int64)
+    lo, hi, owner = ys[change], ys[change + 1], box[change]
+    low = [seq[m] for m in change]
+    site = _differing(sx[change], code[change], sx[change + 1], code[change + 1])
+    for step in range(BISECTIONS):  # every change at once
         mid = 0.5 * (lo + hi)
-        same = np.array([s == s0 for s, s0 in zip(scan(owner, mid), low, strict=True)], dtype=bool)
+        # the sliver's middle, seen at the last step, is sampled too, and re-centred on the sliver wherever
+        # either line of the new bracket has it isolated there
+        mx, mcode = _scan(f, x0[owner], x1[owner], mid, site[:, None])
+        mseq = _sequences(mcode)
+        same = np.array([s == s0 for s, s0 in zip(mseq, low, strict=True)], dtype=bool)
+        other = np.where(same, hi, lo)
+        ex, ecode = _scan(f, x0[owner], x1[owner], other, site[:, None])
+        if step % RECENTRE_EVERY == 0:  # on whichever line of the new bracket crosses more chambers
+            longer = np.array([len(a) - len(b) for a, b in zip(mseq, _sequences(ecode), strict=True)])
+            site = _recentre(f, mid, mx, mcode, site, longer > 0)
+            site = _recentre(f, other, ex, ecode, site, longer < 0)
         lo, hi = np.where(same, mid, lo), np.where(same, hi, mid)
     cuts = 0.5 * (lo + hi)
     a, b, out = [], [], []
+    width = max(1, int(np.bincount(owner, minlength=n).max()) if owner.size else 1)
+    sites = np.full((n, width), np.nan)
     for k in range(n):
-        edges = np.concatenate([[y0[k]], np.sort(cuts[owner == k]), [y1[k]]])
+        mine = owner == k
+        edges = np.concatenate([[y0[k]], np.sort(cuts[mine]), [y1[k]]])
         a.append(edges[:-1])
         b.append(edges[1:])
         out.append(np.full(edges.size - 1, k))
-    return np.concatenate(a), np.concatenate(b), np.concatenate(out)
+        sites[k, :int(mine.sum())] = site[mine]
+    return np.concatenate(a), np.concatenate(b), np.concatenate(out), sites
 
 
 def line_integrals(f: Integrand, x0: np.ndarray, x1: np.ndarray, ys: np.ndarray, atol: float,
-                   depth_x: int = DEPTH_X) -> tuple[np.ndarray, np.ndarray]:
+                   depth_x: int = DEPTH_X, extra: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
     """(len(ys), c) twice: the average of f over [x0_m, x1_m] along each line y_m, each within about ``atol``
     unless a piece reached ``depth_x`` halvings, and the estimate of each one's error (the sum over its pieces
-    of the two orders' difference)."""
-    a, b, owner = _breakpoints(f, x0, x1, ys)
+    of the two orders' difference).  ``extra`` (len(ys), k) are points each line's scan samples too."""
+    a, b, owner = _breakpoints(f, x0, x1, ys, extra)
     depth = np.zeros(a.shape, dtype=np.int64)
     width = x1 - x0
     out: np.ndarray | None = None
@@ -182,7 +261,8 @@ def box_averages(f: Integrand, x0: np.ndarray, x1: np.ndarray, y0: np.ndarray, y
     unless the depths were reached, and the estimate of each one's error (the rule's in y plus the lines')."""
     y0, y1 = np.asarray(y0, dtype=np.float64), np.asarray(y1, dtype=np.float64)
     height = y1 - y0
-    a, b, boxes = _line_breakpoints(f, np.asarray(x0, dtype=np.float64), np.asarray(x1, dtype=np.float64), y0, y1)
+    a, b, boxes, sites = _line_breakpoints(f, np.asarray(x0, dtype=np.float64), np.asarray(x1, dtype=np.float64),
+                                           y0, y1)
     depth = np.zeros(len(a), np.int64)
     out: np.ndarray | None = None
     err: np.ndarray | None = None
@@ -191,7 +271,8 @@ def box_averages(f: Integrand, x0: np.ndarray, x1: np.ndarray, y0: np.ndarray, y
         ys = [(mid[:, None] + half[:, None] * _GX[n][None, :]).ravel() for n in (LOW_Y, HIGH_Y)]
         rows = np.concatenate([np.repeat(boxes, LOW_Y), np.repeat(boxes, HIGH_Y)])
         # the lines within a tenth of the tolerance, so that their own error never looks like the rule's
-        vals, line_err = line_integrals(f, x0[rows], x1[rows], np.concatenate(ys), atol / 10.0, depth_x)
+        vals, line_err = line_integrals(f, x0[rows], x1[rows], np.concatenate(ys), atol / 10.0, depth_x,
+                                        sites[rows])
         v_lo = vals[:ys[0].size].reshape(boxes.size, LOW_Y, -1)
         v_hi = vals[ys[0].size:].reshape(boxes.size, HIGH_Y, -1)
         share = (half / height[boxes])[:, None]

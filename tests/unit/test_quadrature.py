@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 
@@ -41,7 +43,40 @@ def test_a_kink_where_a_curve_leaves_through_the_box_s_side_just_off_a_halving_p
 def test_the_sequence_of_chambers_along_a_line_changes_exactly_where_the_curve_leaves_through_the_side():
     slope, y_exit = 1.7, 0.5 - 1.7e-3
     c = 1.0 + slope * y_exit
-    a, b, box = quadrature._line_breakpoints(half_plane(c, slope), np.array([0.0]), np.array([1.0]),
-                                             np.array([0.0]), np.array([1.0]))
+    a, b, box, _sites = quadrature._line_breakpoints(half_plane(c, slope), np.array([0.0]), np.array([1.0]),
+                                                     np.array([0.0]), np.array([1.0]))
     assert box.tolist() == [0, 0]
     assert abs(b[0] - y_exit) <= 2.0 ** -quadrature.BISECTIONS, f"split at {b[0]!r}, the exit is at {y_exit!r}"
+
+
+def disc(cx: float, cy: float, rho: float):
+    """The indicator of the disc of centre (cx, cy) and radius rho, its chamber the indicator itself."""
+    def f(x, y):
+        inside = (x - cx) ** 2 + (y - cy) ** 2 < rho * rho
+        return inside.astype(np.float64)[:, None], inside.astype(np.int64)
+    return f
+
+
+def disc_area_below(cy: float, rho: float, top: float) -> float:
+    """The exact area of the disc's part below the line y = top (the disc inside 0 < x < 1): the integral of its
+    chord 2 sqrt(rho^2 - (y - cy)^2), in closed form."""
+    def antiderivative(y: float) -> float:
+        u = min(1.0, max(-1.0, (y - cy) / rho))
+        return rho * rho * (math.asin(u) + u * math.sqrt(1.0 - u * u))
+    return antiderivative(min(top, cy + rho)) - antiderivative(cy - rho)
+
+
+@pytest.mark.parametrize("rho", [0.3, 0.03])
+@pytest.mark.parametrize("tangent_y", [0.5 - 1.7e-3, 0.37])
+def test_a_chamber_born_inside_the_box_at_a_horizontal_tangent_is_integrated_to_tolerance(rho, tangent_y):
+    # a disc whose lowest point is at y = tangent_y: the lines just above it cross it in a sliver of width about
+    # sqrt(distance), thinner than the scan's step (1/31) within 1e-3 of the tangent.  The chapter scene's shadow
+    # of B from L1 has such a tangent at 24^2, where the even scan stepped over the sliver (4e-6 off at a claimed
+    # 1e-9); the small disc's top tangent is inside the box too
+    cy = tangent_y + rho
+    one = np.array([0.0]), np.array([1.0])
+    got, err = quadrature.box_averages(disc(0.41, cy, rho), *one, *one, 1e-10)
+    area = disc_area_below(cy, rho, 1.0)
+    assert abs(got[0, 0] - area) <= 1e-10 + err[0, 0], (
+        f"box average {got[0, 0]!r} against the exact {area!r}: off by {abs(got[0, 0] - area):.3g}, "
+        f"estimate {err[0, 0]:.3g}")
