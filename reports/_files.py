@@ -47,8 +47,8 @@ class OutputError(InvalidArgument):
     """An output path cannot or must not be written (a user mistake: exit code 2)."""
 
 
-def png_bytes(rgb: np.ndarray) -> bytes:
-    """Encode an (H, W, 3) uint8 array as an 8-bit RGB PNG (zlib, stdlib only)."""
+def png_bytes(rgb: np.ndarray, level: int = 6) -> bytes:
+    """Encode an (H, W, 3) uint8 array as an 8-bit RGB PNG (zlib at ``level``, stdlib only)."""
     if rgb.dtype != np.uint8 or rgb.ndim != 3 or rgb.shape[2] != 3:
         raise ValueError(f"png_bytes needs (H, W, 3) uint8, got {rgb.shape} {rgb.dtype}")
     h, w, _ = rgb.shape
@@ -58,7 +58,7 @@ def png_bytes(rgb: np.ndarray) -> bytes:
         return struct.pack(">I", len(data)) + tag + data + struct.pack(">I", zlib.crc32(tag + data) & 0xFFFFFFFF)
 
     header = struct.pack(">IIBBBBB", w, h, 8, 2, 0, 0, 0)
-    return b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", header) + chunk(b"IDAT", zlib.compress(raw, 6)) + chunk(b"IEND", b"")
+    return b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", header) + chunk(b"IDAT", zlib.compress(raw, level)) + chunk(b"IEND", b"")
 
 
 #: the colour a NaN pixel is written in (raw assembly), so it is never silently black

@@ -12,6 +12,7 @@ import errno
 import json
 import shlex
 import signal
+import socket
 import sys
 import time
 import traceback
@@ -236,6 +237,21 @@ def cmd_report(args: argparse.Namespace) -> int:
     return 1 if failures else 0
 
 
+def cmd_serve(args: argparse.Namespace) -> int:
+    from .serve import run
+
+    if not 0 <= args.port <= 65535:
+        raise UsageError(f"--port must be from 0 (any free port) to 65535, not {args.port}")
+    scene = load_scene(args.scene)
+    try:
+        return run(scene, args.host, args.port, args.open)
+    except OSError as exc:
+        if exc.errno in (errno.EADDRINUSE, errno.EADDRNOTAVAIL, errno.EACCES) or isinstance(exc, socket.gaierror):
+            raise UsageError(f"cannot listen on {args.host}:{args.port}: {exc.strerror or exc}; choose another "
+                             "--port or --host") from None
+        raise
+
+
 def _toggles(p: argparse.ArgumentParser) -> None:
     p.add_argument("--no-shadows", action="store_true", help="cast shadows off: every lit mask is 1 (Try 1)")
     p.add_argument("--disable-light", action="append", metavar="NAME",
@@ -312,6 +328,14 @@ def build_parser() -> argparse.ArgumentParser:
     a.add_argument("--plot", default="accuracy.png", metavar="FILE.png", help="accuracy-versus-time plot")
     a.add_argument("--quick", action="store_true", help="smaller populations and frames (about a minute)")
     a.set_defaults(run=cmd_accuracy)
+
+    sv = sub.add_parser("serve", help="the chapter's live simulator (§4) in the browser, driven by these renderers")
+    sv.add_argument("--scene", metavar="FILE", help="scene TOML file (default: the chapter-3 scene)")
+    sv.add_argument("--port", type=int, default=8765, metavar="N", help="port (default 8765; 0 picks a free one)")
+    sv.add_argument("--host", default="127.0.0.1", metavar="HOST",
+                    help="address to bind (default 127.0.0.1: this machine only)")
+    sv.add_argument("--open", action="store_true", help="open the page in the default browser")
+    sv.set_defaults(run=cmd_serve)
 
     rp = sub.add_parser("report", help="the main job: theorems, ledger, effects, accuracy, performance as a report")
     rp.add_argument("--scene", metavar="FILE", action="append", help="scene file (repeatable; default: the chapter "

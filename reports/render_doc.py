@@ -231,6 +231,21 @@ def _derivative_rows(d: dict) -> list[list]:
              r["tolerance"], "yes" if r["within"] else "NO", r["fd_points"], r["points_error"]] for r in d["window"]]
 
 
+def _simulator_text(d: dict) -> list[str]:
+    """The Live simulator section's paragraphs (the numbers of this run)."""
+    st = d["self_test"]
+    return [
+        f"`symrender serve` started in this run. {d['steps']} steps of the blocker's b_x at {d['size']}^2 through "
+        f"its HTTP API: the server's work per step (both renders, the census, the pictures) took median "
+        f"{_fmt(d['server_ms']['median'])} ms (range {_fmt(d['server_ms']['min'])}-{_fmt(d['server_ms']['max'])}), "
+        f"the whole request median {_fmt(d['round_trip_ms']['median'])} ms. The browser's own slider-to-image "
+        "time is measured by tests/unit/test_serve.py in a real Chromium.",
+        f"Self-test at load: Theorem 3.1 on {st['cases']} random segments, the certified predicate agreeing with "
+        f"exact arithmetic on {st['certified_agree']} ({'passed' if st['passed'] else 'FAILED'}), the chapter's "
+        f"float formula on {st['naive_agree']}.",
+    ] + ([d["note"]] if d.get("note") else [])
+
+
 def to_markdown(doc: dict) -> str:
     env = doc["environment"]
     lines = ["# Chapter 3, proved by testing — report", "",
@@ -267,6 +282,10 @@ def to_markdown(doc: dict) -> str:
         lines += ["## Derivatives", ""] + [x for t in text for x in (t, "")]
         lines += [_md_table(DERIVATIVE_HEAD, _derivative_rows(d)), ""]
         lines += [f"![{k}]({v})" for k, v in d["figures"].items()] + [""]
+    if doc.get("simulator"):
+        d = doc["simulator"]
+        lines += ["## Live simulator", ""] + [x for t in _simulator_text(d) for x in (t, "")]
+        lines += [f"![the live simulator]({d['figure']})", ""] if d.get("figure") else []
     if doc.get("effects"):
         lines += ["## Effects", "", _md_table(EFFECTS_HEAD, _effects_rows(doc["effects"])), ""]
     acc = doc["accuracy"]
@@ -354,6 +373,11 @@ def to_html(doc: dict) -> str:
         parts += [_html_table(DERIVATIVE_HEAD, _derivative_rows(d)), "<div class=grid>"
                   + "".join(f"<img src='{_e(v)}' alt='{_e(k)}' style='width:auto;max-width:560px'>"
                             for k, v in d["figures"].items()) + "</div>"]
+    if doc.get("simulator"):
+        d = doc["simulator"]
+        parts += ["<h2>Live simulator</h2>"] + [f"<p>{_e(t)}</p>" for t in _simulator_text(d)]
+        if d.get("figure"):
+            parts.append(f"<img src='{_e(d['figure'])}' alt='the live simulator' style='width:auto;max-width:100%'>")
     if doc.get("effects"):
         parts += ["<h2>Effects</h2>", _html_table(EFFECTS_HEAD, _effects_rows(doc["effects"]))]
     acc = doc["accuracy"]

@@ -28,7 +28,7 @@ import z3
 from renderers import Scene, boundaries, census, render
 from renderers.effects import analyse
 
-from . import accuracy, derivatives, figures, peers, performance
+from . import accuracy, derivatives, figures, live, peers, performance
 from ._files import replace_folder
 from .render_doc import to_html, to_markdown
 from .seed_checks import cell2_skipped
@@ -180,6 +180,7 @@ def build(scenes: list[tuple[str, Scene]], plan: Settings, work: Path, progress=
     doc["theorems"] = theorems_section(plan, progress)
     doc["scenes"] = [scene_section(label, s, plan, fig_dir, progress) for label, s in scenes]
     doc["derivatives"] = derivatives.section(64 if plan.quick else 128, fig_dir, progress)
+    doc["simulator"] = live.section(fig_dir, progress)
     doc["effects"] = effects_section(scenes)
     doc["accuracy"] = accuracy_section(plan, fig_dir, scenes, progress)
     doc["performance"] = performance_section(plan, fig_dir, progress)

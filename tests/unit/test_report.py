@@ -75,6 +75,20 @@ def test_the_derivatives_section_states_checks_that_held_in_its_own_run(built):
     assert set(d["figures"]) == {"derivative", "swept", "transport"}
 
 
+@pytest.mark.slow
+def test_the_live_simulator_section_has_the_page_s_screenshot_and_its_measured_steps(built):
+    out, doc = built
+    d = doc["simulator"]
+    assert d["self_test"]["passed"] and d["self_test"]["cases"] == 200
+    assert d["steps"] == len(range(d["steps"])) > 0 and 0 < d["server_ms"]["min"] <= d["server_ms"]["median"]
+    if _chromium() is None:
+        assert d["figure"] is None and "Chromium is not installed" in d["note"]
+    else:
+        assert d["note"] is None, d["note"]
+        assert (out / d["figure"]).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+        assert "Live simulator" in (out / "report.md").read_text()
+
+
 def test_a_failed_report_leaves_the_previous_one_whole(tmp_path, monkeypatch):
     from reports._files import replace_folder
 
