@@ -75,3 +75,52 @@ def test_census_labels_flips_by_the_boundary_they_lie_on():
     assert boundary_label(s, 14, 13) == "order A|B"
     assert boundary_label(s, 13, 9) == "shadow on A from L1"
     assert boundary_label(s, 13, 1) == "shadow on A from L1+L2"
+
+
+def _with_chambers(frame, changes: dict[tuple[int, int], int]):
+    from dataclasses import replace
+
+    codes = frame.chambers.copy()
+    for (j, i), code in changes.items():
+        codes[j, i] = code
+    return replace(frame, chambers=codes)
+
+
+def test_injected_flips_are_arbitrated_to_the_renderer_that_kept_the_exact_chamber():
+    # issue 18: swapping the census's verdicts (a_right <-> b_right) survived every test, because the shipped
+    # scenes have no flips; here the flips are planted, and the oracle's verdict is known for each
+    scene = Scene.default()
+    numeric, symbolic = render(scene, 32, method="numeric"), render(scene, 32, method="symbolic")
+    pixels = [(8, 20), (16, 16), (20, 9)]
+    truth = [int(symbolic.chambers[p]) for p in pixels]
+    wrong = {p: c ^ 0b100 if c else 1 for p, c in zip(pixels, truth, strict=True)}  # another light bit or a surface
+    broken = _with_chambers(symbolic, wrong)
+    c = census(numeric, broken)
+    assert c.flips == 3 and c.arbitration == {"a_right": 3, "b_right": 0, "neither": 0, "tie": 0}, (
+        f"planted wrong codes {wrong} in the second frame (the first keeps the exact ones {truth}), but the census "
+        f"arbitrated {c.arbitration} with verdicts {c.flip_verdicts}")
+    assert sorted(c.flip_verdicts["a_right"]) == sorted(pixels)
+    c = census(broken, numeric)
+    assert c.arbitration == {"a_right": 0, "b_right": 3, "neither": 0, "tie": 0}, (
+        f"the same planted flips with the frames swapped: expected b_right 3, got {c.arbitration}")
+    both = _with_chambers(numeric, {pixels[0]: (wrong[pixels[0]] ^ 0b1000)})
+    c = census(both, _with_chambers(symbolic, {pixels[0]: wrong[pixels[0]]}))
+    assert c.arbitration == {"a_right": 0, "b_right": 0, "neither": 1, "tie": 0}, (
+        f"both frames wrong at {pixels[0]} (exact {truth[0]}): expected neither 1, got {c.arbitration}")
+
+
+@pytest.mark.parametrize("method", ["roots", "naive", "stable", "certified"])
+def test_every_formulation_blocks_a_segment_exactly_tangent_to_the_blocker_as_exact_arithmetic_does(method):
+    # issue 18: the naive kernel's Delta_s >= 0 made strict survived every test.  The segment y = 1 from
+    # (-2, 1, 0) to (2, 1, 0) touches the unit sphere at (0, 1, 0): a2 = 16, b2 = -8, c2 = 4, Delta_s = 0 in every
+    # arithmetic, and f(1/2) = 0 with 1/2 in (0, 1), so Theorem 3.1 calls it blocked
+    from renderers import shadow
+
+    p, l, c, r = np.array([-2.0, 1.0, 0.0]), np.array([2.0, 1.0, 0.0]), np.zeros(3), 1.0
+    assert shadow.exact_blocked(p, l, c, r) is True
+    got = bool(shadow.blocked(p[None, :], l, c, np.float64(r), method=method)[0])
+    assert got is True, f"{method}: a segment tangent to the blocker (Delta_s = 0 exactly) is called lit"
+    # and a hair off the skin, on the far side: lit in every arithmetic
+    p2, l2 = np.array([-2.0, 1.0 + 2.0**-40, 0.0]), np.array([2.0, 1.0 + 2.0**-40, 0.0])
+    assert shadow.exact_blocked(p2, l2, c, r) is False
+    assert not bool(shadow.blocked(p2[None, :], l2, c, np.float64(r), method=method)[0]), method
