@@ -77,9 +77,9 @@ class EffectsReport:
     counts: dict[str, dict[str, int]]
 
     def describe(self) -> str:
-        lines = ["simulated:"] + [f"  {_line(r)}" for r in self.simulated]
+        lines = ["simulated:"] + [f"  {describe_record(r)}" for r in self.simulated]
         lines += _more(self.counts, "simulated", self.simulated)
-        lines += ["culled:"] + ([f"  {_line(r)}" for r in self.culled] or ["  nothing"])
+        lines += ["culled:"] + ([f"  {describe_record(r)}" for r in self.culled] or ["  nothing"])
         lines += _more(self.counts, "culled", self.culled)
         return "\n".join(lines)
 
@@ -93,7 +93,8 @@ def _more(counts: dict, side: str, shown: tuple[EffectRecord, ...]) -> list[str]
     return out
 
 
-def _line(r: EffectRecord) -> str:
+def describe_record(r: EffectRecord) -> str:
+    """One effect in a line: its kind, who it concerns, and why it was simulated or culled."""
     who = ", ".join(f"{k} {v}" for k, v in (("receiver", r.receiver), ("blocker", r.blocker), ("light", r.light))
                     if v is not None)
     return f"{r.kind}" + (f" ({who})" if who else "") + f": {r.reason}"

@@ -39,7 +39,7 @@ from renderers import InvalidArgument, Scene, algebra, census, chamber_colours, 
 from renderers import expressions as ex
 from renderers import generated as gen
 from renderers import shadow as sh
-from renderers.effects import EffectRecord, EffectsReport, camera_order
+from renderers.effects import EffectRecord, EffectsReport, camera_order, describe_record
 from renderers.exact import Oracle
 from renderers.frame import Frame
 
@@ -266,12 +266,7 @@ def ellipse(scene: Scene, k: int, width: int, height: int) -> dict[str, Any]:
 
 
 def _records(records: tuple[EffectRecord, ...]) -> list[str]:
-    out = []
-    for r in records:
-        who = ", ".join(f"{k} {v}" for k, v in (("receiver", r.receiver), ("blocker", r.blocker), ("light", r.light))
-                        if v is not None)
-        out.append(f"{r.kind}" + (f" ({who})" if who else "") + f": {r.reason}")
-    return out
+    return [describe_record(r) for r in records]
 
 
 def effects_summary(scene: Scene, report: EffectsReport | None) -> dict[str, Any]:

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import json
 import re
-import shutil
 import subprocess
 from pathlib import Path
 
@@ -15,6 +14,7 @@ import pytest
 import theorems
 from renderers import Scene, census, render
 from reports import report
+from reports.live import chromium as _chromium
 
 SCHEMA = json.loads((Path(report.__file__).parent / "schema.json").read_text())
 
@@ -105,14 +105,6 @@ def test_a_failed_report_leaves_the_previous_one_whole(tmp_path, monkeypatch):
         report.write([("chapter3", Scene.default())], out, quick=True)
     assert (out / "index.html").read_text() == "previous"
     assert sorted(p.name for p in tmp_path.iterdir()) == ["latest"], "a temporary folder was left behind"
-
-
-def _chromium() -> str | None:
-    for name in ("chromium", "chromium-browser", "google-chrome"):
-        path = shutil.which(name)
-        if path:
-            return path
-    return None
 
 
 @pytest.mark.slow

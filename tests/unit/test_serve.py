@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import json
 import math
-import shutil
 import statistics
 import threading
 import time
@@ -19,6 +18,7 @@ from renderers import Scene, algebra
 from renderers.exact import Oracle
 from reports import serve
 from reports import simulator as sim
+from reports.live import chromium as _chromium
 
 
 @pytest.fixture(scope="module")
@@ -197,14 +197,6 @@ def test_serve_says_the_port_is_taken_with_exit_2(live, capsys):
 # ---------------------------------------------------------------------------------------
 # The page in Chromium
 # ---------------------------------------------------------------------------------------
-
-
-def _chromium() -> str | None:
-    for name in ("chromium", "chromium-browser", "google-chrome"):
-        path = shutil.which(name)
-        if path:
-            return path
-    return None
 
 
 @pytest.fixture(scope="module")
