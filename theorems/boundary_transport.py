@@ -293,8 +293,23 @@ ISSUE_14_MIDPOINT = Case(Scene(
                   (0.3333333333333333, 0.6337091684758326, 0.09781052928212633), "L1"),),
     shading=Shading((0.4949947621268195, 0.7711257557054334, 0.45939053129707486), 5.944932540973831e-210,
                     0.5985823887374965, 2.5942942219027462e-242, 100.0, "phong")), "A.radius")
+#: issue 14: the deep profile's scene where the shadow of a small A on B leaves a pixel through its side just
+#: off the box rule's halving point (the kink no node saw: the reference pixel average was 1.5e-7 off at a claimed
+#: 1e-12, so check (c) failed at 4.8e-5): pinned, so that the reference's integrator cannot regress
+ISSUE_14_SIDE_EXIT = Case(Scene(
+    e=0.2625792012863486,
+    spheres=(Sphere("A", (3.6817503421317224e-29, 0.0020360664960088824, -0.5493509110417605), 0.0029340676123845734,
+                    (0.7606768082204278, 0.7487283045154175, 0.14379558961687947)),
+             Sphere("B", (-0.005408653828152512, 0.005878960424945425, -1.2701336407543815), 0.7178003672222536,
+                    (5e-324, 0.11010264904242309, 0.5026923195280902))),
+    lights=(Light((0.028279292212488986, 0.02158102489034182, 0.31129890626400014),
+                  (0.7796000820921005, 0.04435331577392066, 0.6939398694886011), "L1"),
+            Light((1.0289389523878358, 0.8807858151535733, 3.655603723498542),
+                  (0.37915170210098437, 1e-09, 6.103515625e-05), "L2")),
+    shading=Shading((3.9098222005662864e-70, 0.8266844153359341, 0.5), 0.6670636238471569, 0.09841885606981096,
+                    0.5051603363197809, 32.0, "phong")), "L2.position.z")
 EXAMPLES = tuple(Case(Scene.default(), p) for p in ("B.center.x", "L1.position.y", "A.radius", "e")) + (
-    ISSUE_14_MIDPOINT,)
+    ISSUE_14_MIDPOINT, ISSUE_14_SIDE_EXIT)
 
 
 def verify(max_examples: int = 1000) -> Evidence:
