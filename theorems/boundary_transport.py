@@ -126,8 +126,9 @@ SIZE, STEP, SWEEP_STEP, AVERAGE_STEP = 24, 1e-5, 1e-3, 1e-4
 #: cancellation, which dt/dtheta's 1 / sqrt(Delta) carries into every derivative).  A measured constant:
 #: tests/property/test_derivative.py checks it against the same expressions in 40-digit mpmath (the largest
 #: ratio seen in 400 random scenes was 81; a flat 1e-10 failed under the deep profile at 3.4e-10, on a sphere
-#: 0.03 across seen from 68 times as far)
-EVALUATION_ULPS = 256
+#: 0.03 across seen from 68 times as far; then 256 failed under deep at 657, in the derivatives by e of a sphere
+#: 0.001 across seen from 1,000 times as far, whose kappa is 2e6: 1024 is 1.6 times the worst measured)
+EVALUATION_ULPS = 1024
 
 
 def condition(scene: Scene, x: np.ndarray, y: np.ndarray, surface: np.ndarray) -> np.ndarray:

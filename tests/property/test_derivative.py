@@ -36,6 +36,15 @@ ISSUE_14_FAR_SPHERE = Scene(
     shading=Shading(ambient=(0.0, 0.0, 0.0), ka=0.0, kd=0.0, ks=0.0, shininess=32.0, model="blinn"))
 
 
+#: the deep profile's: a sphere 0.001 across at the origin, seen from e = 1, a unit sphere just behind it
+ISSUE_14_TINY_SPHERE = Scene(
+    e=1.0, spheres=(Sphere(name="A", center=(0.0, 0.0, 0.0), radius=0.001, material=(0.0, 0.0, 0.0)),
+                    Sphere(name="B", center=(0.0, 0.0, -1.0019999999999998), radius=1.0, material=(0.0, 0.0, 0.0))),
+    lights=(Light(position=(0.20378414236419395, 0.20378414236419395, 1.4079758530131161), color=(0.0, 0.0, 0.0),
+                  name="L1"),),
+    shading=Shading(ambient=(0.0, 0.0, 0.0), ka=0.0, kd=0.0, ks=0.0, shininess=32.0, model="blinn"))
+
+
 @pytest.fixture(scope="module")
 def chapter_128():
     return derivative(CHAPTER, "B.center.x", 128)
@@ -110,6 +119,7 @@ def mp_light_gradient():
 @settings(max_examples=examples(0.005, minimum=4))
 @given(scenes(max_spheres=2, max_lights=1, model="blinn"), st.integers(0, 2**32 - 1))
 @example(ISSUE_14_FAR_SPHERE, 0)  # the deep profile's: a flat 1e-10 failed here at 3.4e-10
+@example(ISSUE_14_TINY_SPHERE, 0)  # and here EVALUATION_ULPS = 256 did, at 657 (the derivatives by e)
 def test_the_derivative_expressions_evaluate_within_EVALUATION_ULPS_of_mpmath(mp_light_gradient, scene, seed):
     # the generated float64 text against the same expressions in 40-digit mpmath, at pixel centres on sphere 0:
     # each output's error, relative to its largest magnitude over the sample, within EVALUATION_ULPS * eps * kappa
