@@ -217,10 +217,40 @@ def smooth_pieces(scene: Scene, p: Parameter, x: np.ndarray, y: np.ndarray, code
     # a point within rounding of a silhouette (Delta_k computed < 0 where the renderer's decision hit) has no
     # finite derivative; it is a set of measure zero, counted 0
     unclipped = (colour > 0.0) & (colour < 1.0)
+    return np.where(unclipped & np.isfinite(out), out, 0.0), _piece(scene, code, sides, unclipped)
+
+
+def _piece(scene: Scene, code: np.ndarray, sides: np.ndarray, unclipped: np.ndarray) -> np.ndarray:
+    """The piece code: the chamber, each shaded light's (mu > 0, cos > 0) bits, and each channel's unclipped bit."""
     clip_bits = (unclipped.astype(np.int64) << np.arange(3)).sum(axis=-1) << (2 * len(scene.lights))
-    piece = code * (np.int64(8) << (2 * len(scene.lights))) + (sides | clip_bits)  # wraps on overflow: a rare
+    return code * (np.int64(8) << (2 * len(scene.lights))) + (sides | clip_bits)  # wraps on overflow: a rare
     # collision only merges two pieces (slower quadrature, never a wrong value)
-    return np.where(unclipped & np.isfinite(out), out, 0.0), piece
+
+
+def piece_codes(scene: Scene, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """:func:`smooth_pieces`'s piece codes alone, from the light terms the renderer shades with (mu and the
+    specular cosine), without the derivatives: what the quadrature's breakpoint searches read."""
+    colour, code = shade(scene, x, y)
+    plan = analyse(scene, cull=False).plan
+    n = len(scene.spheres)
+    terms = gen.light_terms_blinn if scene.shading.model == "blinn" else gen.light_terms_phong
+    sides = np.zeros(x.shape, dtype=np.int64)
+    surf = surface_of(code, n)
+    for k in range(n):
+        on = np.flatnonzero(surf == k + 1)
+        if not on.size:
+            continue
+        xk, yk = x[on], y[on]
+        with np.errstate(invalid="ignore", divide="ignore"):
+            _delta, t, q = gen.camera_hit(xk, yk, scene.e, *_sphere_args(scene, k))
+        for l in plan.lights:
+            if l not in plan.shaded or not lit_of(code[on], n, l).any():
+                continue
+            with np.errstate(invalid="ignore", divide="ignore"):
+                mu, cos = (np.asarray(v) for v in terms(xk, yk, scene.e, t, q, *_sphere_args(scene, k),
+                                                         *scene.lights[l].position))
+            sides[on] |= ((mu > 0).astype(np.int64) << (2 * l)) | ((cos > 0).astype(np.int64) << (2 * l + 1))
+    return _piece(scene, code, sides, (colour > 0.0) & (colour < 1.0))
 
 
 def smooth_at(scene: Scene, p: Parameter, x: np.ndarray, y: np.ndarray, code: np.ndarray,
@@ -508,9 +538,12 @@ def smooth_average(scene: Scene, p: Parameter, xs, ys, hx, hy, pixels: np.ndarra
         colour, code = shade(scene, x, y)
         return smooth_pieces(scene, p, x, y, code, colour)
 
+    def pieces(x, y):
+        return piece_codes(scene, x, y)
+
     j, i = pixels[:, 0], pixels[:, 1]
     return quadrature.box_averages(integrand, xs[i] - hx / 2, xs[i] + hx / 2, ys[j] - hy / 2, ys[j] + hy / 2, atol,
-                                   AVERAGE_DEPTH_X, AVERAGE_DEPTH_Y)
+                                   AVERAGE_DEPTH_X, AVERAGE_DEPTH_Y, pieces)
 
 
 def _split_at_pixel_edges(pts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

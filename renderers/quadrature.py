@@ -58,6 +58,8 @@ DEPTH_X, DEPTH_Y = 20, 14
 MAX_PIECES = 1 << 18
 
 Integrand = Callable[[np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray]]
+#: the integrand's chamber codes alone (what the breakpoint searches read)
+Chambers = Callable[[np.ndarray, np.ndarray], np.ndarray]
 
 _GX, _GW = {}, {}
 for _n in (LOW, HIGH, LOW_Y, HIGH_Y):
@@ -82,7 +84,18 @@ def _evaluate(f: Integrand, x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, n
     return np.concatenate([p[0] for p in parts]), np.concatenate([p[1] for p in parts])
 
 
-def _scan(f: Integrand, x0: np.ndarray, x1: np.ndarray, ys: np.ndarray,
+def _codes_of(f: Integrand) -> Chambers:
+    return lambda x, y: f(x, y)[1]
+
+
+def _codes(chambers: Chambers, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """The codes at the points, CHUNK at a time."""
+    if x.size <= CHUNK:
+        return chambers(x, y)
+    return np.concatenate([chambers(x[a:a + CHUNK], y[a:a + CHUNK]) for a in range(0, x.size, CHUNK)])
+
+
+def _scan(chambers: Chambers, x0: np.ndarray, x1: np.ndarray, ys: np.ndarray,
           extra: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Each line's SEARCH evenly spaced points (both ends included) and its ``extra`` points (len(ys), k; NaN for
     none), sorted, with the chamber codes there."""
@@ -92,19 +105,19 @@ def _scan(f: Integrand, x0: np.ndarray, x1: np.ndarray, ys: np.ndarray,
         inside = np.isfinite(extra) & (extra > x0[:, None]) & (extra < x1[:, None])
         sx = np.sort(np.concatenate([sx, np.where(inside, extra, x0[:, None])], axis=1), axis=1)
     sy = np.broadcast_to(ys[:, None], sx.shape)
-    code = _evaluate(f, sx.ravel(), np.ascontiguousarray(sy).ravel())[1].reshape(sx.shape)
+    code = _codes(chambers, sx.ravel(), np.ascontiguousarray(sy).ravel()).reshape(sx.shape)
     return sx, code
 
 
-def _breakpoints(f: Integrand, x0: np.ndarray, x1: np.ndarray, ys: np.ndarray, extra: np.ndarray | None = None):
+def _breakpoints(chambers: Chambers, x0: np.ndarray, x1: np.ndarray, ys: np.ndarray, extra: np.ndarray | None = None):
     """Every line's pieces: (a, b, owner) with the chamber constant on each (a, b), the changes found by bisection
     between scanned points (:func:`_scan`; ``extra`` points catch a thin chamber the even scan steps over)."""
-    sx, code = _scan(f, x0, x1, ys, extra)
+    sx, code = _scan(chambers, x0, x1, ys, extra)
     line, k = np.nonzero(code[:, 1:] != code[:, :-1])
     lo, hi, c_lo, yb = sx[line, k], sx[line, k + 1], code[line, k], ys[line]
     for _ in range(BISECTIONS):  # every breakpoint at once
         mid = 0.5 * (lo + hi)
-        left = _evaluate(f, mid, yb)[1] == c_lo
+        left = _codes(chambers, mid, yb) == c_lo
         lo, hi = np.where(left, mid, lo), np.where(left, hi, mid)
     cuts = 0.5 * (lo + hi)
     order = np.lexsort((cuts, line))
@@ -135,7 +148,7 @@ def _differing(sx_a: np.ndarray, code_a: np.ndarray, sx_b: np.ndarray, code_b: n
     return 0.5 * (lo + hi)
 
 
-def _recentre(f: Integrand, ys: np.ndarray, sx: np.ndarray, code: np.ndarray, site: np.ndarray,
+def _recentre(chambers: Chambers, ys: np.ndarray, sx: np.ndarray, code: np.ndarray, site: np.ndarray,
               rows: np.ndarray) -> np.ndarray:
     """The site moved, on the given rows, to the middle of the run of its own chamber around it on that line
     (bounded on both sides by another chamber); the run's ends are found by bisection between the scan's
@@ -156,7 +169,7 @@ def _recentre(f: Integrand, ys: np.ndarray, sx: np.ndarray, code: np.ndarray, si
     in_r, out_r = sx[m, right[m] - 1], sx[m, right[m]]
     for _ in range(RECENTRE_BISECTIONS):
         a, b = 0.5 * (out_l + in_l), 0.5 * (in_r + out_r)
-        codes = _evaluate(f, np.concatenate([a, b]), np.concatenate([ys[m], ys[m]]))[1]
+        codes = _codes(chambers, np.concatenate([a, b]), np.concatenate([ys[m], ys[m]]))
         left_in, right_in = codes[:m.size] == c[m], codes[m.size:] == c[m]
         in_l, out_l = np.where(left_in, a, in_l), np.where(left_in, out_l, a)
         in_r, out_r = np.where(right_in, b, in_r), np.where(right_in, out_r, b)
@@ -165,7 +178,7 @@ def _recentre(f: Integrand, ys: np.ndarray, sx: np.ndarray, code: np.ndarray, si
     return out
 
 
-def _line_breakpoints(f: Integrand, x0: np.ndarray, x1: np.ndarray, y0: np.ndarray,
+def _line_breakpoints(chambers: Chambers, x0: np.ndarray, x1: np.ndarray, y0: np.ndarray,
                       y1: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Every box's y-pieces (a, b, box) and the x-points (per box, NaN-padded) its lines must sample.
 
@@ -184,7 +197,7 @@ def _line_breakpoints(f: Integrand, x0: np.ndarray, x1: np.ndarray, y0: np.ndarr
     u = np.linspace(0.0, 1.0, SEARCH_Y)
     box = np.repeat(np.arange(n), SEARCH_Y)
     ys = (y0[:, None] + (y1 - y0)[:, None] * u[None, :]).ravel()
-    sx, code = _scan(f, x0[box], x1[box], ys)
+    sx, code = _scan(chambers, x0[box], x1[box], ys)
     seq = _sequences(code)
     change = np.array([m for m in range(ys.size - 1) if box[m] == box[m + 1] and seq[m] != seq[m + 1]],
                       dtype=np.int64)
@@ -195,15 +208,15 @@ def _line_breakpoints(f: Integrand, x0: np.ndarray, x1: np.ndarray, y0: np.ndarr
         mid = 0.5 * (lo + hi)
         # the sliver's middle, seen at the last step, is sampled too, and re-centred on the sliver wherever
         # either line of the new bracket has it isolated there
-        mx, mcode = _scan(f, x0[owner], x1[owner], mid, site[:, None])
+        mx, mcode = _scan(chambers, x0[owner], x1[owner], mid, site[:, None])
         mseq = _sequences(mcode)
         same = np.array([s == s0 for s, s0 in zip(mseq, low, strict=True)], dtype=bool)
         other = np.where(same, hi, lo)
-        ex, ecode = _scan(f, x0[owner], x1[owner], other, site[:, None])
+        ex, ecode = _scan(chambers, x0[owner], x1[owner], other, site[:, None])
         if step % RECENTRE_EVERY == 0:  # on whichever line of the new bracket crosses more chambers
             longer = np.array([len(a) - len(b) for a, b in zip(mseq, _sequences(ecode), strict=True)])
-            site = _recentre(f, mid, mx, mcode, site, longer > 0)
-            site = _recentre(f, other, ex, ecode, site, longer < 0)
+            site = _recentre(chambers, mid, mx, mcode, site, longer > 0)
+            site = _recentre(chambers, other, ex, ecode, site, longer < 0)
         lo, hi = np.where(same, mid, lo), np.where(same, hi, mid)
     cuts = 0.5 * (lo + hi)
     a, b, out = [], [], []
@@ -220,11 +233,13 @@ def _line_breakpoints(f: Integrand, x0: np.ndarray, x1: np.ndarray, y0: np.ndarr
 
 
 def line_integrals(f: Integrand, x0: np.ndarray, x1: np.ndarray, ys: np.ndarray, atol: float,
-                   depth_x: int = DEPTH_X, extra: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+                   depth_x: int = DEPTH_X, extra: np.ndarray | None = None,
+                   chambers: Chambers | None = None) -> tuple[np.ndarray, np.ndarray]:
     """(len(ys), c) twice: the average of f over [x0_m, x1_m] along each line y_m, each within about ``atol``
     unless a piece reached ``depth_x`` halvings, and the estimate of each one's error (the sum over its pieces
-    of the two orders' difference).  ``extra`` (len(ys), k) are points each line's scan samples too."""
-    a, b, owner = _breakpoints(f, x0, x1, ys, extra)
+    of the two orders' difference).  ``extra`` (len(ys), k) are points each line's scan samples too;
+    ``chambers`` gives f's codes alone, where that is cheaper than f (the breakpoints need only them)."""
+    a, b, owner = _breakpoints(chambers or _codes_of(f), x0, x1, ys, extra)
     depth = np.zeros(a.shape, dtype=np.int64)
     width = x1 - x0
     out: np.ndarray | None = None
@@ -256,13 +271,15 @@ def line_integrals(f: Integrand, x0: np.ndarray, x1: np.ndarray, ys: np.ndarray,
 
 
 def box_averages(f: Integrand, x0: np.ndarray, x1: np.ndarray, y0: np.ndarray, y1: np.ndarray,
-                 atol: float, depth_x: int = DEPTH_X, depth_y: int = DEPTH_Y) -> tuple[np.ndarray, np.ndarray]:
+                 atol: float, depth_x: int = DEPTH_X, depth_y: int = DEPTH_Y,
+                 chambers: Chambers | None = None) -> tuple[np.ndarray, np.ndarray]:
     """(len(x0), c) twice: the average of f over each box [x0, x1] x [y0, y1], each within about ``atol``
     unless the depths were reached, and the estimate of each one's error (the rule's in y plus the lines')."""
     y0, y1 = np.asarray(y0, dtype=np.float64), np.asarray(y1, dtype=np.float64)
     height = y1 - y0
-    a, b, boxes, sites = _line_breakpoints(f, np.asarray(x0, dtype=np.float64), np.asarray(x1, dtype=np.float64),
-                                           y0, y1)
+    chambers = chambers or _codes_of(f)
+    a, b, boxes, sites = _line_breakpoints(chambers, np.asarray(x0, dtype=np.float64),
+                                           np.asarray(x1, dtype=np.float64), y0, y1)
     depth = np.zeros(len(a), np.int64)
     out: np.ndarray | None = None
     err: np.ndarray | None = None
@@ -272,7 +289,7 @@ def box_averages(f: Integrand, x0: np.ndarray, x1: np.ndarray, y0: np.ndarray, y
         rows = np.concatenate([np.repeat(boxes, LOW_Y), np.repeat(boxes, HIGH_Y)])
         # the lines within a tenth of the tolerance, so that their own error never looks like the rule's
         vals, line_err = line_integrals(f, x0[rows], x1[rows], np.concatenate(ys), atol / 10.0, depth_x,
-                                        sites[rows])
+                                        sites[rows], chambers)
         v_lo = vals[:ys[0].size].reshape(boxes.size, LOW_Y, -1)
         v_hi = vals[ys[0].size:].reshape(boxes.size, HIGH_Y, -1)
         share = (half / height[boxes])[:, None]

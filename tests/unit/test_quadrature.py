@@ -43,7 +43,8 @@ def test_a_kink_where_a_curve_leaves_through_the_box_s_side_just_off_a_halving_p
 def test_the_sequence_of_chambers_along_a_line_changes_exactly_where_the_curve_leaves_through_the_side():
     slope, y_exit = 1.7, 0.5 - 1.7e-3
     c = 1.0 + slope * y_exit
-    a, b, box, _sites = quadrature._line_breakpoints(half_plane(c, slope), np.array([0.0]), np.array([1.0]),
+    f = half_plane(c, slope)
+    a, b, box, _sites = quadrature._line_breakpoints(lambda x, y: f(x, y)[1], np.array([0.0]), np.array([1.0]),
                                                      np.array([0.0]), np.array([1.0]))
     assert box.tolist() == [0, 0]
     assert abs(b[0] - y_exit) <= 2.0 ** -quadrature.BISECTIONS, f"split at {b[0]!r}, the exit is at {y_exit!r}"
