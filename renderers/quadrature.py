@@ -44,10 +44,14 @@ LOW_Y, HIGH_Y = 6, 12
 SEARCH, BISECTIONS = 32, 35
 #: the lines per box whose chamber sequences are compared to find where a box's line integral may kink
 SEARCH_Y = 32
-#: a tangency's sliver is re-centred every RECENTRE_EVERY halvings of its bracket in y, its ends to 2^-20 of
-#: a scan step: once centred to 3e-8 of a pixel, its centre stays inside it (the sliver's half-width shrinks
-#: like sqrt(d) while its centre drifts like d), so a few re-centrings carry the bisection to the tangency
-RECENTRE_EVERY, RECENTRE_BISECTIONS = 6, 20
+#: a tangency's sliver is re-centred at every halving of its bracket in y (RECENTRE_EVERY), its ends to 2^-20
+#: of a scan step: a run that spans the box at first is clipped to it, and every nearer run (nested about the
+#: tangent point) contains the last one's middle; every 6 halvings, or runs bounded on both sides only, lost a
+#: wide chamber's tangency near the box's side under the deep profile (1e-3 off in 3.C6's check (c))
+RECENTRE_EVERY, RECENTRE_BISECTIONS = 1, 20
+#: the most changes found between two neighbouring scan lines (a side exit and a tangency can share a bracket:
+#: a wide chamber's tangency beside the box's side, found under the deep profile)
+EVENTS = 4
 #: the deepest halving of a piece (2^-20 of a pixel) and of a pixel's y-range (2^-14): a singularity nearer than
 #: that to a piece's end, or a chamber thinner than 1 / SEARCH of a pixel that the scan misses, costs that many
 #: halvings of the one piece that holds it
@@ -149,24 +153,32 @@ def _differing(sx_a: np.ndarray, code_a: np.ndarray, sx_b: np.ndarray, code_b: n
 
 
 def _recentre(chambers: Chambers, ys: np.ndarray, sx: np.ndarray, code: np.ndarray, site: np.ndarray,
-              rows: np.ndarray) -> np.ndarray:
-    """The site moved, on the given rows, to the middle of the run of its own chamber around it on that line
-    (bounded on both sides by another chamber); the run's ends are found by bisection between the scan's
-    points."""
+              rows: np.ndarray, poorer: list[tuple[int, ...]]) -> np.ndarray:
+    """The site moved, on the given rows, to the middle of the run of a chamber the poorer line does not cross
+    (the sliver; the run nearest the site), clipped to the box; the run's ends are found by bisection between
+    the scan's points.  For a convex chamber the runs nearer its tangency are nested about the tangent point,
+    and each one contains the last one's middle, so the site never leaves the sliver."""
     n, w = sx.shape
     idx = np.arange(n)
-    k = np.argmax(sx == site[:, None], axis=1)
-    c = code[idx, k]
+    here = np.argmax(sx == site[:, None], axis=1)
+    new = np.array([~np.isin(code[m], poorer[m]) if rows[m] else np.zeros(w, dtype=bool) for m in range(n)])
+    rows = rows & new.any(axis=1)
     cols = np.arange(w)[None, :]
+    k = np.argmin(np.where(new, np.abs(cols - here[:, None]), w + 1), axis=1)  # the new chamber nearest the site
+    c = code[idx, k]
     other = code != c[:, None]
     left = np.where(other & (cols < k[:, None]), cols, -1).max(axis=1)
     right = np.where(other & (cols > k[:, None]), cols, w).min(axis=1)
-    ok = rows & np.isfinite(site) & (sx[idx, k] == site) & (left >= 0) & (right < w)
+    ok = rows & ((left >= 0) | (right < w))
     if not ok.any():
         return site
     m = np.flatnonzero(ok)
-    out_l, in_l = sx[m, left[m]], sx[m, left[m] + 1]   # the run's first and last scanned points, and beyond
-    in_r, out_r = sx[m, right[m] - 1], sx[m, right[m]]
+    lm, rm = left[m], right[m]
+    # beyond an unbounded side the run reaches the box's edge: the bracket collapses onto it
+    out_l = np.where(lm >= 0, sx[m, np.maximum(lm, 0)], sx[m, 0])
+    in_l = np.where(lm >= 0, sx[m, np.maximum(lm, 0) + 1 - (lm < 0)], sx[m, 0])
+    in_r = np.where(rm < w, sx[m, np.minimum(rm, w - 1) - 1 + (rm >= w)], sx[m, w - 1])
+    out_r = np.where(rm < w, sx[m, np.minimum(rm, w - 1)], sx[m, w - 1])
     for _ in range(RECENTRE_BISECTIONS):
         a, b = 0.5 * (out_l + in_l), 0.5 * (in_r + out_r)
         codes = _codes(chambers, np.concatenate([a, b]), np.concatenate([ys[m], ys[m]]))
@@ -176,6 +188,26 @@ def _recentre(chambers: Chambers, ys: np.ndarray, sx: np.ndarray, code: np.ndarr
     out = site.copy()
     out[m] = 0.5 * (in_l + in_r)
     return out
+
+
+def _bisect(chambers: Chambers, x0: np.ndarray, x1: np.ndarray, lo: np.ndarray, hi: np.ndarray,
+            low: list[tuple[int, ...]], site: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Each bracket [lo, hi] of lines halved BISECTIONS times onto where the chambers along the line stop being
+    ``low``; the site (a sliver's middle) is sampled too and re-centred on the sliver as it narrows."""
+    for step in range(BISECTIONS):  # every change at once
+        mid = 0.5 * (lo + hi)
+        mx, mcode = _scan(chambers, x0, x1, mid, site[:, None])
+        mseq = _sequences(mcode)
+        same = np.array([s == s0 for s, s0 in zip(mseq, low, strict=True)], dtype=bool)
+        other = np.where(same, hi, lo)
+        ex, ecode = _scan(chambers, x0, x1, other, site[:, None])
+        if step % RECENTRE_EVERY == 0:  # on whichever line of the new bracket crosses more chambers
+            eseq = _sequences(ecode)
+            longer = np.array([len(a) - len(b) for a, b in zip(mseq, eseq, strict=True)])
+            site = _recentre(chambers, mid, mx, mcode, site, longer > 0, eseq)
+            site = _recentre(chambers, other, ex, ecode, site, longer < 0, mseq)
+        lo, hi = np.where(same, mid, lo), np.where(same, hi, mid)
+    return lo, hi, site
 
 
 def _line_breakpoints(chambers: Chambers, x0: np.ndarray, x1: np.ndarray, y0: np.ndarray,
@@ -204,21 +236,25 @@ def _line_breakpoints(chambers: Chambers, x0: np.ndarray, x1: np.ndarray, y0: np
     lo, hi, owner = ys[change], ys[change + 1], box[change]
     low = [seq[m] for m in change]
     site = _differing(sx[change], code[change], sx[change + 1], code[change + 1])
-    for step in range(BISECTIONS):  # every change at once
-        mid = 0.5 * (lo + hi)
-        # the sliver's middle, seen at the last step, is sampled too, and re-centred on the sliver wherever
-        # either line of the new bracket has it isolated there
-        mx, mcode = _scan(chambers, x0[owner], x1[owner], mid, site[:, None])
-        mseq = _sequences(mcode)
-        same = np.array([s == s0 for s, s0 in zip(mseq, low, strict=True)], dtype=bool)
-        other = np.where(same, hi, lo)
-        ex, ecode = _scan(chambers, x0[owner], x1[owner], other, site[:, None])
-        if step % RECENTRE_EVERY == 0:  # on whichever line of the new bracket crosses more chambers
-            longer = np.array([len(a) - len(b) for a, b in zip(mseq, _sequences(ecode), strict=True)])
-            site = _recentre(chambers, mid, mx, mcode, site, longer > 0)
-            site = _recentre(chambers, other, ex, ecode, site, longer < 0)
-        lo, hi = np.where(same, mid, lo), np.where(same, hi, mid)
-    cuts = 0.5 * (lo + hi)
+    far_y = hi.copy()
+    found_cuts, found_owner, found_site = [], [], []
+    for _ in range(EVENTS):  # two lines may bracket several changes: each round finds the next one
+        if not lo.size:
+            break
+        lo, hi, site = _bisect(chambers, x0[owner], x1[owner], lo, hi, low, site)
+        found_cuts.append(0.5 * (lo + hi))
+        found_owner.append(owner)
+        found_site.append(site)
+        # what the line just past the change crosses; another change lies between it and the far line if the
+        # two differ (both scanned at the site)
+        beyond = _sequences(_scan(chambers, x0[owner], x1[owner], hi, site[:, None])[1])
+        far = _sequences(_scan(chambers, x0[owner], x1[owner], far_y, site[:, None])[1])
+        more = np.array([a != b for a, b in zip(beyond, far, strict=True)], dtype=bool)
+        low = [beyond[m] for m in np.flatnonzero(more)]
+        lo, hi, far_y, owner, site = hi[more], far_y[more], far_y[more], owner[more], site[more]
+    cuts = np.concatenate(found_cuts) if found_cuts else np.zeros(0)
+    owner = np.concatenate(found_owner) if found_owner else np.zeros(0, dtype=np.int64)
+    site = np.concatenate(found_site) if found_site else np.zeros(0)
     a, b, out = [], [], []
     width = max(1, int(np.bincount(owner, minlength=n).max()) if owner.size else 1)
     sites = np.full((n, width), np.nan)

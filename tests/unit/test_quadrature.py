@@ -81,3 +81,43 @@ def test_a_chamber_born_inside_the_box_at_a_horizontal_tangent_is_integrated_to_
     assert abs(got[0, 0] - area) <= 1e-10 + err[0, 0], (
         f"box average {got[0, 0]!r} against the exact {area!r}: off by {abs(got[0, 0] - area):.3g}, "
         f"estimate {err[0, 0]:.3g}")
+
+
+def disc_area_in_unit_box(cx: float, cy: float, rho: float) -> float:
+    """The exact area of the disc inside [0, 1]^2: the integral over y of its x-chord clipped to [0, 1], in
+    40-digit mpmath, split where the chord's ends cross x = 0 or 1 and at the disc's lowest point."""
+    import mpmath
+
+    with mpmath.workdps(40):
+        cx_, cy_, r = mpmath.mpf(cx), mpmath.mpf(cy), mpmath.mpf(rho)
+
+        def chord(y):
+            s2 = r * r - (y - cy_) ** 2
+            if s2 <= 0:
+                return mpmath.mpf(0)
+            s = mpmath.sqrt(s2)
+            return max(mpmath.mpf(0), min(mpmath.mpf(1), cx_ + s) - max(mpmath.mpf(0), cx_ - s))
+
+        cuts = {mpmath.mpf(0), mpmath.mpf(1)}
+        for edge in (mpmath.mpf(0), mpmath.mpf(1)):
+            h2 = r * r - (edge - cx_) ** 2
+            if h2 > 0:
+                cuts |= {cy_ - mpmath.sqrt(h2), cy_ + mpmath.sqrt(h2)}
+        cuts |= {cy_ - r, cy_ + r}
+        points = sorted(v for v in cuts if 0 <= v <= 1)
+        return float(mpmath.quad(chord, points))
+
+
+def test_a_wide_chamber_s_tangency_beside_the_box_s_side_shares_a_bracket_with_its_side_exit_and_both_are_found():
+    # 3.C6's deep failure after the tangency fix: a silhouette 19 pixels across whose lowest point lies 0.13 of
+    # a pixel from the box's right side, between two scan lines; the line that crosses it just above the
+    # tangent crosses it inside the box, the next one out through the side, so one bracket of scan lines holds
+    # two changes, and finding only the side exit left the tangent 0.002 inside a piece (8.6e-5 off)
+    rho, cx, tangent_y = 9.6, 0.873, 0.7196
+    cy = tangent_y + rho
+    one = np.array([0.0]), np.array([1.0])
+    got, err = quadrature.box_averages(disc(cx, cy, rho), *one, *one, 1e-10)
+    area = disc_area_in_unit_box(cx, cy, rho)
+    assert abs(got[0, 0] - area) <= 1e-10 + err[0, 0], (
+        f"box average {got[0, 0]!r} against the exact {area!r}: off by {abs(got[0, 0] - area):.3g}, "
+        f"estimate {err[0, 0]:.3g}")
