@@ -108,13 +108,17 @@ def disc_area_in_unit_box(cx: float, cy: float, rho: float) -> float:
         return float(mpmath.quad(chord, points))
 
 
-def test_a_wide_chamber_s_tangency_beside_the_box_s_side_shares_a_bracket_with_its_side_exit_and_both_are_found():
-    # 3.C6's deep failure after the tangency fix: a silhouette 19 pixels across whose lowest point lies 0.13 of
-    # a pixel from the box's right side, between two scan lines; the line that crosses it just above the
+@pytest.mark.parametrize("side", ["below", "above"])
+def test_a_wide_chamber_s_tangency_beside_the_box_s_side_shares_a_bracket_with_its_side_exit_and_both_are_found(
+        side):
+    # 3.C6's deep failure after the tangency fix: a silhouette 19 pixels across whose extreme point lies 0.13 of
+    # a pixel from the box's right side, between two scan lines; the line that crosses it just past the
     # tangent crosses it inside the box, the next one out through the side, so one bracket of scan lines holds
-    # two changes, and finding only the side exit left the tangent 0.002 inside a piece (8.6e-5 off)
-    rho, cx, tangent_y = 9.6, 0.873, 0.7196
-    cy = tangent_y + rho
+    # two changes.  With the chamber below its tangent (as there) the bisection starts from the side that
+    # crosses it and finds the side exit first: finding only that left the tangent 0.002 inside a piece
+    # (8.6e-5 off).  With the chamber above, the tangent is found first
+    rho, cx = 9.6, 0.873
+    cy = 0.7196 + rho if side == "above" else 0.2804 - rho
     one = np.array([0.0]), np.array([1.0])
     got, err = quadrature.box_averages(disc(cx, cy, rho), *one, *one, 1e-10)
     area = disc_area_in_unit_box(cx, cy, rho)
