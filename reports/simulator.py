@@ -124,7 +124,7 @@ def whole(query, name: str, default: int, lo: int, hi: int) -> int:
     text = _one(query, name)
     if text is None:
         return default
-    if not text.isdigit() or not lo <= int(text) <= hi:
+    if not (text.isascii() and text.isdigit() and len(text) <= 9) or not lo <= int(text) <= hi:
         raise InvalidArgument(f"parameter {name!r} must be a whole number from {lo} to {hi}, not {text[:40]!r}")
     return int(text)
 

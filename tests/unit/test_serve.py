@@ -48,6 +48,8 @@ def test_it_binds_this_machine_only_unless_told_otherwise(live):
 @pytest.mark.parametrize(("query", "names"), [
     ("size=10000", "'size' must be a whole number from 64 to 512"),
     ("size=63", "'size' must be a whole number from 64 to 512"),
+    ("size=%C2%B2", "'size' must be a whole number from 64 to 512"),  # a superscript 2: a Unicode digit
+    ("size=" + "9" * 1000, "'size' must be a whole number from 64 to 512"),
     ("x=abc", "'x' must be a number"),
     ("x=nan", "'x' must be finite"),
     ("r=-1", "'r' must be positive"),
