@@ -60,6 +60,7 @@ from .chambers import light_bit, lit_of, surface_of
 from .effects import analyse
 from .errors import InvalidArgument
 from .frame import Frame
+from .rounding import Running, running, select, value
 from .scene import Scene, vec3
 from .symbolic import shade_points
 
@@ -141,13 +142,14 @@ def _weights(p: Parameter, receiver: int, light: int | None, blocker: int | None
     return w
 
 
-def _directional(grads, w) -> np.ndarray:
-    """sum_a dG/da * da/dtheta."""
+def _directional(grads, w):
+    """sum_a dG/da * da/dtheta, in the arithmetic of ``grads`` (float64 arrays, :class:`rounding.Running`, or
+    object arrays of mpmath numbers)."""
     out = 0.0
     for g, wa in zip(grads, w, strict=False):
         if not (isinstance(wa, float) and wa == 0.0):
-            out = out + np.asarray(g) * wa
-    return np.asarray(out, dtype=np.float64)
+            out = out + (g if isinstance(g, Running) else np.asarray(g)) * wa
+    return out if isinstance(out, Running) else np.asarray(out)
 
 
 # ---------------------------------------------------------------------------------------
@@ -158,6 +160,47 @@ def _directional(grads, w) -> np.ndarray:
 def _sphere_args(scene: Scene, k: int) -> tuple[float, float, float, float]:
     s = scene.spheres[k]
     return (*s.center, s.radius)
+
+
+def _light_terms(scene: Scene, p: Parameter, x: np.ndarray, y: np.ndarray, code: np.ndarray, evaluate):
+    """For each (receiver, shaded light) with a lit point: the points (indices), the light, which are lit, mu, the specular
+    cosine and dI/dtheta's term of that light there, (n, 3), in the arithmetic ``evaluate`` runs the generated
+    gradient in (``evaluate(fn, *args)``: float64, :func:`rounding.running`, or a test's 40-digit mpmath)."""
+    plan = analyse(scene, cull=False).plan
+    sh = scene.shading
+    n = len(scene.spheres)
+    grid = _grid_rate(scene, p)
+    surf = surface_of(code, n)
+    fn = gen.light_gradient_blinn if sh.model == "blinn" else gen.light_gradient_phong
+    m = 10  # the arguments of light_gradient_*: x, y, e, the receiver, the light
+    for k in range(n):
+        on = np.flatnonzero(surf == k + 1)
+        if not on.size:
+            continue
+        xk, yk = x[on], y[on]
+        for l in plan.lights:
+            if l not in plan.shaded:
+                continue
+            lit = lit_of(code[on], n, l).astype(bool)
+            if not lit.any():
+                continue
+            with np.errstate(invalid="ignore", divide="ignore"):  # Delta_k < 0 by rounding at a silhouette
+                vals = evaluate(fn, xk, yk, scene.e, *_sphere_args(scene, k), *scene.lights[l].position)
+            mu, cos = vals[0], vals[1]
+            w = _weights(p, k, l, None, grid, xk, yk)[:m]
+            with np.errstate(invalid="ignore", divide="ignore"):
+                d_mu = _directional(vals[2:2 + m], w)
+                d_cos = _directional(vals[2 + m:2 + 2 * m], w)
+                dif = select(value(mu) > 0, d_mu)
+                light_colour = np.asarray(scene.lights[l].color)
+                mat = np.asarray(scene.spheres[k].material)
+                term = sh.kd * mat[None, :] * dif[:, None]
+                if plan.specular:
+                    ns = sh.shininess
+                    slope = select(value(cos) > 0, ns * np.maximum(cos, 0.0) ** (ns - 1.0))
+                    term = term + sh.ks * (slope * d_cos)[..., None]
+                term = light_colour[None, :] * term
+            yield on, l, lit, value(mu), value(cos), term
 
 
 def smooth_pieces(scene: Scene, p: Parameter, x: np.ndarray, y: np.ndarray, code: np.ndarray,
@@ -174,50 +217,28 @@ def smooth_pieces(scene: Scene, p: Parameter, x: np.ndarray, y: np.ndarray, code
     with a bit for each of those signs, so that an integrator splitting where
     the piece changes integrates only smooth functions.
     """
-    plan = analyse(scene, cull=False).plan
-    sh = scene.shading
-    n = len(scene.spheres)
-    grid = _grid_rate(scene, p)
     out = np.zeros(x.shape + (3,))
     sides = np.zeros(x.shape, dtype=np.int64)
-    surf = surface_of(code, n)
-    fn = gen.light_gradient_blinn if sh.model == "blinn" else gen.light_gradient_phong
-    m = 10  # the arguments of light_gradient_*: x, y, e, the receiver, the light
-    for k in range(n):
-        on = np.flatnonzero(surf == k + 1)
-        if not on.size:
-            continue
-        xk, yk = x[on], y[on]
-        for l in plan.lights:
-            if l not in plan.shaded:
-                continue
-            lit = lit_of(code[on], n, l).astype(bool)
-            if not lit.any():
-                continue
-            with np.errstate(invalid="ignore", divide="ignore"):  # Delta_k < 0 by rounding at a silhouette
-                vals = fn(xk, yk, scene.e, *_sphere_args(scene, k), *scene.lights[l].position)
-            mu, cos = np.asarray(vals[0]), np.asarray(vals[1])
-            sides[on] |= ((mu > 0).astype(np.int64) << (2 * l)) | ((cos > 0).astype(np.int64) << (2 * l + 1))
-            w = _weights(p, k, l, None, grid, xk, yk)[:m]
-            with np.errstate(invalid="ignore"):
-                d_mu = _directional(vals[2:2 + m], w)
-                d_cos = _directional(vals[2 + m:2 + 2 * m], w)
-            dif = np.where(mu > 0, d_mu, 0.0)
-            if plan.specular:
-                ns = sh.shininess
-                with np.errstate(invalid="ignore", divide="ignore"):
-                    slope = np.where(cos > 0, ns * np.maximum(cos, 0.0) ** (ns - 1.0), 0.0)
-                spec = slope * d_cos
-            else:
-                spec = 0.0
-            light_colour = np.asarray(scene.lights[l].color)
-            mat = np.asarray(scene.spheres[k].material)
-            term = light_colour[None, :] * (sh.kd * mat[None, :] * dif[:, None] + sh.ks * np.asarray(spec)[..., None])
-            out[on] += np.where(lit[:, None], term, 0.0)
+    for on, l, lit, mu, cos, term in _light_terms(scene, p, x, y, code, lambda fn, *a: fn(*a)):
+        sides[on] |= ((mu > 0).astype(np.int64) << (2 * l)) | ((cos > 0).astype(np.int64) << (2 * l + 1))
+        out[on] += np.where(lit[:, None], term, 0.0)
     # a point within rounding of a silhouette (Delta_k computed < 0 where the renderer's decision hit) has no
     # finite derivative; it is a set of measure zero, counted 0
     unclipped = (colour > 0.0) & (colour < 1.0)
     return np.where(unclipped & np.isfinite(out), out, 0.0), _piece(scene, code, sides, unclipped)
+
+
+def smooth_radius(scene: Scene, p: Parameter, x: np.ndarray, y: np.ndarray, code: np.ndarray,
+                  colour: np.ndarray) -> np.ndarray:
+    """(n, 3): a rigorous bound on |smooth - exact| for :func:`smooth_pieces`' float64 smooth part: the same
+    terms, summed in the same order, in :class:`rounding.Running` arithmetic (0 where that part is 0)."""
+    value = np.zeros(x.shape + (3,))
+    bound = np.zeros(x.shape + (3,))
+    for on, _l, lit, _mu, _cos, term in _light_terms(scene, p, x, y, code, running):
+        acc = Running(value[on], bound[on]) + select(lit[:, None], term)
+        value[on], bound[on] = acc.value, acc.bound
+    unclipped = (colour > 0.0) & (colour < 1.0)
+    return np.where(unclipped & np.isfinite(value), bound, 0.0)
 
 
 def _piece(scene: Scene, code: np.ndarray, sides: np.ndarray, unclipped: np.ndarray) -> np.ndarray:

@@ -219,3 +219,141 @@ def shading_radius(scene: Scene, x: np.ndarray, y: np.ndarray, owner: np.ndarray
             total += np.where(on, cmax * (sh.kd * mmax + sh.ks), 0.0)
         out[sel] = SAFETY * (bound + gamma(4 * (len(scene.lights) + 2)) * total)
     return out
+
+
+# ---------------------------------------------------------------------------------------
+# Running error bounds: the generated float64 text, run in an arithmetic that carries its error
+# ---------------------------------------------------------------------------------------
+
+#: each bound update below is a sum of at most 6 products of non-negative floats; computed in float64 it is
+#: within gamma(6) of its exact value, and (1 + 8u) covers that, so the bound carried is an upper bound
+_UP = 1.0 + 8.0 * U
+#: |fl(w) - w| <= u |w| + eta <= u / (1 - u) |fl(w)| + eta, eta = 2^-1074 the least subnormal (the standard
+#: model with gradual underflow: a result below 2^-1022 may lose its relative accuracy, never more than eta)
+_ROUND = U / (1.0 - U)
+_ETA = 2.0**-1074
+
+
+class Running:
+    """A float64 value together with a rigorous bound on its distance from the exact value of the same
+    expression at the same (exact) inputs: a running error analysis (Higham, *Accuracy and Stability*, §3.3).
+
+    Run the generated text (:mod:`renderers.generated`) on ``Running`` inputs and every operation of it
+    rounds its value exactly as float64 does (the same correctly rounded +, -, *, / and sqrt, in the same
+    order), while its bound grows by the standard model: ``|fl(w) - w| <= u |w| + eta`` plus what the operands'
+    errors carry, second-order terms included (no first-order truncation).  So ``value`` is bit for bit the
+    float64 result, and ``|value - exact| <= bound`` at every element: the a posteriori tolerance of an
+    evaluation, with no measured constant (the a priori radii above bound a whole family of orders of
+    evaluation, this one the text that runs).  A bound is ``inf`` where the analysis cannot bound the result
+    (a divisor or a square root's argument within its own error of 0).
+    """
+
+    __slots__ = ("bound", "value")
+    __array_priority__ = 100
+
+    def __init__(self, value, bound=0.0):
+        self.value = np.asarray(value, dtype=np.float64)
+        self.bound = np.broadcast_to(np.asarray(bound, dtype=np.float64), self.value.shape)
+
+    @staticmethod
+    def of(v) -> Running:
+        return v if isinstance(v, Running) else Running(v)  # a float64 input is exact: bound 0
+
+    def _rounded(self, value, carried) -> Running:
+        return Running(value, (carried + _ROUND * np.abs(value) + _ETA) * _UP)
+
+    def __neg__(self) -> Running:
+        return Running(-self.value, self.bound)
+
+    def __add__(self, other) -> Running:
+        o = Running.of(other)
+        return self._rounded(self.value + o.value, self.bound + o.bound)
+
+    __radd__ = __add__
+
+    def __sub__(self, other) -> Running:
+        o = Running.of(other)
+        return self._rounded(self.value - o.value, self.bound + o.bound)
+
+    def __rsub__(self, other) -> Running:
+        return Running.of(other) - self
+
+    def __mul__(self, other) -> Running:
+        o = Running.of(other)
+        carried = np.abs(self.value) * o.bound + np.abs(o.value) * self.bound + self.bound * o.bound
+        return self._rounded(self.value * o.value, carried)
+
+    __rmul__ = __mul__
+
+    def __truediv__(self, other) -> Running:
+        # |x/y - x~/y~| = |x y~ - x~ y| / |y y~| <= (|y~| bx + |x~| by) / (|y~| (|y~| - by))
+        o = Running.of(other)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            value = self.value / o.value
+            room = np.abs(o.value) - o.bound
+            carried = np.where(room > 0, (np.abs(o.value) * self.bound + np.abs(self.value) * o.bound)
+                               / (np.abs(o.value) * np.where(room > 0, room, 1.0)), np.inf)
+        return self._rounded(value, carried)
+
+    def __rtruediv__(self, other) -> Running:
+        return Running.of(other) / self
+
+    def sqrt(self) -> Running:
+        # |sqrt x - sqrt x~| = |x - x~| / (sqrt x + sqrt x~) <= bx / sqrt x~, and <= sqrt(bx) always
+        with np.errstate(divide="ignore", invalid="ignore"):
+            value = np.sqrt(self.value)
+            carried = np.minimum(np.where(value > 0, self.bound / np.where(value > 0, value, 1.0), np.inf),
+                                 np.sqrt(self.bound))
+            carried = np.where(self.value >= 0, carried, np.inf)
+        return self._rounded(value, carried)
+
+    def __pow__(self, p: float) -> Running:
+        # x -> x^p is monotone on [0, inf) for every real p, so over the interval the error allows (widened by
+        # an ulp each way against the rounding of its ends, and clipped at 0, where the generated text's
+        # operands are max(., 0)) it moves at most to one end.  libm's pow is within 1 ulp (glibc's documented
+        # bound), 2u of each power computed: the ends' and the result's
+        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+            value = np.power(self.value, p)
+            lo = np.power(np.maximum(np.nextafter(self.value - self.bound, -np.inf), 0.0), p)
+            hi = np.power(np.nextafter(self.value + self.bound, np.inf), p)
+            carried = (np.maximum(np.abs(lo - value), np.abs(hi - value))
+                       + 2.0 * _ROUND * (np.maximum(np.abs(lo), np.abs(hi)) + np.abs(value)) + 3.0 * _ETA)
+            carried = np.where((self.value >= 0) & ~np.isnan(carried), carried, np.inf)
+        return Running(value, (carried + 2.0 * _ROUND * np.abs(value) + _ETA) * (1.0 + 16.0 * U))
+
+    def __getitem__(self, index) -> Running:
+        return Running(self.value[index], self.bound[index])
+
+    def maximum(self, other) -> Running:
+        o = Running.of(other)  # max is 1-Lipschitz in each argument, and exact
+        return Running(np.maximum(self.value, o.value), np.maximum(self.bound, o.bound))
+
+    def __array_ufunc__(self, ufunc, method, *inputs, **kwargs):
+        # the ufuncs the generated text calls (np.sqrt, np.maximum), and numpy's own operators on a
+        # mixed ndarray-Running operation
+        ops = {np.sqrt: lambda a: Running.of(a).sqrt(), np.maximum: lambda a, b: Running.of(a).maximum(b),
+               np.add: lambda a, b: Running.of(a) + b, np.subtract: lambda a, b: Running.of(a) - b,
+               np.multiply: lambda a, b: Running.of(a) * b, np.true_divide: lambda a, b: Running.of(a) / b,
+               np.negative: lambda a: -Running.of(a)}
+        if method != "__call__" or kwargs or ufunc not in ops:
+            return NotImplemented
+        return ops[ufunc](*inputs)
+
+
+def value(v) -> np.ndarray:
+    """The float64 value of ``v``, a float64 array or a :class:`Running`."""
+    return v.value if isinstance(v, Running) else np.asarray(v)
+
+
+def select(mask: np.ndarray, v):
+    """``v`` where ``mask``, exactly 0 elsewhere, in ``v``'s arithmetic (``np.where(mask, v, 0.0)``)."""
+    if isinstance(v, Running):
+        return Running(np.where(mask, v.value, 0.0), np.where(mask, v.bound, 0.0))
+    return np.where(mask, v, 0.0)
+
+
+def running(fn, *args) -> list[Running]:
+    """``fn`` (a function of :mod:`renderers.generated`) at float64 ``args`` in :class:`Running` arithmetic:
+    each output's float64 value and its rigorous error bound."""
+    out = fn(*(Running(a) for a in args))
+    return [Running.of(o) for o in (out if isinstance(out, tuple) else (out,))]

@@ -38,9 +38,9 @@ import numpy as np
 import sympy as sp
 from hypothesis import strategies as st
 
-from renderers import Light, Scene, Shading, Sphere, algebra, lit_of, render, surface_of
+from renderers import Light, Scene, Shading, Sphere, lit_of, render, surface_of
 from renderers import derivatives as dv
-from renderers.camera import pixel_grid
+from renderers.camera import pixel_centres, pixel_grid
 from renderers.exact import Oracle
 from renderers.rounding import shading_radius
 
@@ -121,34 +121,22 @@ def prove() -> ProofRecord:
 #: the frame the checks differentiate; the relative steps of the smooth part's differences (a), of the sweep (b)
 #: and of the pixel averages' differences (c) (the integrator's 1e-10 over the step stays below 1e-6)
 SIZE, STEP, SWEEP_STEP, AVERAGE_STEP = 24, 1e-5, 1e-3, 1e-4
-#: the float64 evaluation of the derivative expressions: within EVALUATION_ULPS * eps * kappa of each output's
-#: largest magnitude, kappa = (b^2 + |a c|) / Delta the camera quadratic's condition at the point (Delta's
-#: cancellation, which dt/dtheta's 1 / sqrt(Delta) carries into every derivative).  A measured constant:
-#: tests/property/test_derivative.py checks it against the same expressions in 40-digit mpmath (the largest
-#: ratio seen in 400 random scenes was 81; a flat 1e-10 failed under the deep profile at 3.4e-10, on a sphere
-#: 0.03 across seen from 68 times as far; then 256 failed under deep at 657, in the derivatives by e of a sphere
-#: 0.001 across seen from 1,000 times as far, whose kappa is 2e6: 1024 is 1.6 times the worst measured)
-EVALUATION_ULPS = 1024
 
 
-def condition(scene: Scene, x: np.ndarray, y: np.ndarray, surface: np.ndarray) -> np.ndarray:
-    """kappa = (b^2 + |a c|) / Delta of the camera quadratic of each point's surface (0-based; 1 elsewhere)."""
-    out = np.ones(np.shape(x))
-    for k, s in enumerate(scene.spheres):
-        on = surface == k
-        if on.any():
-            q = algebra.camera_quadratic(scene.e, x[on], y[on], s.center, s.radius)
-            with np.errstate(divide="ignore", invalid="ignore"):
-                out[on] = (q.b * q.b + np.abs(q.a * q.c)) / (q.b * q.b - q.a * q.c)
-    return out
-
-
-def evaluation_radius(scene: Scene, frame, smooth: np.ndarray) -> np.ndarray:
-    """(H, W, 1): the bound on the float64 evaluation's error in ``smooth`` (EVALUATION_ULPS), in the frame."""
+def evaluation_radius(deriv: dv.Derivative) -> np.ndarray:
+    """(H, W, 3): a rigorous bound on the float64 evaluation's error in ``deriv.smooth``, the distance from the
+    exact value of the same chamber expressions at the same pixel centres: the generated gradient text and
+    the terms summed over the lights, run in running-error arithmetic (:func:`renderers.derivatives.smooth_radius`,
+    :class:`renderers.rounding.Running`).  Derived, not measured: tests/property/test_derivative.py checks it
+    against the same expressions in 40-digit mpmath."""
+    scene = deriv.scene
     norm = scene.normalized()
-    gx, gy = pixel_grid(norm, frame.width, frame.height)
-    kappa = condition(norm, gx, gy, surface_of(frame.chambers, len(scene.spheres)) - 1)
-    return (EVALUATION_ULPS * np.finfo(np.float64).eps * kappa * (1.0 + np.abs(smooth).max()))[..., None]
+    w, h = deriv.frame.width, deriv.frame.height
+    xs, ys = pixel_centres(norm, w, h)
+    gx, gy = (v.ravel() for v in np.meshgrid(xs, ys))
+    colour, code = dv.shade(norm, gx, gy)
+    radius = dv.smooth_radius(norm, dv.parse(scene, deriv.parameter), gx, gy, code, colour)
+    return radius.reshape(h, w, 3) / (scene.e / norm.e)  # a power of two: exact
 
 
 @dataclass(frozen=True)
@@ -208,7 +196,7 @@ def check_smooth(case: Case, deriv: dv.Derivative) -> bool:
     rounding bound over the step (renderers.rounding) and the derivative's own evaluation."""
     h = fd_step(case.scene, case.parameter)
     fd1, fd2, rounding, same = _fd(case.scene, case.parameter, h, SIZE)
-    tol = 4.0 * np.abs(fd1 - fd2) + 2.0 * rounding + evaluation_radius(case.scene, deriv.frame, deriv.smooth)
+    tol = 4.0 * np.abs(fd1 - fd2) + 2.0 * rounding + evaluation_radius(deriv)
     return bool((np.abs(deriv.smooth - fd1) <= tol)[same].all())
 
 

@@ -2,11 +2,13 @@
 
 Theorem 3.C6 (theorems/boundary_transport.py) checks (a), (b) and (c) on
 Hypothesis scenes at 24^2; here the issue's own acceptance at 128^2, what
-point-sampled differences miss, the float64 evaluation's bound EVALUATION_ULPS
-measured against mpmath, and the errors a user meets.
+point-sampled differences miss, the float64 evaluation's running error bound
+against mpmath, and the errors a user meets.
 """
 
 from __future__ import annotations
+
+from dataclasses import replace
 
 import mpmath
 import numpy as np
@@ -21,6 +23,7 @@ from renderers import expressions as ex
 from renderers import generated as gen
 from renderers.camera import pixel_centres
 from renderers.chambers import surface_of
+from renderers.rounding import running
 from theorems import boundary_transport as bt
 from theorems.inputs.scenes import scenes
 
@@ -42,6 +45,12 @@ ISSUE_14_TINY_SPHERE = Scene(
                     Sphere(name="B", center=(0.0, 0.0, -1.0019999999999998), radius=1.0, material=(0.0, 0.0, 0.0))),
     lights=(Light(position=(0.20378414236419395, 0.20378414236419395, 1.4079758530131161), color=(0.0, 0.0, 0.0),
                   name="L1"),),
+    shading=Shading(ambient=(0.0, 0.0, 0.0), ka=0.0, kd=0.0, ks=0.0, shininess=32.0, model="blinn"))
+#: and the same sphere alone, 100 times smaller, whose derivatives by e were off by 1.37 times 1024 eps kappa
+ISSUE_14_TINY_SPHERE_NEAR = Scene(
+    e=0.01, spheres=(Sphere(name="A", center=(0.0, 0.0, 0.0), radius=1e-05, material=(0.0, 0.0, 0.0)),),
+    lights=(Light(position=(0.0020378414236419395, 0.0020378414236419395, 0.014079758530131162),
+                  color=(0.0, 0.0, 0.0), name="L1"),),
     shading=Shading(ambient=(0.0, 0.0, 0.0), ka=0.0, kd=0.0, ks=0.0, shininess=32.0, model="blinn"))
 
 
@@ -71,11 +80,10 @@ def test_the_smooth_part_agrees_with_differences_of_the_numeric_render_to_a_mill
 def test_the_smooth_part_is_within_the_derived_bound_of_differences_at_every_interior_pixel_at_128(chapter_128):
     # check (a) of theorem 3.C6 at 128^2: within the differences' Richardson estimate (|FD_h - FD_2h| is 3 times
     # FD_h's truncation), the symbolic frames' own rounding bound over the step (renderers.rounding) and the
-    # derivative's evaluation (EVALUATION_ULPS, measured below)
+    # derivative's evaluation (its running error bound, checked against mpmath below)
     fd1, fd2, rounding, same = bt._fd(CHAPTER, "B.center.x", bt.STEP, 128)
     inside = same & bt.interior_pixels([chapter_128.frame.chambers])
-    tol = 4.0 * np.abs(fd1 - fd2) + 2.0 * rounding + bt.evaluation_radius(CHAPTER, chapter_128.frame,
-                                                                          chapter_128.smooth)
+    tol = 4.0 * np.abs(fd1 - fd2) + 2.0 * rounding + bt.evaluation_radius(chapter_128)
     assert inside.sum() > 2000
     assert (np.abs(chapter_128.smooth - fd1) <= tol)[inside].all()
 
@@ -116,35 +124,105 @@ def mp_light_gradient():
     return sp.lambdify(g.args, list(g.outputs), modules="mpmath", cse=True)
 
 
+def _surface_points(norm: Scene, seed: int, most: int = 12):
+    """Up to ``most`` pixel centres of a 24^2 frame on sphere 0, chosen by ``seed``."""
+    xs, ys = pixel_centres(norm, 24, 24)
+    gx, gy = (v.ravel() for v in np.meshgrid(xs, ys))
+    colour, code = dv.shade(norm, gx, gy)
+    on = np.flatnonzero(surface_of(code, len(norm.spheres)) == 1)
+    pick = np.random.default_rng(seed).choice(on, size=min(most, on.size), replace=False) if on.size else on
+    return gx[pick], gy[pick], code[pick], colour[pick]
+
+
+def _off(got: np.ndarray, want: list) -> np.ndarray:
+    """|got - want| computed in mpmath (no rounding of ``want`` to float64 first), as floats."""
+    return np.array([float(abs(mpmath.mpf(float(g)) - v)) for g, v in zip(np.ravel(got), want, strict=True)])
+
+
+def _gradient_errors(mp_gradient, scene: Scene, seed: int, most: int = 12):
+    """The light gradient's 22 outputs at up to ``most`` pixel centres on sphere 0: each one's distance from
+    the same expressions in 40-digit mpmath, and its running error bound, (22, n) each."""
+    norm = scene.normalized()
+    x, y, _code, _colour = _surface_points(norm, seed, most)
+    args = (norm.e, *dv._sphere_args(norm, 0), *norm.lights[0].position)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        got = running(gen.light_gradient_blinn, x, y, *args)
+        plain = gen.light_gradient_blinn(x, y, *args)
+    # the running arithmetic rounds exactly as float64 does: its values are the renderer's, bit for bit
+    assert all(np.array_equal(r.value, np.asarray(v) + 0 * x, equal_nan=True) for r, v in zip(got, plain, strict=True))
+    with mpmath.workdps(40):
+        want = [mp_gradient(mpmath.mpf(float(px)), mpmath.mpf(float(py)), *map(mpmath.mpf, args))
+                for px, py in zip(x, y, strict=True)]
+        off = np.array([_off(r.value, [w[k] for w in want]) for k, r in enumerate(got)]).reshape(len(got), -1)
+    return off, np.array([r.bound for r in got]).reshape(len(got), -1)
+
+
 @settings(max_examples=examples(0.005, minimum=4))
 @given(scenes(max_spheres=2, max_lights=1, model="blinn"), st.integers(0, 2**32 - 1))
 @example(ISSUE_14_FAR_SPHERE, 0)  # the deep profile's: a flat 1e-10 failed here at 3.4e-10
-@example(ISSUE_14_TINY_SPHERE, 0)  # and here EVALUATION_ULPS = 256 did, at 657 (the derivatives by e)
-def test_the_derivative_expressions_evaluate_within_EVALUATION_ULPS_of_mpmath(mp_light_gradient, scene, seed):
+@example(ISSUE_14_TINY_SPHERE, 0)  # and here EVALUATION_ULPS = 256 (a measured constant times kappa) at 657
+@example(ISSUE_14_TINY_SPHERE_NEAR, 0)  # and 1024 at 1.37 times it: the derivatives by e, by more than kappa
+def test_the_derivative_expressions_evaluate_within_their_running_error_bound_of_mpmath(mp_light_gradient,
+                                                                                         scene, seed):
     # the generated float64 text against the same expressions in 40-digit mpmath, at pixel centres on sphere 0:
-    # each output's error, relative to its largest magnitude over the sample, within EVALUATION_ULPS * eps * kappa
-    # (kappa the camera quadratic's condition at the point)
+    # each of the 22 outputs within the rigorous bound the same text carries in running-error arithmetic
     if not scene.lights:
         return
-    norm = scene.normalized()
-    xs, ys = pixel_centres(norm, 24, 24)
-    gx, gy = (v.ravel() for v in np.meshgrid(xs, ys))
-    surface = surface_of(dv.shade(norm, gx, gy)[1], len(norm.spheres)) - 1
-    kappa = bt.condition(norm, gx, gy, surface)
-    on = np.flatnonzero((surface == 0) & np.isfinite(kappa) & (kappa > 0))
-    if not on.size:
+    off, bound = _gradient_errors(mp_light_gradient, scene, seed)
+    worst = np.unravel_index(np.argmax(off / bound), off.shape) if off.size else None
+    assert (off <= bound).all(), f"output {worst[0]} is {float((off / bound)[worst]):.3g} times its bound off mpmath"
+
+
+#: the running bound is sound by construction; it is not vacuous either: on the pinned scenes the worst true
+#: error over 48 points reaches 1/RUNNING_FACTOR of its bound (measured 1/7 to 1/23: the bound adds every
+#: operation's worst case, where the errors partly cancel)
+RUNNING_FACTOR = 64
+
+
+@pytest.mark.parametrize("scene", [CHAPTER, ISSUE_14_FAR_SPHERE, ISSUE_14_TINY_SPHERE, ISSUE_14_TINY_SPHERE_NEAR],
+                         ids=["chapter", "far_sphere", "tiny_sphere", "tiny_sphere_near"])
+def test_the_running_error_bound_is_within_a_stated_factor_of_the_worst_true_error(mp_light_gradient, scene):
+    off, bound = _gradient_errors(mp_light_gradient, scene, 0, most=48)
+    assert (off <= bound).all()
+    assert (off / bound).max() >= 1.0 / RUNNING_FACTOR, f"the bound is {float(bound.max()):.3g} at most, " \
+        f"{float(1.0 / (off / bound).max()):.3g} times the worst error"
+
+
+@settings(max_examples=examples(0.005, minimum=4))
+@given(scenes(max_spheres=2, max_lights=2, model="blinn"), st.sampled_from(["e", "A.radius", "A.center.z",
+                                                                              "L1.position.x"]),
+       st.integers(0, 2**32 - 1))
+@example(CHAPTER, "B.center.x", 0)
+@example(replace(ISSUE_14_TINY_SPHERE, shading=CHAPTER.shading,  # the tiny sphere, coloured
+                 spheres=tuple(replace(s, material=(0.9, 0.5, 0.2)) for s in ISSUE_14_TINY_SPHERE.spheres),
+                 lights=tuple(replace(li, color=(1.0, 1.0, 1.0)) for li in ISSUE_14_TINY_SPHERE.lights)), "e", 0)
+def test_the_smooth_part_is_within_its_running_error_bound_of_the_same_terms_in_mpmath(mp_light_gradient, scene,
+                                                                                       parameter, seed):
+    # the smooth part's terms, summed over the lights (renderers.derivatives._light_terms, the function
+    # smooth_pieces runs) in 40-digit mpmath, against the float64 smooth part: within smooth_radius, the bound
+    # check (a) of theorem 3.C6 adds to its tolerance
+    if parameter not in parameters(scene):
         return
-    pick = np.random.default_rng(seed).choice(on, size=min(12, on.size), replace=False)
-    args = (norm.e, *dv._sphere_args(norm, 0), *norm.lights[0].position)
-    got = np.array(gen.light_gradient_blinn(gx[pick], gy[pick], *args), dtype=np.float64)
+    norm = scene.normalized()
+    p = dv.parse(norm, parameter)
+    x, y, code, colour = _surface_points(norm, seed)
+    if not x.size or not norm.lights:
+        return
+
+    def mp_evaluate(fn, *args):
+        pts = [[mpmath.mpf(float(v)) for v in np.broadcast_to(a, x.shape)] for a in args]
+        rows = [mp_light_gradient(*point) for point in zip(*pts, strict=True)]
+        return [np.array([row[k] for row in rows], dtype=object) for k in range(len(rows[0]))]
+
     with mpmath.workdps(40):
-        want = np.array([[float(v) for v in mp_light_gradient(mpmath.mpf(float(x)), mpmath.mpf(float(y)),
-                                                              *map(mpmath.mpf, args))]
-                         for x, y in zip(gx[pick], gy[pick], strict=True)]).T
-    scale = np.abs(want).max(axis=1, keepdims=True)
-    rel = np.abs(got - want) / np.where(scale > 0, scale, 1.0)
-    bound = bt.EVALUATION_ULPS * np.finfo(np.float64).eps * kappa[pick][None, :]
-    assert (rel <= bound).all(), f"worst {float((rel / bound).max()):.2f} of the bound"
+        exact = np.zeros(x.shape + (3,), dtype=object)
+        for on, _l, lit, _mu, _cos, term in dv._light_terms(norm, p, x, y, code, mp_evaluate):
+            exact[on] += np.where(lit[:, None], term, 0)
+        got, _pieces = dv.smooth_pieces(norm, p, x, y, code, colour)
+        bound = dv.smooth_radius(norm, p, x, y, code, colour)
+        counted = got != 0
+        off = _off(got[counted], list(exact[counted]))
+    assert (off <= bound[counted]).all(), f"{float((off / bound[counted]).max()):.3g} times the bound"
 
 
 def test_every_parameter_name_is_accepted_and_an_unknown_one_is_refused_with_the_list():

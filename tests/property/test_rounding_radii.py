@@ -14,16 +14,17 @@ from __future__ import annotations
 from fractions import Fraction
 from pathlib import Path
 
+import mpmath
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from renderers import Scene, algebra, render
 from renderers import generated as gen
 from renderers.camera import pixel_grid
 from renderers.exact import oracle_pixels
-from renderers.rounding import camera_radii
+from renderers.rounding import Running, camera_radii
 from tests._frames import interior_tolerance
 from theorems.inputs.scenes import scenes
 
@@ -91,3 +92,50 @@ def test_the_shading_radius_bounds_the_error_against_the_exact_oracle_and_is_wit
     assert (err <= rho)[right].all(), f"error {err[right].max():.3e} above the shading radius"
     worst = float((err / np.maximum(rho, np.finfo(np.float64).tiny))[right].max())
     assert worst >= 1.0 / SHADING_FACTOR, f"the radius is {1 / worst:.0f} times the worst error: too loose to test"
+
+
+_OPS = {  # each operation of the generated text: Running's, float64's, and the exact one (mpmath)
+    "add": (lambda a, b: a + b, lambda a, b: a + b, lambda a, b: a + b),
+    "sub": (lambda a, b: a - b, lambda a, b: a - b, lambda a, b: a - b),
+    "mul": (lambda a, b: a * b, lambda a, b: a * b, lambda a, b: a * b),
+    "div": (lambda a, b: a / b, lambda a, b: a / b, lambda a, b: a / b),
+    "rdiv": (lambda a, b: 1.0 / b, lambda a, b: 1.0 / b, lambda a, b: 1 / b),
+    "sqrt": (lambda a, b: np.sqrt(a), lambda a, b: np.sqrt(a), lambda a, b: mpmath.sqrt(a)),
+    "pow": (lambda a, b: np.maximum(a, 0.0) ** 31.0, lambda a, b: np.maximum(a, 0.0) ** 31.0,
+            lambda a, b: max(a, 0) ** 31),
+    "pow_fraction": (lambda a, b: np.maximum(a, 0.0) ** 0.3, lambda a, b: np.maximum(a, 0.0) ** 0.3,
+                     lambda a, b: max(a, 0) ** mpmath.mpf(0.3)),
+    "max": (lambda a, b: np.maximum(a, b), lambda a, b: np.maximum(a, b), max),
+    "neg": (lambda a, b: -a, lambda a, b: -a, lambda a, b: -a),
+}
+_VALUES = st.floats(-1e3, 1e3, allow_nan=False).filter(lambda v: v == 0 or abs(v) > 1e-30)
+
+
+@settings(max_examples=examples(0.2, minimum=50))
+@given(st.sampled_from(sorted(_OPS)), _VALUES, _VALUES, st.integers(-60, 1), st.integers(-60, 1),
+       st.sampled_from([-1.0, -0.5, 0.0, 0.5, 1.0]), st.sampled_from([-1.0, 0.0, 1.0]))
+@example("sqrt", 1e-20, 1.0, -1, 0, -1.0, 0.0)    # an argument whose error reaches down to half of it
+@example("sqrt", 1e-20, 1.0, 1, 0, -0.5, 0.0)     # and past 0, where the exact operand is 0
+@example("div", 1.0, 1e-3, 0, -9, 0.0, 1.0)       # a divisor with 1e-12 of room
+@example("pow", 0.9, 0.0, -20, 0, -1.0, 0.0)
+def test_each_running_operation_rounds_as_float64_does_and_bounds_the_exact_result(name, a, b, ka, kb, ta, tb):
+    # operands a, b carrying bounds 2^ka |a|, 2^kb |b|; the exact operands anywhere in those intervals (both
+    # ends included); the result's bound covers the exact operation on them, and its value is float64's
+    run, plain, exact = _OPS[name]
+    ra, rb = Running(a, abs(a) * 2.0**ka), Running(b, abs(b) * 2.0**kb)
+    with np.errstate(all="ignore"):
+        got = run(ra, rb)
+        want_float = plain(np.float64(a), np.float64(b))
+    assert np.array_equal(got.value, want_float, equal_nan=True)
+    with mpmath.workdps(60):
+        xa = mpmath.mpf(a) + mpmath.mpf(ta) * mpmath.mpf(float(ra.bound))
+        xb = mpmath.mpf(b) + mpmath.mpf(tb) * mpmath.mpf(float(rb.bound))
+        try:
+            truth = exact(xa, xb)
+        except ZeroDivisionError:
+            truth = mpmath.inf
+        if isinstance(truth, mpmath.mpc):
+            return  # an exact operand outside the operation's domain: there is no exact result to bound
+        if not np.isfinite(float(got.value)) or not np.isfinite(float(got.bound)):
+            return  # nothing claimed
+        assert abs(mpmath.mpf(float(got.value)) - truth) <= mpmath.mpf(float(got.bound))
