@@ -158,7 +158,7 @@ def _gradient_errors(mp_gradient, scene: Scene, seed: int, most: int = 12):
 
 
 @settings(max_examples=examples(0.005, minimum=4))
-@given(scenes(max_spheres=2, max_lights=1, model="blinn"), st.integers(0, 2**32 - 1))
+@given(scenes(max_spheres=2, min_lights=1, max_lights=1, model="blinn"), st.integers(0, 2**32 - 1))
 @example(ISSUE_14_FAR_SPHERE, 0)  # the deep profile's: a flat 1e-10 failed here at 3.4e-10
 @example(ISSUE_14_TINY_SPHERE, 0)  # and here EVALUATION_ULPS = 256 (a measured constant times kappa) at 657
 @example(ISSUE_14_TINY_SPHERE_NEAR, 0)  # and 1024 at 1.37 times it: the derivatives by e, by more than kappa
@@ -166,8 +166,6 @@ def test_the_derivative_expressions_evaluate_within_their_running_error_bound_of
                                                                                          scene, seed):
     # the generated float64 text against the same expressions in 40-digit mpmath, at pixel centres on sphere 0:
     # each of the 22 outputs within the rigorous bound the same text carries in running-error arithmetic
-    if not scene.lights:
-        return
     off, bound = _gradient_errors(mp_light_gradient, scene, seed)
     worst = np.unravel_index(np.argmax(off / bound), off.shape) if off.size else None
     assert (off <= bound).all(), f"output {worst[0]} is {float((off / bound)[worst]):.3g} times its bound off mpmath"
@@ -189,7 +187,7 @@ def test_the_running_error_bound_is_within_a_stated_factor_of_the_worst_true_err
 
 
 @settings(max_examples=examples(0.005, minimum=4))
-@given(scenes(max_spheres=2, max_lights=2, model="blinn"), st.sampled_from(["e", "A.radius", "A.center.z",
+@given(scenes(max_spheres=2, min_lights=1, max_lights=2, model="blinn"), st.sampled_from(["e", "A.radius", "A.center.z",
                                                                               "L1.position.x"]),
        st.integers(0, 2**32 - 1))
 @example(CHAPTER, "B.center.x", 0)
@@ -206,7 +204,7 @@ def test_the_smooth_part_is_within_its_running_error_bound_of_the_same_terms_in_
     norm = scene.normalized()
     p = dv.parse(norm, parameter)
     x, y, code, colour = _surface_points(norm, seed)
-    if not x.size or not norm.lights:
+    if not x.size:
         return
 
     def mp_evaluate(fn, *args):

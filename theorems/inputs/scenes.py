@@ -36,17 +36,17 @@ def _colour() -> st.SearchStrategy[tuple[float, float, float]]:
 
 
 @st.composite
-def scenes(draw, *, min_spheres: int = 1, max_spheres: int = 3, max_lights: int = 2,
+def scenes(draw, *, min_spheres: int = 1, max_spheres: int = 3, min_lights: int = 0, max_lights: int = 2,
            min_rel_radius: float = 1e-3, max_rel_radius: float = 1e3,
            model: str | None = None) -> Scene:
-    """Valid scenes with 1..max_spheres spheres and 0..max_lights lights.
+    """Valid scenes with min_spheres..max_spheres spheres and min_lights..max_lights lights.
 
     Radii of the spheres after the first are ``e * [min_rel_radius, max_rel_radius]``.
     """
     if not 1 <= min_spheres <= max_spheres:
         raise ValueError(f"need 1 <= min_spheres <= max_spheres, got {min_spheres}, {max_spheres}")
-    if max_lights < 0:
-        raise ValueError(f"max_lights must be >= 0, got {max_lights}")
+    if not 0 <= min_lights <= max_lights:
+        raise ValueError(f"need 0 <= min_lights <= max_lights, got {min_lights}, {max_lights}")
     e = draw(log_uniform(1e-2, 1e2))
     eye = (0.0, 0.0, e)
     # -- sphere 0: defines the field of view ----------------------------------------------
@@ -80,7 +80,7 @@ def scenes(draw, *, min_spheres: int = 1, max_spheres: int = 3, max_lights: int 
     gaps.append((shells[-1][1], shells[-1][1] * 4.0 + e))
     lights = []
     comp = st.floats(-1.0, 1.0, allow_nan=False)
-    for k in range(draw(st.integers(0, max_lights))):
+    for k in range(draw(st.integers(min_lights, max_lights))):
         lo, hi = gaps[draw(st.integers(0, len(gaps) - 1))]
         rho = lo + (hi - lo) * draw(st.floats(0.05, 0.95))
         u = unit((draw(comp) + 0.5, draw(comp) + 0.5, draw(comp) + 1.0 + 1e-3))
