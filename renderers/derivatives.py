@@ -163,9 +163,10 @@ def _sphere_args(scene: Scene, k: int) -> tuple[float, float, float, float]:
 
 
 def _light_terms(scene: Scene, p: Parameter, x: np.ndarray, y: np.ndarray, code: np.ndarray, evaluate):
-    """For each (receiver, shaded light) with a lit point: the points (indices), the light, which are lit, mu, the specular
-    cosine and dI/dtheta's term of that light there, (n, 3), in the arithmetic ``evaluate`` runs the generated
-    gradient in (``evaluate(fn, *args)``: float64, :func:`rounding.running`, or a test's 40-digit mpmath)."""
+    """For each (receiver, shaded light) with a lit point: the points (indices), the light, which points it lights,
+    mu, the specular cosine and dI/dtheta's term of that light there, (n, 3).  The arithmetic is the one
+    ``evaluate(fn, *args)`` runs the generated gradient in: float64 (:func:`smooth_pieces`), running error
+    bounds (:func:`smooth_radius`), or a test's 40-digit mpmath; the terms are formed once, here, for all three."""
     plan = analyse(scene, cull=False).plan
     sh = scene.shading
     n = len(scene.spheres)
@@ -232,13 +233,13 @@ def smooth_radius(scene: Scene, p: Parameter, x: np.ndarray, y: np.ndarray, code
                   colour: np.ndarray) -> np.ndarray:
     """(n, 3): a rigorous bound on |smooth - exact| for :func:`smooth_pieces`' float64 smooth part: the same
     terms, summed in the same order, in :class:`rounding.Running` arithmetic (0 where that part is 0)."""
-    value = np.zeros(x.shape + (3,))
+    total = np.zeros(x.shape + (3,))
     bound = np.zeros(x.shape + (3,))
     for on, _l, lit, _mu, _cos, term in _light_terms(scene, p, x, y, code, running):
-        acc = Running(value[on], bound[on]) + select(lit[:, None], term)
-        value[on], bound[on] = acc.value, acc.bound
+        acc = Running(total[on], bound[on]) + select(lit[:, None], term)
+        total[on], bound[on] = acc.value, acc.bound
     unclipped = (colour > 0.0) & (colour < 1.0)
-    return np.where(unclipped & np.isfinite(value), bound, 0.0)
+    return np.where(unclipped & np.isfinite(total), bound, 0.0)
 
 
 def _piece(scene: Scene, code: np.ndarray, sides: np.ndarray, unclipped: np.ndarray) -> np.ndarray:
