@@ -14,6 +14,7 @@ from functools import cache
 from importlib.metadata import entry_points
 
 from ._core import (
+    Control,
     Evidence,
     Hypothesis,
     Necessity,
@@ -22,6 +23,7 @@ from ._core import (
     ProofStep,
     Theorem,
     check,
+    run_control,
     run_property,
     run_steps,
     section,
@@ -80,6 +82,7 @@ def get(theorem_id: str) -> Theorem:
     raise KeyError(f"no theorem {theorem_id!r}; registered: {', '.join(t.id for t in registry())}")
 
 
-__all__ = ["ENTRY_POINTS", "READING_ORDER", "SUPPORT", "Evidence", "Hypothesis", "Necessity", "NecessityCase",
-           "ProofRecord", "ProofStep", "Theorem", "check", "get", "modules", "registry", "run_property", "run_steps",
+__all__ = ["ENTRY_POINTS", "READING_ORDER", "SUPPORT", "Control", "Evidence", "Hypothesis", "Necessity", "NecessityCase",
+           "ProofRecord", "ProofStep", "Theorem", "check", "get", "modules", "registry", "run_control", "run_property",
+           "run_steps",
            "section", "step"]

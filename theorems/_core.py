@@ -34,12 +34,33 @@ class Hypothesis:
 
 @dataclass(frozen=True)
 class ProofStep:
-    """What a step establishes, and how: a sympy identity, a factorization, ..."""
+    """What a step establishes, and how: a sympy identity, a factorization, ... (``name``: the step's function)"""
 
     establishes: str
     method: str
     detail: str = ""
     seconds: float = 0.0
+    name: str = ""
+
+
+@dataclass(frozen=True)
+class Control:
+    """A negative control: a proof step run on a statement known to be false (``falsified``, the keyword
+    arguments that replace the true statement's ingredients, and ``statement``, what that false statement
+    says).  The step must fail, through :func:`check`, with a message that says why: a step that accepts a
+    false statement proves nothing."""
+
+    step: Callable[..., ProofStep]
+    falsified: dict[str, Any]
+    statement: str
+
+
+def run_control(control: Control) -> str:
+    """The message with which the step rejects the false statement; AssertionError if it accepts it."""
+    record = run_steps([lambda: control.step(**control.falsified)])
+    if record.status != "failed":
+        raise AssertionError(f"{control.step.__name__} accepted a false statement: {control.statement}")
+    return record.error.split(": ", 1)[1]
 
 
 @dataclass(frozen=True)
@@ -119,6 +140,8 @@ class Theorem:
     #: how many examples ``verify(max_examples)`` draws: the profile's count, unless each example is costly
     #: (see :func:`costly_examples`)
     examples_for: Callable[[int], int] = lambda n: n
+    #: a negative control for every proof step (:class:`Control`)
+    controls: Callable[[], list[Control]] = list
 
     def necessity(self) -> list[Necessity]:
         """For each hypothesis, the counterexample Hypothesis finds once it is dropped."""
@@ -146,7 +169,7 @@ def run_steps(steps: list[Callable[[], ProofStep]]) -> ProofRecord:
             rec = step()
         except AssertionError as exc:
             return ProofRecord("failed", tuple(done), f"{step.__name__}: {exc}")
-        done.append(ProofStep(rec.establishes, rec.method, rec.detail, time.perf_counter() - t0))
+        done.append(ProofStep(rec.establishes, rec.method, rec.detail, time.perf_counter() - t0, step.__name__))
     return ProofRecord("proved", tuple(done))
 
 

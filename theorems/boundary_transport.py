@@ -46,6 +46,7 @@ from renderers.rounding import shading_radius
 
 from . import oracles
 from ._core import (
+    Control,
     Evidence,
     Hypothesis,
     NecessityCase,
@@ -68,13 +69,13 @@ from .inputs.scenes import scenes
 x, y, theta, c, d = sp.symbols("x y theta c d", real=True)
 
 
-def leibniz_moves_a_graph_boundary() -> ProofStep:
+def leibniz_moves_a_graph_boundary(jump=lambda f_plus, f_minus: f_plus - f_minus) -> ProofStep:
     # sympy, with f_+, f_- and the boundary y = phi(x, theta) arbitrary functions: the column of the pixel at x
     f_p, f_m, phi = sp.Function("f_p"), sp.Function("f_m"), sp.Function("phi")
     column = sp.Integral(f_p(x, y, theta), (y, c, phi(x, theta))) + sp.Integral(f_m(x, y, theta), (y, phi(x, theta), d))
     claimed = (sp.Integral(sp.diff(f_p(x, y, theta), theta), (y, c, phi(x, theta)))
                + sp.Integral(sp.diff(f_m(x, y, theta), theta), (y, phi(x, theta), d))
-               + (f_p(x, phi(x, theta), theta) - f_m(x, phi(x, theta), theta)) * sp.diff(phi(x, theta), theta))
+               + jump(f_p(x, phi(x, theta), theta), f_m(x, phi(x, theta), theta)) * sp.diff(phi(x, theta), theta))
     gap = sp.simplify(sp.diff(column, theta) - claimed)
     check(gap == 0, f"Leibniz's rule for the column does not give the jump term: {gap}")
     return step("for a boundary y = phi(x, theta) inside a pixel's column: d/dtheta of the column's integral is the "
@@ -82,12 +83,12 @@ def leibniz_moves_a_graph_boundary() -> ProofStep:
                 "sympy, arbitrary functions f_+, f_-, phi (Leibniz's rule)", "integrate over x for the pixel")
 
 
-def the_graph_term_is_the_curve_term() -> ProofStep:
+def the_graph_term_is_the_curve_term(plus_below: bool = True) -> ProofStep:
     # where G_y != 0 the curve G = 0 is a graph y = phi(x, theta) (implicit function theorem), with
     # phi_theta = -G_theta / G_y and phi_x = -G_x / G_y; take G > 0 below it (G_y < 0, the f_+ side)
     gx, gt = sp.symbols("G_x G_theta", real=True)
     k = sp.Symbol("k", positive=True)  # G_y = -k < 0
-    gy = -k
+    gy = -k if plus_below else k
     phi_theta, phi_x = -gt / gy, -gx / gy
     ds_dx = sp.sqrt(1 + phi_x**2)
     gap = sp.simplify(phi_theta - gt / sp.sqrt(gx**2 + gy**2) * ds_dx)
@@ -97,16 +98,27 @@ def the_graph_term_is_the_curve_term() -> ProofStep:
                 "sign of phi_theta together; where G_y = 0 but G_x != 0 exchange x and y (hypothesis 'regular')")
 
 
-def first_order_sweep_is_a_sign_change() -> ProofStep:
+def first_order_sweep_is_a_sign_change(rate: float = 1) -> ProofStep:
     # the chamber is a function of the decision quantities' signs; to first order G(theta + h) = G + h G_theta
     h = sp.Symbol("h", real=True)
     g = sp.Function("G")
     series = sp.series(g(theta + h), h, 0, 2).removeO()
-    claim = sp.simplify(series - g(theta) - h * sp.diff(g(theta), theta))
+    claim = sp.simplify(series - g(theta) - rate * h * sp.diff(g(theta), theta))
     check(claim == 0, f"the first-order expansion is not G + h G_theta: {claim}")
     return step("to first order in h, G(theta + h) = G + h G_theta: a centre changes chamber where some decision "
                 "quantity's sign does", "sympy series", "exactly so where |G + h G_theta| exceeds the remainder "
                 "(renderers.derivatives.ambiguous)")
+
+
+def negative_controls() -> list[Control]:
+    return [
+        Control(leibniz_moves_a_graph_boundary, {"jump": lambda f_plus, f_minus: f_minus - f_plus},
+                "the column's boundary term is (f_- - f_+) phi_theta, the jump taken the wrong way"),
+        Control(the_graph_term_is_the_curve_term, {"plus_below": False},
+                "phi_theta dx = G_theta / |grad G| ds with G > 0 above the curve, the orientation not swapped"),
+        Control(first_order_sweep_is_a_sign_change, {"rate": sp.Rational(1, 2)},
+                "to first order G(theta + h) = G + h G_theta / 2"),
+    ]
 
 
 def prove() -> ProofRecord:
@@ -362,6 +374,7 @@ THEOREM = Theorem(
     hypotheses=(Hypothesis("regular", "grad G != 0 on each curve inside the pixel"),),
     reference=section(__doc__, "Reference"),
     prove=prove,
+    controls=negative_controls,
     verify=verify,
     necessity_cases=necessity_cases,
     examples_for=costly_examples,

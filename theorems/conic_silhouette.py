@@ -45,6 +45,7 @@ from renderers.exact import Surd, to_mpf
 from renderers.rounding import SAFETY, camera_radii
 
 from ._core import (
+    Control,
     Evidence,
     Hypothesis,
     NecessityCase,
@@ -88,25 +89,25 @@ def _scene_symbols():
     return cx, cy, cz, s.radius
 
 
-def delta_is_quadratic_in_the_pixel() -> ProofStep:
-    check(conic()["degree"] == 2, f"Delta has degree {conic()['degree']} in (x, y)")
+def delta_is_quadratic_in_the_pixel(degree: int = 2) -> ProofStep:
+    check(conic()["degree"] == degree, f"Delta has degree {conic()['degree']} in (x, y), not {degree}")
     return step("Delta_B(x, y) is a polynomial of degree 2 in the pixel: the silhouette is a conic",
                 "sympy Poly", "total_degree == 2 with every scene quantity a symbol")
 
 
-def discriminant_factors() -> ProofStep:
+def discriminant_factors(plane_factor=lambda e, cz, r: (e - cz) ** 2 - r**2) -> ProofStep:
     q = conic()
     cx, cy, cz, r = _scene_symbols()
     e = ex.e
     det = sp.expand(q["qxx"] * q["qyy"] - q["qxy"] ** 2)
     power = cx**2 + cy**2 + (e - cz) ** 2 - r**2
-    target = power * ((e - cz) ** 2 - r**2)
+    target = power * plane_factor(e, cz, r)
     check(sp.expand(det - target) == 0, f"det = {sp.factor(det)}")
     return step("Q_xx Q_yy - Q_xy^2 = (|E - C_B|^2 - R^2)((e - b_z)^2 - R^2)", "sympy factorization",
                 f"factor(det) = {sp.factor(det)}")
 
 
-def quadratic_part_is_negative_definite() -> ProofStep:
+def quadratic_part_is_negative_definite(in_front: bool = True) -> ProofStep:
     q = conic()
     cx, cy, cz, r = _scene_symbols()
     e = ex.e
@@ -116,11 +117,21 @@ def quadratic_part_is_negative_definite() -> ProofStep:
     qxx = -(Y * Y + (E - Z) * (E - Z) - R * R)
     det = (X * X + Y * Y + (E - Z) * (E - Z) - R * R) * ((E - Z) * (E - Z) - R * R)
     solver = z3.Solver()
-    solver.add(R > 0, X * X + Y * Y + (E - Z) * (E - Z) > R * R, (E - Z) * (E - Z) > R * R,
-               z3.Not(z3.And(qxx < 0, det > 0)))
+    solver.add(R > 0, X * X + Y * Y + (E - Z) * (E - Z) > R * R,
+               (E - Z) * (E - Z) > R * R if in_front else z3.BoolVal(True), z3.Not(z3.And(qxx < 0, det > 0)))
     check(solver.check() == z3.unsat, "z3 did not decide definiteness")
     return step("under camera-outside and in-front, Q_xx < 0 and the determinant > 0: negative definite, an ellipse",
                 "sympy identity + decision procedure (z3)", "Q_xx = -(c_y^2 + (e - c_z)^2 - r^2); Sylvester")
+
+
+def negative_controls() -> list[Control]:
+    return [
+        Control(delta_is_quadratic_in_the_pixel, {"degree": 1}, "Delta_B is linear in the pixel: silhouettes are lines"),
+        Control(discriminant_factors, {"plane_factor": lambda e, cz, r: (e - cz) ** 2 + r**2},
+                "the determinant's second factor is (e - b_z)^2 + R^2, a sign slipped"),
+        Control(quadratic_part_is_negative_definite, {"in_front": False},
+                "the quadratic part is negative definite without 'in front' (a sphere the camera plane cuts)"),
+    ]
 
 
 def prove() -> ProofRecord:
@@ -286,6 +297,7 @@ THEOREM = Theorem(
                 Hypothesis("in-front", "|e - b_z| > R_2")),
     reference=section(__doc__, "Reference"),
     prove=prove,
+    controls=negative_controls,
     verify=verify,
     necessity_cases=necessity_cases,
 )

@@ -44,6 +44,7 @@ from renderers.scene import vec3
 
 from . import power_order
 from ._core import (
+    Control,
     Evidence,
     Hypothesis,
     NecessityCase,
@@ -63,13 +64,19 @@ from .inputs.vectors import log_uniform
 # ---------------------------------------------------------------------------------------
 
 
-def the_order_is_a_constant_of_the_frame() -> ProofStep:
+def the_order_is_a_constant_of_the_frame(quantity=lambda hit: hit.c) -> ProofStep:
     # the power of the camera, c = |E - C|^2 - r^2, contains no pixel coordinate
     for k in (0, 1):
-        c = ex.camera_hit(ex.sphere(k)).c
+        c = quantity(ex.camera_hit(ex.sphere(k)))
         check(not (c.has(ex.x) or c.has(ex.y)), f"the power of sphere {k} depends on the pixel")
     return step("the camera's power |E - C|^2 - r^2 is independent of the pixel (x, y)", "sympy free symbols",
                 "so by Theorem 3.3c the order on every ray of the overlap is the same comparison")
+
+
+def negative_controls() -> list[Control]:
+    return [*power_order.negative_controls(),
+            Control(the_order_is_a_constant_of_the_frame, {"quantity": lambda hit: hit.b},
+                    "the camera quadratic's b = D.(E - C), which turns with the ray, is a constant of the frame")]
 
 
 def prove() -> ProofRecord:
@@ -272,6 +279,7 @@ THEOREM = Theorem(
     hypotheses=(Hypothesis("disjoint", "|C_A - C_B| > r_A + r_B"),),
     reference=section(__doc__, "Reference"),
     prove=prove,
+    controls=negative_controls,
     verify=verify,
     necessity_cases=necessity_cases,
 )

@@ -36,6 +36,7 @@ from renderers import expressions as ex
 
 from . import oracles, shadow_predicate
 from ._core import (
+    Control,
     Evidence,
     Hypothesis,
     NecessityCase,
@@ -55,14 +56,14 @@ from .inputs.segments import Configuration, receivers_with_blockers
 # ---------------------------------------------------------------------------------------
 
 
-def missing_the_union_is_missing_every_ball() -> ProofStep:
+def missing_the_union_is_missing_every_ball(combine=z3.Or) -> ProofStep:
     # the logical step: an s in (0, 1) on blocker 1's or blocker 2's sphere exists iff one exists for blocker 1
     # or one for blocker 2.  It needs no arithmetic, so 'the point s of the segment is on blocker j' is an
     # uninterpreted predicate on the reals, and the induction step from k to k + 1 is the same statement
     s = z3.Real("s")
     on1, on2 = (z3.Function(f"on_{j}", z3.RealSort(), z3.BoolSort()) for j in (1, 2))
     meets_union = z3.Exists([s], z3.And(s > 0, s < 1, z3.Or(on1(s), on2(s))))
-    meets_each = z3.Or(z3.Exists([s], z3.And(s > 0, s < 1, on1(s))), z3.Exists([s], z3.And(s > 0, s < 1, on2(s))))
+    meets_each = combine(z3.Exists([s], z3.And(s > 0, s < 1, on1(s))), z3.Exists([s], z3.And(s > 0, s < 1, on2(s))))
     solver = z3.Solver()
     solver.add(z3.Not(meets_union == meets_each))
     res = solver.check()
@@ -71,35 +72,54 @@ def missing_the_union_is_missing_every_ball() -> ProofStep:
                 "exists s distributes over or, for any predicates; with k blockers by induction on k")
 
 
-def each_factor_is_the_shadow_predicate() -> ProofStep:
+def each_factor_is_the_shadow_predicate(strict_light: bool = True) -> ProofStep:
     # Theorem 3.1, decided again here: each 'meets blocker j' is the three signs under the per-blocker hypotheses
-    rec = shadow_predicate.z3_decides_the_corrected_statement()
+    rec = shadow_predicate.z3_decides_the_corrected_statement(strict_light=strict_light)
     return step("under receiver-outside and light-outside for blocker j, 'meets blocker j' is Theorem 3.1's "
                 "three signs", rec.method, "Theorem 3.1's decision, rerun")
 
 
-def a_product_of_zero_one_masks_is_their_and() -> ProofStep:
+def a_product_of_zero_one_masks_is_their_and(values: tuple[int, int] = (0, 1)) -> ProofStep:
     # the integer step, by induction: the empty product is 1, and for P, lambda in {0, 1}, P lambda = 1 iff both are 1
     p, lam = z3.Ints("P lam")
+    lo, hi = values
     solver = z3.Solver()
-    solver.add(z3.Or(p == 0, p == 1), z3.Or(lam == 0, lam == 1), z3.Not((p * lam == 1) == z3.And(p == 1, lam == 1)))
+    solver.add(z3.Or(p == lo, p == hi), z3.Or(lam == lo, lam == hi),
+               z3.Not((p * lam == 1) == z3.And(p == 1, lam == 1)))
     check(solver.check() == z3.unsat, "the product of 0/1 masks is not their AND")
     solver = z3.Solver()
-    solver.add(z3.Or(p == 0, p == 1), z3.Or(lam == 0, lam == 1), z3.Not(z3.Or(p * lam == 0, p * lam == 1)))
+    solver.add(z3.Or(p == lo, p == hi), z3.Or(lam == lo, lam == hi), z3.Not(z3.Or(p * lam == 0, p * lam == 1)))
     check(solver.check() == z3.unsat, "a product of 0/1 masks left {0, 1}")
     return step("for lambda_j in {0, 1}: prod_j lambda_j = 1 iff every lambda_j = 1, and the product stays in {0, 1}",
                 "decision procedure (z3, integers) and induction on k", "the proof's last step")
 
 
-def the_symbolic_product_is_the_and_for_a_few_blockers() -> ProofStep:
+def _unshadowed(flag):
+    return 1 - sp.Piecewise((1, flag), (0, True))
+
+
+def the_symbolic_product_is_the_and_for_a_few_blockers(factor=_unshadowed) -> ProofStep:
     # a cross-check in sympy: the product of (1 - [shadowed_j]) as Piecewise is 1 exactly when no shadowed_j holds
     flags = sp.symbols("s1:5")
-    product = sp.Mul(*[1 - sp.Piecewise((1, f), (0, True)) for f in flags])
+    product = sp.Mul(*[factor(f) for f in flags])
     for values in np.ndindex(*(2,) * len(flags)):
         sub = {f: bool(v) for f, v in zip(flags, values, strict=True)}
         check((product.subs(sub) == 1) == (not any(sub.values())), f"product wrong at {sub}")
     return step("for 4 blockers, prod (1 - [shadowed_j]) = 1 exactly when no shadowed_j holds (all 16 cases)",
                 "sympy substitution", "a cross-check of the induction")
+
+
+def negative_controls() -> list[Control]:
+    return [
+        Control(missing_the_union_is_missing_every_ball, {"combine": z3.And},
+                "the segment meets the union of the blockers iff it meets every one of them"),
+        Control(each_factor_is_the_shadow_predicate, {"strict_light": False},
+                "each factor is the three signs under the chapter's printed hypotheses (f(1) >= 0)"),
+        Control(a_product_of_zero_one_masks_is_their_and, {"values": (-1, 1)},
+                "a product of +-1 masks is their AND ((-1)(-1) = 1)"),
+        Control(the_symbolic_product_is_the_and_for_a_few_blockers, {"factor": lambda f: sp.Piecewise((1, f), (0, True))},
+                "prod [shadowed_j] is 1 exactly when no blocker shadows (the factors not complemented)"),
+    ]
 
 
 def prove() -> ProofRecord:
@@ -227,6 +247,7 @@ THEOREM = Theorem(
                 Hypothesis("light-outside", "|L - C_j| > r_j for every blocker j")),
     reference=section(__doc__, "Reference"),
     prove=prove,
+    controls=negative_controls,
     verify=verify,
     necessity_cases=necessity_cases,
     findings=("The chapter's 'linear growth in k', measured (evidence notes, 'swell'): every form grows linearly; "

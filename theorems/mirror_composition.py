@@ -37,6 +37,7 @@ from __future__ import annotations
 
 import math
 import random
+from dataclasses import replace
 from fractions import Fraction
 from functools import cache
 
@@ -50,6 +51,7 @@ from renderers.scene import vec3
 
 from . import oracles
 from ._core import (
+    Control,
     Evidence,
     Hypothesis,
     NecessityCase,
@@ -69,7 +71,11 @@ from .inputs.mirrors import Mirror, mirrors
 # ---------------------------------------------------------------------------------------
 
 
-def the_mirror_keeps_the_ray_s_length_on_the_sphere() -> ProofStep:
+def _length_change(d, f, r):
+    return 4 * algebra.dot(d, f) ** 2 * (algebra.dot(f, f) - r**2) / r**4
+
+
+def the_mirror_keeps_the_ray_s_length_on_the_sphere(claimed=_length_change) -> ProofStep:
     # sympy in full generality: R.R - D.D = 4 (D.F)^2 (F.F - r^2) / r^4, which vanishes on the sphere
     d = sp.symbols("d_x d_y d_z", real=True)
     p = sp.symbols("p_x p_y p_z", real=True)
@@ -77,32 +83,31 @@ def the_mirror_keeps_the_ray_s_length_on_the_sphere() -> ProofStep:
     r = sp.Symbol("r", positive=True)
     m = algebra.mirror_direction(d, p, c, r)
     f = algebra.sub(p, c)
-    gap = sp.simplify(algebra.dot(m, m) - algebra.dot(d, d) - 4 * algebra.dot(d, f) ** 2
-                      * (algebra.dot(f, f) - r**2) / r**4)
+    gap = sp.simplify(algebra.dot(m, m) - algebra.dot(d, d) - claimed(d, f, r))
     check(gap == 0, f"|R|^2 - |D|^2 is not 4 (D.F)^2 (|F|^2 - r^2) / r^4: {gap}")
     return step("|R|^2 = |D|^2 + 4 (D.F)^2 (|F|^2 - r_A^2) / r_A^4: on A the mirror keeps the ray's length",
                 "sympy identity, general symbols", "so R is D reflected in the plane normal to F exactly when on-A holds")
 
 
-def a_ray_from_outside_meets_a_sphere_ahead_iff_two_signs() -> ProofStep:
+def a_ray_from_outside_meets_a_sphere_ahead_iff_two_signs(outside: bool = True) -> ProofStep:
     # z3, a decision procedure for real arithmetic: the quantifier over s > 0 eliminated, for a > 0 and c > 0
     a, b, c, s = z3.Reals("a b c s")
     meets = z3.Exists([s], z3.And(s > 0, a * s * s + 2 * b * s + c == 0))
     signs = z3.And(b * b - a * c >= 0, b < 0)
     solver = z3.Solver()
-    solver.add(a > 0, c > 0, z3.Not(meets == signs))
+    solver.add(a > 0, c > 0 if outside else z3.BoolVal(True), z3.Not(meets == signs))
     res = solver.check()
     check(res == z3.unsat, f"z3: {res}")
     return step("for a > 0 and c > 0: (exists s > 0 with a s^2 + 2 b s + c = 0) iff b^2 - a c >= 0 and b < 0",
                 "decision procedure (z3, nonlinear real arithmetic)", "the mirror ray's Shadow Predicate")
 
 
-def a_point_of_a_lies_outside_a_disjoint_b() -> ProofStep:
+def a_point_of_a_lies_outside_a_disjoint_b(apart=lambda d, ra, rb: d > ra + rb) -> ProofStep:
     # z3 on the reals, with C_A at the origin and C_B on the x axis (a rotation and a translation of the scene):
     # |P| = r_A and |C_B| > r_A + r_B force |P - C_B| > r_B
     px, py, pz, dist, ra, rb = z3.Reals("p_x p_y p_z d r_A r_B")
     solver = z3.Solver()
-    solver.add(ra > 0, rb > 0, dist > ra + rb, px * px + py * py + pz * pz == ra * ra,
+    solver.add(ra > 0, rb > 0, apart(dist, ra, rb), px * px + py * py + pz * pz == ra * ra,
                z3.Not((px - dist) ** 2 + py * py + pz * pz - rb * rb > 0))
     res = solver.check()
     check(res == z3.unsat, f"z3: {res}")
@@ -110,14 +115,14 @@ def a_point_of_a_lies_outside_a_disjoint_b() -> ProofStep:
                 "coordinates with C_A = 0 and C_B on the x axis; the statement is invariant under rigid motions")
 
 
-def the_composition_stays_in_q_sqrt_delta() -> ProofStep:
+def the_composition_stays_in_q_sqrt_delta(quadratic=None) -> ProofStep:
     # the closure argument, run: every quantity is built from the rationals and t_A in Q(sqrt(Delta_A)) by +, -, *
     # and division by the rational r_A^2 only; the exact surd type would raise on anything else.  Run on random
     # rational inputs (a, b rational; d the pixel's Delta_A), each quantity comes back as a + b sqrt(d)
     rng = random.Random(3)
     for _ in range(8):
         case = _random_rational_case(rng)
-        q = exact_mirror_quadratic(case)
+        q = (quadratic or exact_mirror_quadratic)(case)
         for v in (*q, algebra.discriminant(q)):
             check(isinstance(v, Surd), f"a mirror quantity left Q(sqrt(Delta_A)): {v!r}")
     return step("every mirror quantity (R, a_r, b_r, c_r, Delta_r) is a + b sqrt(Delta_A), a and b rational",
@@ -125,16 +130,33 @@ def the_composition_stays_in_q_sqrt_delta() -> ProofStep:
                 "so their signs are decided exactly by renderers.exact.sign_surd")
 
 
-def the_composed_discriminant_reduces_to_u_plus_v_root() -> ProofStep:
+def the_composed_discriminant_reduces_to_u_plus_v_root(quadratic=None) -> ProofStep:
     sizes = composition_sizes()
     check(sizes["w_degree_after"] <= 1, f"after reduction modulo w^2 = Delta_A, degree {sizes['w_degree_after']} in w")
-    reduced_form_matches_the_staged_surds()
+    reduced_form_matches_the_staged_surds(quadratic=quadratic)
     return step(f"with A at the origin, Delta_r = (U + V sqrt(Delta_A)) / (r_A^4 A_q^6), U of degree "
                 f"{sizes['u_degree']} and V of degree {sizes['v_degree']} in (x, y)",
                 "sympy: the numerator as a polynomial in w = sqrt(Delta_A), reduced modulo w^2 - Delta_A; "
                 "checked equal to the staged surds exactly at random rational points",
                 f"{sizes['u_ops']} + {sizes['v_ops']} operations (count_ops), against the staged form's "
                 f"{sizes['staged_ops']} after CSE")
+
+
+def negative_controls() -> list[Control]:
+    return [
+        Control(the_mirror_keeps_the_ray_s_length_on_the_sphere,
+                {"claimed": lambda d, f, r: 2 * algebra.dot(d, f) ** 2 * (algebra.dot(f, f) - r**2) / r**4},
+                "|R|^2 - |D|^2 = 2 (D.F)^2 (|F|^2 - r^2) / r^4, half the true change"),
+        Control(a_ray_from_outside_meets_a_sphere_ahead_iff_two_signs, {"outside": False},
+                "from any origin, even inside the sphere, the ray meets it ahead iff the two signs hold"),
+        Control(a_point_of_a_lies_outside_a_disjoint_b, {"apart": lambda d, ra, rb: d >= ra + rb},
+                "a point of A lies strictly outside a B that touches A"),
+        Control(the_composition_stays_in_q_sqrt_delta, {"quadratic": float_mirror_quadratic},
+                "the mirror quadratic as float64 computes it is in Q(sqrt(Delta_A))"),
+        Control(the_composed_discriminant_reduces_to_u_plus_v_root,
+                {"quadratic": lambda case: exact_mirror_quadratic(replace(case, r_b=2 * case.r_b))},
+                "U + V sqrt(Delta_A) is the discriminant of the mirror ray against a B of twice the radius"),
+    ]
 
 
 def prove() -> ProofRecord:
@@ -197,14 +219,15 @@ def composition_sizes() -> dict:
             "u_ops": int(sp.count_ops(u)), "v_ops": int(sp.count_ops(v)), "staged_ops": _staged_ops()}
 
 
-def reduced_form_matches_the_staged_surds(cases: int = 3) -> None:
-    """U + V sqrt(Delta_A), divided by r_A^4 A_q^6, equals the staged Delta_r exactly (A at the origin)."""
+def reduced_form_matches_the_staged_surds(cases: int = 3, quadratic=None) -> None:
+    """U + V sqrt(Delta_A), divided by r_A^4 A_q^6, equals the staged Delta_r exactly (A at the origin), the
+    staged quadratic being :func:`exact_mirror_quadratic` unless ``quadratic`` (a negative control's) is given."""
     x, y, e, ra, rb, cb = _seed_setting()
     u, v, _delta_a, _, _ = _reduced()
     rng = random.Random(5)
     for _ in range(cases):
         case = _random_rational_case(rng, centred=True)
-        dr = algebra.discriminant(exact_mirror_quadratic(case))
+        dr = algebra.discriminant((quadratic or exact_mirror_quadratic)(case))
         fe, fx, fy, _a, fra, fb, frb = _fractions(case)
         values = {x: fx, y: fy, e: fe, ra: fra, rb: frb, **dict(zip(cb, fb, strict=True))}
         values = {k: sp.Rational(val.numerator, val.denominator) for k, val in values.items()}
@@ -402,6 +425,7 @@ THEOREM = Theorem(
                 Hypothesis("outside-B", "P lies outside sphere B (c_r > 0), as when A and B are disjoint")),
     reference=section(__doc__, "Reference"),
     prove=prove,
+    controls=negative_controls,
     verify=verify,
     necessity_cases=necessity_cases,
     slow_measurements=lambda: {"seed_expanded_ops": seed_count()},

@@ -40,6 +40,7 @@ from renderers.exact import sign_surd, sign_u_plus_root_minus_root
 from renderers.scene import vec3
 
 from ._core import (
+    Control,
     Evidence,
     Hypothesis,
     NecessityCase,
@@ -59,21 +60,26 @@ from .inputs.vectors import log_uniform, orthonormal, unit
 # ---------------------------------------------------------------------------------------
 
 
-def near_and_far_roots_multiply_to_the_power() -> ProofStep:
+def _vieta(hit, aq):
+    return hit.c / aq, -2 * hit.b / aq
+
+
+def near_and_far_roots_multiply_to_the_power(claimed=_vieta) -> ProofStep:
     hit = ex.camera_hit(ex.sphere(0))
     aq = ex.a_q()
     t_far = (-hit.b + sp.sqrt(hit.delta)) / aq
-    check(sp.simplify(hit.t * t_far - hit.c / aq) == 0, "t_near t_far != c / A_q")
-    check(sp.simplify(hit.t + t_far + 2 * hit.b / aq) == 0, "t_near + t_far != -2 b / A_q")
+    product, total = claimed(hit, aq)
+    check(sp.simplify(hit.t * t_far - product) == 0, f"t_near t_far != {product}")
+    check(sp.simplify(hit.t + t_far - total) == 0, f"t_near + t_far != {total}")
     return step("t_near * t_far = pi / A_q and t_near + t_far = -2 b / A_q (Vieta, on the renderer's camera ray)",
                 "sympy identity", "c = |E - C|^2 - r^2 is the power of the camera")
 
 
-def disjoint_balls_share_no_point() -> ProofStep:
+def disjoint_balls_share_no_point(apart=lambda d, r1, r2: d > r1 + r2) -> ProofStep:
     # without loss of generality C_1 = 0 and C_2 = (d, 0, 0): rotations and translations keep both sides
     x, y, z, d, r1, r2 = z3.Reals("x y z d r1 r2")
     solver = z3.Solver()
-    solver.add(r1 > 0, r2 > 0, d > r1 + r2,
+    solver.add(r1 > 0, r2 > 0, apart(d, r1, r2),
                x * x + y * y + z * z <= r1 * r1, (x - d) * (x - d) + y * y + z * z <= r2 * r2)
     res = solver.check()
     check(res == z3.unsat, f"z3: {res}")
@@ -81,23 +87,36 @@ def disjoint_balls_share_no_point() -> ProofStep:
                 "decision procedure (z3 nonlinear real arithmetic)", "after placing C_1 = 0, C_2 = (d, 0, 0)")
 
 
-def disjoint_positive_chords_order_their_products() -> ProofStep:
+def disjoint_positive_chords_order_their_products(ahead: bool = True) -> ProofStep:
     a, b, c, d = z3.Reals("a b c d")
     solver = z3.Solver()
-    solver.add(a > 0, a <= b, b < c, c <= d, z3.Not(a * b < c * d))
+    solver.add(a > 0 if ahead else z3.BoolVal(True), a <= b, b < c, c <= d, z3.Not(a * b < c * d))
     check(solver.check() == z3.unsat, "chord products not ordered")
     return step("0 < t1n <= t1f < t2n <= t2f implies t1n t1f < t2n t2f: the first chord has the smaller power",
                 "decision procedure (z3)")
 
 
-def a_ball_containing_the_origin_of_the_ray_is_met_first() -> ProofStep:
+def a_ball_containing_the_origin_of_the_ray_is_met_first(forward: bool = True) -> ProofStep:
     # O inside ball 1 (pi_1 < 0): its chord contains 0; ball 2 met forward with a disjoint chord lies beyond
     a, b, c, d = z3.Reals("t1n t1f t2n t2f")
     solver = z3.Solver()
-    solver.add(a < 0, b > 0, c <= d, d > 0, z3.Or(b < c, d < a), z3.Not(b < c))
+    solver.add(a < 0, b > 0, c <= d, d > 0 if forward else z3.BoolVal(True), z3.Or(b < c, d < a), z3.Not(b < c))
     check(solver.check() == z3.unsat, "inside case not decided")
     return step("if O is inside ball 1 (negative power), ball 2's forward chord lies beyond ball 1's exit",
                 "decision procedure (z3)", "so the conclusion holds for O inside one ball as well")
+
+
+def negative_controls() -> list[Control]:
+    return [
+        Control(near_and_far_roots_multiply_to_the_power, {"claimed": lambda hit, aq: (hit.c, -2 * hit.b / aq)},
+                "t_near t_far = c, the power without the 1 / A_q"),
+        Control(disjoint_balls_share_no_point, {"apart": lambda d, r1, r2: d >= r1 + r2},
+                "tangent balls (|C_1 - C_2| = r_1 + r_2) share no point"),
+        Control(disjoint_positive_chords_order_their_products, {"ahead": False},
+                "chords that may start behind the origin are ordered by their products"),
+        Control(a_ball_containing_the_origin_of_the_ray_is_met_first, {"forward": False},
+                "a ball containing O is met before a ball the ray meets only backwards"),
+    ]
 
 
 def prove() -> ProofRecord:
@@ -265,6 +284,7 @@ THEOREM = Theorem(
     hypotheses=(Hypothesis("disjoint", "|C_1 - C_2| > r_1 + r_2"),),
     reference=section(__doc__, "Reference"),
     prove=prove,
+    controls=negative_controls,
     verify=verify,
     necessity_cases=necessity_cases,
     findings=(

@@ -37,6 +37,7 @@ from renderers import InvalidArgument, Scene, render
 from renderers import expressions as ex
 
 from ._core import (
+    Control,
     Evidence,
     Hypothesis,
     NecessityCase,
@@ -66,14 +67,14 @@ STAGED = {ex.t_staged: ex.t_staged, ex.q_staged: lam**2 * ex.q_staged}
 # ---------------------------------------------------------------------------------------
 
 
-def _scaled(expr):
-    return expr.xreplace({**{s: lam * s for s in LENGTHS}, **STAGED})
+def _scaled(expr, lengths=LENGTHS):
+    return expr.xreplace({**{s: lam * s for s in lengths}, **STAGED})
 
 
-def every_generated_quantity_is_homogeneous() -> ProofStep:
+def every_generated_quantity_is_homogeneous(degrees_of=DEGREES) -> ProofStep:
     gens = {g.name: g for g in ex.generated()}
     checked = 0
-    for name, degrees in DEGREES.items():
+    for name, degrees in degrees_of.items():
         for out, d in zip(gens[name].outputs, degrees, strict=True):
             # max(v, 0) is v wherever the regularized root is read (Delta >= 0: a hit); where Delta < 0 its t
             # belongs to no pixel.  And max(lambda^4 v, 0) = lambda^4 max(v, 0) for lambda > 0 in any case.
@@ -84,21 +85,30 @@ def every_generated_quantity_is_homogeneous() -> ProofStep:
                 "sympy identity", "simplify(f(lambda v) - lambda^d f(v)) == 0; the proof's first half")
 
 
-def every_sign_condition_is_invariant() -> ProofStep:
+def every_sign_condition_is_invariant(lengths=LENGTHS) -> ProofStep:
     gens = {g.name: g for g in ex.generated()}
     checked = 0
     for name in ("shadowed_naive", "shadowed_stable"):
         (pred,) = gens[name].outputs
         for rel in pred.atoms(sp.Rel):
             diff = rel.lhs - rel.rhs
-            d = sp.degree(sp.Poly(sp.expand(_scaled(diff)), lam))
-            check(sp.expand(_scaled(diff) - lam**d * diff) == 0, f"{name}: {rel} is not homogeneous")
+            d = sp.degree(sp.Poly(sp.expand(_scaled(diff, lengths)), lam))
+            check(sp.expand(_scaled(diff, lengths) - lam**d * diff) == 0, f"{name}: {rel} is not homogeneous")
             checked += 1
     delta = gens["camera_hit"].outputs[0]
-    check(sp.expand(_scaled(delta) - lam**4 * delta) == 0, "the hit test Delta >= 0 is not homogeneous")
+    check(sp.expand(_scaled(delta, lengths) - lam**4 * delta) == 0, "the hit test Delta >= 0 is not homogeneous")
     return step(f"each of the {checked + 1} sign conditions (the hit test, Theorem 3.1's signs) compares a "
                 "homogeneous polynomial with 0: with lambda > 0 its sign is unchanged", "sympy identity",
                 "lambda^d > 0 multiplies each side; the proof's second half")
+
+
+def negative_controls() -> list[Control]:
+    return [
+        Control(every_generated_quantity_is_homogeneous, {"degrees_of": {**DEGREES, "hit_point": (0, 0, 0)}},
+                "the hit point is of degree 0, a direction rather than a point"),
+        Control(every_sign_condition_is_invariant, {"lengths": LENGTHS - {ex.BLOCKER.radius}},
+                "the signs are invariant under a scaling that leaves the blocker's radius fixed"),
+    ]
 
 
 def prove() -> ProofRecord:
@@ -183,6 +193,7 @@ THEOREM = Theorem(
     hypotheses=(Hypothesis("uniform", "one factor lambda for every length"), Hypothesis("positive", "lambda > 0")),
     reference=section(__doc__, "Reference"),
     prove=prove,
+    controls=negative_controls,
     verify=verify,
     necessity_cases=necessity_cases,
 )

@@ -47,6 +47,7 @@ from renderers.camera import pixel_grid
 from renderers.shadow import gamma
 
 from ._core import (
+    Control,
     Evidence,
     Hypothesis,
     NecessityCase,
@@ -69,54 +70,67 @@ s, a2, b2 = sp.symbols("s a_2 b_2", real=True)
 # ---------------------------------------------------------------------------------------
 
 
-def roots_are_zero_and_minus_two_b_over_a() -> ProofStep:
+def roots_are_zero_and_minus_two_b_over_a(claimed=(0, -2 * b2 / a2)) -> ProofStep:
     roots = sp.solve(sp.Eq(a2 * s**2 + 2 * b2 * s, 0), s)
-    check(set(roots) == {0, -2 * b2 / a2}, f"roots {roots}")
+    check(set(roots) == set(claimed), f"roots {roots}")
     return step("with c2 = 0 the roots of f are s = 0 and s = -2 b2 / a2", "sympy solve")
 
 
-def far_end_value_is_the_light_power() -> ProofStep:
+def far_end_value_is_the_light_power(end: int = 1) -> ProofStep:
     p, lv, c, r = ex.POINT, ex.LIGHT.position, ex.BLOCKER.center, ex.BLOCKER.radius
     q = ex.shadow_quadratic(p, lv, c, r)
-    check(sp.expand(algebra.value(q, 1) - algebra.power(lv, c, r)) == 0, "f(1) != |L - C|^2 - r^2")
+    check(sp.expand(algebra.value(q, end) - algebra.power(lv, c, r)) == 0, f"f({end}) != |L - C|^2 - r^2")
     return step("f(1) = a2 + 2 b2 + c2 = |L - C|^2 - r^2, so a2 + 2 b2 > 0 when c2 = 0 and L is outside",
                 "sympy identity")
 
 
-def b2_is_r_times_length_times_mu() -> ProofStep:
+def b2_is_r_times_length_times_mu(length=sp.sqrt) -> ProofStep:
     # the renderer's mu at its own hit point, against the self-quadratic's b2
     sphere = ex.SPHERE
     hit = ex.camera_hit(sphere)
     lv = ex.LIGHT.position
     mu = ex.light_terms(hit, lv, "blinn").mu
     q = ex.shadow_quadratic(hit.point, lv, sphere.center, sphere.radius)
-    check(sp.simplify(q.b - sphere.radius * sp.sqrt(q.a) * mu) == 0, "b2 != r |L - P| mu")
+    check(sp.simplify(q.b - sphere.radius * length(q.a) * mu) == 0, f"b2 != r {length(sp.Symbol('a2'))} mu")
     return step("b2 = r |L - P| mu, so sign(b2) = sign(mu) (for the renderer's own mu)", "sympy identity",
                 "simplify(b2 - r sqrt(a2) mu) == 0 at the camera hit point of renderers.expressions")
 
 
-def z3_decides_the_reduced_statement() -> ProofStep:
+def z3_decides_the_reduced_statement(light_outside: bool = True) -> ProofStep:
     A, B, S = z3.Reals("a2 b2 s")
     solver = z3.Solver()
     exists = z3.Exists([S], z3.And(S > 0, S < 1, A * S * S + 2 * B * S == 0))
-    solver.add(A > 0, A + 2 * B > 0, z3.Not(exists == (B < 0)))
+    solver.add(A > 0, A + 2 * B > 0 if light_outside else z3.BoolVal(True), z3.Not(exists == (B < 0)))
     res = solver.check()
     check(res == z3.unsat, f"z3: {res}")
     return step("for all a2 > 0, b2 with a2 + 2 b2 > 0: (exists s in (0,1), a2 s^2 + 2 b2 s = 0) <=> b2 < 0",
                 "decision procedure (z3 nonlinear real arithmetic)", "negation unsat")
 
 
-def z3_finds_the_terminator_gap() -> ProofStep:
+def z3_finds_the_terminator_gap(reading=lambda b: b <= 0) -> ProofStep:
     A, B, S = z3.Reals("a2 b2 s")
     solver = z3.Solver()
     exists = z3.Exists([S], z3.And(S > 0, S < 1, A * S * S + 2 * B * S == 0))
     # "self-shadowed <=> max(0, mu) = 0", i.e. <=> b2 <= 0
-    solver.add(A > 0, A + 2 * B > 0, z3.Not(exists == (B <= 0)))
+    solver.add(A > 0, A + 2 * B > 0, z3.Not(exists == reading(B)))
     check(solver.check() == z3.sat, "expected the terminator counterexample")
     m = solver.model()
     check(m[B] is not None and m.eval(B).as_fraction() == 0, f"unexpected model {m}")
     return step("'self-shadowed <=> max(0, mu) = 0' fails exactly on the terminator b2 = 0 (mu = 0)",
                 "decision procedure (z3)", f"model {m}")
+
+
+def negative_controls() -> list[Control]:
+    return [
+        Control(roots_are_zero_and_minus_two_b_over_a, {"claimed": (0, -b2 / a2)}, "the roots are 0 and -b2 / a2"),
+        Control(far_end_value_is_the_light_power, {"end": 0},
+                "f(0), the receiver's own power |P - C|^2 - r^2, is the light's"),
+        Control(b2_is_r_times_length_times_mu, {"length": lambda a: 2 * sp.sqrt(a)}, "b2 = 2 r |L - P| mu"),
+        Control(z3_decides_the_reduced_statement, {"light_outside": False},
+                "self-shadowed <=> b2 < 0 with the light anywhere, inside the sphere too"),
+        Control(z3_finds_the_terminator_gap, {"reading": lambda b: b < 0},
+                "'self-shadowed <=> mu < 0' also fails somewhere (it does not: it is the theorem)"),
+    ]
 
 
 def prove() -> ProofRecord:
@@ -270,6 +284,7 @@ THEOREM = Theorem(
     hypotheses=(Hypothesis("light-outside", "|L - C| > r"),),
     reference=section(__doc__, "Reference"),
     prove=prove,
+    controls=negative_controls,
     verify=verify,
     necessity_cases=necessity_cases,
     findings=(

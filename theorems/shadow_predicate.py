@@ -53,6 +53,7 @@ from renderers.scene import vec3
 
 from . import oracles
 from ._core import (
+    Control,
     Evidence,
     Hypothesis,
     NecessityCase,
@@ -77,34 +78,34 @@ DELTA = b2**2 - a2 * c2
 # ---------------------------------------------------------------------------------------
 
 
-def segment_gives_the_shadow_quadratic() -> ProofStep:
+def segment_gives_the_shadow_quadratic(quadratic=ex.shadow_quadratic) -> ProofStep:
     # |P + s(L - P) - C|^2 - r^2 expands to a2 s^2 + 2 b2 s + c2 with the renderer's a2, b2, c2
     p, lv, c, r = ex.POINT, ex.LIGHT.position, ex.BLOCKER.center, ex.BLOCKER.radius
-    q = ex.shadow_quadratic(p, lv, c, r)
+    q = quadratic(p, lv, c, r)
     point = p + s * (lv - p) - c
     check(sp.expand(point.dot(point) - r**2 - algebra.value(q, s)) == 0, "segment substitution differs from f(s)")
     return step("the segment P + s(L - P) meets the sphere where f(s) = a2 s^2 + 2 b2 s + c2 = 0",
                 "sympy identity", "expand(|P + s(L-P) - C|^2 - r^2 - f(s)) == 0, every quantity a symbol")
 
 
-def vertex_value_is_minus_delta_over_a() -> ProofStep:
+def vertex_value_is_minus_delta_over_a(delta=DELTA) -> ProofStep:
     s_v = -b2 / a2
-    check(sp.simplify(F_OF_S.subs(s, s_v) + DELTA / a2) == 0, "f(s_v) != -Delta_s/a2")
+    check(sp.simplify(F_OF_S.subs(s, s_v) + delta / a2) == 0, "f(s_v) != -Delta_s/a2")
     return step("f(s_v) = -Delta_s / a2 at the vertex s_v = -b2/a2", "sympy identity",
                 "simplify(f(-b2/a2) + (b2^2 - a2 c2)/a2) == 0")
 
 
-def endpoint_values() -> ProofStep:
-    check(F_OF_S.subs(s, 0) == c2, "f(0) != c2")
-    check(sp.expand(F_OF_S.subs(s, 1) - (a2 + 2 * b2 + c2)) == 0, "f(1) != a2 + 2 b2 + c2")
+def endpoint_values(claimed=(c2, a2 + 2 * b2 + c2)) -> ProofStep:
+    check(F_OF_S.subs(s, 0) == claimed[0], f"f(0) != {claimed[0]}")
+    check(sp.expand(F_OF_S.subs(s, 1) - claimed[1]) == 0, f"f(1) = {sp.expand(F_OF_S.subs(s, 1))} != {claimed[1]}")
     return step("f(0) = c2 and f(1) = a2 + 2 b2 + c2", "sympy identity")
 
 
-def sturm_sequence_is_f_fprime_delta() -> ProofStep:
+def sturm_sequence_is_f_fprime_delta(delta=DELTA) -> ProofStep:
     seq = sp.sturm(sp.Poly(F_OF_S, s))
     check(len(seq) == 3, f"expected a Sturm sequence of length 3, got {len(seq)}")
     # sympy returns multiples by the positive factors 1/a2 and 1/a2^2 (a2 > 0)
-    expected = [F_OF_S / a2, sp.diff(F_OF_S, s) / a2, DELTA / a2**2]
+    expected = [F_OF_S / a2, sp.diff(F_OF_S, s) / a2, delta / a2**2]
     for got, want in zip(seq, expected, strict=True):
         check(sp.simplify(got.as_expr() - want) == 0, f"Sturm term {got} != {want}")
     return step("the Sturm sequence of f is (f, f', Delta_s / a2) up to positive factors", "sympy sturm",
@@ -116,7 +117,11 @@ def _variations(values: list[int]) -> int:
     return sum(1 for u, v in itertools.pairwise(signs) if u != v)
 
 
-def sign_variation_count_matches_predicate() -> ProofStep:
+def _predicate(sb: int, sab: int, sd: int) -> bool:
+    return sd >= 0 and sb < 0 and sab > 0
+
+
+def sign_variation_count_matches_predicate(predicate_of=_predicate) -> ProofStep:
     # With c2 > 0 and f(1) > 0, V(0) - V(1) counts the distinct roots in (0, 1].
     # Enumerate every sign pattern of (b2, a2 + b2, Delta_s) that real a2 > 0 admits.
     checked = 0
@@ -132,15 +137,15 @@ def sign_variation_count_matches_predicate() -> ProofStep:
         seq0 = [1, sb] + ([sd] if sd != 0 else [])
         seq1 = [1, sab] + ([sd] if sd != 0 else [])
         count = _variations(seq0) - _variations(seq1)
-        predicate = sd >= 0 and sb < 0 and sab > 0
+        predicate = predicate_of(sb, sab, sd)
         check((count > 0) == predicate, f"signs {(sb, sab, sd)}: Sturm count {count}, predicate {predicate}")
     return step("Sturm's count of roots in (0, 1) is positive exactly when Delta_s >= 0, b2 < 0, a2 + b2 > 0",
                 "Sturm sign count", f"{checked} realizable sign patterns of (b2, a2+b2, Delta_s), each checked")
 
 
-def receiver_on_the_skin_roots_are_zero_and_minus_two_b_over_a() -> ProofStep:
+def receiver_on_the_skin_roots_are_zero_and_minus_two_b_over_a(claimed=(0, -2 * b2 / a2)) -> ProofStep:
     roots = sp.solve(sp.Eq(F_OF_S.subs(c2, 0), 0), s)
-    check(set(roots) == {0, -2 * b2 / a2}, f"roots {roots}")
+    check(set(roots) == set(claimed), f"roots {roots}")
     return step("with c2 = 0 the roots are 0 and -2 b2 / a2 (the boundary case Sturm's count excludes)",
                 "sympy solve")
 
@@ -156,39 +161,39 @@ def _z3_statement(strict_light: bool, closed: bool):
     return solver, (A, B, C)
 
 
-def z3_decides_the_corrected_statement() -> ProofStep:
-    solver, _ = _z3_statement(strict_light=True, closed=False)
+def z3_decides_the_corrected_statement(strict_light: bool = True) -> ProofStep:
+    solver, _ = _z3_statement(strict_light=strict_light, closed=False)
     res = solver.check()
     check(res == z3.unsat, f"z3 says {res}: {solver.model() if res == z3.sat else ''}")
     return step("for all real a2 > 0, b2, c2 >= 0 with f(1) > 0: (exists s in (0,1), f(s) = 0) <=> predicate",
                 "decision procedure (z3 nonlinear real arithmetic)", "negation unsat")
 
 
-def z3_decides_the_degenerate_segment() -> ProofStep:
+def z3_decides_the_degenerate_segment(light_outside=lambda c: c > 0) -> ProofStep:
     # a2 = 0 only when P = L, and then b2 = 0 and f is the constant c2 = f(1) > 0
     A, B, C, S = z3.Reals("a2 b2 c2 s")
     solver = z3.Solver()
     f = A * S * S + 2 * B * S + C
-    solver.add(A == 0, B == 0, C > 0,
+    solver.add(A == 0, B == 0, light_outside(C),
                z3.Not(z3.Exists([S], z3.And(S > 0, S < 1, f == 0)) == z3.And(B * B - A * C >= 0, B < 0, A + B > 0)))
     check(solver.check() == z3.unsat, "degenerate segment not decided")
     return step("P = L (a2 = b2 = 0) with the light strictly outside: both sides are false",
                 "decision procedure (z3)", "so a2 > 0 is not a hypothesis")
 
 
-def z3_decides_the_closed_ball_reading_under_the_seed_hypotheses() -> ProofStep:
-    solver, _ = _z3_statement(strict_light=False, closed=True)
+def z3_decides_the_closed_ball_reading_under_the_seed_hypotheses(closed: bool = True) -> ProofStep:
+    solver, _ = _z3_statement(strict_light=False, closed=closed)
     check(solver.check() == z3.unsat, "closed-ball reading not proved")
     return step("under the seed's own hypotheses (f(1) >= 0) the predicate decides "
                 "exists s in (0,1) with f(s) <= 0: the open segment meets the closed ball",
                 "decision procedure (z3)", "negation unsat")
 
 
-def stable_forms_are_lagrange_identities() -> ProofStep:
+def stable_forms_are_lagrange_identities(forms=algebra.stable_terms) -> ProofStep:
     # the reformulation renderers.shadow uses: Delta_s = r^2 a2 - |f x d|^2 and a2 + b2 = g.d
     p, lv, c, r = ex.POINT, ex.LIGHT.position, ex.BLOCKER.center, ex.BLOCKER.radius
     q = ex.shadow_quadratic(p, lv, c, r)
-    stable = algebra.stable_terms(p, lv, c, r)
+    stable = forms(p, lv, c, r)
     check(sp.expand(algebra.discriminant(q) - stable.delta_s) == 0, "Lagrange form of Delta_s fails")
     check(sp.expand(q.a + q.b - stable.ab) == 0, "a2 + b2 != (L - C).(L - P)")
     return step("Delta_s = r^2 a2 - |(P-C) x (L-P)|^2 and a2 + b2 = (L-C).(L-P)", "sympy identity",
@@ -201,6 +206,37 @@ def printed_statement_counterexample() -> str:
         return "none"
     m = solver.model()
     return f"a2 = {m[A]}, b2 = {m[B]}, c2 = {m[C]}"
+
+
+def negative_controls() -> list[Control]:
+    def b2_reversed(p, lv, c, r):
+        q = ex.shadow_quadratic(p, lv, c, r)
+        return q._replace(b=-q.b)
+
+    def lagrange_reversed(p, lv, c, r):
+        t = algebra.stable_terms(p, lv, c, r)
+        return t._replace(delta_s=-t.delta_s)
+
+    return [
+        Control(segment_gives_the_shadow_quadratic, {"quadratic": b2_reversed},
+                "the segment meets the sphere where a2 s^2 - 2 b2 s + c2 = 0 (b2 = (P - C).(P - L))"),
+        Control(vertex_value_is_minus_delta_over_a, {"delta": b2**2 + a2 * c2}, "f(s_v) = -(b2^2 + a2 c2) / a2"),
+        Control(endpoint_values, {"claimed": (c2, a2 + b2 + c2)}, "f(1) = a2 + b2 + c2"),
+        Control(sturm_sequence_is_f_fprime_delta, {"delta": b2**2 + a2 * c2},
+                "the Sturm sequence ends in (b2^2 + a2 c2) / a2"),
+        Control(sign_variation_count_matches_predicate, {"predicate_of": lambda sb, sab, sd: sd >= 0 and sb < 0},
+                "Sturm's count is positive exactly when Delta_s >= 0 and b2 < 0 (a2 + b2 > 0 dropped)"),
+        Control(receiver_on_the_skin_roots_are_zero_and_minus_two_b_over_a, {"claimed": (0, -b2 / a2)},
+                "with c2 = 0 the roots are 0 and -b2 / a2"),
+        Control(z3_decides_the_corrected_statement, {"strict_light": False},
+                "the chapter's printed Theorem 3.1 (f(1) >= 0: a light on the blocker's skin)"),
+        Control(z3_decides_the_degenerate_segment, {"light_outside": lambda c: c >= 0},
+                "P = L decides the same way when P = L lies on the blocker's skin"),
+        Control(z3_decides_the_closed_ball_reading_under_the_seed_hypotheses, {"closed": False},
+                "under the seed's hypotheses the predicate decides the open reading f(s) = 0 (the printed 3.1)"),
+        Control(stable_forms_are_lagrange_identities, {"forms": lagrange_reversed},
+                "Delta_s = |(P-C) x (L-P)|^2 - r^2 a2, Lagrange's form with its sign reversed"),
+    ]
 
 
 def prove() -> ProofRecord:
@@ -407,6 +443,7 @@ THEOREM = Theorem(
     ),
     reference=section(__doc__, "Reference"),
     prove=prove,
+    controls=negative_controls,
     verify=verify,
     necessity_cases=necessity_cases,
     findings=(

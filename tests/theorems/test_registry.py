@@ -1,7 +1,7 @@
 """Every registered theorem: proved, checked against its oracle, every hypothesis necessary.
 
 Parametrized over ``theorems.registry()``, so a new theorem module brings its
-own ``test_proof[ID]``, ``test_property[ID]`` and ``test_necessity[ID]``.  The
+own ``test_proof[ID]``, its negative controls, ``test_property[ID]`` and ``test_necessity[ID]``.  The
 property check runs the active profile's example count (ci: 1,000; deep: 100,000), or a theorem's own
 ``examples_for`` of it where each example costs seconds.
 """
@@ -27,6 +27,20 @@ def test_proof(theorem):
     record = theorem.prove()
     assert record.status == "proved", record.error
     assert record.steps and all(s.establishes and s.method for s in record.steps)
+
+
+@pytest.mark.parametrize("theorem", THEOREMS, ids=IDS)
+def test_every_proof_step_rejects_a_statement_known_to_be_false(theorem):
+    # the negative controls: each step of the proof, run on a false statement (a perturbed identity, a dropped
+    # hypothesis, the chapter's printed wording), fails through check() with a message; a step that cannot fail
+    # proves nothing (issue 18: `check(res == z3.unsat)` made `check(True)` survived every test)
+    steps = [s.name for s in theorem.prove().steps]
+    controls = theorem.controls()
+    uncovered = sorted(set(steps) - {c.step.__name__ for c in controls})
+    assert not uncovered, f"{theorem.id}: no negative control for the step(s) {uncovered} (theorems.Control)"
+    for control in controls:
+        message = theorems.run_control(control)
+        assert message.strip(), f"{theorem.id}: {control.step.__name__} failed on a false statement without saying why"
 
 
 @pytest.mark.parametrize("theorem", THEOREMS, ids=IDS)
@@ -72,7 +86,7 @@ def test_every_theorem_module_of_the_package_is_registered(name):
 @pytest.mark.parametrize("name", theorems.modules())
 def test_every_registered_module_is_complete(name):
     module = importlib.import_module(name)
-    for part in ("prove", "verify", "necessity_cases"):
+    for part in ("prove", "negative_controls", "verify", "necessity_cases"):
         assert callable(getattr(module, part, None)), f"{name} lacks {part}() (docs/extending.md lists what it needs)"
     doc = module.__doc__ or ""
     positions = [doc.find(f"\n{s}\n") for s in SECTIONS]
