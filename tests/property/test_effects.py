@@ -21,13 +21,15 @@ from __future__ import annotations
 import math
 from dataclasses import replace
 
+import mpmath
 import numpy as np
+import pytest
 from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from renderers import Effects, Light, Scene, Shading, Sphere, render, shadow
 from renderers import generated as gen
-from renderers.bounds import angle_between, cones
+from renderers.bounds import ANGLE_MARGIN, POINT_SLACK, angle_between, cones
 from renderers.camera import pixel_centres
 from renderers.effects import analyse
 from renderers.exact import Oracle
@@ -295,3 +297,37 @@ def test_the_fused_backend_equals_the_numpy_path_on_the_shipped_scenes():
 @example(ISSUE_19, False)  # issue 19: shininess 100 amplified a different evaluation order to 1.3e-12
 def test_issue_19_the_fused_backend_equals_the_numpy_path_on_random_scenes(scene, cull):
     assert_fused_equals_numpy(scene, 16, cull)
+
+
+def _cone_gap_scene(gap: float) -> tuple[Scene, float]:
+    """The receiver A (radius 1 at the origin) and a blocker B (radius 0.5, 3 from the light, between it and A)
+    whose cones from the light L = (0, 6, 0) are ``gap`` radians apart (negative: overlapping), and the gap
+    the float scene has, in 50-digit mpmath (the cone of A widened by POINT_SLACK |A - E|, as the cull widens it)."""
+    e, r_a, r_b, d_a, d_b = 10.0, 1.0, 0.5, 6.0, 3.0
+    light = (0.0, d_a, 0.0)
+    widened = r_a + POINT_SLACK * math.hypot(0.0, e)
+    with mpmath.workdps(50):
+        theta = mpmath.asin(mpmath.mpf(widened) / d_a) + mpmath.asin(mpmath.mpf(r_b) / d_b) + gap
+        centre = (float(d_b * mpmath.sin(theta)), float(d_a - d_b * mpmath.cos(theta)), 0.0)
+        scene = Scene(e=e, spheres=(Sphere("A", (0.0, 0.0, 0.0), r_a, (0.8, 0.8, 0.8)),
+                                    Sphere("B", centre, r_b, (0.8, 0.8, 0.8))),
+                      lights=(Light(light, (1.0, 1.0, 1.0), "L1"),))
+        u = [mpmath.mpf(c) - mpmath.mpf(li) for c, li in zip(centre, light, strict=True)]
+        angle = mpmath.acos(-u[1] / mpmath.sqrt(sum(v * v for v in u)))  # from the light's direction to A, (0, -1, 0)
+        true_gap = angle - mpmath.asin(mpmath.mpf(widened) / d_a) - mpmath.asin(mpmath.mpf(r_b) / mpmath.sqrt(
+            sum(v * v for v in u)))
+    return scene, float(true_gap)
+
+
+@pytest.mark.parametrize("multiple", [-2.0, -0.5, 0.0, 0.5, 0.9, 1.1, 2.0, 100.0])
+def test_a_shadow_test_is_kept_while_its_cones_are_within_the_angle_margin_and_culled_past_it(multiple):
+    # issue 18: a margin of the wrong sign (half_b - ANGLE_MARGIN) culled a shadow test whose cones overlap by
+    # less than the margin, and no render could tell (no pixel centre falls in a 1e-10 rad sliver of shadow).
+    # The decision itself, at gaps of +-the margin and closer: kept up to ANGLE_MARGIN, culled past it
+    scene, gap = _cone_gap_scene(multiple * ANGLE_MARGIN)
+    assert scene.violations() == []
+    assert abs(gap - multiple * ANGLE_MARGIN) < 1e-14  # the float scene has the gap asked for
+    kept = {tuple(row) for row in analyse(scene).plan.shadows.tolist()}
+    assert ((0, 0, 1) in kept) == (gap <= ANGLE_MARGIN), (
+        f"cones {gap:.3e} rad apart (ANGLE_MARGIN {ANGLE_MARGIN:.0e}): the shadow of B on A from L1 was "
+        f"{'kept' if (0, 0, 1) in kept else 'culled'}")
