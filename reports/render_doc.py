@@ -46,12 +46,15 @@ def _theorem_rows(doc: dict) -> list[list]:
     for t in doc["theorems"]["theorems"]:
         ev = t["evidence"]
         nec = t["necessity"]
-        out.append([t["id"], t["title"], t["proof"]["status"], ev["examples"], ev["hard_examples"], ev["failures"],
+        ctl = t.get("controls", [])
+        out.append([t["id"], t["title"], t["proof"]["status"], f"{sum(c['rejected'] for c in ctl)}/{len(ctl)}",
+                    ev["examples"], ev["hard_examples"], ev["failures"],
                     f"{sum(n['counterexample'] is not None for n in nec)}/{len(nec)}"])
     return out
 
 
-THEOREM_HEAD = ["id", "theorem", "proof", "examples", "hard", "failures", "necessity found"]
+THEOREM_HEAD = ["id", "theorem", "proof", "false statements rejected", "examples", "hard", "failures",
+                "necessity found"]
 
 
 def _accuracy_rows(acc: dict, key: str) -> tuple[list[str], list[list]]:
@@ -257,6 +260,10 @@ def to_markdown(doc: dict) -> str:
                   "Hypotheses: " + "; ".join(f"**{h['name']}** {h['statement']}" for h in t["hypotheses"]), "",
                   "Proof steps:", ""]
         lines += [f"1. {s['establishes']} — *{s['method']}*" for s in t["proof"]["steps"]]
+        if t.get("controls"):
+            lines += ["", "Negative controls (each step run on a statement known to be false; it must reject it):", ""]
+            lines += [f"- `{c['step']}` on \"{c['statement']}\": "
+                      + (f"rejected (`{c['message']}`)" if c["rejected"] else "**accepted**") for c in t["controls"]]
         lines += ["", f"Evidence: {t['evidence']['examples']} examples ({t['evidence']['hard_examples']} hard), "
                   f"{t['evidence']['failures']} failures; oracle: {t['evidence']['oracle']}.", ""]
         sw = swell_rows(t["evidence"].get("notes"))
@@ -354,8 +361,14 @@ def to_html(doc: dict) -> str:
         steps = "".join(f"<li>{_e(s['establishes'])} — <i>{_e(s['method'])}</i></li>" for s in t["proof"]["steps"])
         nec = "".join(f"<li>without <b>{_e(n['hypothesis'])}</b>: <code>{_e(n['counterexample'])}</code></li>"
                       for n in t["necessity"])
+        ctl = "".join(f"<li><code>{_e(c['step'])}</code> on &ldquo;{_e(c['statement'])}&rdquo;: "
+                      + (f"rejected (<code>{_e(c['message'])}</code>)" if c["rejected"] else "<b>accepted</b>")
+                      + "</li>" for c in t.get("controls", []))
+        ctl = (f"<details><summary>Negative controls: {sum(c['rejected'] for c in t.get('controls', []))} of "
+               f"{len(t.get('controls', []))} steps rejected a false statement</summary><ul>{ctl}</ul></details>"
+               if ctl else "")
         finds = "".join(f"<li>{_e(f)}</li>" for f in t["findings"])
-        parts.append(f"<h3>{_e(t['id'])} {_e(t['title'])}</h3><p>{_e(t['statement'])}</p><ol>{steps}</ol>"
+        parts.append(f"<h3>{_e(t['id'])} {_e(t['title'])}</h3><p>{_e(t['statement'])}</p><ol>{steps}</ol>{ctl}"
                      f"<p>Evidence: {t['evidence']['examples']} examples ({t['evidence']['hard_examples']} hard), "
                      f"{t['evidence']['failures']} failures; oracle: {_e(t['evidence']['oracle'])}.</p>"
                      + _notes_html(t["evidence"].get("notes")) + f"<ul>{nec}</ul>"

@@ -42,16 +42,33 @@ def verify_theorems(theorem_id: str | None, profile: str, *, progress: bool = Tr
         if slow and t.slow_measurements is not None:
             evidence["notes"] = {**(evidence.get("notes") or {}), **t.slow_measurements()}
         necessity = t.necessity()
+        controls = [_control(c) for c in t.controls()]
         out.append({
             "id": t.id, "title": t.title, "statement": t.statement,
             "hypotheses": [{"name": h.name, "statement": h.statement} for h in t.hypotheses],
             "reference": t.reference,
             "proof": proof.as_dict(),
             "evidence": evidence,
+            "controls": controls,
             "necessity": [n.as_dict() for n in necessity],
             "findings": list(t.findings),
         })
     return {"profile": profile, "theorems": out}
+
+
+#: a negative control's rejection message, as the report shows it
+CONTROL_MESSAGE = 160
+
+
+def _control(control: theorems.Control) -> dict:
+    """A negative control run: the step, the false statement, and whether (and why) the step rejected it."""
+    try:
+        message, rejected = theorems.run_control(control), True
+    except AssertionError as exc:
+        message, rejected = str(exc), False
+    if len(message) > CONTROL_MESSAGE:
+        message = message[:CONTROL_MESSAGE - 3] + "..."
+    return {"step": control.step.__name__, "statement": control.statement, "rejected": rejected, "message": message}
 
 
 def verify_failed(doc: dict) -> list[str]:
@@ -64,18 +81,23 @@ def verify_failed(doc: dict) -> list[str]:
         for n in t["necessity"]:
             if n["counterexample"] is None:
                 bad.append(f"{t['id']}: no counterexample without hypothesis {n['hypothesis']}")
+        for c in t.get("controls", []):
+            if not c["rejected"]:
+                bad.append(f"{t['id']}: the proof step {c['step']} accepted a false statement: {c['statement']}")
     return bad
 
 
 def format_verify(doc: dict) -> str:
-    lines = [f"{'theorem':<8} {'proof':<7} {'examples':>9} {'hard':>6} {'failures':>9}  necessity   title",
-             "-" * 96]
+    lines = [f"{'theorem':<8} {'proof':<7} {'controls':>8} {'examples':>9} {'hard':>6} {'failures':>9}  necessity   "
+             "title", "-" * 105]
     for t in doc["theorems"]:
         nec = t["necessity"]
         found = sum(n["counterexample"] is not None for n in nec)
+        ctl = t.get("controls", [])
+        rejected = f"{sum(c['rejected'] for c in ctl)}/{len(ctl)}"
         ev = t["evidence"]
-        lines.append(f"{t['id']:<8} {t['proof']['status']:<7} {ev['examples']:>9} {ev['hard_examples']:>6} "
-                     f"{ev['failures']:>9}  {found}/{len(nec)} found   {t['title']}")
+        lines.append(f"{t['id']:<8} {t['proof']['status']:<7} {rejected:>8} {ev['examples']:>9} "
+                     f"{ev['hard_examples']:>6} {ev['failures']:>9}  {found}/{len(nec)} found   {t['title']}")
     n_find = sum(len(t["findings"]) for t in doc["theorems"])
     lines.append(f"profile {doc['profile']}; {n_find} corrections to the seed's statements (see --json 'findings')")
     return "\n".join(lines)

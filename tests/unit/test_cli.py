@@ -123,6 +123,31 @@ def test_verify_one_theorem_writes_the_documented_json(tmp_path, capsys):
     assert t["proof"]["status"] == "proved" and t["proof"]["steps"]
     assert set(t["evidence"]) >= {"examples", "hard_examples", "failures", "oracle"}
     assert all(set(n) >= {"hypothesis", "counterexample"} for n in t["necessity"])
+    # a negative control for each of its 3 proof steps, each rejected with a message
+    assert [c["step"] for c in t["controls"]] == [s["name"] for s in t["proof"]["steps"]]
+    assert all(c["rejected"] and c["message"] for c in t["controls"])
+    assert "3/3" in text
+
+
+def test_verify_fails_a_theorem_whose_proof_step_accepts_its_false_statement(capsys, monkeypatch):
+    # a step made a no-op (check(True), issue 18) accepts its negative control: verify exits 1 and names it
+    from dataclasses import replace
+
+    import theorems
+    from theorems import conic_silhouette
+
+    def delta_is_quadratic_in_the_pixel(degree=2):
+        theorems.check(True, "a no-op")
+        return theorems.step("Delta_B is of degree 2", "sympy Poly")
+
+    controls = [theorems.Control(delta_is_quadratic_in_the_pixel, c.falsified, c.statement)
+                if c.step.__name__ == delta_is_quadratic_in_the_pixel.__name__ else c
+                for c in conic_silhouette.negative_controls()]
+    planted = replace(conic_silhouette.THEOREM, controls=lambda: controls)
+    monkeypatch.setattr(theorems, "get", lambda theorem_id: planted)
+    code, text, err = run(["verify", "--theorem", "3.4", "--profile", "dev"], capsys)
+    assert code == 1, (code, text, err)
+    assert "2/3" in text and "delta_is_quadratic_in_the_pixel accepted a false statement" in err + text
 
 
 def test_verify_rejects_an_unknown_theorem_or_profile(capsys):
