@@ -34,6 +34,7 @@ from renderers.camera import pixel_centres
 from renderers.effects import analyse
 from renderers.exact import Oracle
 from renderers.tiles import TILE, build, silhouette_boxes
+from renderers.tiles import _filter as tile_filter
 from tests._budget import examples
 from theorems.inputs.scenes import crowds, scenes
 
@@ -327,7 +328,14 @@ def test_a_shadow_test_is_kept_while_its_cones_are_within_the_angle_margin_and_c
     scene, gap = _cone_gap_scene(multiple * ANGLE_MARGIN)
     assert scene.violations() == []
     assert abs(gap - multiple * ANGLE_MARGIN) < 1e-14  # the float scene has the gap asked for
-    kept = {tuple(row) for row in analyse(scene).plan.shadows.tolist()}
+    plan = analyse(scene).plan
+    kept = {tuple(row) for row in plan.shadows.tolist()}
     assert ((0, 0, 1) in kept) == (gap <= ANGLE_MARGIN), (
         f"cones {gap:.3e} rad apart (ANGLE_MARGIN {ANGLE_MARGIN:.0e}): the shadow of B on A from L1 was "
         f"{'kept' if (0, 0, 1) in kept else 'culled'}")
+    # the per-tile cull makes the same decision for a region ball: here A's own (widened) ball
+    widened = 1.0 + POINT_SLACK * scene.e
+    pair, _blocker = tile_filter(scene, replace(plan, shadows=np.array([[0, 0, 1]], dtype=np.int32)),
+                                 np.array([[0.0, 0.0, 0.0]]), np.array([widened]), np.array([0]), np.array([1]))
+    assert (pair.size == 1) == (gap <= ANGLE_MARGIN), (
+        f"cones {gap:.3e} rad apart: the tile cull {'kept' if pair.size else 'culled'} B for the region")
