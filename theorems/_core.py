@@ -1,8 +1,9 @@
 """What a theorem module provides, and the records its checks return.
 
 A theorem is a claim the renderers rely on.  Its module holds, in this order:
-the statement (docstring), the symbolic proof steps, the Hypothesis
-strategies, the high-precision check and the necessity searches.  It exports
+the statement (docstring), the symbolic proof steps and their negative
+controls (each step run on a false statement, which it must reject), the
+Hypothesis strategies, the high-precision check and the necessity searches.  It exports
 one :class:`Theorem`, registered in :mod:`theorems` in reading order.
 """
 
