@@ -232,14 +232,17 @@ def replace_folder(out: Path) -> Iterator[Path]:
     out = Path(out)
     check_folder(out)
     parent = out.parent if str(out.parent) else Path(".")
+    work, owned = _temporary(parent, ""), True  # not owned only if its random name was taken
     try:
-        parent.mkdir(parents=True, exist_ok=True)
-        work = _temporary(parent, "")
-        work.mkdir(mode=0o700)
-    except OSError as exc:
-        raise OutputError(f"cannot write the report to {str(out)!r}: {exc.strerror or exc}") from None
-    try:
+        # SIGTERM is an interrupt from before the staging folder exists: one arriving just after mkdir would
+        # otherwise kill the process with the folder left behind
         with termination_as_interrupt():
+            try:
+                parent.mkdir(parents=True, exist_ok=True)
+                work.mkdir(mode=0o700)
+            except OSError as exc:
+                owned = not isinstance(exc, FileExistsError)
+                raise OutputError(f"cannot write the report to {str(out)!r}: {exc.strerror or exc}") from None
             yield work
             files = sorted(str(p.relative_to(work)) for p in work.rglob("*") if p.is_file())
             (work / MANIFEST).write_text(json.dumps({"files": files}, indent=1) + "\n")
@@ -256,5 +259,6 @@ def replace_folder(out: Path) -> Iterator[Path]:
             if old is not None:
                 shutil.rmtree(old, ignore_errors=True)
     except BaseException:
-        shutil.rmtree(work, ignore_errors=True)
+        if owned:
+            shutil.rmtree(work, ignore_errors=True)
         raise
