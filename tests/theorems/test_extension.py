@@ -62,7 +62,8 @@ def test_pytest_proves_checks_and_searches_the_new_theorem(chapter4):
 def test_symrender_verify_runs_the_new_theorem(chapter4):
     proc = _run(["-m", "reports", "verify", "--theorem", "4.1", "--profile", "dev"], chapter4)
     assert proc.returncode == 0, proc.stderr
-    assert re.search(r"^4\.1\s+proved\s+\d+\s+\d+\s+0\s+1/1 found", proc.stdout, re.M), proc.stdout
+    # proved, its one proof step's negative control rejected, examples, hard, no failures, necessity found
+    assert re.search(r"^4\.1\s+proved\s+1/1\s+\d+\s+\d+\s+0\s+1/1 found", proc.stdout, re.M), proc.stdout
 
 
 @pytest.mark.slow
