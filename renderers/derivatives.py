@@ -60,7 +60,7 @@ from .chambers import light_bit, lit_of, surface_of
 from .effects import analyse
 from .errors import InvalidArgument
 from .frame import Frame
-from .rounding import Running, running, select, value
+from .rounding import Running, U, running, select, value
 from .scene import Scene, vec3
 from .symbolic import shade_points
 
@@ -148,6 +148,10 @@ def _directional(grads, w):
     out = 0.0
     for g, wa in zip(grads, w, strict=False):
         if not (isinstance(wa, float) and wa == 0.0):
+            if isinstance(g, Running) and not isinstance(wa, float):
+                # the grid's weights grid * x, grid * y: float(rate) from sympy and the product, each within u
+                # (counted 3u); the constant weights 1.0 are exact
+                wa = Running(wa, 3.0 * U * np.abs(wa))
             out = out + (g if isinstance(g, Running) else np.asarray(g)) * wa
     return out if isinstance(out, Running) else np.asarray(out)
 

@@ -245,7 +245,7 @@ class Running:
     float64 result, and ``|value - exact| <= bound`` at every element: the a posteriori tolerance of an
     evaluation, with no measured constant (the a priori radii above bound a whole family of orders of
     evaluation, this one the text that runs).  A bound is ``inf`` where the analysis cannot bound the result
-    (a divisor or a square root's argument within its own error of 0).
+    (a divisor within its own error of 0, a square root of a negative value).
     """
 
     __slots__ = ("bound", "value")

@@ -220,7 +220,10 @@ def test_the_smooth_part_is_within_its_running_error_bound_of_the_same_terms_in_
         bound = dv.smooth_radius(norm, p, x, y, code, colour)
         counted = got != 0
         off = _off(got[counted], list(exact[counted]))
-    assert (off <= bound[counted]).all(), f"{float((off / bound[counted]).max()):.3g} times the bound"
+    bad = off > bound[counted]
+    assert not bad.any(), (f"d/d {parameter}: {int(bad.sum())} of {bad.size} smooth-part values are off the same "
+                           f"terms in mpmath by more than smooth_radius, up to {float((off / bound[counted]).max()):.3g}"
+                           " times it")
 
 
 def test_every_parameter_name_is_accepted_and_an_unknown_one_is_refused_with_the_list():
