@@ -320,12 +320,12 @@ def length_range(scene: SceneLike) -> list[Violation]:
     k = normalizing_exponent(scene)
     radii, coords = _lengths(scene)
     out = []
-    big = max(radii + coords)
-    if math.ldexp(big, -k) > LENGTH_RANGE:
+    big, small = max(radii + coords), min(radii)
+    unit = Fraction(2) ** k  # compared exactly: e near 2^-1074 scales a length of 10 past float64's range
+    if Fraction(big) > LENGTH_RANGE * unit:
         out.append(f"lengths from {min(radii):.3g} to {big:.3g}: no scaling brings {big:.3g} below 2^240 times the "
                    f"rest")
-    small = min(radii)
-    if math.ldexp(small, -k) < 1.0 / LENGTH_RANGE:
+    if Fraction(small) * LENGTH_RANGE < unit:
         out.append(f"lengths from {small:.3g} to {big:.3g}: no scaling brings the radius {small:.3g} above 2^-240 "
                    f"times the rest")
     return [Violation("limits", f"float64 cannot carry {m} (the suite renders lengths within 2^+-240, about "
@@ -341,12 +341,12 @@ def angular_size(scene: SceneLike) -> list[Violation]:
     hit is decided by float64.  The bound 1e-7 keeps a margin.  Computed on the
     normalized scene, so nothing overflows.
     """
-    e = float(scene.e)
-    scale = 2.0 ** -normalizing_exponent(scene)
+    k = normalizing_exponent(scene)
     c, r = _arrays(scene)
     with np.errstate(all="ignore"):  # a centre at the camera is the camera-outside check's to report
-        dist = np.linalg.norm((c - np.array([0.0, 0.0, e])) * scale, axis=-1)
-        ratios = np.where(dist > 0, r * scale / np.where(dist > 0, dist, 1.0), np.inf)
+        # scaled by ldexp, exact here, where the factor 2^-k itself may lie past float64's range (k = -1074)
+        dist = np.linalg.norm(np.ldexp(c - np.array([0.0, 0.0, float(scene.e)]), -k), axis=-1)
+        ratios = np.where(dist > 0, np.ldexp(r, -k) / np.where(dist > 0, dist, 1.0), np.inf)
     out = []
     for s, ratio in zip(scene.spheres, ratios, strict=True):
         if ratio < MIN_ANGULAR_RADIUS:

@@ -15,7 +15,8 @@ import tomllib
 from pathlib import Path
 
 import numpy as np
-from hypothesis import given, settings
+import pytest
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from renderers import InvalidArgument, Scene, render
@@ -98,8 +99,16 @@ def assert_renders_right_or_refused(scene: Scene) -> None:
         assert frame.image.shape == (5, 6, 3) and np.isfinite(frame.image).all()
 
 
+def _with_camera(e: float) -> dict:
+    doc = copy.deepcopy(BASE)
+    doc["camera"]["e"] = e
+    return doc
+
+
 @settings(max_examples=examples(0.2))
 @given(mutated_documents())
+@example(_with_camera(3.9999999999999996e-308))  # deep found it: the limits check scaled 10 by 2^1021 and overflowed
+@example(_with_camera(5e-324))
 def test_issue_12_any_document_loads_as_a_scene_or_the_project_s_error(doc):
     try:
         scene = Scene.from_dict(doc)
@@ -135,3 +144,14 @@ def test_issue_12_a_uniformly_scaled_scene_gives_the_unscaled_chambers_or_a_refu
         a, b = render(Scene.default(), 24, method=method), render(scaled, 24, method=method)
         np.testing.assert_array_equal(a.chambers, b.chambers)
         np.testing.assert_array_equal(a.image, b.image)
+
+
+@pytest.mark.parametrize("k", [-1022, -1030, -1060, -1070, -1074])
+def test_a_scene_scaled_into_float64_s_subnormal_range_is_checked_without_overflow(k):
+    """The checks scale by 2^-k with ldexp and compare exactly, where 2.0 ** -k itself overflows (it did at -1060)."""
+    scene = Scene.default().scaled(2.0**k)  # rounds to subnormals: a coarser scene, but a scene
+    try:
+        scene.check()
+    except InvalidArgument:
+        return
+    assert_renders_right_or_refused(scene)
