@@ -323,7 +323,7 @@ def length_range(scene: SceneLike) -> list[Violation]:
     big, small = max(radii + coords), min(radii)
     unit = Fraction(2) ** k  # compared exactly: e near 2^-1074 scales a length of 10 past float64's range
     if Fraction(big) > LENGTH_RANGE * unit:
-        out.append(f"lengths from {min(radii):.3g} to {big:.3g}: no scaling brings {big:.3g} below 2^240 times the "
+        out.append(f"lengths from {small:.3g} to {big:.3g}: no scaling brings {big:.3g} below 2^240 times the "
                    f"rest")
     if Fraction(small) * LENGTH_RANGE < unit:
         out.append(f"lengths from {small:.3g} to {big:.3g}: no scaling brings the radius {small:.3g} above 2^-240 "

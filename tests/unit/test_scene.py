@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 import tomllib
+from dataclasses import replace
 from pathlib import Path
 
 import pytest
@@ -148,3 +149,15 @@ def test_every_layout_satisfies_the_standing_assumptions_up_to_512_spheres_and_3
     for n in (2, 8, 32, 128, 512):
         for k in (1, 4, 16, 32):
             assert getattr(layouts, layout)(n, k).violations() == [], (layout, n, k)
+
+
+@pytest.mark.parametrize("k", [-1000, -500, 0, 500, 700])
+def test_the_limits_check_gives_the_same_verdict_at_every_power_of_two_scale(k):
+    """Lengths are compared with the scene's own scale 2^k: the chapter scene passes, a light 2^241 e away does not."""
+    scale = 2.0**k
+    assert Scene.default().scaled(scale).violations() == []
+    far = Scene.default()
+    far = replace(far, lights=(replace(far.lights[0], position=(2.0**241 * far.e, 0.0, far.e)), *far.lights[1:]))
+    found = far.scaled(scale).violations()
+    assert [v.assumption for v in found] == ["limits"], found
+    assert "below 2^240 times the rest" in found[0].message
