@@ -41,24 +41,32 @@ Stage 1, the quantities as printed, with bounds that need no more than they do:
 * by Cauchy-Schwarz Bt <= |F| |D| <= (|F|^2 + A2) / 2 and Bt^2 <= |F|^2 A2, so
   the errors are at most gamma(13) A2 (2 |F|^2 + r^2), gamma(5) (|F|^2 + A2) / 2
   and gamma(6) (A2 + (|F|^2 + A2) / 2): no absolute values are needed;
-* one magnitude bounds all three: with s = |F|^2 + A2 + r^2, A2 (2 |F|^2 + r^2) <= 2 s^2,
-  (|F|^2 + A2) / 2 <= s and A2 + (|F|^2 + A2) / 2 <= 1.5 s;
-* so one bound serves: with e = 2 g s^2 + ``STAGE1_TINY`` (g = ``FILTER_GAMMA`` =
-  gamma(16)), |Delta_s| > e and min(|b2|, |a2 + b2|) s > e decide all three
-  signs, since e / s >= 2 g s covers the dot products' rounding;
+* one magnitude bounds all three: with s = |F|^2 + A2 + r^2,
+  A2 (2 |F|^2 + r^2) <= s^2 / 2 (since s^2 / 2 - A2 (2 |F|^2 + r^2) = ((|F|^2 - A2)^2 + r^4) / 2 + |F|^2 r^2),
+  (|F|^2 + A2) / 2 <= s / 2 and A2 + (|F|^2 + A2) / 2 <= 1.5 s; the errors are at most
+  gamma(13) s^2 / 2, gamma(5) s / 2 and 1.5 gamma(6) s;
+* so one bound serves: with e = K s^2 + ``STAGE1_TINY`` and the witness
+  t = min(Delta_s, -b2 s, (a2 + b2) s), t > e makes all three signs certain
+  (blocked) and t < -e makes one of them certain against "blocked" (not
+  blocked); |t| <= e is undecided.  Branch-free, and the seed's three
+  comparisons become one;
+* the test is computed in float64 from computed terms, which undershoot:
+  s (seven roundings) by gamma(7), so e by gamma(17) against K s^2, and
+  e / (s (1 + u)) (the product t's dot products take with s) by gamma(11)
+  against K s; so K = max(gamma(13) / (2 (1 - gamma(17))), 1.5 gamma(6) / (1 - gamma(11))),
+  the dot products' 9 u (1 + O(u)) (``STAGE1_K``: exact in rationals,
+  rounded up; tested against a running error analysis of the same
+  operations, :class:`renderers.rounding.Running`);
 * no overflow while s s is finite: a2 + |c2| <= s and |b2| <= s / 2, so every
   intermediate stays below s^2 / 2; past that e is infinite and nothing is
   decided.  Infinities and NaNs fail the strict comparison: undecided too;
 * underflow: each product is then off by at most 2^-1075 absolutely, which
   the products b2 b2 and a2 c2 amplify by at most s < 2^512, so Delta_s is
   off by less than 2^-560 more and each dot product by less than 2^-1072:
-  STAGE1_TINY = 2^-550 covers the first, and STAGE1_TINY / s > 2^-1062 the second;
-* the test is computed in float64 from computed terms: s (seven roundings),
-  s s, the product with 2 g, the sum and the product by s undershoot by at
-  most a relative gamma(11); gamma(16) (1 - gamma(11)) >= gamma(13).
+  STAGE1_TINY = 2^-550 covers the first, and STAGE1_TINY / s > 2^-1062 the second.
 
-  When the test holds, the seed's formula (Delta_s >= 0, b2 < 0, a2 + b2 > 0)
-  on the computed values *is* the exact answer; otherwise the element is
+  When the test decides, its answer *is* the exact answer of the seed's
+  formula (Delta_s >= 0, b2 < 0, a2 + b2 > 0); otherwise the element is
   flagged.  This costs the seed's formula plus about ten operations, with
   no branch (the stage's timing against ``"naive"`` is in the report).
 
@@ -69,9 +77,16 @@ Stage 2, the stable forms:
   X_abs^2 <= gamma(9) X_abs^2; the sum of three squares adds 2u: gamma(11);
 * r^2 a2 = (r r)(d.d): gamma(7) r^2 a2;
 * the final subtraction u: in all |Delta~ - Delta| <= gamma(12) (r^2 a2 + sum X_abs^2);
-* b2 = f.d and a2 + b2 = g.d: |err| <= gamma(6) sum |f_i d_i| (resp. |g_i d_i|);
-* computed from rounded terms, which undershoot by a relative gamma(4):
-  ``FILTER_GAMMA = gamma(16)`` covers the derivation and that.
+* b2 = f.d and a2 + b2 = g.d: |err| <= gamma(6) sum |F_i D_i| (resp. |G_i D_i|);
+* the bounds are computed from rounded terms, and undershoot their exact
+  values: sum X_abs^2 + r^2 a2 by gamma(12), then the product by the
+  constant and the sum with the underflow term by two more u, so
+  ``FILTER_GAMMA = gamma(16)`` >= gamma(12) / (1 - gamma(14)) covers Delta_s;
+  sum |f_i d_i| by gamma(5), so ``DOT_GAMMA`` = gamma(6) / (1 - gamma(7))
+  (exact, rounded up) covers the dot products.  Both are tested against a
+  running error analysis of the same operations
+  (``tests/property/test_shadow_methods.py``): the analysis needs more than
+  half of each, so neither has room to be halved.
 
 Tests check both stages' bounds against exact arithmetic on every hard
 family (``tests/property/test_shadow_methods.py``).  Stage 2's derivation
@@ -105,7 +120,24 @@ def gamma(n: int) -> float:
     return n * U / (1.0 - n * U)
 
 
+def gamma_exact(n: int) -> Fraction:
+    """gamma(n) = n u / (1 - n u) as an exact rational."""
+    nu = Fraction(n, 2**53)
+    return nu / (1 - nu)
+
+
+def rounded_up(q: Fraction) -> float:
+    """The least float64 >= q."""
+    x = float(q)
+    return x if Fraction(x) >= q else float(np.nextafter(x, np.inf))
+
+
 FILTER_GAMMA = gamma(16)
+#: stage 2's constant for the dot products' bounds (module docstring, stage 2)
+DOT_GAMMA = rounded_up(gamma_exact(6) / (1 - gamma_exact(7)))
+#: stage 1's e = K s^2 + STAGE1_TINY: what the dot products need (module docstring, stage 1)
+STAGE1_K = rounded_up(max(gamma_exact(13) / (2 * (1 - gamma_exact(17))),
+                          Fraction(3, 2) * gamma_exact(6) / (1 - gamma_exact(11))))
 #: inputs whose differences exceed 2^250 skip the filter: every intermediate stays below 2^1003, no overflow
 SAFE_MAX = 2.0**250
 #: absolute error of gradual underflow (each product off by <= 2^-1075, amplified by factors <= 2^503)
@@ -166,7 +198,7 @@ def _naive_kernel(P, L, C, R, out):
 
 @jit(inline="always")
 def _stable_one(P, L, C, R, i):
-    """Stable Delta_s, b2, a2 + b2 (algebra.stable_terms) and the stage-2 bound terms for element i."""
+    """Stable Delta_s, b2, a2 + b2 (algebra.stable_terms) and their stage-2 error bounds for element i."""
     p, l, c = _row(P, i), _row(L, i), _row(C, i)
     st = algebra.stable_terms(p, l, c, R[i])
     d = algebra.sub(l, p)
@@ -178,7 +210,8 @@ def _stable_one(P, L, C, R, i):
     e_d = R[i] * R[i] * algebra.dot(d, d) + xa * xa + ya * ya + za * za
     e_b = abs(f[0] * d[0]) + abs(f[1] * d[1]) + abs(f[2] * d[2])
     e_ab = abs(g[0] * d[0]) + abs(g[1] * d[1]) + abs(g[2] * d[2])
-    return st.delta_s, st.b2, st.ab, e_d, e_b, e_ab
+    return (st.delta_s, st.b2, st.ab, FILTER_GAMMA * e_d + TINY_DELTA, DOT_GAMMA * e_b + TINY_DOT,
+            DOT_GAMMA * e_ab + TINY_DOT)
 
 
 @jit
@@ -189,11 +222,11 @@ def _stable_kernel(P, L, C, R, out):
 
 
 @jit
-def _bounds_kernel(P, L, C, R, g, vals, errs):
+def _bounds_kernel(P, L, C, R, vals, errs):
     for i in range(P.shape[0]):
         delta, b2, ab, e_d, e_b, e_ab = _stable_one(P, L, C, R, i)
         vals[i, 0], vals[i, 1], vals[i, 2] = delta, b2, ab
-        errs[i, 0], errs[i, 1], errs[i, 2] = g * e_d + TINY_DELTA, g * e_b + TINY_DOT, g * e_ab + TINY_DOT
+        errs[i, 0], errs[i, 1], errs[i, 2] = e_d, e_b, e_ab
 
 
 @jit(inline="always")
@@ -201,33 +234,37 @@ def _stage1_terms(px, py, pz, lx, ly, lz, cx, cy, cz, r):
     """Stage 1's values (Delta_s as printed, b2, a2 + b2), the magnitude s and the one bound e.
 
     Delta_s = b2^2 - a2 (|f|^2 - r^2), b2 = f.d and a2 + b2 are algebra's one
-    quadratic; s = |f|^2 + a2 + r^2 and e = 2 g s^2 + STAGE1_TINY as in the
+    quadratic; s = |f|^2 + a2 + r^2 and e = K s^2 + STAGE1_TINY as in the
     module docstring's stage 1.
     """
     p = (px, py, pz)
     q = algebra.segment_quadratic(p, (lx, ly, lz), (cx, cy, cz), r)
     f = algebra.sub(p, (cx, cy, cz))
     s = algebra.dot(f, f) + q.a + r * r
-    return algebra.discriminant(q), q.b, q.a + q.b, s, (s * s) * (2.0 * FILTER_GAMMA) + STAGE1_TINY
+    return algebra.discriminant(q), q.b, q.a + q.b, s, (s * s) * STAGE1_K + STAGE1_TINY
 
 
 @jit(inline="always")
-def _stage1_decides(delta, b2, ab, s, e):
-    """Whether every sign is certain: |Delta_s| > e and min(|b2|, |a2 + b2|) s > e (branch-free)."""
-    return min(abs(delta), min(abs(b2), abs(ab)) * s) > e
+def _stage1_witness(delta, b2, ab, s):
+    """t = min(Delta_s, -b2 s, (a2 + b2) s): positive exactly when all three signs say "blocked".
+
+    |t| > e decides the predicate: t > e makes all three signs certain, and
+    t < -e makes one sign certain that says "not blocked" (module docstring).
+    """
+    return min(delta, min(-b2, ab) * s)
 
 
 @jit(inline="always")
 def stage1(px, py, pz, lx, ly, lz, cx, cy, cz, r):
     """The certified filter's first stage for one segment, branch-free: (decided, blocked).
 
-    Where ``decided``, ``blocked`` is the exact answer; elsewhere some quantity
-    lies within its bound of 0 and ``blocked`` is False.  The fused renderer's
-    kernel calls this very function (:mod:`renderers.fused`).
+    Where ``decided``, ``blocked`` is the exact answer; elsewhere the smallest of
+    Delta_s, -b2 s and (a2 + b2) s lies within the bound e of 0 and ``blocked``
+    is False.  The fused renderer's kernel calls this very function (:mod:`renderers.fused`).
     """
     delta, b2, ab, s, e = _stage1_terms(px, py, pz, lx, ly, lz, cx, cy, cz, r)
-    decided = _stage1_decides(delta, b2, ab, s, e)
-    return decided, decided & algebra.shadow_signs(delta, b2, ab)
+    t = _stage1_witness(delta, b2, ab, s)
+    return abs(t) > e, t > e
 
 
 @jit
@@ -273,26 +310,23 @@ def _spread(P, L, C, R, i):
 
 
 @jit
-def _refine_kernel(P, L, C, R, idx, g, hi, tiny_delta, tiny_dot, out, left):
+def _refine_kernel(P, L, C, R, idx, out, left):
     """Stage 2 on the flagged indices: the tight bounds of the module docstring."""
     n_left = 0
     for j in range(idx.shape[0]):
         i = idx[j]
         delta, b2, ab, e_d, e_b, e_ab = _stable_one(P, L, C, R, i)
-        e_d = g * e_d + tiny_delta
-        e_b = g * e_b + tiny_dot
-        e_ab = g * e_ab + tiny_dot
         sure_true = (delta > e_d) and (b2 < -e_b) and (ab > e_ab)
         sure_false = (delta < -e_d) or (b2 > e_b) or (ab < -e_ab)
         out[i] = sure_true
-        if _spread(P, L, C, R, i) > hi or not (sure_true or sure_false):
+        if _spread(P, L, C, R, i) > SAFE_MAX or not (sure_true or sure_false):
             left[n_left] = i
             n_left += 1
     return n_left
 
 
 @jit
-def _delta_sign_kernel(P, L, C, R, mode, g, hi, tiny, out, undecided):
+def _delta_sign_kernel(P, L, C, R, mode, out, undecided):
     """sign(Delta_s): mode 0 naive, 1 stable, 2 certified (undecided indices returned for exact)."""
     n_undecided = 0
     for i in range(P.shape[0]):
@@ -304,9 +338,8 @@ def _delta_sign_kernel(P, L, C, R, mode, g, hi, tiny, out, undecided):
         if mode == 1:
             out[i] = (delta > 0) - (delta < 0)
             continue
-        e_d = g * e_d + tiny
         out[i] = (delta > e_d) * 1 - (delta < -e_d) * 1
-        if out[i] == 0 or _spread(P, L, C, R, i) > hi:
+        if out[i] == 0 or _spread(P, L, C, R, i) > SAFE_MAX:
             undecided[n_undecided] = i
             n_undecided += 1
     return n_undecided
@@ -353,7 +386,7 @@ def delta_sign(p, l, c, r, *, method: str = "certified", stats: dict | None = No
     P, L, C, R, shape = _flat(p, l, c, r)
     out = np.empty(P.shape[0], dtype=np.int8)
     undecided = np.empty(P.shape[0] if mode == 2 else 0, dtype=np.int64)
-    n = _delta_sign_kernel(P, L, C, R, mode, FILTER_GAMMA, SAFE_MAX, TINY_DELTA, out, undecided)
+    n = _delta_sign_kernel(P, L, C, R, mode, out, undecided)
     for i in undecided[:n]:
         out[i] = exact_delta_sign(P[i], L[i], C[i], R[i])
     if stats is not None:
@@ -367,7 +400,7 @@ def stable_terms(p, l, c, r) -> tuple[np.ndarray, np.ndarray]:
     P, L, C, R, shape = _flat(np.asarray(p, dtype=np.float64), l, c, r)
     vals = np.empty((P.shape[0], 3))
     errs = np.empty((P.shape[0], 3))
-    _bounds_kernel(P, L, C, R, FILTER_GAMMA, vals, errs)
+    _bounds_kernel(P, L, C, R, vals, errs)
     return vals.reshape(shape + (3,)), errs.reshape(shape + (3,))
 
 
@@ -397,7 +430,7 @@ def certified(p, l, c, r, *, stats: dict | None = None) -> np.ndarray:
     if n_flagged:
         _undecided_kernel(P, L, C, R, flagged)
     left = np.empty(flagged.shape[0], dtype=np.int64)
-    n_left = _refine_kernel(P, L, C, R, flagged, FILTER_GAMMA, SAFE_MAX, TINY_DELTA, TINY_DOT, out, left) \
+    n_left = _refine_kernel(P, L, C, R, flagged, out, left) \
         if flagged.size else 0
     for i in left[:n_left]:
         out[i] = exact_blocked(P[i], L[i], C[i], R[i])

@@ -18,7 +18,8 @@ import numpy as np
 import pytest
 from hypothesis import example, given, settings, target
 
-from renderers import shadow, visibility
+from renderers import algebra, shadow, visibility
+from renderers.rounding import Running
 from tests._budget import batch_size, examples
 from theorems.inputs import families
 from theorems.inputs.families import RTG_DISTANCES, SHADOW_FAMILIES, population, shadow_cases
@@ -83,6 +84,75 @@ def test_the_first_stage_error_bound_holds_in_exact_arithmetic(family):
         exact = exact_values(*batch.row(i))
         for k in range(3):
             assert abs(Fraction(float(vals[i, k])) - exact[k]) <= Fraction(float(errs[i, k])), (family, i, k)
+
+
+def _running(batch) -> list[Running]:
+    """The inputs P, L, C, r as exact floats (bound 0) for a running error analysis."""
+    return ([Running(batch.p[:, k]) for k in range(3)] + [Running(batch.l[:, k]) for k in range(3)]
+            + [Running(batch.c[:, k]) for k in range(3)] + [Running(batch.r)])
+
+
+def first_stage_needs(batch) -> tuple[np.ndarray, np.ndarray]:
+    """How much of stage 1's threshold e each case's rigorous error bound uses, for Delta_s and the dot products.
+
+    The running analysis (:class:`renderers.rounding.Running`) runs ``_stage1_terms``'
+    own operations and bounds each result's distance from its exact value.
+    Stage 1 accepts Delta_s past e, and a dot product m where fl(m s) > e, so
+    where m s (1 + u) > e: sound exactly when e >= bound(Delta_s) and e >= bound(m) s (1 + u).
+    Returns those two ratios (<= 1 is sound), where e is finite.
+    """
+    delta, b2, ab, s, e = shadow._stage1_terms.py_func(*_running(batch))
+    finite = np.isfinite(e.value)
+    dots = np.maximum(b2.bound, ab.bound) * s.value * (1 + shadow.U)
+    return delta.bound[finite] / e.value[finite], dots[finite] / e.value[finite]
+
+
+@pytest.mark.parametrize("family", sorted(SHADOW_FAMILIES))
+def test_the_first_stage_threshold_covers_a_running_error_analysis_of_its_own_operations(family):
+    batch = population(family, batch_size(2000), seed=21)
+    delta, b2, ab, s, e = shadow._stage1_terms.py_func(*_running(batch))
+    for i in np.flatnonzero(np.isfinite(e.value)):
+        e_q, s_q = Fraction(float(e.value[i])), Fraction(float(s.value[i]))
+        assert e_q >= Fraction(float(delta.bound[i])), \
+            f"{family} row {i}: stage 1's e = {e.value[i]:.3e} is below Delta_s's rigorous bound {delta.bound[i]:.3e}"
+        for name, q in (("b2", b2), ("a2 + b2", ab)):
+            assert e_q >= Fraction(float(q.bound[i])) * s_q * (1 + Fraction(1, 2**53)), \
+                (f"{family} row {i}: stage 1's e / (s (1 + u)) = {e.value[i] / s.value[i]:.3e} is below {name}'s "
+                 f"rigorous bound {q.bound[i]:.3e}")
+
+
+def test_the_first_stage_constant_has_no_room_to_be_halved_or_doubled():
+    """STAGE1_K is what the derivation needs: on the hard families the running bounds use 60 to 100% of e.
+
+    Below 50% a halved constant would pass every soundness check; the dot
+    products' rigorous bounds reach about 79% here (the derivation's
+    Cauchy-Schwarz step costs the rest).
+    """
+    worst = {}
+    for family in sorted(SHADOW_FAMILIES):
+        d, m = first_stage_needs(population(family, batch_size(2000), seed=21))
+        worst[family] = max(d.max(), m.max())
+    assert max(worst.values()) <= 1.0
+    assert min(worst.values()) >= 0.6, f"stage 1's threshold is looser than its derivation needs: {worst}"
+
+
+@pytest.mark.parametrize("family", sorted(SHADOW_FAMILIES))
+def test_the_second_stage_bounds_cover_a_running_error_analysis_and_use_most_of_themselves(family):
+    """Stage 2's bounds (FILTER_GAMMA for Delta_s, DOT_GAMMA for the dot products) against a running analysis
+    of algebra.stable_terms, the formula its kernels compile: sound at every case, and each tight enough
+    that the analysis needs more than half of it somewhere (so a halved constant fails here)."""
+    batch = population(family, batch_size(2000), seed=22)
+    x = _running(batch)
+    st = algebra.stable_terms(tuple(x[0:3]), tuple(x[3:6]), tuple(x[6:9]), x[9])
+    vals, errs = shadow.stable_terms(batch.p, batch.l, batch.c, batch.r)
+    for k, (name, q) in enumerate((("Delta_s", st.delta_s), ("b2", st.b2), ("a2 + b2", st.ab))):
+        assert np.array_equal(q.value, vals[:, k], equal_nan=True)  # the analysis ran the very operations
+        ok = np.isfinite(errs[:, k]) & np.isfinite(q.bound)
+        used = q.bound[ok] / errs[ok, k]
+        bad = np.flatnonzero(used > 1)
+        assert bad.size == 0, f"{family}: stage 2's bound on {name} is below its rigorous bound at rows {bad[:5]}"
+        if family != "tiny-distant" or k:  # there Delta_s's terms are dominated by the underflow term
+            assert used.max() > 0.5, f"{family}: stage 2's bound on {name} has room to be halved ({used.max():.2f})"
 
 
 @pytest.mark.parametrize("family", sorted(SHADOW_FAMILIES))
