@@ -76,12 +76,20 @@ def _ratio(m: dict | None, num: str, den: str) -> dict | None:
     return timing.paired_ratio(m["seconds"][num], m["seconds"][den])
 
 
+#: the issues' targets: certified / naive on 10^6 generic cases (issue 17), numeric / fused at N = 128 (issue 11)
+PREDICATE_TARGET, SCALE_TARGET = "<= 1.2", ">= 50"
+
+
+def _target(q: dict | None, target: str) -> dict:
+    return {"target": target, "verdict": timing.target_verdict(q, target)}
+
+
 def claims(measures: dict) -> dict:
     """Every timing claim of the report: a paired ratio, its interval, and the sentence it supports."""
     out: dict = {}
     pred = measures.get("predicate")
     q = _ratio(pred, "certified", "naive")
-    out["certified_over_naive"] = {**(q or {}), "target": "<= 1.2", "sentence": timing.phrase(
+    out["certified_over_naive"] = {**(q or {}), **_target(q, PREDICATE_TARGET), "sentence": timing.phrase(
         q, "certified is slower than naive by", "certified is faster than naive by")}
     for size in (256, 1024):
         r = measures.get(f"renders-{size}")
@@ -104,7 +112,7 @@ def claims(measures: dict) -> dict:
         }
     t = measures.get("scale-target")
     q = _ratio(t, "numeric", "fused")
-    out["scale_target"] = {**(q or {}), "target": ">= 50", "sentence": timing.phrase(
+    out["scale_target"] = {**(q or {}), **_target(q, SCALE_TARGET), "sentence": timing.phrase(
         q, "at N = 128, K = 4, 1024^2 the fused renderer is faster than numeric by",
         "at N = 128, K = 4, 1024^2 the fused renderer is slower than numeric by")}
     return out

@@ -113,8 +113,8 @@ def performance_blocks(perf: dict) -> list[tuple]:
     out: list[tuple] = [("p", "Every ratio is a median of pairs of rounds timed interleaved (A, B, A, B...) with a "
                                "95% bootstrap interval; a claim is stated only when its interval is on one side of "
                                "1. " + load)]
-    rows = [["certified / naive, 10^6 generic cases", _interval(c["certified_over_naive"]), "<= 1.2",
-             c["certified_over_naive"]["sentence"]]]
+    rows = [["certified / naive, 10^6 generic cases", _interval(c["certified_over_naive"]),
+             f"{c['certified_over_naive']['target']}: {c['certified_over_naive']['verdict']}", c["certified_over_naive"]["sentence"]]]
     for size in (256, 1024):
         q = c.get(f"fused_speedup_{size}")
         if q and q.get("ratio") is not None:
@@ -128,8 +128,8 @@ def performance_blocks(perf: dict) -> list[tuple]:
                          "", cu["shadows"]])
             rows.append([f"full / one light ({backend})", _interval(cu["one_light_speedup"]), "", cu["one_light"]])
     if c["scale_target"].get("ratio") is not None:
-        rows.append(["numeric / fused, ring N = 128, K = 4, 1024^2", _interval(c["scale_target"]), ">= 50",
-                     c["scale_target"]["sentence"]])
+        rows.append(["numeric / fused, ring N = 128, K = 4, 1024^2", _interval(c["scale_target"]),
+                     f"{c['scale_target']['target']}: {c['scale_target']['verdict']}", c["scale_target"]["sentence"]])
     out.append(("table", ["ratio", "median [95% interval]", "target", "what it supports"], rows))
     for st in perf.get("startup", []):
         out.append(("p", f"A new process's first frame ({st['scene']}, 256^2): with a cold kernel cache "

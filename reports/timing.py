@@ -76,6 +76,25 @@ def supported(q: dict | None) -> str:
     return "noise"
 
 
+def target_verdict(q: dict | None, target: str) -> str:
+    """Whether a ratio meets a target such as '<= 1.2' or '>= 50', as far as its interval says.
+
+    'met' when the whole interval is on the target's side, 'not met' when the
+    whole interval is past it, and otherwise 'undecided', with the interval:
+    the median alone never decides.
+    """
+    if not q or q.get("ratio") is None:
+        return "not measured"
+    op, bound = target.split()
+    bound_v = float(bound)
+    good, bad = (q["high"] <= bound_v, q["low"] > bound_v) if op == "<=" else (q["low"] >= bound_v, q["high"] < bound_v)
+    if good:
+        return f"met: the whole interval {interval(q)} is {op} {bound}"
+    if bad:
+        return f"not met: the whole interval {interval(q)} is past {bound}"
+    return f"undecided: the interval {interval(q)} contains {bound}"
+
+
 def interval(q: dict | None, unit: str = "x") -> str:
     if not q or q.get("ratio") is None:
         return "not measured"

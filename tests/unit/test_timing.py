@@ -79,6 +79,19 @@ def test_a_ratio_is_stated_only_when_its_interval_excludes_one():
     assert noisy.startswith("within noise") and "+-12%" in noisy
 
 
+@pytest.mark.parametrize(("low", "median", "high", "verdict"), [
+    (1.10, 1.15, 1.19, "met"), (1.10, 1.15, 1.20, "met"),
+    (1.17, 1.19, 1.22, "undecided"),  # the median meets the target, the interval does not
+    (1.19, 1.21, 1.30, "undecided"), (1.21, 1.26, 1.30, "not met"),
+])
+def test_a_target_is_met_only_when_its_whole_interval_meets_it(low, median, high, verdict):
+    q = {"ratio": median, "low": low, "high": high}
+    assert timing.target_verdict(q, "<= 1.2").startswith(verdict)
+    mirrored = {"ratio": 60 / median, "low": 60 / high, "high": 60 / low}  # the same question for ">= 50"
+    assert timing.target_verdict(mirrored, ">= 50").startswith(verdict)
+    assert timing.target_verdict(None, "<= 1.2") == "not measured"
+
+
 def test_a_share_whose_interval_reaches_zero_or_below_is_never_stated_as_a_fact():
     assert "within noise" in timing.share_phrase({"ratio": -0.31, "low": -0.5, "high": 0.1}, "shadow tests")
     assert "within noise" in timing.share_phrase({"ratio": 0.05, "low": -0.01, "high": 0.1}, "shadow tests")
