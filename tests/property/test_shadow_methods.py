@@ -136,6 +136,19 @@ def test_the_first_stage_constant_has_no_room_to_be_halved_or_doubled():
     assert min(worst.values()) >= 0.6, f"stage 1's threshold is looser than its derivation needs: {worst}"
 
 
+def test_stage_one_decides_nearly_every_case_away_from_the_boundary_either_way():
+    """Its witness decides "blocked" and "not blocked" alike: on the families whose segments are not grazing, at
+    most 0.1% go on to stage 2 (none at the ci size), whichever answer they have."""
+    answers = []
+    for family in ("extreme-scale", "generic", "light-skin", "receiver-skin", "tangent-end"):
+        batch = population(family, batch_size(20000), seed=23)
+        stats: dict[str, int] = {}
+        answers.append(shadow.certified(batch.p, batch.l, batch.c, batch.r, stats=stats))
+        assert stats["refined"] <= 1e-3 * len(batch), f"{family}: stage 1 left {stats['refined']} of {len(batch)} undecided"
+    blocked = np.concatenate(answers).mean()
+    assert 0.1 < blocked < 0.9, f"the populations should hold both answers ({blocked:.0%} blocked)"
+
+
 @pytest.mark.parametrize("family", sorted(SHADOW_FAMILIES))
 def test_the_second_stage_bounds_cover_a_running_error_analysis_and_use_most_of_themselves(family):
     """Stage 2's bounds (FILTER_GAMMA for Delta_s, DOT_GAMMA for the dot products) against a running analysis
