@@ -59,6 +59,8 @@ def mutated_documents(draw):
             current = parent[path[-1]]
         except (KeyError, IndexError, TypeError):
             continue
+        if not isinstance(parent, (dict, list)):  # an earlier mutation made it a string: indexable, not assignable
+            continue
         action = draw(st.sampled_from(["delete", "replace", "scale", "add"]))
         if action == "delete" and isinstance(parent, dict):
             del parent[path[-1]]
