@@ -102,6 +102,10 @@ def _percent(q) -> str:
     return f"{100 * q['ratio']:.0f}% [{100 * q['low']:.0f}%, {100 * q['high']:.0f}%] ({q['pairs']} pairs)"
 
 
+def _target_cell(claim: dict) -> str:
+    return f"{claim['target']}: {claim['verdict']}"
+
+
 def performance_blocks(perf: dict) -> list[tuple]:
     """The performance and scale sections as blocks: ("h", text), ("p", text), ("table", head, rows), ("img", src)."""
     b = perf["benchmarks"]
@@ -114,7 +118,7 @@ def performance_blocks(perf: dict) -> list[tuple]:
                                "95% bootstrap interval; a claim is stated only when its interval is on one side of "
                                "1. " + load)]
     rows = [["certified / naive, 10^6 generic cases", _interval(c["certified_over_naive"]),
-             f"{c['certified_over_naive']['target']}: {c['certified_over_naive']['verdict']}", c["certified_over_naive"]["sentence"]]]
+             _target_cell(c["certified_over_naive"]), c["certified_over_naive"]["sentence"]]]
     for size in (256, 1024):
         q = c.get(f"fused_speedup_{size}")
         if q and q.get("ratio") is not None:
@@ -129,7 +133,7 @@ def performance_blocks(perf: dict) -> list[tuple]:
             rows.append([f"full / one light ({backend})", _interval(cu["one_light_speedup"]), "", cu["one_light"]])
     if c["scale_target"].get("ratio") is not None:
         rows.append(["numeric / fused, ring N = 128, K = 4, 1024^2", _interval(c["scale_target"]),
-                     f"{c['scale_target']['target']}: {c['scale_target']['verdict']}", c["scale_target"]["sentence"]])
+                     _target_cell(c["scale_target"]), c["scale_target"]["sentence"]])
     out.append(("table", ["ratio", "median [95% interval]", "target", "what it supports"], rows))
     for st in perf.get("startup", []):
         out.append(("p", f"A new process's first frame ({st['scene']}, 256^2): with a cold kernel cache "

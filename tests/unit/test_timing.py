@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from matplotlib.text import Text
 
-from reports import accuracy, timing
+from reports import accuracy, performance, render_doc, timing
 
 
 def _doc(times: dict[str, tuple[float, int]]) -> dict:
@@ -90,6 +90,20 @@ def test_a_target_is_met_only_when_its_whole_interval_meets_it(low, median, high
     mirrored = {"ratio": 60 / median, "low": 60 / high, "high": 60 / low}  # the same question for ">= 50"
     assert timing.target_verdict(mirrored, ">= 50").startswith(verdict)
     assert timing.target_verdict(None, "<= 1.2") == "not measured"
+
+
+def test_the_report_table_gives_each_target_the_verdict_of_its_own_interval():
+    rng = np.random.default_rng(5)
+    naive = list(1e-3 * (1 + 0.01 * rng.random(20)))
+    fused = list(1e-2 * (1 + 0.01 * rng.random(20)))
+    measures = {"predicate": {"seconds": {"naive": naive, "certified": [1.3 * t for t in naive]}},
+                "scale-target": {"seconds": {"fused": fused, "numeric": [60 * t for t in fused]}}}
+    perf = {"benchmarks": {"ran": True}, "claims": performance.claims(measures), "load_before": {"1min": 0.1},
+            "load_after": {"1min": 0.1}}
+    table = next(b for b in render_doc.performance_blocks(perf) if b[0] == "table")
+    cells = {row[0]: row[2] for row in table[2]}
+    assert cells["certified / naive, 10^6 generic cases"].startswith("<= 1.2: not met"), cells
+    assert cells["numeric / fused, ring N = 128, K = 4, 1024^2"].startswith(">= 50: met"), cells
 
 
 def test_a_share_whose_interval_reaches_zero_or_below_is_never_stated_as_a_fact():
