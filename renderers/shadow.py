@@ -166,8 +166,21 @@ def _flat(p, l, c, r):
 
 
 @jit(inline="always")
+def _xyz(P, L, C):
+    """Flat views of the (n, 3) arrays, read through :func:`_row`.
+
+    Indexed as ``A[i, k]``, a row's stride is the array's run-time shape, and
+    LLVM vectorizes such a loop only for a speculated stride of one element,
+    which an (n, 3) array never has: the loop ran scalar.  With the stride a
+    constant 3, the loads are interleaved groups and the loop vectorizes.
+    """
+    return P.reshape(P.size), L.reshape(L.size), C.reshape(C.size)
+
+
+@jit(inline="always")
 def _row(A, i):
-    return (A[i, 0], A[i, 1], A[i, 2])
+    """Row i of a flat view from :func:`_xyz`."""
+    return (A[3 * i], A[3 * i + 1], A[3 * i + 2])
 
 
 @jit(inline="always")
@@ -177,7 +190,8 @@ def _quadratic(P, L, C, R, i):
 
 @jit
 def _roots_kernel(P, L, C, R, out):
-    for i in range(P.shape[0]):
+    P, L, C = _xyz(P, L, C)
+    for i in range(R.shape[0]):
         q = _quadratic(P, L, C, R, i)
         dsc = algebra.discriminant(q)
         hit = False
@@ -191,16 +205,23 @@ def _roots_kernel(P, L, C, R, out):
 
 @jit
 def _naive_kernel(P, L, C, R, out):
-    for i in range(P.shape[0]):
+    P, L, C = _xyz(P, L, C)
+    for i in range(R.shape[0]):
         q = _quadratic(P, L, C, R, i)
         out[i] = algebra.shadow_signs(algebra.discriminant(q), q.b, q.a + q.b)
 
 
 @jit(inline="always")
+def _stable_at(P, L, C, R, i):
+    """Stable Delta_s, b2, a2 + b2 for element i (algebra.stable_terms)."""
+    return algebra.stable_terms(_row(P, i), _row(L, i), _row(C, i), R[i])
+
+
+@jit(inline="always")
 def _stable_one(P, L, C, R, i):
-    """Stable Delta_s, b2, a2 + b2 (algebra.stable_terms) and their stage-2 error bounds for element i."""
+    """:func:`_stable_at`'s terms and their stage-2 error bounds for element i."""
     p, l, c = _row(P, i), _row(L, i), _row(C, i)
-    st = algebra.stable_terms(p, l, c, R[i])
+    st = _stable_at(P, L, C, R, i)
     d = algebra.sub(l, p)
     f = algebra.sub(p, c)
     g = algebra.sub(l, c)
@@ -216,14 +237,16 @@ def _stable_one(P, L, C, R, i):
 
 @jit
 def _stable_kernel(P, L, C, R, out):
-    for i in range(P.shape[0]):
-        delta, b2, ab, _e1, _e2, _e3 = _stable_one(P, L, C, R, i)
-        out[i] = algebra.shadow_signs(delta, b2, ab)
+    P, L, C = _xyz(P, L, C)
+    for i in range(R.shape[0]):  # the terms alone: the unread bounds of _stable_one keep LLVM from vectorizing
+        st = _stable_at(P, L, C, R, i)
+        out[i] = algebra.shadow_signs(st.delta_s, st.b2, st.ab)
 
 
 @jit
 def _bounds_kernel(P, L, C, R, vals, errs):
-    for i in range(P.shape[0]):
+    P, L, C = _xyz(P, L, C)
+    for i in range(R.shape[0]):
         delta, b2, ab, e_d, e_b, e_ab = _stable_one(P, L, C, R, i)
         vals[i, 0], vals[i, 1], vals[i, 2] = delta, b2, ab
         errs[i, 0], errs[i, 1], errs[i, 2] = e_d, e_b, e_ab
@@ -267,13 +290,25 @@ def stage1(px, py, pz, lx, ly, lz, cx, cy, cz, r):
     return abs(t) > e, t > e
 
 
+@jit(inline="always")
+def _stage1_terms_at(P, L, C, R, i):
+    (px, py, pz), (lx, ly, lz), (cx, cy, cz) = _row(P, i), _row(L, i), _row(C, i)
+    return _stage1_terms(px, py, pz, lx, ly, lz, cx, cy, cz, R[i])
+
+
+@jit(inline="always")
+def _stage1_at(P, L, C, R, i):
+    (px, py, pz), (lx, ly, lz), (cx, cy, cz) = _row(P, i), _row(L, i), _row(C, i)
+    return stage1(px, py, pz, lx, ly, lz, cx, cy, cz, R[i])
+
+
 @jit
 def _filter_kernel(P, L, C, R, out):
     """Stage 1 over arrays (vectorizes): the answers, and how many it could not decide."""
     n = 0
-    for i in range(P.shape[0]):
-        decided, blocked = stage1(P[i, 0], P[i, 1], P[i, 2], L[i, 0], L[i, 1], L[i, 2], C[i, 0], C[i, 1], C[i, 2],
-                                  R[i])
+    P, L, C = _xyz(P, L, C)
+    for i in range(R.shape[0]):
+        decided, blocked = _stage1_at(P, L, C, R, i)
         out[i] = blocked
         n += not decided
     return n
@@ -283,9 +318,9 @@ def _filter_kernel(P, L, C, R, out):
 def _undecided_kernel(P, L, C, R, idx):
     """The indices stage 1 could not decide (run only when there are some: usually there are none)."""
     n = 0
-    for i in range(P.shape[0]):
-        decided, _blocked = stage1(P[i, 0], P[i, 1], P[i, 2], L[i, 0], L[i, 1], L[i, 2], C[i, 0], C[i, 1],
-                                   C[i, 2], R[i])
+    P, L, C = _xyz(P, L, C)
+    for i in range(R.shape[0]):
+        decided, _blocked = _stage1_at(P, L, C, R, i)
         if not decided:
             idx[n] = i
             n += 1
@@ -294,9 +329,9 @@ def _undecided_kernel(P, L, C, R, idx):
 
 @jit
 def _stage1_bounds_kernel(P, L, C, R, vals, errs, in_range):
-    for i in range(P.shape[0]):
-        delta, b2, ab, s, e = _stage1_terms(P[i, 0], P[i, 1], P[i, 2], L[i, 0], L[i, 1], L[i, 2],
-                                            C[i, 0], C[i, 1], C[i, 2], R[i])
+    P, L, C = _xyz(P, L, C)
+    for i in range(R.shape[0]):
+        delta, b2, ab, s, e = _stage1_terms_at(P, L, C, R, i)
         vals[i, 0], vals[i, 1], vals[i, 2] = delta, b2, ab
         errs[i, 0], errs[i, 1], errs[i, 2] = e, e / s, e / s
         in_range[i] = np.isfinite(e)
@@ -305,14 +340,16 @@ def _stage1_bounds_kernel(P, L, C, R, vals, errs, in_range):
 @jit(inline="always")
 def _spread(P, L, C, R, i):
     """The largest |difference| the stable forms take, and r: past SAFE_MAX they could overflow."""
-    return max(abs(R[i]), abs(L[i, 0] - P[i, 0]), abs(L[i, 1] - P[i, 1]), abs(L[i, 2] - P[i, 2]),
-               abs(P[i, 0] - C[i, 0]), abs(P[i, 1] - C[i, 1]), abs(P[i, 2] - C[i, 2]))
+    p, l, c = _row(P, i), _row(L, i), _row(C, i)
+    return max(abs(R[i]), abs(l[0] - p[0]), abs(l[1] - p[1]), abs(l[2] - p[2]),
+               abs(p[0] - c[0]), abs(p[1] - c[1]), abs(p[2] - c[2]))
 
 
 @jit
 def _refine_kernel(P, L, C, R, idx, out, left):
     """Stage 2 on the flagged indices: the tight bounds of the module docstring."""
     n_left = 0
+    P, L, C = _xyz(P, L, C)
     for j in range(idx.shape[0]):
         i = idx[j]
         delta, b2, ab, e_d, e_b, e_ab = _stable_one(P, L, C, R, i)
@@ -329,7 +366,8 @@ def _refine_kernel(P, L, C, R, idx, out, left):
 def _delta_sign_kernel(P, L, C, R, mode, out, undecided):
     """sign(Delta_s): mode 0 naive, 1 stable, 2 certified (undecided indices returned for exact)."""
     n_undecided = 0
-    for i in range(P.shape[0]):
+    P, L, C = _xyz(P, L, C)
+    for i in range(R.shape[0]):
         if mode == 0:
             v = algebra.discriminant(_quadratic(P, L, C, R, i))
             out[i] = (v > 0) - (v < 0)
