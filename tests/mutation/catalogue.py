@@ -1,0 +1,153 @@
+"""What the mutation run mutates, which tests judge each mutant, and how a mutant is made.
+
+The mutants are mutmut's (its operators and its ids: a line's text, the index of
+the mutation on it, the line number), taken from mutmut 2.5.1's library
+(``pip install -e ".[mutation]"``).  mutmut 3 rewrites every function into a
+trampoline that numba cannot compile, so the ``@jit`` kernels would be out of
+its reach; 2.5.1 mutates the source text, which every kernel is compiled from.
+
+Each core module is judged by the tests written for it (``CORE``), so the score
+says how well those tests guard their module; the whole suite can only kill
+more.  The run takes a seeded random sample of all mutants of the core
+(:func:`sample`), so its score is an estimate with a stated interval.
+"""
+
+from __future__ import annotations
+
+import importlib
+import math
+import random
+import tomllib
+from dataclasses import dataclass, replace
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[2]
+#: the argued equivalent mutants (file, line text, index, why), read by :func:`equivalents`
+EQUIVALENTS = Path(__file__).with_name("equivalent.toml")
+
+#: each core module and the tests that judge its mutants: the tests written for it
+CORE: dict[str, tuple[str, ...]] = {
+    "renderers/shadow.py": ("tests/property/test_shadow_methods.py", "tests/unit/test_oracle.py"),
+    "renderers/algebra.py": ("tests/property/test_shadow_methods.py", "tests/property/test_rounding_radii.py",
+                             "tests/unit/test_oracle.py"),
+    "renderers/exact.py": ("tests/unit/test_oracle.py", "tests/property/test_symbolic_agreement.py"),
+    "renderers/census.py": ("tests/unit/test_oracle.py", "tests/property/test_symbolic_agreement.py",
+                            "tests/property/test_boundaries.py"),
+    "renderers/effects.py": ("tests/property/test_effects.py", "tests/unit/test_scene.py"),
+    "renderers/assumptions.py": ("tests/unit/test_scene.py", "tests/unit/test_bad_input.py"),
+    "renderers/scene.py": ("tests/unit/test_scene.py", "tests/unit/test_bad_input.py"),
+    "renderers/expressions.py": ("tests/unit/test_codegen.py", "tests/unit/test_symbolic.py"),
+}
+#: the theorem modules: each judged by the registry's tests of its own theorem (:func:`tests_for`)
+THEOREM_MODULES = ("shadow_predicate", "self_shadow", "constant_order", "power_order", "conic_silhouette",
+                   "boundary_transport", "for_all_product", "mirror_composition", "scale_invariance")
+#: the registry's tests parametrized by a theorem's id
+REGISTRY_TESTS = ("test_proof", "test_every_proof_step_rejects_a_statement_known_to_be_false", "test_property",
+                  "test_necessity", "test_pinned_counterexamples_still_break_the_claim")
+
+
+@dataclass(frozen=True, order=True)
+class Mutant:
+    """One mutmut mutant: ``path``'s line ``line_number`` (0-based), the ``index``-th mutation on it."""
+
+    path: str
+    line_number: int
+    index: int
+    line: str
+    mutated: str
+
+    @property
+    def key(self) -> str:
+        return f"{self.path}:{self.line_number + 1}:{self.index}"
+
+
+def core_paths() -> tuple[str, ...]:
+    return tuple(CORE) + tuple(f"theorems/{m}.py" for m in THEOREM_MODULES)
+
+
+def tests_for(path: str) -> tuple[str, ...]:
+    """The pytest node ids that judge ``path``'s mutants."""
+    if path in CORE:
+        return CORE[path]
+    name = Path(path).stem
+    theorem_id = importlib.import_module(f"theorems.{name}").THEOREM.id
+    ids = [f"tests/theorems/test_registry.py::{t}[{theorem_id}]" for t in REGISTRY_TESTS]
+    ids.append(f"tests/theorems/test_registry.py::test_every_registered_module_is_complete[theorems.{name}]")
+    own = ROOT / "tests" / "theorems" / f"test_{name}.py"
+    return (*ids, *([f"tests/theorems/{own.name}"] if own.exists() else []))
+
+
+def _mutmut():
+    try:
+        import mutmut
+    except ImportError:
+        raise SystemExit('the mutation run needs mutmut 2.5.1: pip install -e ".[mutation]"') from None
+    return mutmut
+
+
+def mutants_of(path: str, root: Path = ROOT) -> list[Mutant]:
+    """Every mutant mutmut makes of ``path``, in the file's order (``mutated`` is filled in by :func:`described`)."""
+    mm = _mutmut()
+    source = (root / path).read_text()
+    ids = mm.list_mutations(mm.Context(source=source, filename=path))
+    return [Mutant(path, i.line_number, i.index, i.line.strip(), "") for i in ids]
+
+
+def described(m: Mutant, root: Path = ROOT) -> Mutant:
+    """``m`` with its mutated line's text."""
+    source = (root / m.path).read_text()
+    lines, new = source.split("\n"), apply(source, m).split("\n")
+    return replace(m, mutated=new[m.line_number].strip() if len(new) == len(lines) else "(lines changed)")
+
+
+def mutate(source: str, path: str, line: str, index: int, line_number: int, mm=None) -> str:
+    """``source`` with the one mutation mutmut names (line text, index, line number) applied."""
+    mm = mm or _mutmut()
+    mid = mm.RelativeMutationID(line=line, index=index, line_number=line_number, filename=path)
+    context = mm.Context(source=source, mutation_id=mid, filename=path)
+    mutated, count = mm.mutate(context)
+    if count != 1:
+        raise ValueError(f"mutmut applied {count} mutations for {path}:{line_number + 1}:{index}, not one")
+    return mutated
+
+
+def apply(source: str, m: Mutant) -> str:
+    """``source`` (the file ``m.path`` as it is) with mutant ``m`` applied."""
+    line = source.split("\n")[m.line_number]
+    return mutate(source, m.path, line, m.index, m.line_number)
+
+
+def population(root: Path = ROOT) -> list[Mutant]:
+    """Every mutant of every core module."""
+    return [m for p in core_paths() for m in mutants_of(p, root)]
+
+
+def sample(mutants: list[Mutant], n: int, seed: int) -> list[Mutant]:
+    """A seeded simple random sample of ``n`` mutants (all of them if there are fewer), in file order."""
+    ordered = sorted(mutants)
+    if n >= len(ordered):
+        return ordered
+    return sorted(random.Random(seed).sample(ordered, n))
+
+
+def sampled(n: int, seed: int, root: Path = ROOT) -> list[Mutant]:
+    """The run's mutants: :func:`sample` of the :func:`population`, each :func:`described`."""
+    return [described(m, root) for m in sample(population(root), n, seed)]
+
+
+def equivalents(path: Path = EQUIVALENTS) -> dict[tuple[str, str, str], str]:
+    """(file, line text, mutated line text) -> the argument that the mutant changes no behaviour."""
+    if not path.exists():
+        return {}
+    doc = tomllib.loads(path.read_text())
+    return {(e["path"], e["line"].strip(), e["mutated"].strip()): e["why"] for e in doc.get("equivalent", [])}
+
+
+def wilson(k: int, n: int, z: float = 1.959963984540054) -> tuple[float, float]:
+    """The Wilson score interval (95% by default) for k successes in n trials."""
+    if n == 0:
+        return (0.0, 1.0)
+    p = k / n
+    centre = (p + z * z / (2 * n)) / (1 + z * z / n)
+    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / (1 + z * z / n)
+    return (max(0.0, centre - half), min(1.0, centre + half))

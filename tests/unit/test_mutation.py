@@ -1,0 +1,70 @@
+"""The mutation run's bookkeeping: its sample, its score and interval, and what docs/mutation.md says of survivors."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from tests.mutation import catalogue, report
+
+
+def _record(path, n, status, equivalent=None, by="failed"):
+    return {"key": f"{path}:{n}:0", "path": path, "line_number": n, "index": 0, "line": f"x = {n}",
+            "mutated": f"x = {n + 1}", "status": status, "by": by, "equivalent": equivalent, "sample": 10, "seed": 0,
+            "commit": "abc1234"}
+
+
+def test_the_wilson_interval_is_the_textbook_one():
+    low, high = catalogue.wilson(90, 100)
+    assert low == pytest.approx(0.8256, abs=1e-4) and high == pytest.approx(0.9448, abs=1e-4)
+    assert catalogue.wilson(0, 0) == (0.0, 1.0)
+
+
+def test_the_sample_is_seeded_and_a_subset_in_file_order():
+    pop = [catalogue.Mutant(f"m{i % 3}.py", i, 0, "", "") for i in range(100)]
+    a, b = catalogue.sample(pop, 10, seed=7), catalogue.sample(list(reversed(pop)), 10, seed=7)
+    assert a == b and len(set(a)) == 10 and set(a) <= set(pop) and a == sorted(a)
+    assert catalogue.sample(pop, 10, seed=8) != a
+    assert catalogue.sample(pop, 1000, seed=7) == sorted(pop)
+
+
+def test_the_score_leaves_argued_equivalents_out_and_reads_its_verdict_from_the_interval():
+    records = ([_record("a.py", i, "killed") for i in range(95)] + [_record("a.py", 100, "survived")]
+               + [_record("b.py", i, "survived", equivalent="same bits") for i in range(4)])
+    s = report.score(records)
+    assert (s["killed"], s["survived"], s["equivalent"], s["judged"]) == (95, 1, 4, 96)
+    assert s["score"] == pytest.approx(95 / 96) and s["verdict"] == "met", s
+    s = report.score([_record("a.py", i, "killed") for i in range(9)] + [_record("a.py", 9, "survived")])
+    assert s["verdict"] == "undecided", s  # 90% of 10: the interval is wide
+    s = report.score([_record("a.py", i, "killed") for i in range(50)]
+                     + [_record("a.py", i, "survived") for i in range(50, 100)])
+    assert s["verdict"] == "not met", s
+
+
+def test_docs_mutation_md_lists_every_survivor_with_its_argument_or_as_a_gap():
+    records = [_record("a.py", 1, "killed"), _record("a.py", 2, "survived"),
+               _record("b.py", 3, "survived", equivalent="never read"), _record("b.py", 4, "killed", by="timeout")]
+    text = report.markdown(records, population=123)
+    assert "`a.py:2` (mutation 0): `x = 2` → `x = 3`" in text and "**not argued**" in text
+    assert "**equivalent:** never read" in text
+    assert "from the core's 123 mutants" in text and "commit `abc1234`" in text
+    assert "| `a.py` | 2 | 1 | 1 | 0 | 50.0% |" in text and "| `b.py` | 2 | 1 | 0 | 1 | 100.0% |" in text
+    assert "by running past the time limit: 1" in text
+    assert "pytest tests/mutation/mutants.py -n auto" in text
+
+
+def test_every_core_module_and_its_judging_tests_exist():
+    root = catalogue.ROOT
+    for path in catalogue.core_paths():
+        assert (root / path).is_file(), path
+        for node in catalogue.tests_for(path):
+            assert (root / node.split("::")[0]).is_file(), (path, node)
+    ids = {t for p in catalogue.core_paths() if p.startswith("theorems/") for t in catalogue.tests_for(p)}
+    assert "tests/theorems/test_registry.py::test_proof[3.1]" in ids and len(ids) >= 9 * 6
+
+
+def test_every_argued_equivalent_names_a_line_of_a_core_module():
+    for (path, line, _mutated), why in catalogue.equivalents().items():
+        assert path in catalogue.core_paths() and why.strip(), (path, line)
+        assert line in Path(catalogue.ROOT / path).read_text(), f"{path} no longer has the line {line!r}"
