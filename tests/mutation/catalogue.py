@@ -123,11 +123,14 @@ def population(root: Path = ROOT) -> list[Mutant]:
 
 
 def sample(mutants: list[Mutant], n: int, seed: int) -> list[Mutant]:
-    """A seeded simple random sample of ``n`` mutants (all of them if there are fewer), in file order."""
+    """A seeded simple random sample of ``n`` mutants (all of them if there are fewer), in the order drawn.
+
+    ``random.sample`` draws one by one, so with one seed the first k of a
+    larger sample are the sample of k: a run stopped early is still a random
+    sample, and a run with a larger ``n`` reuses a smaller one's results.
+    """
     ordered = sorted(mutants)
-    if n >= len(ordered):
-        return ordered
-    return sorted(random.Random(seed).sample(ordered, n))
+    return random.Random(seed).sample(ordered, min(n, len(ordered)))
 
 
 def sampled(n: int, seed: int, root: Path = ROOT) -> list[Mutant]:

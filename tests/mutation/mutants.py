@@ -15,7 +15,9 @@ module, a worker runs the same tests on the unmutated copy: they must pass, or
 every mutant would look killed.  Each result is written to
 ``$MUTATION_RESULTS/<key>.json``; a survivor that ``equivalent.toml`` argues
 equivalent passes, any other survivor fails with its line and mutation.
-``MUTATION_SAMPLE`` (default 200) and ``MUTATION_SEED`` (default 0) choose the sample.
+``MUTATION_SAMPLE`` (default 200) and ``MUTATION_SEED`` (default 0) choose the sample; the
+items run in the order drawn, and a mutant already judged on the same commit is not run again, so a
+stopped run resumes and a larger sample extends a smaller one.
 """
 
 from __future__ import annotations
@@ -105,8 +107,36 @@ def _prune(cache: Path, keep: set[str]) -> None:
             shutil.rmtree(d, ignore_errors=True)
 
 
+def _result_path(mutant) -> Path:
+    return RESULTS / f"{mutant.key.replace('/', '.').replace(':', '_')}.json"
+
+
+def _done(mutant) -> dict | None:
+    """The result of an earlier run on the same code, if there is one (a stopped run resumes)."""
+    path = _result_path(mutant)
+    if not path.exists():
+        return None
+    record = json.loads(path.read_text())
+    same = (record.get("commit"), record.get("line"), record.get("mutated")) == (COMMIT, mutant.line, mutant.mutated)
+    return record if same and "uncommitted" not in COMMIT else None
+
+
+def _verdict(mutant, record: dict) -> None:
+    why = catalogue.equivalents().get((mutant.path, mutant.line, mutant.mutated))
+    assert record["status"] == "killed" or why, (
+        f"{mutant.key} survived {', '.join(record['tests'])}:\n  {mutant.line}\n  -> {mutant.mutated}\n"
+        "(kill it with a test, or argue it equivalent in tests/mutation/equivalent.toml)")
+
+
 @pytest.mark.parametrize("mutant", MUTANTS, ids=[m.key for m in MUTANTS])
-def test_the_mutant_is_killed_by_its_module_s_tests(mutant, scratch, baselines):
+def test_the_mutant_is_killed_by_its_module_s_tests(mutant, request):
+    record = _done(mutant)
+    if record is None:
+        record = _run(mutant, request.getfixturevalue("scratch"), request.getfixturevalue("baselines"))
+    _verdict(mutant, record)
+
+
+def _run(mutant, scratch: Path, baselines: dict) -> dict:
     tests = catalogue.tests_for(mutant.path)
     seconds = _baseline(scratch, baselines, tests)
     keep = {d.name for d in (scratch / ".cache" / "numba").glob("*")}
@@ -119,12 +149,10 @@ def test_the_mutant_is_killed_by_its_module_s_tests(mutant, scratch, baselines):
         target.write_text(original)
         _prune(scratch / ".cache", keep)
     killed = status != "passed"
-    why = catalogue.equivalents().get((mutant.path, mutant.line, mutant.mutated))
     RESULTS.mkdir(parents=True, exist_ok=True)
     record = {"key": mutant.key, "path": mutant.path, "line_number": mutant.line_number + 1, "index": mutant.index,
               "line": mutant.line, "mutated": mutant.mutated, "status": "killed" if killed else "survived",
               "by": status, "seconds": round(took, 1), "baseline_seconds": round(seconds, 1), "tests": list(tests),
-              "equivalent": why, "sample": SAMPLE, "seed": SEED, "commit": COMMIT, "output": tail if killed else ""}
-    (RESULTS / f"{mutant.key.replace('/', '.').replace(':', '_')}.json").write_text(json.dumps(record, indent=1))
-    assert killed or why, (f"{mutant.key} survived {', '.join(tests)}:\n  {mutant.line}\n  -> {mutant.mutated}\n"
-                           "(kill it with a test, or argue it equivalent in tests/mutation/equivalent.toml)")
+              "equivalent": catalogue.equivalents().get((mutant.path, mutant.line, mutant.mutated)), "sample": SAMPLE, "seed": SEED, "commit": COMMIT, "output": tail if killed else ""}
+    _result_path(mutant).write_text(json.dumps(record, indent=1))
+    return record

@@ -21,12 +21,18 @@ def test_the_wilson_interval_is_the_textbook_one():
     assert catalogue.wilson(0, 0) == (0.0, 1.0)
 
 
-def test_the_sample_is_seeded_and_a_subset_in_file_order():
+def test_the_sample_is_seeded_and_a_subset():
     pop = [catalogue.Mutant(f"m{i % 3}.py", i, 0, "", "") for i in range(100)]
     a, b = catalogue.sample(pop, 10, seed=7), catalogue.sample(list(reversed(pop)), 10, seed=7)
-    assert a == b and len(set(a)) == 10 and set(a) <= set(pop) and a == sorted(a)
+    assert a == b and len(set(a)) == 10 and set(a) <= set(pop)
     assert catalogue.sample(pop, 10, seed=8) != a
-    assert catalogue.sample(pop, 1000, seed=7) == sorted(pop)
+    assert sorted(catalogue.sample(pop, 1000, seed=7)) == sorted(pop)
+
+
+def test_a_smaller_sample_is_the_start_of_a_larger_one_so_a_stopped_run_is_still_random():
+    pop = [catalogue.Mutant("m.py", i, 0, "", "") for i in range(6000)]
+    for small, large in ((20, 300), (150, 300), (299, 300)):
+        assert catalogue.sample(pop, large, seed=0)[:small] == catalogue.sample(pop, small, seed=0), (small, large)
 
 
 def test_the_score_leaves_argued_equivalents_out_and_reads_its_verdict_from_the_interval():
