@@ -27,9 +27,12 @@ EQUIVALENTS = Path(__file__).with_name("equivalent.toml")
 
 #: each core module and the tests that judge its mutants: the tests written for it
 CORE: dict[str, tuple[str, ...]] = {
-    "renderers/shadow.py": ("tests/property/test_shadow_methods.py", "tests/unit/test_oracle.py"),
+    # shadow.lit is Cell 8(a)'s product, whose property (3.C8a) is its test
+    "renderers/shadow.py": ("tests/property/test_shadow_methods.py", "tests/unit/test_oracle.py",
+                            "tests/theorems/test_registry.py::test_property[3.C8a]"),
+    # half_width is the camera's, tested with the scene
     "renderers/algebra.py": ("tests/property/test_shadow_methods.py", "tests/property/test_rounding_radii.py",
-                             "tests/unit/test_oracle.py"),
+                             "tests/unit/test_oracle.py", "tests/unit/test_scene.py"),
     "renderers/exact.py": ("tests/unit/test_oracle.py", "tests/property/test_symbolic_agreement.py"),
     "renderers/census.py": ("tests/unit/test_oracle.py", "tests/property/test_symbolic_agreement.py",
                             "tests/property/test_boundaries.py"),

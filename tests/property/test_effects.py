@@ -339,3 +339,15 @@ def test_a_shadow_test_is_kept_while_its_cones_are_within_the_angle_margin_and_c
                                  np.array([[0.0, 0.0, 0.0]]), np.array([widened]), np.array([0]), np.array([1]))
     assert (pair.size == 1) == (gap <= ANGLE_MARGIN), (
         f"cones {gap:.3e} rad apart: the tile cull {'kept' if pair.size else 'culled'} B for the region")
+
+
+@pytest.mark.parametrize("n", [1, 2, 3])
+def test_shadows_off_culls_exactly_the_triples_that_cull_false_would_test(n):
+    # n (n - 1) |lights| (receiver, light, blocker) triples: none for one sphere, which has no other to block it
+    s = Scene.default()
+    spheres = tuple(replace(s.spheres[0], name=f"S{k}", center=(3.0 * k, 0.0, -4.0 - 3.0 * k), radius=0.5)
+                    for k in range(n))
+    scene = replace(s, spheres=spheres)
+    every = analyse(scene, cull=False).counts["shadow"]["simulated"]
+    off = analyse(scene.toggled(shadows=False)).counts["shadow"]
+    assert every == n * (n - 1) * len(scene.lights) and off == {"simulated": 0, "culled": every}, (every, off)

@@ -52,7 +52,8 @@ def test_docs_mutation_md_lists_every_survivor_with_its_argument_or_as_a_gap():
     records = [_record("a.py", 1, "killed"), _record("a.py", 2, "survived"),
                _record("b.py", 3, "survived", equivalent="never read"), _record("b.py", 4, "killed", by="timeout")]
     text = report.markdown(records, population=123)
-    assert "`a.py:2` (mutation 0): `x = 2` → `x = 3`" in text and "**not argued**" in text
+    assert "`a.py:2` (mutation 0, number): `x = 2` → `x = 3`" in text and "**not argued**" in text
+    assert "Not argued, by what the mutation changed: number 1." in text
     assert "**equivalent:** never read" in text
     assert "from the core's 123 mutants" in text and "commit `abc1234`" in text
     assert "| `a.py` | 2 | 1 | 1 | 0 | 50.0% |" in text and "| `b.py` | 2 | 1 | 0 | 1 | 100.0% |" in text
@@ -74,3 +75,10 @@ def test_every_argued_equivalent_names_a_line_of_a_core_module():
     for (path, line, _mutated), why in catalogue.equivalents().items():
         assert path in catalogue.core_paths() and why.strip(), (path, line)
         assert line in Path(catalogue.ROOT / path).read_text(), f"{path} no longer has the line {line!r}"
+
+
+def test_each_survivor_is_told_by_what_its_mutation_changed():
+    assert report.kind('f("a b")', 'f("XXa bXX")') == "string"
+    assert report.kind("q = conic()", "q = None") == "value to None"
+    assert report.kind("x * 2.0**-53", "x * 2.0**-54") == "number"
+    assert report.kind("a < b", "a <= b") == "operator or keyword"

@@ -161,3 +161,11 @@ def test_the_limits_check_gives_the_same_verdict_at_every_power_of_two_scale(k):
     found = far.scaled(scale).violations()
     assert [v.assumption for v in found] == ["limits"], found
     assert "below 2^240 times the rest" in found[0].message
+
+
+def test_a_problem_with_an_unnamed_light_names_it_by_its_place_counting_from_one():
+    s = Scene.default()
+    lights = tuple(replace(li, name="") for li in s.lights)
+    bad = replace(s, lights=lights[:1] + (replace(lights[1], color=(-1.0, 0.0, 0.0)),) + lights[2:])
+    messages = [v.message for v in bad.violations()]
+    assert any(m.startswith("light L2 color") for m in messages), messages
