@@ -272,3 +272,25 @@ def test_the_certified_order_matches_the_exact_order_on_nearly_touching_spheres(
     truth = [visibility.exact_order_sign(e, xi, yi, c1, 1.0, c2, 1.0) for xi, yi in zip(x[both], y[both], strict=True)]
     np.testing.assert_array_equal(got, truth)
     assert (got == -1).all() and stats["evaluated"] == both.sum()
+
+
+def test_certified_is_exact_for_a_receiver_inside_the_blocker_on_a_segment_square_to_its_radius():
+    # outside Theorem 3.1's hypotheses (c2 < 0), the three signs are still what certified computes exactly:
+    # with d perpendicular to f = P - C, b2 = f.d is a few roundings from 0, of either sign, while
+    # Delta_s = -a2 c2 and a2 + b2 are far from it, so only the test of b2's sign decides, in stage 2 or exact
+    rng = np.random.default_rng(21)
+    n = batch_size(2000)
+    c = rng.uniform(-10, 10, (n, 3))
+    r = rng.uniform(0.5, 5, n)
+    u = rng.normal(size=(n, 3))
+    f = u / np.linalg.norm(u, axis=1)[:, None] * (r * rng.uniform(0.0, 0.99, n))[:, None]
+    p = c + f
+    d = np.cross(p - c, rng.normal(size=(n, 3))) * rng.uniform(0.1, 20, n)[:, None]
+    l = p + d
+    got = shadow.blocked(p, l, c, r, method="certified")
+    truth = np.array([shadow.exact_blocked(p[i], l[i], c[i], r[i]) for i in range(n)])
+    wrong = np.flatnonzero(got != truth)
+    assert wrong.size == 0, (f"certified is wrong on {wrong.size} of {n} segments from inside the blocker, first at "
+                             f"P={p[wrong[0]].tolist()}, L={l[wrong[0]].tolist()}, C={c[wrong[0]].tolist()}, "
+                             f"r={r[wrong[0]]!r}: exact says {truth[wrong[0]]}")
+    assert 0.2 < truth.mean() < 0.8, truth.mean()  # b2's sign falls both ways: both answers are tested

@@ -10,7 +10,7 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from renderers import Scene, against_oracle, census, render
-from renderers.exact import Oracle, sign_surd, sign_u_plus_root_minus_root
+from renderers.exact import Oracle, Surd, sign_surd, sign_u_plus_root_minus_root
 
 rationals = st.fractions(min_value=-100, max_value=100, max_denominator=1000)
 squares = st.fractions(min_value=0, max_value=100, max_denominator=1000)
@@ -124,3 +124,36 @@ def test_every_formulation_blocks_a_segment_exactly_tangent_to_the_blocker_as_ex
     p2, l2 = np.array([-2.0, 1.0 + 2.0**-40, 0.0]), np.array([2.0, 1.0 + 2.0**-40, 0.0])
     assert shadow.exact_blocked(p2, l2, c, r) is False
     assert not bool(shadow.blocked(p2[None, :], l2, c, np.float64(r), method=method)[0]), method
+
+
+def _value(x, dps=80):
+    import mpmath
+
+    def mp(q):
+        return mpmath.mpf(q.numerator) / q.denominator
+
+    with mpmath.workdps(dps):
+        return mp(x.a) + mp(x.b) * mpmath.sqrt(mp(x.d)) if isinstance(x, Surd) else mp(F(x))
+
+
+@given(rationals, rationals, rationals, rationals, squares, st.one_of(rationals, st.integers(-5, 5)),
+       st.sampled_from(["surd", "rational", "itself"]))
+def test_surd_arithmetic_and_comparisons_are_those_of_the_real_numbers(a, b, a2, b2, d, q, other):
+    # each operator of Q(sqrt d) against 80-digit mpmath, with equal operands among the cases (x against
+    # itself, and a surd with b = 0 against its rational): a comparison that drops equality, or an operator
+    # with a wrong sign, fails here
+    import mpmath
+    x = Surd(a, b, d)
+    o = {"surd": Surd(a2, b2, d), "rational": q, "itself": x}[other]
+    if other == "rational" and b == 0:
+        x = Surd(F(q), F(0), d)  # equal values, one a surd
+    with mpmath.workdps(80):
+        xv, ov = _value(x), _value(o)
+        tie = abs(xv - ov) < mpmath.mpf(10) ** -60
+        assert (x < o) == (not tie and xv < ov) and (x > o) == (not tie and xv > ov), (x, o)
+        assert (x <= o) == (tie or xv < ov) and (x >= o) == (tie or xv > ov), (x, o)
+        for got, want in ((x + o, xv + ov), (x - o, xv - ov), (-x, -xv), (x * o, xv * ov)):
+            assert abs(_value(got) - want) <= mpmath.mpf(10) ** -50 * (1 + abs(want)), (x, o, got)
+        if not isinstance(o, Surd):
+            for got, want in ((o + x, ov + xv), (o - x, ov - xv), (o * x, ov * xv)):
+                assert abs(_value(got) - want) <= mpmath.mpf(10) ** -50 * (1 + abs(want)), (x, o, got)
