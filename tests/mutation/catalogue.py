@@ -141,6 +141,12 @@ def sampled(n: int, seed: int, root: Path = ROOT) -> list[Mutant]:
     return [described(m, root) for m in sample(population(root), n, seed)]
 
 
+def reusable(record: dict, m: Mutant, commit: str) -> bool:
+    """Whether an earlier result stands for ``m`` now: the same mutation judged on the same committed code."""
+    same = (record.get("commit"), record.get("line"), record.get("mutated")) == (commit, m.line, m.mutated)
+    return same and "uncommitted" not in commit
+
+
 def equivalents(path: Path = EQUIVALENTS) -> dict[tuple[str, str, str], str]:
     """(file, line text, mutated line text) -> the argument that the mutant changes no behaviour."""
     if not path.exists():

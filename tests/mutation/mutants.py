@@ -117,8 +117,7 @@ def _done(mutant) -> dict | None:
     if not path.exists():
         return None
     record = json.loads(path.read_text())
-    same = (record.get("commit"), record.get("line"), record.get("mutated")) == (COMMIT, mutant.line, mutant.mutated)
-    return record if same and "uncommitted" not in COMMIT else None
+    return record if catalogue.reusable(record, mutant, COMMIT) else None
 
 
 def _verdict(mutant, record: dict) -> None:

@@ -82,3 +82,13 @@ def test_each_survivor_is_told_by_what_its_mutation_changed():
     assert report.kind("q = conic()", "q = None") == "value to None"
     assert report.kind("x * 2.0**-53", "x * 2.0**-54") == "number"
     assert report.kind("a < b", "a <= b") == "operator or keyword"
+
+
+def test_a_result_is_reused_only_for_the_same_mutation_on_the_same_committed_code():
+    m = catalogue.Mutant("a.py", 1, 0, "x = 1", "x = 2")
+    record = {"commit": "abc1234", "line": "x = 1", "mutated": "x = 2", "status": "killed"}
+    assert catalogue.reusable(record, m, "abc1234")
+    assert not catalogue.reusable(record, m, "def5678")  # the code changed: judge it again
+    assert not catalogue.reusable({**record, "mutated": "x = 3"}, m, "abc1234")  # another mutation at that place
+    assert not catalogue.reusable({**record, "commit": "abc1234 with uncommitted changes"}, m,
+                                  "abc1234 with uncommitted changes")  # uncommitted code is never the same twice
