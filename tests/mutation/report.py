@@ -21,9 +21,8 @@ TARGET = 0.90
 
 
 def load(results: Path) -> list[dict]:
+    """The run's records, in file order ([] when the folder holds none)."""
     records = [json.loads(p.read_text()) for p in sorted(results.glob("*.json"))]
-    if not records:
-        raise SystemExit(f"no mutation results in {results}: run tests/mutation/mutants.py first (README)")
     return sorted(records, key=lambda r: (r["path"], r["line_number"], r["index"]))
 
 
@@ -106,7 +105,7 @@ def markdown(records: list[dict], population: int | None) -> str:
                   f"→ {_code(r['mutated'])}",
                   f"  - {'**equivalent:** ' + r['equivalent'] if r['equivalent'] else '**not argued**: a gap in the tests'}"]
     lines += ["", "## Rerun", "", "```sh", 'pip install -e ".[test,mutation]"',
-              "MUTATION_RESULTS=mutation-results MUTATION_SAMPLE=200 MUTATION_SEED=0 \\",
+              f"MUTATION_RESULTS=mutation-results MUTATION_SAMPLE={planned} MUTATION_SEED={seeds[-1][1]} \\",
               "  pytest tests/mutation/mutants.py -n auto",
               "python -m tests.mutation.report mutation-results --out docs/mutation.md", "```", "",
               "A survivor fails its test in the run, with its line and mutation. Kill it with a test, or argue it "
@@ -119,7 +118,13 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("results", type=Path, help="the folder of the run's JSON results (MUTATION_RESULTS)")
     p.add_argument("--out", type=Path, default=Path("docs/mutation.md"))
     args = p.parse_args(argv)
+    if not args.results.is_dir():
+        p.error(f"{args.results} is not a folder of mutation results: run tests/mutation/mutants.py first (README)")
     records = load(args.results)
+    if not records:
+        p.error(f"no mutation results in {args.results}: run tests/mutation/mutants.py first (README)")
+    if not args.out.parent.is_dir():
+        p.error(f"--out {args.out}: the folder {args.out.parent} does not exist")
     equivalents = catalogue.equivalents()
     for r in records:  # an argument written after the run counts too
         r["equivalent"] = r["equivalent"] or equivalents.get((r["path"], r["line"], r["mutated"]))

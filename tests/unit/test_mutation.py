@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
 import pytest
@@ -59,6 +60,7 @@ def test_docs_mutation_md_lists_every_survivor_with_its_argument_or_as_a_gap():
     assert "| `a.py` | 2 | 1 | 1 | 0 | 50.0% |" in text and "| `b.py` | 2 | 1 | 0 | 1 | 100.0% |" in text
     assert "by running past the time limit: 1" in text
     assert "pytest tests/mutation/mutants.py -n auto" in text
+    assert "MUTATION_SAMPLE=10 MUTATION_SEED=0" in text  # the rerun draws the same sample
 
 
 def test_every_core_module_and_its_judging_tests_exist():
@@ -92,3 +94,16 @@ def test_a_result_is_reused_only_for_the_same_mutation_on_the_same_committed_cod
     assert not catalogue.reusable({**record, "mutated": "x = 3"}, m, "abc1234")  # another mutation at that place
     assert not catalogue.reusable({**record, "commit": "abc1234 with uncommitted changes"}, m,
                                   "abc1234 with uncommitted changes")  # uncommitted code is never the same twice
+
+
+def test_the_report_command_refuses_a_missing_or_empty_results_folder_and_a_missing_out_folder(tmp_path, capsys):
+    for argv, words in (([str(tmp_path / "nowhere")], "is not a folder of mutation results"),
+                        ([str(tmp_path)], "no mutation results in"),):
+        with pytest.raises(SystemExit) as info:
+            report.main(argv)
+        assert info.value.code == 2 and words in capsys.readouterr().err, argv
+    (tmp_path / "r.json").write_text(json.dumps(_record("a.py", 1, "killed")))
+    with pytest.raises(SystemExit) as info:
+        report.main([str(tmp_path), "--out", str(tmp_path / "no" / "mutation.md")])
+    assert info.value.code == 2 and "does not exist" in capsys.readouterr().err
+    assert not (tmp_path / "no").exists()
