@@ -198,11 +198,11 @@ class _Ledger:
         self.cul: list[EffectRecord] = []
         self.counts: dict[str, dict[str, int]] = {}
 
-    def add(self, simulated: bool, rec: EffectRecord, count: int = 1, detail: bool = True) -> None:
+    def add(self, simulated: bool, rec: EffectRecord, count: int = 1) -> None:
         c = self.counts.setdefault(rec.kind, {"simulated": 0, "culled": 0})
         c["simulated" if simulated else "culled"] += count
         side = self.sim if simulated else self.cul
-        if detail and sum(r.kind == rec.kind for r in side) < DETAIL:
+        if sum(r.kind == rec.kind for r in side) < DETAIL:
             side.append(rec)
 
 

@@ -120,6 +120,11 @@ def prove() -> ProofRecord:
 # ---------------------------------------------------------------------------------------
 
 
+#: past 2^+-240 a quantity of degree 4 in the lengths (the camera's Delta: b^2 - a c, each term of degree 2) moves
+#: by more than 2^+-960, to the edge of float64's exponent range (2^+-1022): those scalings are the hard cases
+HARD_EXPONENT = 240
+
+
 def check_scaling(case: tuple[Scene, int]) -> tuple[bool, bool]:
     scene, k = case
     scaled = scene.scaled(2.0**k)
@@ -131,8 +136,8 @@ def check_scaling(case: tuple[Scene, int]) -> tuple[bool, bool]:
     for method in ("symbolic", "numeric"):
         a, b = render(scene, 7, 6, method=method), render(scaled, 7, 6, method=method)
         if not (np.array_equal(a.chambers, b.chambers) and np.array_equal(a.image, b.image, equal_nan=True)):
-            return False, abs(k) > 240
-    return True, abs(k) > 240
+            return False, abs(k) > HARD_EXPONENT
+    return True, abs(k) > HARD_EXPONENT
 
 
 def scalings():

@@ -250,7 +250,7 @@ def highlights_on_self_shadowed_points(size: int = 128) -> dict:
             mu, cos = gen.light_terms_blinn(x, y, scene.e, t, q, *a.center, a.radius, *light.position)
             spec = algebra.specular_power(cos, scene.shading.shininess)
             out[scene.light_name(l)] = int((on & (mu < 0) & (spec > 0)).sum())
-    return {"size": size, "sphere": scene.spheres[0].name, "pixels_mu_negative_with_highlight": out}
+    return {"size": size, "sphere": a.name, "pixels_mu_negative_with_highlight": out}
 
 
 def verify(max_examples: int = 1000) -> Evidence:

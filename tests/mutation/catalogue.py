@@ -46,7 +46,8 @@ THEOREM_MODULES = ("shadow_predicate", "self_shadow", "constant_order", "power_o
                    "boundary_transport", "for_all_product", "mirror_composition", "scale_invariance")
 #: the registry's tests parametrized by a theorem's id
 REGISTRY_TESTS = ("test_proof", "test_every_proof_step_rejects_a_statement_known_to_be_false", "test_property",
-                  "test_necessity", "test_pinned_counterexamples_still_break_the_claim")
+                  "test_necessity", "test_pinned_counterexamples_still_break_the_claim",
+                  "test_docs_theorems_md_states_each_theorem_and_its_corrections_as_its_module_does")
 
 
 @dataclass(frozen=True, order=True)

@@ -76,7 +76,11 @@ def markdown(records: list[dict], population: int | None) -> str:
              f"[{_pct(s['low'])}, {_pct(s['high'])}] (Wilson). Target at least {_pct(TARGET)}: "
              f"**{s['verdict']}**" + {"met": " (the whole interval is above it).",
                                       "not met": " (the whole interval is below it).",
-                                      "undecided": " (the interval contains it)."}[s["verdict"]], "",
+                                      "undecided": " (the interval contains it)."}[s["verdict"]],
+             f"- **Score counting every argued equivalent as a survivor** (killed / sampled): "
+             f"{_pct(s['killed'] / s['sampled'])}, 95% interval "
+             f"[{_pct(catalogue.wilson(s['killed'], s['sampled'])[0])}, "
+             f"{_pct(catalogue.wilson(s['killed'], s['sampled'])[1])}]: the arguments below are the difference.", "",
              "Each core module's mutants are judged by the tests written for that module "
              "(`tests/mutation/catalogue.py`, `CORE`), under the ci profile; the whole suite could only kill more.",
              "", "## By module", "", "| module | sampled | killed | survived | equivalent | score |",

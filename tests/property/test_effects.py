@@ -31,7 +31,7 @@ from renderers import Effects, Light, Scene, Shading, Sphere, render, shadow
 from renderers import generated as gen
 from renderers.bounds import ANGLE_MARGIN, POINT_SLACK, angle_between, cones
 from renderers.camera import pixel_centres
-from renderers.effects import analyse
+from renderers.effects import analyse, describe_record
 from renderers.exact import Oracle
 from renderers.tiles import TILE, build, silhouette_boxes
 from renderers.tiles import _filter as tile_filter
@@ -351,3 +351,40 @@ def test_shadows_off_culls_exactly_the_triples_that_cull_false_would_test(n):
     every = analyse(scene, cull=False).counts["shadow"]["simulated"]
     off = analyse(scene.toggled(shadows=False)).counts["shadow"]
     assert every == n * (n - 1) * len(scene.lights) and off == {"simulated": 0, "culled": every}, (every, off)
+
+
+def test_the_chapter_scene_s_effects_read_as_the_report_prints_them():
+    eff = analyse(Scene.default())
+    lines = eff.describe().splitlines()
+    assert lines[0] == "simulated:" and lines.count("culled:") == 1, lines
+    shown = lines[1:lines.index("culled:")], lines[lines.index("culled:") + 1:]
+    assert shown == ([f"  {describe_record(r)}" for r in eff.simulated], [f"  {describe_record(r)}" for r in eff.culled])
+    assert ("  shadow (receiver B, blocker A, light L2): cones overlap by 0.0953 deg but the receiver comes first "
+            "from the light (power 89.2876 < 103, Thm 3.3c)") in lines, lines
+    assert "  order: nearest-first by the camera's power, compared exactly (Thm 3.3c): B, A" in lines, lines
+    assert eff.counts["shadow"] == {"simulated": 2, "culled": 2}, eff.counts
+
+
+@pytest.mark.parametrize("name", ["chapter", "forty"])
+def test_every_shadow_triple_of_the_spheres_in_view_is_simulated_or_culled_once(name):
+    scene = Scene.default() if name == "chapter" else _forty()
+    n, lights = len(scene.spheres), len(scene.lights)
+    view = analyse(scene).counts["sphere"]["simulated"]  # receivers whose silhouette meets the view
+    c = analyse(scene).counts["shadow"]
+    assert c["simulated"] + c["culled"] == view * (n - 1) * lights, (
+        f"{c['simulated']} simulated + {c['culled']} culled shadow triples, but {view} receivers in view, "
+        f"{n - 1} blockers each and {lights} lights make {view * (n - 1) * lights}")
+
+
+def test_a_crowd_lists_a_few_effects_of_each_kind_and_counts_the_rest():
+    from renderers.effects import DETAIL
+
+    eff = analyse(_forty())
+    text = eff.describe()
+    for side, records in (("simulated", eff.simulated), ("culled", eff.culled)):
+        for kind, c in eff.counts.items():
+            listed = sum(r.kind == kind for r in records)
+            assert listed == min(c[side], DETAIL), (side, kind, listed, c)
+            if c[side] > listed:
+                assert f"... and {c[side] - listed:,} more {kind} effects {side} (in all {c[side]:,})" in text, text
+    assert eff.counts["sphere"]["culled"] > DETAIL  # the crowd has more spheres out of view than are listed

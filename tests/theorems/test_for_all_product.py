@@ -15,3 +15,27 @@ def test_the_swell_is_linear_and_cse_takes_the_monolith_back_to_the_staged_size(
     slope = {key: rows[-1][key] - rows[-2][key] for key in ("monolithic", "staged")}
     assert slope["monolithic"] > 3 * slope["staged"], slope
     assert all(r["monolithic_cse"] == r["staged_cse"] < r["staged"] < r["monolithic"] for r in rows), rows
+
+
+def test_the_pinned_configurations_are_what_their_comments_say():
+    from fractions import Fraction
+
+    from theorems import oracles
+
+    crossing, grazing = for_all_product.EXAMPLES
+    assert for_all_product.exact_product(crossing) == 0  # two blockers cross the segment: shadowed
+    assert for_all_product.exact_product(grazing) == 1  # lit
+    ((c, r),) = grazing.blockers
+    # the segment runs along the x axis; the blocker's skin misses it by a hair: by 2^-40, exactly
+    gap = Fraction(c[1]) ** 2 + Fraction(c[2]) ** 2 - Fraction(r) ** 2
+    assert 0 < gap <= Fraction(2) ** -38, f"the grazing blocker is not a hair off the segment: gap {float(gap)}"
+    q = oracles.exact_segment(grazing.p, grazing.l, c, r)
+    assert q.b * q.b - q.a * q.c < 0  # Delta_s < 0: missed, not touched
+
+
+def test_the_symbolic_product_control_names_the_assignment_it_breaks_on():
+    import theorems
+
+    control = next(c for c in for_all_product.negative_controls()
+                   if c.step is for_all_product.the_symbolic_product_is_the_and_for_a_few_blockers)
+    assert theorems.run_control(control) == "product wrong at {s1: False, s2: False, s3: False, s4: False}"

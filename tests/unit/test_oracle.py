@@ -157,3 +157,74 @@ def test_surd_arithmetic_and_comparisons_are_those_of_the_real_numbers(a, b, a2,
         if not isinstance(o, Surd):
             for got, want in ((o + x, ov + xv), (o - x, ov - xv), (o * x, ov * xv)):
                 assert abs(_value(got) - want) <= mpmath.mpf(10) ** -50 * (1 + abs(want)), (x, o, got)
+
+
+def _tangent_from_the_second_light() -> Scene:
+    """A pixel whose segment to L2 grazes B exactly: the image centre hits A at P = (0, 0, 1), and P -> L2 runs
+    along +x, at distance 0.5 = r_B from B's centre (2, 0.5, 1): Delta_s = 0 in every arithmetic.  L1 is far
+    from every boundary there."""
+    from renderers import Light, Sphere
+
+    return Scene(e=5.0, spheres=(Sphere("A", (0.0, 0.0, 0.0), 1.0, (0.6, 0.2, 0.2)),
+                                 Sphere("B", (2.0, 0.5, 1.0), 0.5, (0.2, 0.6, 0.2))),
+                 lights=(Light((1.0, 0.3, 10.0), (1.0, 1.0, 1.0), "L1"), Light((4.0, 0.0, 1.0), (1.0, 1.0, 1.0), "L2")),
+                 shading=Scene.default().shading)
+
+
+def test_a_flip_is_within_rounding_exactly_where_the_bit_it_changes_is_decided_near_zero():
+    # issue 18: the census's light loop made to stop at the first light whose bit does not differ ('continue'
+    # -> 'break') survived, and so did a broken surface pair ('lo, hi = None'): here each path is taken once
+    from renderers.census import flip_is_within_rounding
+    from renderers.chambers import light_bit
+
+    scene = _tangent_from_the_second_light()
+    frame = render(scene, 33, method="exact")
+    code = int(frame.chambers[16, 16])
+    assert code == 1 | light_bit(2, 0) and frame.stats["ties"][16, 16], (
+        f"the centre pixel should be on A, lit by L1 and exactly on L2's shadow boundary: code {code}")
+    assert flip_is_within_rounding(scene, 33, 33, 16, 16, code, code ^ light_bit(2, 1)) is True, (
+        "a flip of L2's bit, whose segment grazes B exactly, is not called within rounding")
+    assert flip_is_within_rounding(scene, 33, 33, 16, 16, code, code ^ light_bit(2, 0)) is False, (
+        "a flip of L1's bit, decided far from zero, is called within rounding")
+    on_b = (code & ~0b11) | 2  # the same lights, surface B: A's and B's silhouettes are far from the centre
+    assert flip_is_within_rounding(scene, 33, 33, 16, 16, code, on_b) is False
+
+
+def test_census_and_oracle_comparisons_are_immutable_records_of_their_frames():
+    import dataclasses
+
+    from renderers.census import against_oracle
+
+    scene = Scene.default()
+    numeric, exact = render(scene, 16, method="numeric"), render(scene, 16, method="exact")
+    cmp = against_oracle(numeric, exact)
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        cmp.wrong_chambers = 0
+    c = census(numeric, exact)
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        c.flips = 0
+    d = c.as_dict()
+    assert d["size"] == [16, 16] and d["flips"] == c.flips, d
+
+
+@pytest.mark.parametrize(("signs", "tie"), [
+    ((0, -1, 1), True),    # Delta_s = 0, b2 < 0, a2 + b2 > 0: tangent, blocked; Delta_s < 0 would light it
+    ((0, 1, 1), False),    # b2 > 0: lit whatever the sign of Delta_s
+    ((1, 0, 1), True),     # b2 = 0: lit, and b2 < 0 would shadow it
+    ((1, -1, 0), True),    # a2 + b2 = 0: lit, and a2 + b2 > 0 would shadow it
+    ((-1, 0, 0), False),   # Delta_s < 0: lit whatever b2 and a2 + b2 are
+    ((0, 0, 0), True),
+    ((1, -1, 1), False),   # no zero: no tie
+])
+def test_a_shadow_decision_is_a_tie_exactly_when_resolving_its_zero_signs_could_change_it(signs, tie):
+    from renderers.exact import _predicate_tie
+
+    assert _predicate_tie(signs) is tie, f"signs (Delta_s, b2, a2 + b2) = {signs}"
+
+
+def test_the_near_root_is_minus_b_minus_root_delta_over_a_for_a_not_one():
+    from renderers.algebra import Quadratic, near_root
+
+    # a t^2 + 2 b t + c with a = 2, b = -3, c = 4: Delta = b^2 - a c = 1, roots (3 -+ 1) / 2 = 1 and 2
+    q = Quadratic(2.0, -3.0, 4.0)
+    assert near_root(q, 1.0) == 1.0 and q.a * 1.0 + 2 * q.b + q.c == 0

@@ -169,3 +169,11 @@ def test_a_problem_with_an_unnamed_light_names_it_by_its_place_counting_from_one
     bad = replace(s, lights=lights[:1] + (replace(lights[1], color=(-1.0, 0.0, 0.0)),) + lights[2:])
     messages = [v.message for v in bad.violations()]
     assert any(m.startswith("light L2 color") for m in messages), messages
+
+
+def test_a_misspelt_key_is_reported_as_an_unknown_key_and_a_missing_one(tmp_path):
+    text = CHAPTER3.replace("radius = 0.32", "raduis = 0.32", 1)
+    _, violations = Scene.from_toml(write(tmp_path, text), strict=False)
+    kinds = {v.assumption: v.message for v in violations}
+    assert set(kinds) == {"unknown-key", "missing-key"}, kinds
+    assert "unknown key 'raduis'" in kinds["unknown-key"] and "the key 'radius'" in kinds["missing-key"], kinds

@@ -1,0 +1,50 @@
+"""Theorem 3.1's own machinery: the exact skin points, the grazing family, the hard-case count and the float
+formulations' tally, each pinned where it can go wrong without the theorem's check failing."""
+
+from __future__ import annotations
+
+from hypothesis import HealthCheck, Phase, find, settings
+
+import theorems
+from theorems import shadow_predicate
+from theorems.shadow_predicate import EXAMPLES, QUADRUPLES, Segment
+
+#: found by hypothesis.find over segments(receiver="any-outside"): a grazing segment (the tangent tilted by a relative
+#: 1e-16 or so) that the naive and the roots formulations decide wrong, and the stable and certified ones right
+GRAZING_WRONG = Segment((5.827912810110696, 0.0, 31.113283855577635),
+                        (-5.8279069938348, -0.06324555320273512, -31.11325280441939),
+                        (0.0, 0.0, 0.0), 0.03162277660168379, "grazing")
+
+
+def test_the_skin_points_come_from_pythagorean_quadruples():
+    for x, y, z, n in QUADRUPLES:
+        assert x * x + y * y + z * z == n * n, f"({x}, {y}, {z}, {n}) is not a Pythagorean quadruple"
+
+
+def test_the_segments_include_the_grazing_family():
+    seg = find(shadow_predicate.segments(receiver="any-outside"), lambda s: s.kind == "grazing",
+               settings=settings(database=None, max_examples=500, phases=[Phase.generate],
+                                 suppress_health_check=list(HealthCheck)))
+    assert seg.kind == "grazing"
+
+
+def test_a_grazing_segment_is_hard_and_its_float_misses_are_tallied():
+    tally: dict[str, int] = {}
+    ok, hard = shadow_predicate.check_segment(GRAZING_WRONG, tally)
+    assert ok and hard, (ok, hard)
+    assert tally == {"naive": 1, "stable": 0, "roots": 1}, tally
+    ok, hard = shadow_predicate.check_segment(GRAZING_WRONG, tally)
+    assert tally == {"naive": 2, "stable": 0, "roots": 2}, f"a second miss is not added: {tally}"
+
+
+def test_a_generic_segment_decided_at_the_starting_precision_is_not_hard():
+    behind = EXAMPLES[0]
+    assert behind.kind == "behind"
+    assert shadow_predicate.check_segment(behind) == (True, False)
+
+
+def test_the_sign_count_control_names_the_sign_pattern_it_breaks_on():
+    control = next(c for c in shadow_predicate.negative_controls()
+                   if c.step is shadow_predicate.sign_variation_count_matches_predicate)
+    # with a2 + b2 > 0 dropped, b2 < 0 and a2 + b2 < 0 (the roots lie past s = 1) is called shadowed
+    assert theorems.run_control(control) == "signs (-1, -1, 0): Sturm count 0, predicate True"
