@@ -159,8 +159,6 @@ class SurfaceLight:
     kind: str = "generic"
 
 
-_COMP = st.floats(-1.0, 1.0, allow_nan=False)
-
 _DIRECTIONS = unit_vectors()
 
 

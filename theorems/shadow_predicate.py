@@ -200,14 +200,6 @@ def stable_forms_are_lagrange_identities(forms=algebra.stable_terms) -> ProofSte
                 "Lagrange's identity; the forms of renderers.shadow 'stable' and 'certified'")
 
 
-def printed_statement_counterexample() -> str:
-    solver, (A, B, C) = _z3_statement(strict_light=False, closed=False)
-    if solver.check() != z3.sat:
-        return "none"
-    m = solver.model()
-    return f"a2 = {m[A]}, b2 = {m[B]}, c2 = {m[C]}"
-
-
 def negative_controls() -> list[Control]:
     def b2_reversed(p, lv, c, r):
         q = ex.shadow_quadratic(p, lv, c, r)
@@ -269,7 +261,6 @@ class Segment:
     r: float
     kind: str = "generic"
 
-_COMP = st.floats(-1.0, 1.0, allow_nan=False)
 _DIRECTIONS = unit_vectors()
 _SIGNS = st.tuples(*[st.sampled_from((1, -1))] * 3)
 _GAPS = log_uniform(1e-6, 1e3)

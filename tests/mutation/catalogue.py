@@ -142,6 +142,17 @@ def sampled(n: int, seed: int, root: Path = ROOT) -> list[Mutant]:
     return [described(m, root) for m in sample(population(root), n, seed)]
 
 
+def relocate(record: dict, root: Path = ROOT) -> Mutant | None:
+    """A recorded mutant in the current files: the same mutation of the same line text, nearest the recorded line
+    (lines move as code is added above them); None when no line of the file takes that mutation any more."""
+    if not (root / record["path"]).exists():
+        return None
+    same = [described(m, root) for m in mutants_of(record["path"], root)
+            if m.line == record["line"].strip() and m.index == record["index"]]
+    same = [m for m in same if m.mutated == record["mutated"].strip()]
+    return min(same, key=lambda m: abs(m.line_number + 1 - record["line_number"]), default=None)
+
+
 def reusable(record: dict, m: Mutant, commit: str) -> bool:
     """Whether an earlier result stands for ``m`` now: the same mutation judged on the same committed code."""
     same = (record.get("commit"), record.get("line"), record.get("mutated")) == (commit, m.line, m.mutated)

@@ -17,7 +17,10 @@ every mutant would look killed.  Each result is written to
 equivalent passes, any other survivor fails with its line and mutation.
 ``MUTATION_SAMPLE`` (default 200) and ``MUTATION_SEED`` (default 0) choose the sample; the
 items run in the order drawn, and a mutant already judged on the same commit is not run again, so a
-stopped run resumes and a larger sample extends a smaller one.
+stopped run resumes and a larger sample extends a smaller one.  ``MUTATION_REJUDGE=1`` judges the
+recorded survivors again on the current commit, keeping each one's first verdict: the report gives the
+score as first judged (an estimate for the whole core) and after (for these mutants, once tests were
+written for them).
 """
 
 from __future__ import annotations
@@ -41,7 +44,6 @@ RESULTS = Path(os.environ.get("MUTATION_RESULTS", "mutation-results"))
 #: every kernel when a runtime file changes), before the mutant counts as killed by a time-out
 TIME_FACTOR, SLACK = 3.0, 60.0
 
-MUTANTS = catalogue.sampled(SAMPLE, SEED)
 
 
 def _commit() -> str:
@@ -52,6 +54,36 @@ def _commit() -> str:
 
 
 COMMIT = _commit()
+#: MUTATION_REJUDGE=1: rather than draw the sample, judge again on this commit the survivors that RESULTS holds from
+#: an earlier one (after tests were written for them); each record keeps its first verdict under "first", and a
+#: mutant whose line no longer exists is recorded as "removed"
+REJUDGE = os.environ.get("MUTATION_REJUDGE") == "1"
+#: a re-judged mutant's earlier record (its key may have moved with its line)
+EARLIER: dict[str, dict] = {}
+
+
+def _first(record: dict) -> dict:
+    return record.get("first") or {k: record[k] for k in ("status", "commit", "line_number")}
+
+
+def _rejudged() -> list:
+    out = []
+    for path in sorted(RESULTS.glob("*.json")):
+        record = json.loads(path.read_text())
+        why = catalogue.equivalents().get((record["path"], record["line"].strip(), record["mutated"].strip()))
+        if record["status"] != "survived" or why or record["commit"] == COMMIT:
+            continue
+        m = catalogue.relocate(record)
+        if m is None:
+            path.write_text(json.dumps({**record, "status": "removed", "by": "the line is gone",
+                                        "first": _first(record), "commit": COMMIT}, indent=1))
+            continue
+        EARLIER[m.key] = {**record, "file": path}
+        out.append(m)
+    return out
+
+
+MUTANTS = _rejudged() if REJUDGE else catalogue.sampled(SAMPLE, SEED)
 
 
 def _pytest(scratch: Path, tests: tuple[str, ...], timeout: float | None) -> tuple[str, float, str]:
@@ -108,6 +140,8 @@ def _prune(cache: Path, keep: set[str]) -> None:
 
 
 def _result_path(mutant) -> Path:
+    if mutant.key in EARLIER:
+        return EARLIER[mutant.key]["file"]
     return RESULTS / f"{mutant.key.replace('/', '.').replace(':', '_')}.json"
 
 
@@ -153,5 +187,8 @@ def _run(mutant, scratch: Path, baselines: dict) -> dict:
               "line": mutant.line, "mutated": mutant.mutated, "status": "killed" if killed else "survived",
               "by": status, "seconds": round(took, 1), "baseline_seconds": round(seconds, 1), "tests": list(tests),
               "equivalent": catalogue.equivalents().get((mutant.path, mutant.line, mutant.mutated)), "sample": SAMPLE, "seed": SEED, "commit": COMMIT, "output": tail if killed else ""}
+    if mutant.key in EARLIER:  # judged again: the sample it came from, and its first verdict
+        earlier = EARLIER[mutant.key]
+        record.update(sample=earlier["sample"], seed=earlier["seed"], first=_first(earlier))
     _result_path(mutant).write_text(json.dumps(record, indent=1))
     return record

@@ -26,16 +26,30 @@ def load(results: Path) -> list[dict]:
     return sorted(records, key=lambda r: (r["path"], r["line_number"], r["index"]))
 
 
+def first(records: list[dict]) -> list[dict]:
+    """The records as first judged: a re-judged record's first verdict and commit in place of its latest."""
+    return [{**r, **r["first"]} if r.get("first") else r for r in records]
+
+
 def score(records: list[dict]) -> dict:
-    """Killed, survivors, argued equivalents, and the score killed / (sampled - equivalent) with its interval."""
+    """Killed, survivors, argued equivalents, and the score killed / (sampled - equivalent - removed) with its
+    interval; a mutant whose line was deleted since its first verdict ("removed") is judged by neither."""
     killed = sum(r["status"] == "killed" for r in records)
     equivalent = sum(r["status"] == "survived" and bool(r["equivalent"]) for r in records)
-    judged = len(records) - equivalent
+    removed = sum(r["status"] == "removed" for r in records)
+    judged = len(records) - equivalent - removed
     low, high = catalogue.wilson(killed, judged)
     verdict = ("met" if low >= TARGET else "not met" if high < TARGET else "undecided")
-    return {"sampled": len(records), "killed": killed, "equivalent": equivalent, "judged": judged,
-            "survived": len(records) - killed - equivalent, "score": killed / judged if judged else 0.0,
+    return {"sampled": len(records), "killed": killed, "equivalent": equivalent, "removed": removed,
+            "judged": judged, "survived": judged - killed, "score": killed / judged if judged else 0.0,
             "low": low, "high": high, "verdict": verdict}
+
+
+def _score_line(s: dict) -> str:
+    return (f"**{_pct(s['score'])}**, 95% interval [{_pct(s['low'])}, {_pct(s['high'])}] (Wilson). Target at least "
+            f"{_pct(TARGET)}: **{s['verdict']}**" + {"met": " (the whole interval is above it).",
+                                                     "not met": " (the whole interval is below it).",
+                                                     "undecided": " (the interval contains it)."}[s["verdict"]])
 
 
 def kind(line: str, mutated: str) -> str:
@@ -71,12 +85,22 @@ def markdown(records: list[dict], population: int | None) -> str:
              + (f" from the core's {population} mutants." if population else ".")
              + (" The run was stopped before the rest; its items run in the random order drawn, so those "
                 "judged are themselves a random sample." if s["sampled"] < planned else ""),
-             f"- **Killed:** {s['killed']}; **survived:** {s['survived']}; **argued equivalent:** {s['equivalent']}.",
-             f"- **Score** (killed / non-equivalent): **{_pct(s['score'])}**, 95% interval "
-             f"[{_pct(s['low'])}, {_pct(s['high'])}] (Wilson). Target at least {_pct(TARGET)}: "
-             f"**{s['verdict']}**" + {"met": " (the whole interval is above it).",
-                                      "not met": " (the whole interval is below it).",
-                                      "undecided": " (the interval contains it)."}[s["verdict"]],
+             f"- **Killed:** {s['killed']}; **survived:** {s['survived']}; **argued equivalent:** {s['equivalent']}"
+             + (f"; **on lines deleted since:** {s['removed']}" if s["removed"] else "") + ".",
+             f"- **Score** (killed / non-equivalent): {_score_line(s)}",
+             ]
+    again = [r for r in records if r.get("first")]
+    if again:
+        f = score(first(records))
+        lines += [f"- **As first judged**, on `{', '.join(sorted({r['commit'] for r in first(records)}))}`: "
+                  f"{f['killed']} killed of {f['judged']}, {_score_line(f)} This is the estimate for the whole "
+                  "core: the sample was drawn before any test was written for it.",
+                  f"- **Judged again:** the first run's {len(again)} survivors, on `{', '.join(sorted({r['commit'] for r in again}))}`, "
+                  f"after tests were written for them ({sum(r['status'] == 'killed' for r in again)} now killed, "
+                  f"{sum(r['status'] == 'removed' for r in again)} on lines deleted since). The score above counts "
+                  "these verdicts: it is the sampled mutants' score now, and overstates the whole core's, whose other "
+                  "mutants met no test written for them."]
+    lines += [
              f"- **Score counting every argued equivalent as a survivor** (killed / sampled): "
              f"{_pct(s['killed'] / s['sampled'])}, 95% interval "
              f"[{_pct(catalogue.wilson(s['killed'], s['sampled'])[0])}, "
@@ -101,8 +125,13 @@ def markdown(records: list[dict], population: int | None) -> str:
     if kinds:
         lines += ["Not argued, by what the mutation changed: "
                   + ", ".join(f"{k} {v}" for k, v in sorted(kinds.items(), key=lambda kv: -kv[1])) + ".", ""]
-    if not survivors:
+    gone = [r for r in records if r["status"] == "removed"]
+    if not survivors and not gone:
         lines.append("None.")
+    for r in gone:
+        lines += [f"- `{r['path']}:{r['line_number']}` (mutation {r['index']}): {_code(r['line'])} → {_code(r['mutated'])}",
+                  f"  - **line deleted since** ({r['commit']}): survived on {r['first']['commit']}, and the code it "
+                  "mutated is gone"]
     for r in survivors:
         lines += [f"- `{r['path']}:{r['line_number']}` (mutation {r['index']}, {kind(r['line'], r['mutated'])}): "
                   f"{_code(r['line'])} "

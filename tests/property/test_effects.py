@@ -388,3 +388,17 @@ def test_a_crowd_lists_a_few_effects_of_each_kind_and_counts_the_rest():
             if c[side] > listed:
                 assert f"... and {c[side] - listed:,} more {kind} effects {side} (in all {c[side]:,})" in text, text
     assert eff.counts["sphere"]["culled"] > DETAIL  # the crowd has more spheres out of view than are listed
+
+
+def test_the_chapter_scene_moved_off_the_origin_culls_the_same_shadows():
+    # the culls depend on the spheres' and lights' relative positions only; in the chapter scene A sits at the
+    # origin, where |C_A|^2 + |C_B|^2 - 2 C_A.C_B = |C_B|^2 whatever the factor of C_A.C_B (issue 18: 2 -> 3
+    # survived); moved, every term counts
+    s = Scene.default()
+    v = np.array([0.75, -0.5, -1.25])
+    moved = replace(s, spheres=tuple(replace(b, center=tuple(np.add(b.center, v).tolist())) for b in s.spheres),
+                    lights=tuple(replace(li, position=tuple(np.add(li.position, v).tolist())) for li in s.lights))
+    assert not moved.violations()
+    culled = {(r.receiver, r.blocker, r.light) for r in analyse(moved).culled if r.kind == "shadow"}
+    assert culled == {("B", "A", "L1"), ("B", "A", "L2")}, culled
+    assert analyse(moved).counts["shadow"] == {"simulated": 2, "culled": 2}

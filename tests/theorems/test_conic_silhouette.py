@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 
+import pytest
 from hypothesis import given, settings
 
 from tests._budget import examples
@@ -44,3 +45,12 @@ def test_a_parabola_is_not_an_ellipse():
     assert q["qxx"] < 0 and q["qxx"] * q["qyy"] - q["qxy"] ** 2 == 0, q
     assert conic_silhouette.is_ellipse(b) is False
     assert conic_silhouette.is_ellipse(Blocker(4.0, (0.3, 0.2, 0.0), 1.0)) is True
+
+
+@pytest.mark.parametrize("part", ["is_ellipse", "is_zero", "tangent_exactly"])
+def test_the_check_fails_when_any_one_of_its_parts_does(monkeypatch, part):
+    # the check is the conjunction of its parts: each part, made to fail alone, fails the check
+    b = Blocker(4.0, (0.3, 0.2, 0.0), 1.0)
+    assert conic_silhouette.check_blocker(b)[0] is True
+    monkeypatch.setattr(conic_silhouette, part, lambda *args: False)
+    assert conic_silhouette.check_blocker(b)[0] is False, f"check_blocker passes with {part} failing"

@@ -25,3 +25,16 @@ def test_the_property_draws_disjoint_spheres_in_front_of_the_camera(case):
 def test_the_necessity_strategy_breaks_disjointness_and_nothing_else(case):
     broken = {v.assumption: v.message for v in case.scene.violations()}
     assert "disjoint" in broken and set(broken) <= {"disjoint"} | NOT_A_HYPOTHESIS, broken
+
+
+def test_a_pixel_exactly_on_the_front_sphere_s_silhouette_is_in_the_overlap():
+    from renderers import Scene, Sphere
+    from theorems.constant_order import OverlapCase, order_signs
+
+    # A of radius 3 seen from e = 5: Delta_A(x, 0) = 225 - 16 x^2 = 0 at x = 15/4, a float; the tangent ray
+    # goes on to B's centre (7.5, 0, -5).  The tangent pixel hits A (once) before B; 2^-20 further out misses A
+    scene = Scene(e=5.0, spheres=(Sphere("A", (0.0, 0.0, 0.0), 3.0, (0.5,) * 3),
+                                  Sphere("B", (7.5, 0.0, -5.0), 1.0, (0.5,) * 3)), lights=())
+    assert not scene.violations()
+    signs, power_sign, per_pixel = order_signs(OverlapCase(scene, ((3.75, 0.0), (3.75 + 2.0**-20, 0.0))))
+    assert per_pixel == [-1, 2] and signs == {-1} and power_sign == -1, (signs, power_sign, per_pixel)

@@ -103,6 +103,12 @@ def test_pinned_counterexamples_still_break_the_claim(theorem):
     assert_documented(theorem, theorem_doc.necessity_block(theorem))
 
 
+def test_docs_theorems_md_documents_every_theorem_of_this_package_and_only_those():
+    assert sorted({t.prove.__module__ for t in DOCUMENTED}) == sorted(theorems.READING_ORDER)
+    headings = re.findall(r"^## (\S+): ", CATALOGUE.read_text(encoding="utf-8"), re.M)
+    assert headings == [t.id for t in DOCUMENTED], f"docs/theorems.md has {headings}: regenerate it"
+
+
 @pytest.mark.parametrize("theorem", DOCUMENTED, ids=[t.id for t in DOCUMENTED])
 def test_docs_theorems_md_states_each_theorem_and_its_corrections_as_its_module_does(theorem):
     assert_documented(theorem, theorem_doc.statement_block(theorem))

@@ -107,3 +107,31 @@ def test_the_report_command_refuses_a_missing_or_empty_results_folder_and_a_miss
         report.main([str(tmp_path), "--out", str(tmp_path / "no" / "mutation.md")])
     assert info.value.code == 2 and "does not exist" in capsys.readouterr().err
     assert not (tmp_path / "no").exists()
+
+
+def test_a_survivor_judged_again_keeps_its_first_verdict_and_the_report_gives_both_scores():
+    records = [_record("a.py", i, "killed") for i in range(8)]
+    again = {**_record("a.py", 8, "killed"), "commit": "def5678",
+             "first": {"status": "survived", "commit": "abc1234", "line_number": 8}}
+    gone = {**_record("a.py", 9, "removed"), "commit": "def5678",
+            "first": {"status": "survived", "commit": "abc1234", "line_number": 9}}
+    records += [again, gone]
+    now, before = report.score(records), report.score(report.first(records))
+    assert (now["killed"], now["judged"], now["removed"]) == (9, 9, 1), now
+    assert (before["killed"], before["judged"], before["removed"]) == (8, 10, 0), before
+    text = report.markdown(records, population=50)
+    assert "**As first judged**, on `abc1234`: 8 killed of 10, **80.0%**" in text, text
+    assert "the first run's 2 survivors, on `def5678`" in text and "(1 now killed, 1 on lines deleted since)" in text
+    assert "**line deleted since** (def5678): survived on abc1234" in text
+
+
+def test_a_recorded_mutant_is_found_again_after_its_line_has_moved(tmp_path):
+    (tmp_path / "m.py").write_text("a = 1\nb = a + 2\n")
+    (m,) = [catalogue.described(x, tmp_path) for x in catalogue.mutants_of("m.py", tmp_path) if x.line == "b = a + 2"
+            and x.index == 0]
+    record = {"path": "m.py", "line_number": m.line_number + 1, "index": 0, "line": m.line, "mutated": m.mutated}
+    (tmp_path / "m.py").write_text("z = 0\n\na = 1\nb = a + 2\n")
+    moved = catalogue.relocate(record, tmp_path)
+    assert moved is not None and (moved.line_number, moved.mutated) == (m.line_number + 2, m.mutated)
+    (tmp_path / "m.py").write_text("a = 1\n")
+    assert catalogue.relocate(record, tmp_path) is None

@@ -60,6 +60,18 @@ BROKEN = {
 }
 
 
+#: the assumption keys (Violation.assumption, public: the report and --json group violations by them) of each case
+KEYS = {
+    "camera-inside": {"camera-outside", "field-of-view", "in-front"}, "inf-center": {"finite"},
+    "light-inside": {"light-outside"}, "light-on-skin": {"light-outside"}, "missing-key": {"missing-key"},
+    "negative-colour": {"colour"}, "negative-material": {"colour"}, "not-finite": {"finite"},
+    "not-in-front": {"in-front"}, "radius-negative": {"radius"}, "radius-zero": {"radius"},
+    "sphere-contains": {"disjoint"}, "spheres-intersect": {"disjoint"}, "string-for-number": {"format"},
+    "two-components": {"vector"}, "typo-key": {"missing-key", "unknown-key"}, "unknown-model": {"model"},
+    "unknown-table": {"unknown-key"},
+}
+
+
 @pytest.mark.parametrize("case", sorted(BROKEN))
 def test_a_scene_breaking_an_assumption_is_rejected_with_a_message_naming_it(tmp_path, case):
     (old, new), words = BROKEN[case]
@@ -69,6 +81,17 @@ def test_a_scene_breaking_an_assumption_is_rejected_with_a_message_naming_it(tmp
         Scene.from_toml(path)
     for w in words:
         assert w in str(info.value), f"{w!r} not in {info.value}"
+    assert {v.assumption for v in info.value.violations} == KEYS[case], info.value.violations
+
+
+def test_a_light_s_name_and_flag_of_the_wrong_type_are_type_violations():
+    from dataclasses import replace
+
+    s = Scene.default()
+    bad = replace(s, lights=(replace(s.lights[0], enabled="yes"), replace(s.lights[1], name=7)))
+    found = {v.message: v.assumption for v in bad.violations()}
+    assert found == {"light L1 enabled must be True or False, not 'yes'": "type",
+                     "light #2 name must be a string, not 7": "type"}, found
 
 
 def test_the_field_of_view_needs_e_greater_than_the_first_radius():

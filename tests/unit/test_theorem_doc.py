@@ -1,0 +1,48 @@
+"""``python -m reports.theorem_doc``: writes docs/theorems.md whole, or exits 2 with one line and writes nothing.
+
+What the document says is checked block by block by tests/theorems/test_registry.py; here, its writing.
+"""
+
+from __future__ import annotations
+
+import os
+
+import pytest
+
+from reports import theorem_doc
+
+
+@pytest.fixture
+def quick(monkeypatch):
+    monkeypatch.setattr(theorem_doc, "document", lambda progress=True: "# The theorems\n")
+
+
+def test_it_writes_the_document_as_one_whole_file(tmp_path, quick, capsys):
+    out = tmp_path / "theorems.md"
+    out.write_text("an older document\n")
+    assert theorem_doc.main([str(out)]) == 0
+    assert out.read_text() == "# The theorems\n" and sorted(os.listdir(tmp_path)) == ["theorems.md"]
+    assert f"wrote {out}" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize(("argv", "words"), [
+    ([], "usage: python -m reports.theorem_doc OUT.md"),
+    (["a.md", "b.md"], "usage:"),
+    (["--help"], "usage:"),
+    (["{tmp}/missing/theorems.md"], "does not exist"),
+])
+def test_a_bad_command_line_exits_2_with_one_line_and_writes_nothing(tmp_path, quick, capsys, argv, words):
+    argv = [a.format(tmp=tmp_path) for a in argv]
+    assert theorem_doc.main(argv) == 2
+    err = capsys.readouterr().err
+    assert words in err and err.count("\n") == 1 and "Traceback" not in err, err
+    assert os.listdir(tmp_path) == []
+
+
+def test_it_does_not_write_through_a_symbolic_link(tmp_path, quick, capsys):
+    target = tmp_path / "elsewhere.md"
+    target.write_text("not ours\n")
+    link = tmp_path / "theorems.md"
+    link.symlink_to(target)
+    assert theorem_doc.main([str(link)]) == 2
+    assert "symbolic link" in capsys.readouterr().err and target.read_text() == "not ours\n"
