@@ -38,3 +38,9 @@ def test_a_pixel_exactly_on_the_front_sphere_s_silhouette_is_in_the_overlap():
     assert not scene.violations()
     signs, power_sign, per_pixel = order_signs(OverlapCase(scene, ((3.75, 0.0), (3.75 + 2.0**-20, 0.0))))
     assert per_pixel == [-1, 2] and signs == {-1} and power_sign == -1, (signs, power_sign, per_pixel)
+
+
+def test_the_pinned_counterexample_breaks_disjointness_and_nothing_else():
+    (case,) = constant_order.necessity_cases()
+    broken = {v.assumption for v in case.pinned.scene.violations()}
+    assert broken == {"disjoint"}, broken

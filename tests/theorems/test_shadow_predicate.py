@@ -3,9 +3,11 @@ formulations' tally, each pinned where it can go wrong without the theorem's che
 
 from __future__ import annotations
 
-from hypothesis import HealthCheck, Phase, find, settings
+import pytest
+from hypothesis import HealthCheck, Phase, find, given, settings
 
 import theorems
+from tests._budget import examples
 from theorems import shadow_predicate
 from theorems.shadow_predicate import EXAMPLES, QUADRUPLES, Segment
 
@@ -21,11 +23,26 @@ def test_the_skin_points_come_from_pythagorean_quadruples():
         assert x * x + y * y + z * z == n * n, f"({x}, {y}, {z}, {n}) is not a Pythagorean quadruple"
 
 
-def test_the_segments_include_the_grazing_family():
-    seg = find(shadow_predicate.segments(receiver="any-outside"), lambda s: s.kind == "grazing",
+@pytest.mark.parametrize("kind", ["generic", "grazing", "behind"])
+def test_the_segments_include_each_family_by_its_name(kind):
+    seg = find(shadow_predicate.segments(receiver="any-outside"), lambda s: s.kind == kind,
                settings=settings(database=None, max_examples=500, phases=[Phase.generate],
                                  suppress_health_check=list(HealthCheck)))
-    assert seg.kind == "grazing"
+    assert seg.kind == kind
+
+
+def test_the_pinned_segments_are_the_cases_their_comments_name():
+    from fractions import Fraction
+
+    from theorems import oracles
+
+    behind, on_skin, both = EXAMPLES
+    assert behind.c == (0.0, 0.0, 0.0) and behind.p[:2] == behind.l[:2] == (0.0, 0.0)  # on the z axis, through C
+    assert behind.p[2] > behind.r and behind.l[2] < -behind.r  # from outside, out the far side
+    q = oracles.exact_segment(on_skin.p, on_skin.l, on_skin.c, on_skin.r)
+    assert q.c == 0 and q.a + 2 * q.b + q.c > 0, q  # c2 = 0 exactly, the light outside
+    q = oracles.exact_segment(both.p, both.l, both.c, both.r)
+    assert q.c == 0 and q.a + 2 * q.b + q.c == Fraction(0), q  # f(0) = f(1) = 0: the printed 3.1's counterexample
 
 
 def test_a_grazing_segment_is_hard_and_its_float_misses_are_tallied():
@@ -48,3 +65,12 @@ def test_the_sign_count_control_names_the_sign_pattern_it_breaks_on():
                    if c.step is shadow_predicate.sign_variation_count_matches_predicate)
     # with a2 + b2 > 0 dropped, b2 < 0 and a2 + b2 < 0 (the roots lie past s = 1) is called shadowed
     assert theorems.run_control(control) == "signs (-1, -1, 0): Sturm count 0, predicate True"
+
+
+@settings(max_examples=examples(0.2))
+@given(shadow_predicate.segments(receiver="skin"))
+def test_a_receiver_drawn_on_the_skin_is_on_it_exactly(seg):
+    from theorems import oracles
+
+    q = oracles.exact_segment(seg.p, seg.l, seg.c, seg.r)
+    assert q.c == 0, f"c2 = |P - C|^2 - r^2 = {float(q.c)} for {seg}"

@@ -57,6 +57,10 @@ BROKEN = {
     "unknown-model": (('model = "blinn"', 'model = "cook-torrance"'), ["shading model 'cook-torrance' is unknown"]),
     "unknown-table": (("[effects]", "[effect]"), ["unknown key 'effect'"]),
     "string-for-number": (("ks = 0.5", 'ks = "half"'), ["[shading] ks must be a number"]),
+    "negative-ambient": (("ambient = [0.15, 0.15, 0.16]", "ambient = [0.15, -0.15, 0.16]"),
+                         ["shading ambient [0.15, -0.15, 0.16] must be finite, >= 0 and <= 2^64"]),
+    "enabled-not-a-flag": (("color = [1.0, 1.0, 1.0]\n", 'color = [1.0, 1.0, 1.0]\nenabled = "yes"\n'),
+                           ["[[lights]] #1 enabled must be true or false, not 'yes'"]),
 }
 
 
@@ -68,7 +72,7 @@ KEYS = {
     "not-in-front": {"in-front"}, "radius-negative": {"radius"}, "radius-zero": {"radius"},
     "sphere-contains": {"disjoint"}, "spheres-intersect": {"disjoint"}, "string-for-number": {"format"},
     "two-components": {"vector"}, "typo-key": {"missing-key", "unknown-key"}, "unknown-model": {"model"},
-    "unknown-table": {"unknown-key"},
+    "unknown-table": {"unknown-key"}, "negative-ambient": {"colour"}, "enabled-not-a-flag": {"format"},
 }
 
 
@@ -107,7 +111,8 @@ def test_every_violation_of_a_scene_is_reported_together(tmp_path):
     with pytest.raises(SceneError) as info:
         Scene.from_toml(write(tmp_path, text))
     assert len(info.value.violations) == 2
-    assert "2 problems" in str(info.value)
+    first, second = (v.message for v in info.value.violations)
+    assert str(info.value).endswith(f": 2 problems: {first}; {second}"), str(info.value)
 
 
 def test_non_strict_loading_returns_the_scene_and_its_violations(tmp_path):
@@ -200,3 +205,37 @@ def test_a_misspelt_key_is_reported_as_an_unknown_key_and_a_missing_one(tmp_path
     kinds = {v.assumption: v.message for v in violations}
     assert set(kinds) == {"unknown-key", "missing-key"}, kinds
     assert "unknown key 'raduis'" in kinds["unknown-key"] and "the key 'radius'" in kinds["missing-key"], kinds
+
+
+def test_both_shading_models_of_the_chapter_load(tmp_path):
+    for model in ("blinn", "phong"):
+        scene = Scene.from_toml(write(tmp_path, CHAPTER3.replace('model = "blinn"', f'model = "{model}"', 1)))
+        assert scene.shading.model == model
+
+
+def test_the_squared_distance_sign_is_exact_on_near_tangent_spheres():
+    # two spheres placed tangent in floats: |C_1 - C_2|^2 - (r_1 + r_2)^2 is a few roundings from 0, of either
+    # sign, and the float difference often has the wrong one: the margin (gamma(8) of the terms) must send those
+    # rows to exact arithmetic (issue 18: u = 2^-53 made 3^-53 survived)
+    from fractions import Fraction
+
+    import numpy as np
+
+    from renderers.assumptions import squared_distance_sign
+
+    rng = np.random.default_rng(18)
+    n = 4000
+    p = rng.uniform(-10, 10, (n, 3))
+    u = rng.normal(size=(n, 3))
+    u /= np.linalg.norm(u, axis=1)[:, None]
+    r1, r2 = rng.uniform(0.1, 2, n), rng.uniform(0.1, 2, n)
+    q = p + u * (r1 + r2)[:, None]
+    got = squared_distance_sign(p, q, (r1, r2), (1, 1))
+    exact = []
+    for i in range(n):
+        d = sum((Fraction(float(a)) - Fraction(float(b))) ** 2 for a, b in zip(p[i], q[i], strict=True))
+        v = d - (Fraction(float(r1[i])) + Fraction(float(r2[i]))) ** 2
+        exact.append((v > 0) - (v < 0))
+    wrong = np.flatnonzero(got != np.array(exact))
+    assert wrong.size == 0, (f"{wrong.size} of {n} near-tangent pairs get the wrong sign, first row {wrong[0]}: "
+                             f"p {p[wrong[0]]}, q {q[wrong[0]]}, radii {r1[wrong[0]]}, {r2[wrong[0]]}")
