@@ -316,6 +316,8 @@ def segments(draw, *, min_scale: float = 1e-6, max_scale: float = 1e6,
         unit = r / quad[3]
 
     def around(kind: str) -> tuple[float, ...]:
+        if kind not in ("inside", "outside"):
+            raise ValueError(f"unknown placement {kind!r}")
         v = draw(_DIRECTIONS)
         rho = r * draw(_INSIDE) if kind == "inside" else r * (1.0 + draw(_GAPS))
         return tuple(c[k] + rho * v[k] for k in range(3))

@@ -39,3 +39,15 @@ def test_the_symbolic_product_control_names_the_assignment_it_breaks_on():
     control = next(c for c in for_all_product.negative_controls()
                    if c.step is for_all_product.the_symbolic_product_is_the_and_for_a_few_blockers)
     assert theorems.run_control(control) == "product wrong at {s1: False, s2: False, s3: False, s4: False}"
+
+
+def test_the_swell_s_row_for_one_blocker_counts_that_blocker_s_predicate():
+    import sympy as sp
+
+    from renderers import expressions as ex
+
+    (row,) = for_all_product.swell(1)
+    hit = ex.camera_hit(ex.sphere(0))
+    b = ex.sphere(1)
+    one = ex.shadow_predicate(ex.shadow_quadratic(hit.point, ex.light(0).position, b.center, b.radius))
+    assert row["blockers"] == 1 and row["monolithic"] == sp.count_ops(sp.And(sp.Not(one))), row

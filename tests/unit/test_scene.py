@@ -239,3 +239,11 @@ def test_the_squared_distance_sign_is_exact_on_near_tangent_spheres():
     wrong = np.flatnonzero(got != np.array(exact))
     assert wrong.size == 0, (f"{wrong.size} of {n} near-tangent pairs get the wrong sign, first row {wrong[0]}: "
                              f"p {p[wrong[0]]}, q {q[wrong[0]]}, radii {r1[wrong[0]]}, {r2[wrong[0]]}")
+
+
+def test_a_sphere_list_holding_something_else_is_a_type_violation():
+    from dataclasses import replace
+
+    s = Scene.default()
+    found = [(v.assumption, v.message) for v in replace(s, spheres=(s.spheres[0], "B")).violations()]
+    assert found and all(a == "type" for a, _ in found) and "spheres" in found[0][1], found
