@@ -247,3 +247,10 @@ def test_a_sphere_list_holding_something_else_is_a_type_violation():
     s = Scene.default()
     found = [(v.assumption, v.message) for v in replace(s, spheres=(s.spheres[0], "B")).violations()]
     assert found and all(a == "type" for a, _ in found) and "spheres" in found[0][1], found
+
+
+@pytest.mark.parametrize("k", [-300, -7, 0, 9, 200])
+def test_normalizing_brings_e_into_one_two_and_undoes_a_power_of_two_scaling(k):
+    base = Scene.default()
+    n = base.scaled(2.0**k).normalized()
+    assert 1.0 <= n.e < 2.0 and n == base.normalized(), (n.e, n)
