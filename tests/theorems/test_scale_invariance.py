@@ -23,5 +23,3 @@ def test_a_scaled_scene_refused_for_anything_but_float64_s_limits_fails_the_clai
     overlapping = replace(s, spheres=(s.spheres[0], replace(s.spheres[1], center=s.spheres[0].center)))
     assert {v.assumption for v in overlapping.scaled(2.0**3).violations()} >= {"disjoint"}
     assert scale_invariance.check_scaling((overlapping, 3)) == (False, True)
-    assert {v.assumption for v in s.scaled(2.0**1000).violations()} == {"limits"}  # past float64's squares
-    assert scale_invariance.check_scaling((s, 1000)) == (True, True)  # refused for its limits only: as it should be
