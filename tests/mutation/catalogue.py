@@ -69,15 +69,16 @@ def core_paths() -> tuple[str, ...]:
     return tuple(CORE) + tuple(f"theorems/{m}.py" for m in THEOREM_MODULES)
 
 
-def tests_for(path: str) -> tuple[str, ...]:
-    """The pytest node ids that judge ``path``'s mutants."""
+def tests_for(path: str, root: Path = ROOT) -> tuple[str, ...]:
+    """The pytest node ids that judge ``path``'s mutants, in the copy of the repository at ``root`` (a run's scratch
+    copy: a test file added to the repository during the run is not in it)."""
     if path in CORE:
         return CORE[path]
     name = Path(path).stem
     theorem_id = importlib.import_module(f"theorems.{name}").THEOREM.id
     ids = [f"tests/theorems/test_registry.py::{t}[{theorem_id}]" for t in REGISTRY_TESTS]
     ids.append(f"tests/theorems/test_registry.py::test_every_registered_module_is_complete[theorems.{name}]")
-    own = ROOT / "tests" / "theorems" / f"test_{name}.py"
+    own = root / "tests" / "theorems" / f"test_{name}.py"
     return (*ids, *([f"tests/theorems/{own.name}"] if own.exists() else []))
 
 

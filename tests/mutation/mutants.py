@@ -55,8 +55,8 @@ def _commit() -> str:
 
 COMMIT = _commit()
 #: MUTATION_REJUDGE=1: rather than draw the sample, judge again on this commit the survivors that RESULTS holds from
-#: an earlier one (after tests were written for them); each record keeps its first verdict under "first", and a
-#: mutant whose line no longer exists is recorded as "removed"
+#: an earlier one (after tests were written for them), and any mutant recorded there as "unjudged"; each survivor
+#: keeps its first verdict under "first", and a mutant whose line no longer exists is recorded as "removed"
 REJUDGE = os.environ.get("MUTATION_REJUDGE") == "1"
 #: a re-judged mutant's earlier record (its key may have moved with its line)
 EARLIER: dict[str, dict] = {}
@@ -71,7 +71,7 @@ def _rejudged() -> list:
     for path in sorted(RESULTS.glob("*.json")):
         record = json.loads(path.read_text())
         why = catalogue.equivalents().get((record["path"], record["line"].strip(), record["mutated"].strip()))
-        if record["status"] != "survived" or why or record["commit"] == COMMIT:
+        if record["status"] not in ("survived", "unjudged") or why or record["commit"] == COMMIT:
             continue
         m = catalogue.relocate(record)
         if m is None:
@@ -170,7 +170,7 @@ def test_the_mutant_is_killed_by_its_module_s_tests(mutant, request):
 
 
 def _run(mutant, scratch: Path, baselines: dict) -> dict:
-    tests = catalogue.tests_for(mutant.path)
+    tests = catalogue.tests_for(mutant.path, scratch)
     seconds = _baseline(scratch, baselines, tests)
     keep = {d.name for d in (scratch / ".cache" / "numba").glob("*")}
     target = scratch / mutant.path
@@ -189,6 +189,8 @@ def _run(mutant, scratch: Path, baselines: dict) -> dict:
               "equivalent": catalogue.equivalents().get((mutant.path, mutant.line, mutant.mutated)), "sample": SAMPLE, "seed": SEED, "commit": COMMIT, "output": tail if killed else ""}
     if mutant.key in EARLIER:  # judged again: the sample it came from, and its first verdict
         earlier = EARLIER[mutant.key]
-        record.update(sample=earlier["sample"], seed=earlier["seed"], first=_first(earlier))
+        record.update(sample=earlier["sample"], seed=earlier["seed"])
+        if earlier["status"] != "unjudged":  # a mutant of the sample that its run never judged has no first verdict
+            record["first"] = _first(earlier)
     _result_path(mutant).write_text(json.dumps(record, indent=1))
     return record

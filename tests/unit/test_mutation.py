@@ -135,3 +135,11 @@ def test_a_recorded_mutant_is_found_again_after_its_line_has_moved(tmp_path):
     assert moved is not None and (moved.line_number, moved.mutated) == (m.line_number + 2, m.mutated)
     (tmp_path / "m.py").write_text("a = 1\n")
     assert catalogue.relocate(record, tmp_path) is None
+
+
+def test_a_theorem_module_is_judged_by_the_test_files_of_the_copy_being_run(tmp_path):
+    (tmp_path / "tests" / "theorems").mkdir(parents=True)
+    without = catalogue.tests_for("theorems/self_shadow.py", tmp_path)
+    assert not any(t.startswith("tests/theorems/test_self_shadow.py") for t in without), without
+    (tmp_path / "tests" / "theorems" / "test_self_shadow.py").write_text("")
+    assert catalogue.tests_for("theorems/self_shadow.py", tmp_path)[-1] == "tests/theorems/test_self_shadow.py"
