@@ -17,6 +17,7 @@ from __future__ import annotations
 import importlib
 import math
 import random
+import subprocess
 import tomllib
 from dataclasses import dataclass, replace
 from pathlib import Path
@@ -143,13 +144,24 @@ def sampled(n: int, seed: int, root: Path = ROOT) -> list[Mutant]:
     return [described(m, root) for m in sample(population(root), n, seed)]
 
 
-def relocate(record: dict, root: Path = ROOT) -> Mutant | None:
-    """A recorded mutant in the current files: the same mutation of the same line text, nearest the recorded line
-    (lines move as code is added above them); None when no line of the file takes that mutation any more."""
+def relocate(record: dict, root: Path = ROOT, before: str | None = None) -> Mutant | None:
+    """A recorded mutant in the current files: the same mutation of the same line text between the same neighbours
+    as in ``before`` (the file when the mutant was recorded; by default read from git at the record's commit),
+    nearest the recorded line, since lines move as code is added above them.  None when no such line is left."""
     if not (root / record["path"]).exists():
         return None
+    if before is None:
+        before = subprocess.run(["git", "show", f"{record['commit'].split()[0]}:{record['path']}"], cwd=root,
+                                capture_output=True, text=True, check=True).stdout
+    then, now = before.split("\n"), (root / record["path"]).read_text().split("\n")
+
+    def neighbours(lines: list[str], i: int) -> tuple[str, str]:
+        return (lines[i - 1].strip() if i > 0 else "", lines[i + 1].strip() if i + 1 < len(lines) else "")
+
+    context = neighbours(then, record["line_number"] - 1)
     same = [described(m, root) for m in mutants_of(record["path"], root)
-            if m.line == record["line"].strip() and m.index == record["index"]]
+            if m.line == record["line"].strip() and m.index == record["index"]
+            and neighbours(now, m.line_number) == context]
     same = [m for m in same if m.mutated == record["mutated"].strip()]
     return min(same, key=lambda m: abs(m.line_number + 1 - record["line_number"]), default=None)
 

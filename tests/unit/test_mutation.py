@@ -130,11 +130,15 @@ def test_a_recorded_mutant_is_found_again_after_its_line_has_moved(tmp_path):
     (m,) = [catalogue.described(x, tmp_path) for x in catalogue.mutants_of("m.py", tmp_path) if x.line == "b = a + 2"
             and x.index == 0]
     record = {"path": "m.py", "line_number": m.line_number + 1, "index": 0, "line": m.line, "mutated": m.mutated}
+    before = "a = 1\nb = a + 2\n"
     (tmp_path / "m.py").write_text("z = 0\n\na = 1\nb = a + 2\n")
-    moved = catalogue.relocate(record, tmp_path)
+    moved = catalogue.relocate(record, tmp_path, before)
     assert moved is not None and (moved.line_number, moved.mutated) == (m.line_number + 2, m.mutated)
     (tmp_path / "m.py").write_text("a = 1\n")
-    assert catalogue.relocate(record, tmp_path) is None
+    assert catalogue.relocate(record, tmp_path, before) is None
+    # the same line elsewhere, between other lines, is another mutant: not the recorded one
+    (tmp_path / "m.py").write_text("c = 3\nb = a + 2\nd = 4\n")
+    assert catalogue.relocate(record, tmp_path, before) is None
 
 
 def test_a_theorem_module_is_judged_by_the_test_files_of_the_copy_being_run(tmp_path):

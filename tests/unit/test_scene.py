@@ -254,3 +254,12 @@ def test_normalizing_brings_e_into_one_two_and_undoes_a_power_of_two_scaling(k):
     base = Scene.default()
     n = base.scaled(2.0**k).normalized()
     assert 1.0 <= n.e < 2.0 and n == base.normalized(), (n.e, n)
+
+
+def test_the_messages_of_a_bad_ambient_and_a_bad_enabled_flag_are_these_sentences(tmp_path):
+    ambient = CHAPTER3.replace("ambient = [0.15, 0.15, 0.16]", "ambient = [0.15, -0.15, 0.16]", 1)
+    flag = CHAPTER3.replace("color = [1.0, 1.0, 1.0]\n", 'color = [1.0, 1.0, 1.0]\nenabled = "yes"\n', 1)
+    for text, message in ((ambient, "shading ambient [0.15, -0.15, 0.16] must be finite, >= 0 and <= 2^64"),
+                          (flag, "[[lights]] #1 enabled must be true or false, not 'yes'")):
+        _, violations = Scene.from_toml(write(tmp_path, text), strict=False)
+        assert [v.message for v in violations] == [message], violations
