@@ -92,10 +92,12 @@ def markdown(records: list[dict], population: int | None) -> str:
     again = [r for r in records if r.get("first")]
     if again:
         f = score(first(records))
-        lines += [f"- **As first judged**, on `{', '.join(sorted({r['commit'] for r in first(records)}))}`: "
-                  f"{f['killed']} killed of {f['judged']}, {_score_line(f)} This is the estimate for the whole "
+        on = Counter(r["commit"] for r in first(records))
+        lines += [f"- **As first judged** ({', '.join(f'`{c}`: {n}' for c, n in sorted(on.items(), key=lambda x: -x[1]))}"
+                  f"): {f['killed']} killed of {f['judged']}, {_score_line(f)} This is the estimate for the whole "
                   "core: the sample was drawn before any test was written for it.",
-                  f"- **Judged again:** the first run's {len(again)} survivors, on `{', '.join(sorted({r['commit'] for r in again}))}`, "
+                  f"- **Judged again:** {len(again)} of the first verdicts' survivors, on "
+                  f"`{', '.join(sorted({r['commit'] for r in again}))}`, "
                   f"after tests were written for them ({sum(r['status'] == 'killed' for r in again)} now killed, "
                   f"{sum(r['status'] == 'removed' for r in again)} on lines deleted since). The score above counts "
                   "these verdicts: it is the sampled mutants' score now, and overstates the whole core's, whose other "

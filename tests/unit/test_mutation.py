@@ -120,8 +120,8 @@ def test_a_survivor_judged_again_keeps_its_first_verdict_and_the_report_gives_bo
     assert (now["killed"], now["judged"], now["removed"]) == (9, 9, 1), now
     assert (before["killed"], before["judged"], before["removed"]) == (8, 10, 0), before
     text = report.markdown(records, population=50)
-    assert "**As first judged**, on `abc1234`: 8 killed of 10, **80.0%**" in text, text
-    assert "the first run's 2 survivors, on `def5678`" in text and "(1 now killed, 1 on lines deleted since)" in text
+    assert "**As first judged** (`abc1234`: 10): 8 killed of 10, **80.0%**" in text, text
+    assert "2 of the first verdicts' survivors, on `def5678`" in text and "(1 now killed, 1 on lines deleted since)" in text
     assert "**line deleted since** (def5678): survived on abc1234" in text
 
 
