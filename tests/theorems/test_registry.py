@@ -83,7 +83,8 @@ def test_property(theorem):
     # classification (nearly touching, grazing, past the exponent range, ...) is broken, not that there were none
     some = 0 if theorem.id in NO_HARD_CASE_IN_CI else 1
     assert some <= evidence.hard_examples < evidence.examples, (
-        f"{evidence.hard_examples} of {evidence.examples} examples counted hard")
+        f"{theorem.id}: {evidence.hard_examples} of {evidence.examples} examples counted hard (the classification of "
+        "hard cases is broken, or no longer reached)")
     assert evidence.oracle and evidence.precision
     assert_documented(theorem, theorem_doc.evidence_block(theorem, evidence))
 
