@@ -74,9 +74,11 @@ def _rejudged() -> list:
         if record["status"] not in ("survived", "unjudged") or why or record["commit"] == COMMIT:
             continue
         m = catalogue.relocate(record)
-        if m is None:
-            path.write_text(json.dumps({**record, "status": "removed", "by": "the line is gone",
-                                        "first": _first(record), "commit": COMMIT}, indent=1))
+        if m is None:  # every xdist process collects: replace the file whole, so none reads it half written
+            tmp = path.with_name(f"{path.name}.{os.getpid()}.tmp")
+            tmp.write_text(json.dumps({**record, "status": "removed", "by": "the line is gone",
+                                       "first": _first(record), "commit": COMMIT}, indent=1))
+            tmp.replace(path)
             continue
         EARLIER[m.key] = {**record, "file": path}
         out.append(m)

@@ -102,11 +102,11 @@ def markdown(records: list[dict], population: int | None) -> str:
                   f"{sum(r['status'] == 'removed' for r in again)} on lines deleted since). The score above counts "
                   "these verdicts: it is the sampled mutants' score now, and overstates the whole core's, whose other "
                   "mutants met no test written for them."]
+    low, high = catalogue.wilson(s["killed"], s["sampled"])
     lines += [
              f"- **Score counting every argued equivalent as a survivor** (killed / sampled): "
-             f"{_pct(s['killed'] / s['sampled'])}, 95% interval "
-             f"[{_pct(catalogue.wilson(s['killed'], s['sampled'])[0])}, "
-             f"{_pct(catalogue.wilson(s['killed'], s['sampled'])[1])}]: the arguments below are the difference.", "",
+             f"{_pct(s['killed'] / s['sampled'])}, 95% interval [{_pct(low)}, {_pct(high)}]: the arguments below "
+             "are the difference.", "",
              "Each core module's mutants are judged by the tests written for that module "
              "(`tests/mutation/catalogue.py`, `CORE`), under the ci profile; the whole suite could only kill more.",
              "", "## By module", "", "| module | sampled | killed | survived | equivalent | score |",
