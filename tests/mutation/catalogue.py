@@ -6,6 +6,13 @@ the mutation on it, the line number), taken from mutmut 2.5.1's library
 trampoline that numba cannot compile, so the ``@jit`` kernels would be out of
 its reach; 2.5.1 mutates the source text, which every kernel is compiled from.
 
+The core is what issue 18 names: the renderers' modules in ``CORE``, and the
+proof steps of the theorem modules (each one's section headed ``# Proof``:
+its steps and their negative controls, :func:`proof_lines`).  A theorem
+module's other sections, its Hypothesis strategies, its checks against an
+oracle and its necessity cases, are the tests' own code: a mutant there
+changes what is tested, not what runs.
+
 Each core module is judged by the tests written for it (``CORE``), so the score
 says how well those tests guard their module; the whole suite can only kill
 more.  The run takes a seeded random sample of all mutants of the core
@@ -17,6 +24,7 @@ from __future__ import annotations
 import importlib
 import math
 import random
+import re
 import subprocess
 import tomllib
 from dataclasses import dataclass, replace
@@ -38,8 +46,10 @@ CORE: dict[str, tuple[str, ...]] = {
     "renderers/census.py": ("tests/unit/test_oracle.py", "tests/property/test_symbolic_agreement.py",
                             "tests/property/test_boundaries.py"),
     "renderers/effects.py": ("tests/property/test_effects.py", "tests/unit/test_scene.py"),
-    "renderers/assumptions.py": ("tests/unit/test_scene.py", "tests/unit/test_bad_input.py"),
-    "renderers/scene.py": ("tests/unit/test_scene.py", "tests/unit/test_bad_input.py"),
+    # docs/scene-errors.md states every message of the checks
+    "renderers/assumptions.py": ("tests/unit/test_scene.py", "tests/unit/test_bad_input.py",
+                                 "tests/unit/test_error_doc.py"),
+    "renderers/scene.py": ("tests/unit/test_scene.py", "tests/unit/test_bad_input.py", "tests/unit/test_error_doc.py"),
     "renderers/expressions.py": ("tests/unit/test_codegen.py", "tests/unit/test_symbolic.py"),
 }
 #: the theorem modules: each judged by the registry's tests of its own theorem (:func:`tests_for`)
@@ -68,6 +78,27 @@ class Mutant:
 
 def core_paths() -> tuple[str, ...]:
     return tuple(CORE) + tuple(f"theorems/{m}.py" for m in THEOREM_MODULES)
+
+
+#: the heading of the section of a theorem module that the core holds
+PROOF_HEADING = "# Proof"
+
+
+def proof_lines(source: str) -> range:
+    """The 0-based numbers of the lines of a theorem module's proof section: after its ``# Proof`` heading (a line
+    under a ``# ----`` rule), up to the next such heading."""
+    lines = source.split("\n")
+    heads = [i for i, text in enumerate(lines) if i > 0 and lines[i - 1].startswith("# ----")
+             and re.fullmatch(r"# \w.*", text)]
+    start = [i for i in heads if lines[i].rstrip() == PROOF_HEADING]
+    if len(start) != 1:
+        raise ValueError(f"a theorem module has one {PROOF_HEADING!r} section, not {len(start)}")
+    return range(start[0] + 1, min((i for i in heads if i > start[0]), default=len(lines)))
+
+
+def in_core(path: str, line_number: int, source: str) -> bool:
+    """Whether the 0-based line ``line_number`` of ``path`` (whose text is ``source``) is in the core."""
+    return path in CORE or line_number in proof_lines(source)
 
 
 def tests_for(path: str, root: Path = ROOT) -> tuple[str, ...]:
@@ -124,8 +155,25 @@ def apply(source: str, m: Mutant) -> str:
 
 
 def population(root: Path = ROOT) -> list[Mutant]:
-    """Every mutant of every core module."""
-    return [m for p in core_paths() for m in mutants_of(p, root)]
+    """Every mutant of the core: of the renderers' core modules, and of the theorem modules' proof sections."""
+    out = []
+    for path in core_paths():
+        source = (root / path).read_text()
+        out += [m for m in mutants_of(path, root) if in_core(path, m.line_number, source)]
+    return out
+
+
+def recorded_in_core(record: dict, root: Path = ROOT) -> bool:
+    """Whether a run's record is of a mutant in the core, as its file was at the record's (first) commit: a run
+    before the core was narrowed to the proof sections also judged the theorem modules' other sections."""
+    if record["path"] not in core_paths():
+        return False
+    if record["path"] in CORE:
+        return True
+    commit = (record.get("first") or record)["commit"].split()[0]
+    source = subprocess.run(["git", "show", f"{commit}:{record['path']}"], cwd=root, capture_output=True,
+                            text=True, check=True).stdout
+    return in_core(record["path"], (record.get("first") or record)["line_number"] - 1, source)
 
 
 def sample(mutants: list[Mutant], n: int, seed: int) -> list[Mutant]:

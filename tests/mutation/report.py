@@ -71,7 +71,9 @@ def _code(s: str) -> str:
     return "`" + s.replace("`", "'").replace("|", "\\|") + "`"
 
 
-def markdown(records: list[dict], population: int | None) -> str:
+def markdown(records: list[dict], population: int | None, outside: list[dict] = ()) -> str:
+    """The report on the core's ``records``; ``outside``: the run's records of mutants outside the core (a run that
+    drew from whole theorem modules), scored apart and listed at the end."""
     s = score(records)
     commit = ", ".join(sorted({r.get("commit", "unknown") for r in records}))
     seeds = sorted({(r["sample"], r["seed"]) for r in records})
@@ -84,7 +86,9 @@ def markdown(records: list[dict], population: int | None) -> str:
              f"(sample size and seed {', '.join(f'{n}, {k}' for n, k in seeds)})"
              + (f" from the core's {population} mutants." if population else ".")
              + (" The run was stopped before the rest; its items run in the random order drawn, so those "
-                "judged are themselves a random sample." if s["sampled"] < planned else ""),
+                "judged are themselves a random sample." if s["sampled"] + len(outside) < planned else "")
+             + (f" {len(outside)} of them fall outside the core (below), so the {s['sampled']} in it are a random "
+                "sample of the core's." if outside else ""),
              f"- **Killed:** {s['killed']}; **survived:** {s['survived']}; **argued equivalent:** {s['equivalent']}"
              + (f"; **on lines deleted since:** {s['removed']}" if s["removed"] else "") + ".",
              f"- **Score** (killed / non-equivalent): {_score_line(s)}",
@@ -107,6 +111,9 @@ def markdown(records: list[dict], population: int | None) -> str:
              f"- **Score counting every argued equivalent as a survivor** (killed / sampled): "
              f"{_pct(s['killed'] / s['sampled'])}, 95% interval [{_pct(low)}, {_pct(high)}]: the arguments below "
              "are the difference.", "",
+             "The core: the renderers' modules below, and each theorem module's proof steps and their negative "
+             "controls (its section headed `# Proof`; `tests/mutation/catalogue.py`, `proof_lines`). A theorem "
+             "module's strategies, checks against an oracle and necessity cases are the tests' own code.", "",
              "Each core module's mutants are judged by the tests written for that module "
              "(`tests/mutation/catalogue.py`, `CORE`), under the ci profile; the whole suite could only kill more.",
              "", "## By module", "", "| module | sampled | killed | survived | equivalent | score |",
@@ -139,6 +146,18 @@ def markdown(records: list[dict], population: int | None) -> str:
                   f"{_code(r['line'])} "
                   f"→ {_code(r['mutated'])}",
                   f"  - {'**equivalent:** ' + r['equivalent'] if r['equivalent'] else '**not argued**: a gap in the tests'}"]
+    if outside:
+        o = score(first(outside))
+        lines += ["", "## Outside the core", "",
+                  f"This run drew its sample from whole theorem modules; {len(outside)} of its mutants fall in their "
+                  "strategies, checks and necessity cases, the tests' own code, which the core no longer holds. As "
+                  f"first judged, {o['killed']} killed of {o['judged']} ({o['equivalent']} argued equivalent): "
+                  f"{_pct(o['score'])}, 95% interval [{_pct(o['low'])}, {_pct(o['high'])}] (Wilson). Not counted "
+                  "above. Their survivors:", ""]
+        rest = [r for r in first(outside) if r["status"] != "killed"]
+        lines += [f"- `{r['path']}:{r['line_number']}` (mutation {r['index']}): {_code(r['line'])} → "
+                  f"{_code(r['mutated'])}" + (f" (**equivalent:** {r['equivalent']})" if r["equivalent"] else "")
+                  for r in rest] or ["None."]
     lines += ["", "## Rerun", "", "```sh", 'pip install -e ".[test,mutation]"',
               f"MUTATION_RESULTS=mutation-results MUTATION_SAMPLE={planned} MUTATION_SEED={seeds[-1][1]} \\",
               "  pytest tests/mutation/mutants.py -n auto",
@@ -163,11 +182,15 @@ def main(argv: list[str] | None = None) -> int:
     equivalents = catalogue.equivalents()
     for r in records:  # an argument written after the run counts too
         r["equivalent"] = r["equivalent"] or equivalents.get((r["path"], r["line"], r["mutated"]))
+    core = [r for r in records if catalogue.recorded_in_core(r)]
+    outside = [r for r in records if r not in core]
+    if not core:
+        p.error(f"no mutation results of the core in {args.results}: run tests/mutation/mutants.py (README)")
     population = len(catalogue.population())
     tmp = args.out.with_name(args.out.name + ".tmp")
-    tmp.write_text(markdown(records, population))
+    tmp.write_text(markdown(core, population, outside))
     tmp.replace(args.out)
-    s = score(records)
+    s = score(core)
     print(f"{args.out}: {s['killed']}/{s['judged']} killed, {_pct(s['score'])} [{_pct(s['low'])}, "
           f"{_pct(s['high'])}]: {s['verdict']}")
     return 0

@@ -147,3 +147,89 @@ def test_a_theorem_module_is_judged_by_the_test_files_of_the_copy_being_run(tmp_
     assert not any(t.startswith("tests/theorems/test_self_shadow.py") for t in without), without
     (tmp_path / "tests" / "theorems" / "test_self_shadow.py").write_text("")
     assert catalogue.tests_for("theorems/self_shadow.py", tmp_path)[-1] == "tests/theorems/test_self_shadow.py"
+
+
+_MODULE = '''"""A theorem."""
+
+import math
+
+# ----
+# Proof
+# ----
+
+
+def a_step():
+    return 1 + 1
+
+
+# ----
+# Strategies
+# ----
+
+X = 2 + 2
+'''
+
+
+def test_a_theorem_module_s_core_is_its_proof_section_alone():
+    lines = _MODULE.split("\n")
+    core = catalogue.proof_lines(_MODULE)
+    assert [lines[i] for i in core if lines[i].strip()] == ["# ----", "def a_step():", "    return 1 + 1", "# ----"]
+    assert not catalogue.in_core("theorems/self_shadow.py", lines.index("X = 2 + 2"), _MODULE)
+    assert catalogue.in_core("theorems/self_shadow.py", lines.index("    return 1 + 1"), _MODULE)
+    assert catalogue.in_core("renderers/scene.py", lines.index("X = 2 + 2"), _MODULE)  # a renderer's whole module
+    with pytest.raises(ValueError, match="one '# Proof' section, not 0"):
+        catalogue.proof_lines(_MODULE.replace("# Proof", "# Steps"))
+
+
+def test_every_proof_step_and_negative_control_of_a_theorem_module_lies_in_its_core():
+    import importlib
+    import inspect
+
+    for name in catalogue.THEOREM_MODULES:
+        module = importlib.import_module(f"theorems.{name}")
+        core = catalogue.proof_lines(inspect.getsource(module))
+        steps = {c.step for c in module.THEOREM.controls()} | {module.THEOREM.controls, module.THEOREM.prove}
+        own = [f for f in steps if f.__module__ == module.__name__]
+        assert own, name
+        for f in own:
+            first, length = inspect.getsourcelines(f)[1] - 1, len(inspect.getsourcelines(f)[0])
+            assert first in core and first + length - 1 in core, (name, f.__name__, first + 1, core)
+
+
+def test_the_population_holds_the_renderers_whole_and_the_theorem_modules_proof_sections_only():
+    pop = catalogue.population()
+    for path in catalogue.core_paths():
+        mine = [m for m in pop if m.path == path]
+        every = catalogue.mutants_of(path)
+        if path in catalogue.CORE:
+            assert len(mine) == len(every), path
+        else:
+            core = catalogue.proof_lines((catalogue.ROOT / path).read_text())
+            assert mine and all(m.line_number in core for m in mine) and len(mine) < len(every), path
+
+
+def test_a_record_of_a_strategy_line_judged_before_the_core_was_narrowed_is_reported_apart(tmp_path):
+    import subprocess
+
+    def git(*a):
+        subprocess.run(["git", *a], cwd=tmp_path, check=True, capture_output=True)
+
+    (tmp_path / "theorems").mkdir()
+    (tmp_path / "theorems" / "self_shadow.py").write_text(_MODULE)
+    git("init", "-q")
+    git("-c", "user.name=t", "-c", "user.email=t@t", "commit", "-q", "--allow-empty", "-m", "0")
+    git("add", ".")
+    git("-c", "user.name=t", "-c", "user.email=t@t", "commit", "-q", "-m", "1")
+    commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=tmp_path, capture_output=True,
+                            text=True).stdout.strip()
+    lines = _MODULE.split("\n")
+    step = {**_record("theorems/self_shadow.py", lines.index("    return 1 + 1") + 1, "killed"), "commit": commit}
+    data = {**_record("theorems/self_shadow.py", lines.index("X = 2 + 2") + 1, "survived"), "commit": commit}
+    (tmp_path / "theorems" / "self_shadow.py").write_text("")  # the file now: the record is read at its commit
+    assert catalogue.recorded_in_core(step, tmp_path) and not catalogue.recorded_in_core(data, tmp_path)
+    assert catalogue.recorded_in_core(_record("renderers/scene.py", 1, "killed"), tmp_path)
+    assert not catalogue.recorded_in_core(_record("a.py", 1, "killed"), tmp_path)
+    text = report.markdown([step], population=5, outside=[data])
+    assert "**Killed:** 1; **survived:** 0" in text and "1 of them fall outside the core (below)" in text, text
+    assert "## Outside the core" in text and "0 killed of 1 (0 argued equivalent): 0.0%" in text, text
+    assert f"`theorems/self_shadow.py:{data['line_number']}` (mutation 0)" in text.split("## Outside the core")[1]
