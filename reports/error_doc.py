@@ -115,6 +115,10 @@ API_CASES = (
                                                         'radius="0.32")))'),
     ApiCase("center-two-numbers", "B's centre of two numbers",
             "replace(S, spheres=(S.spheres[0], replace(S.spheres[1], center=(0.5, 0.5))))"),
+    ApiCase("center-a-number", "B's centre one number",
+            "replace(S, spheres=(S.spheres[0], replace(S.spheres[1], center=0.5)))"),
+    ApiCase("center-a-string", "B's centre a string of three characters",
+            'replace(S, spheres=(S.spheres[0], replace(S.spheres[1], center="0.5")))'),
     ApiCase("light-name-not-a-string", "L2's name a number", "replace(S, lights=(S.lights[0], replace(S.lights[1], "
                                                               "name=7)))"),
     ApiCase("enabled-not-a-flag", "L1 enabled \"yes\"", 'replace(S, lights=(replace(S.lights[0], enabled="yes"), '

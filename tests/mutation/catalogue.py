@@ -44,7 +44,7 @@ CORE: dict[str, tuple[str, ...]] = {
                              "tests/unit/test_oracle.py", "tests/unit/test_scene.py"),
     "renderers/exact.py": ("tests/unit/test_oracle.py", "tests/property/test_symbolic_agreement.py"),
     "renderers/census.py": ("tests/unit/test_oracle.py", "tests/property/test_symbolic_agreement.py",
-                            "tests/property/test_boundaries.py"),
+                            "tests/property/test_boundaries.py", "tests/unit/test_bad_input.py"),
     "renderers/effects.py": ("tests/property/test_effects.py", "tests/unit/test_scene.py"),
     # docs/scene-errors.md states every message of the checks
     "renderers/assumptions.py": ("tests/unit/test_scene.py", "tests/unit/test_bad_input.py",

@@ -294,3 +294,19 @@ def test_certified_is_exact_for_a_receiver_inside_the_blocker_on_a_segment_squar
                              f"P={p[wrong[0]].tolist()}, L={l[wrong[0]].tolist()}, C={c[wrong[0]].tolist()}, "
                              f"r={r[wrong[0]]!r}: exact says {truth[wrong[0]]}")
     assert 0.2 < truth.mean() < 0.8, truth.mean()  # b2's sign falls both ways: both answers are tested
+
+
+@pytest.mark.parametrize("method", [*shadow.METHODS, "delta_sign"])
+def test_every_method_broadcasts_its_arguments_as_numpy_does(method):
+    # one receiver and one light against a grid of blockers (m, n, 3) with one radius per column (n,): the answer
+    # has the blockers' shape (m, n), and each element is the answer for its own blocker
+    rng = np.random.default_rng(5)
+    p, l = np.array([0.0, 0.0, 0.0]), np.array([0.0, 0.0, 10.0])
+    c = np.concatenate([rng.uniform(-1.5, 1.5, (3, 4, 2)), rng.uniform(1.0, 9.0, (3, 4, 1))], axis=-1)
+    r = rng.uniform(0.5, 1.5, 4)
+    run = ((lambda *a: shadow.delta_sign(*a)) if method == "delta_sign"
+           else (lambda *a: shadow.blocked(*a, method=method)))
+    got = run(p, l, c, r)
+    one = np.array([[run(p, l, c[i, j], r[j]) for j in range(4)] for i in range(3)])
+    assert got.shape == (3, 4) and one.shape == (3, 4), (got.shape, one.shape)
+    assert (got == one).all() and 0 < (got > 0).sum() < got.size, (got, one)  # both answers occur

@@ -23,7 +23,10 @@ def _with(**changes) -> Scene:
 
 @pytest.mark.parametrize("call, words", [
     (lambda: render(Scene.default(), 8, method="symbolic", plan="garbage"), "plan must be"),
-    (lambda: census(render(Scene.default(), 8), "b"), "must be a renderers.Frame"),
+    (lambda: census(render(Scene.default(), 8), "b"), "the second argument must be a renderers.Frame (from render), "
+                                                      "not str"),
+    (lambda: census(None, render(Scene.default(), 8)), "the first argument must be a renderers.Frame (from render), "
+                                                       "not NoneType"),
     (lambda: render(_with(e="4"), 8), "camera distance e must be a number"),
     (lambda: render(_with(spheres=(replace(A, radius=None),)), 8), "radius must be a number"),
     (lambda: render(_with(spheres=(replace(A, radius=10**400),)), 8), "too large for a float"),
