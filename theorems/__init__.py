@@ -21,8 +21,10 @@ from ._core import (
     NecessityCase,
     ProofRecord,
     ProofStep,
+    Rejection,
     Theorem,
     check,
+    rejection,
     run_control,
     run_property,
     run_steps,
@@ -83,6 +85,5 @@ def get(theorem_id: str) -> Theorem:
 
 
 __all__ = ["ENTRY_POINTS", "READING_ORDER", "SUPPORT", "Control", "Evidence", "Hypothesis", "Necessity", "NecessityCase",
-           "ProofRecord", "ProofStep", "Theorem", "check", "get", "modules", "registry", "run_control", "run_property",
-           "run_steps",
-           "section", "step"]
+           "ProofRecord", "ProofStep", "Rejection", "Theorem", "check", "get", "modules", "registry", "rejection",
+           "run_control", "run_property", "run_steps", "section", "step"]

@@ -10,11 +10,12 @@ one :class:`Theorem`, registered in :mod:`theorems` in reading order.
 from __future__ import annotations
 
 import math
+import sys
 import textwrap
 import time
 from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
-from typing import Any
+from typing import Any, NamedTuple
 
 from hypothesis import HealthCheck, Phase, find, given, settings
 from hypothesis import strategies as st
@@ -58,10 +59,25 @@ class Control:
 
 def run_control(control: Control) -> str:
     """The message with which the step rejects the false statement; AssertionError if it accepts it."""
+    return rejection(control).message
+
+
+class Rejection(NamedTuple):
+    """How a step rejected a false statement: its whole message, the :func:`check` that failed (module and line),
+    and that check's reason (the message without its evidence).  ``site`` and ``reason`` are None for an
+    AssertionError raised otherwise."""
+
+    message: str
+    site: tuple[str, int] | None
+    reason: str | None
+
+
+def rejection(control: Control) -> Rejection:
+    """How the step rejects the false statement; AssertionError if it accepts it."""
     record = run_steps([lambda: control.step(**control.falsified)])
     if record.status != "failed":
         raise AssertionError(f"{control.step.__name__} accepted a false statement: {control.statement}")
-    return record.error.split(": ", 1)[1]
+    return Rejection(record.error.split(": ", 1)[1], record.site, record.reason)
 
 
 @dataclass(frozen=True)
@@ -69,6 +85,9 @@ class ProofRecord:
     status: str  # "proved" or "failed"
     steps: tuple[ProofStep, ...]
     error: str = ""
+    #: the failed :func:`check`'s module and line, and its reason
+    site: tuple[str, int] | None = None
+    reason: str | None = None
 
     def as_dict(self) -> dict[str, Any]:
         return {"status": self.status, "steps": [asdict(s) for s in self.steps], "error": self.error}
@@ -169,7 +188,8 @@ def run_steps(steps: list[Callable[[], ProofStep]]) -> ProofRecord:
         try:
             rec = step()
         except AssertionError as exc:
-            return ProofRecord("failed", tuple(done), f"{step.__name__}: {exc}")
+            return ProofRecord("failed", tuple(done), f"{step.__name__}: {exc}", getattr(exc, "site", None),
+                               getattr(exc, "reason", None))
         done.append(ProofStep(rec.establishes, rec.method, rec.detail, time.perf_counter() - t0, step.__name__))
     return ProofRecord("proved", tuple(done))
 
@@ -197,10 +217,24 @@ def step(establishes: str, method: str, detail: str = "") -> ProofStep:
     return ProofStep(establishes, method, detail)
 
 
-def check(condition: bool, message: str) -> None:
-    """Assert inside a proof step (kept when Python runs with -O)."""
+class CheckFailed(AssertionError):
+    """A :func:`check` that failed: its ``reason``, and its ``site``, the module and line of the call."""
+
+    def __init__(self, reason: str, evidence: Any, site: tuple[str, int]):
+        super().__init__(reason if evidence is None else f"{reason}: {evidence}")
+        self.reason, self.site = reason, site
+
+
+def check(condition: bool, reason: str, evidence: Any = None) -> None:
+    """Assert inside a proof step (kept when Python runs with -O).
+
+    ``reason`` says in fixed words what failed; ``evidence`` is what shows it (a residual expression, a z3 model, a
+    sign pattern), printed after it.  The reason is the step's own text, which docs/theorems.md records for each
+    negative control; the evidence is printed by sympy or z3, and may read differently under another release.
+    """
     if not condition:
-        raise AssertionError(message)
+        caller = sys._getframe(1)
+        raise CheckFailed(reason, evidence, (caller.f_globals["__name__"], caller.f_lineno))
 
 
 # ---------------------------------------------------------------------------------------

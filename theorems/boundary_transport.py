@@ -77,7 +77,7 @@ def leibniz_moves_a_graph_boundary(jump=lambda f_plus, f_minus: f_plus - f_minus
                + sp.Integral(sp.diff(f_m(x, y, theta), theta), (y, phi(x, theta), d))
                + jump(f_p(x, phi(x, theta), theta), f_m(x, phi(x, theta), theta)) * sp.diff(phi(x, theta), theta))
     gap = sp.simplify(sp.diff(column, theta) - claimed)
-    check(gap == 0, f"Leibniz's rule for the column does not give the jump term: {gap}")
+    check(gap == 0, "Leibniz's rule for the column does not give the jump term", gap)
     return step("for a boundary y = phi(x, theta) inside a pixel's column: d/dtheta of the column's integral is the "
                 "integral of the derivative plus (f_+ - f_-) phi_theta at the boundary",
                 "sympy, arbitrary functions f_+, f_-, phi (Leibniz's rule)", "integrate over x for the pixel")
@@ -92,7 +92,7 @@ def the_graph_term_is_the_curve_term(plus_below: bool = True) -> ProofStep:
     phi_theta, phi_x = -gt / gy, -gx / gy
     ds_dx = sp.sqrt(1 + phi_x**2)
     gap = sp.simplify(phi_theta - gt / sp.sqrt(gx**2 + gy**2) * ds_dx)
-    check(gap == 0, f"phi_theta dx is not G_theta / |grad G| ds: {gap}")
+    check(gap == 0, "phi_theta dx is not G_theta / |grad G| ds", gap)
     return step("phi_theta dx = G_theta / |grad G| ds on the curve, with G > 0 on the f_+ side",
                 "sympy, implicit differentiation (G_y < 0)", "the other orientation (G_y > 0) swaps f_+ and f_- and the "
                 "sign of phi_theta together; where G_y = 0 but G_x != 0 exchange x and y (hypothesis 'regular')")
@@ -104,7 +104,7 @@ def first_order_sweep_is_a_sign_change(rate: float = 1) -> ProofStep:
     g = sp.Function("G")
     series = sp.series(g(theta + h), h, 0, 2).removeO()
     claim = sp.simplify(series - g(theta) - rate * h * sp.diff(g(theta), theta))
-    check(claim == 0, f"the first-order expansion is not G + h G_theta: {claim}")
+    check(claim == 0, "the first-order expansion is not G + h G_theta", claim)
     return step("to first order in h, G(theta + h) = G + h G_theta: a centre changes chamber where some decision "
                 "quantity's sign does", "sympy series", "exactly so where |G + h G_theta| exceeds the remainder "
                 "(renderers.derivatives.ambiguous)")

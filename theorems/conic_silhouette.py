@@ -90,7 +90,8 @@ def _scene_symbols():
 
 
 def delta_is_quadratic_in_the_pixel(degree: int = 2) -> ProofStep:
-    check(conic()["degree"] == degree, f"Delta has degree {conic()['degree']} in (x, y), not {degree}")
+    check(conic()["degree"] == degree, "Delta's degree in (x, y) is not the claimed one",
+          f"{conic()['degree']}, not {degree}")
     return step("Delta_B(x, y) is a polynomial of degree 2 in the pixel: the silhouette is a conic",
                 "sympy Poly", "total_degree == 2 with every scene quantity a symbol")
 
@@ -102,19 +103,25 @@ def discriminant_factors(plane_factor=lambda e, cz, r: (e - cz) ** 2 - r**2) -> 
     det = sp.expand(q["qxx"] * q["qyy"] - q["qxy"] ** 2)
     power = cx**2 + cy**2 + (e - cz) ** 2 - r**2
     target = power * plane_factor(e, cz, r)
-    check(sp.expand(det - target) == 0, f"det = {sp.factor(det)}")
+    check(sp.expand(det - target) == 0, "the determinant does not factor as claimed", f"det = {sp.factor(det)}")
     return step("Q_xx Q_yy - Q_xy^2 = (|E - C_B|^2 - R^2)((e - b_z)^2 - R^2)", "sympy factorization",
                 f"factor(det) = {sp.factor(det)}")
 
 
-def quadratic_part_is_negative_definite(in_front: bool = True) -> ProofStep:
+def _qxx(cy, e, cz, r):
+    return -(cy * cy + (e - cz) * (e - cz) - r * r)
+
+
+def quadratic_part_is_negative_definite(in_front: bool = True, qxx_form=_qxx) -> ProofStep:
+    # Q_xx as a formula of the scene (``qxx_form``, in sympy and in z3 alike): the renderer's, then decided
     q = conic()
     cx, cy, cz, r = _scene_symbols()
     e = ex.e
-    check(sp.expand(q["qxx"] + cy**2 + (e - cz) ** 2 - r**2) == 0, "Q_xx != -(c_y^2 + (e - c_z)^2 - r^2)")
+    check(sp.expand(q["qxx"] - qxx_form(cy, e, cz, r)) == 0, "the renderer's Q_xx is not the claimed form",
+          qxx_form(cy, e, cz, r))
     # decide: the hypotheses imply Q_xx < 0 and det > 0
     X, Y, Z, R, E = z3.Reals("cx cy cz r e")
-    qxx = -(Y * Y + (E - Z) * (E - Z) - R * R)
+    qxx = qxx_form(Y, E, Z, R)
     det = (X * X + Y * Y + (E - Z) * (E - Z) - R * R) * ((E - Z) * (E - Z) - R * R)
     solver = z3.Solver()
     solver.add(R > 0, X * X + Y * Y + (E - Z) * (E - Z) > R * R,
@@ -131,6 +138,9 @@ def negative_controls() -> list[Control]:
                 "the determinant's second factor is (e - b_z)^2 + R^2, a sign slipped"),
         Control(quadratic_part_is_negative_definite, {"in_front": False},
                 "the quadratic part is negative definite without 'in front' (a sphere the camera plane cuts)"),
+        Control(quadratic_part_is_negative_definite, {"qxx_form": lambda cy, e, cz, r: -(cy * cy + (e - cz) * (e - cz)
+                                                                                        + r * r)},
+                "Q_xx = -(c_y^2 + (e - c_z)^2 + r^2), the radius's sign slipped"),
     ]
 
 

@@ -68,7 +68,7 @@ def the_order_is_a_constant_of_the_frame(quantity=lambda hit: hit.c) -> ProofSte
     # the power of the camera, c = |E - C|^2 - r^2, contains no pixel coordinate
     for k in (0, 1):
         c = quantity(ex.camera_hit(ex.sphere(k)))
-        check(not (c.has(ex.x) or c.has(ex.y)), f"the power of sphere {k} depends on the pixel")
+        check(not (c.has(ex.x) or c.has(ex.y)), "a sphere's power depends on the pixel", f"sphere {k}")
     return step("the camera's power |E - C|^2 - r^2 is independent of the pixel (x, y)", "sympy free symbols",
                 "so by Theorem 3.3c the order on every ray of the overlap is the same comparison")
 

@@ -67,7 +67,7 @@ def missing_the_union_is_missing_every_ball(combine=z3.Or) -> ProofStep:
     solver = z3.Solver()
     solver.add(z3.Not(meets_union == meets_each))
     res = solver.check()
-    check(res == z3.unsat, f"z3: {res}")
+    check(res == z3.unsat, "z3 finds the union and the blockers disagree", res)
     return step("the segment meets the union of the blockers iff it meets one of them", "decision procedure (z3)",
                 "exists s distributes over or, for any predicates; with k blockers by induction on k")
 
@@ -104,7 +104,7 @@ def the_symbolic_product_is_the_and_for_a_few_blockers(factor=_unshadowed) -> Pr
     product = sp.Mul(*[factor(f) for f in flags])
     for values in np.ndindex(*(2,) * len(flags)):
         sub = {f: bool(v) for f, v in zip(flags, values, strict=True)}
-        check((product.subs(sub) == 1) == (not any(sub.values())), f"product wrong at {sub}")
+        check((product.subs(sub) == 1) == (not any(sub.values())), "the product is not the AND", sub)
     return step("for 4 blockers, prod (1 - [shadowed_j]) = 1 exactly when no shadowed_j holds (all 16 cases)",
                 "sympy substitution", "a cross-check of the induction")
 
@@ -117,6 +117,8 @@ def negative_controls() -> list[Control]:
                 "each factor is the three signs under the chapter's printed hypotheses (f(1) >= 0)"),
         Control(a_product_of_zero_one_masks_is_their_and, {"values": (-1, 1)},
                 "a product of +-1 masks is their AND ((-1)(-1) = 1)"),
+        Control(a_product_of_zero_one_masks_is_their_and, {"values": (1, 2)},
+                "a product of masks valued 1 and 2 stays in {0, 1} (it is their AND, but 2 * 2 = 4)"),
         Control(the_symbolic_product_is_the_and_for_a_few_blockers, {"factor": lambda f: sp.Piecewise((1, f), (0, True))},
                 "prod [shadowed_j] is 1 exactly when no blocker shadows (the factors not complemented)"),
     ]

@@ -69,8 +69,8 @@ def near_and_far_roots_multiply_to_the_power(claimed=_vieta) -> ProofStep:
     aq = ex.a_q()
     t_far = (-hit.b + sp.sqrt(hit.delta)) / aq
     product, total = claimed(hit, aq)
-    check(sp.simplify(hit.t * t_far - product) == 0, f"t_near t_far != {product}")
-    check(sp.simplify(hit.t + t_far - total) == 0, f"t_near + t_far != {total}")
+    check(sp.simplify(hit.t * t_far - product) == 0, "t_near t_far is not the claimed product", product)
+    check(sp.simplify(hit.t + t_far - total) == 0, "t_near + t_far is not the claimed sum", total)
     return step("t_near * t_far = pi / A_q and t_near + t_far = -2 b / A_q (Vieta, on the renderer's camera ray)",
                 "sympy identity", "c = |E - C|^2 - r^2 is the power of the camera")
 
@@ -82,7 +82,7 @@ def disjoint_balls_share_no_point(apart=lambda d, r1, r2: d > r1 + r2) -> ProofS
     solver.add(r1 > 0, r2 > 0, apart(d, r1, r2),
                x * x + y * y + z * z <= r1 * r1, (x - d) * (x - d) + y * y + z * z <= r2 * r2)
     res = solver.check()
-    check(res == z3.unsat, f"z3: {res}")
+    check(res == z3.unsat, "z3 finds a point in both balls", res)
     return step("disjoint balls share no point, so their chords on any line are disjoint intervals",
                 "decision procedure (z3 nonlinear real arithmetic)", "after placing C_1 = 0, C_2 = (d, 0, 0)")
 
@@ -110,6 +110,8 @@ def negative_controls() -> list[Control]:
     return [
         Control(near_and_far_roots_multiply_to_the_power, {"claimed": lambda hit, aq: (hit.c, -2 * hit.b / aq)},
                 "t_near t_far = c, the power without the 1 / A_q"),
+        Control(near_and_far_roots_multiply_to_the_power, {"claimed": lambda hit, aq: (hit.c / aq, 2 * hit.b / aq)},
+                "t_near + t_far = 2 b / A_q, Vieta's sum with its sign slipped"),
         Control(disjoint_balls_share_no_point, {"apart": lambda d, r1, r2: d >= r1 + r2},
                 "tangent balls (|C_1 - C_2| = r_1 + r_2) share no point"),
         Control(disjoint_positive_chords_order_their_products, {"ahead": False},

@@ -79,13 +79,14 @@ def every_generated_quantity_is_homogeneous(degrees_of=DEGREES) -> ProofStep:
             # max(v, 0) is v wherever the regularized root is read (Delta >= 0: a hit); where Delta < 0 its t
             # belongs to no pixel.  And max(lambda^4 v, 0) = lambda^4 max(v, 0) for lambda > 0 in any case.
             out = out.replace(sp.Max, lambda *args: args[0] if args[1] == 0 else args[1])
-            check(sp.simplify(_scaled(out) - lam**d * out) == 0, f"{name}: an output is not of degree {d}")
+            check(sp.simplify(_scaled(out) - lam**d * out) == 0, "an output is not homogeneous of its degree",
+                  f"{name}, degree {d}")
             checked += 1
     return step(f"each of the {checked} numeric outputs the renderers evaluate is homogeneous of its degree in lambda",
                 "sympy identity", "simplify(f(lambda v) - lambda^d f(v)) == 0; the proof's first half")
 
 
-def every_sign_condition_is_invariant(lengths=LENGTHS) -> ProofStep:
+def every_sign_condition_is_invariant(lengths=LENGTHS, hit_degree: int = 4) -> ProofStep:
     gens = {g.name: g for g in ex.generated()}
     checked = 0
     for name in ("shadowed_naive", "shadowed_stable"):
@@ -93,10 +94,12 @@ def every_sign_condition_is_invariant(lengths=LENGTHS) -> ProofStep:
         for rel in pred.atoms(sp.Rel):
             diff = rel.lhs - rel.rhs
             d = sp.degree(sp.Poly(sp.expand(_scaled(diff, lengths)), lam))
-            check(sp.expand(_scaled(diff, lengths) - lam**d * diff) == 0, f"{name}: {rel} is not homogeneous")
+            check(sp.expand(_scaled(diff, lengths) - lam**d * diff) == 0, "a sign condition is not homogeneous",
+                  f"{name}: {rel}")
             checked += 1
     delta = gens["camera_hit"].outputs[0]
-    check(sp.expand(_scaled(delta, lengths) - lam**4 * delta) == 0, "the hit test Delta >= 0 is not homogeneous")
+    check(sp.expand(_scaled(delta, lengths) - lam**hit_degree * delta) == 0,
+          "the hit test Delta >= 0 is not homogeneous of the claimed degree", hit_degree)
     return step(f"each of the {checked + 1} sign conditions (the hit test, Theorem 3.1's signs) compares a "
                 "homogeneous polynomial with 0: with lambda > 0 its sign is unchanged", "sympy identity",
                 "lambda^d > 0 multiplies each side; the proof's second half")
@@ -108,6 +111,8 @@ def negative_controls() -> list[Control]:
                 "the hit point is of degree 0, a direction rather than a point"),
         Control(every_sign_condition_is_invariant, {"lengths": LENGTHS - {ex.BLOCKER.radius}},
                 "the signs are invariant under a scaling that leaves the blocker's radius fixed"),
+        Control(every_sign_condition_is_invariant, {"hit_degree": 2},
+                "the hit test's Delta is homogeneous of degree 2, as a squared length is"),
     ]
 
 

@@ -72,14 +72,15 @@ s, a2, b2 = sp.symbols("s a_2 b_2", real=True)
 
 def roots_are_zero_and_minus_two_b_over_a(claimed=(0, -2 * b2 / a2)) -> ProofStep:
     roots = sp.solve(sp.Eq(a2 * s**2 + 2 * b2 * s, 0), s)
-    check(set(roots) == set(claimed), f"roots {roots}")
+    check(set(roots) == set(claimed), "the roots are not the claimed ones", roots)
     return step("with c2 = 0 the roots of f are s = 0 and s = -2 b2 / a2", "sympy solve")
 
 
 def far_end_value_is_the_light_power(end: int = 1) -> ProofStep:
     p, lv, c, r = ex.POINT, ex.LIGHT.position, ex.BLOCKER.center, ex.BLOCKER.radius
     q = ex.shadow_quadratic(p, lv, c, r)
-    check(sp.expand(algebra.value(q, end) - algebra.power(lv, c, r)) == 0, f"f({end}) != |L - C|^2 - r^2")
+    check(sp.expand(algebra.value(q, end) - algebra.power(lv, c, r)) == 0,
+          "f at that end is not the light's power |L - C|^2 - r^2", f"f({end})")
     return step("f(1) = a2 + 2 b2 + c2 = |L - C|^2 - r^2, so a2 + 2 b2 > 0 when c2 = 0 and L is outside",
                 "sympy identity")
 
@@ -91,7 +92,8 @@ def b2_is_r_times_length_times_mu(length=sp.sqrt) -> ProofStep:
     lv = ex.LIGHT.position
     mu = ex.light_terms(hit, lv, "blinn").mu
     q = ex.shadow_quadratic(hit.point, lv, sphere.center, sphere.radius)
-    check(sp.simplify(q.b - sphere.radius * length(q.a) * mu) == 0, f"b2 != r {length(sp.Symbol('a2'))} mu")
+    check(sp.simplify(q.b - sphere.radius * length(q.a) * mu) == 0, "b2 is not the claimed multiple of mu",
+          f"b2 != r {length(sp.Symbol('a2'))} mu")
     return step("b2 = r |L - P| mu, so sign(b2) = sign(mu) (for the renderer's own mu)", "sympy identity",
                 "simplify(b2 - r sqrt(a2) mu) == 0 at the camera hit point of renderers.expressions")
 
@@ -102,7 +104,7 @@ def z3_decides_the_reduced_statement(light_outside: bool = True) -> ProofStep:
     exists = z3.Exists([S], z3.And(S > 0, S < 1, A * S * S + 2 * B * S == 0))
     solver.add(A > 0, A + 2 * B > 0 if light_outside else z3.BoolVal(True), z3.Not(exists == (B < 0)))
     res = solver.check()
-    check(res == z3.unsat, f"z3: {res}")
+    check(res == z3.unsat, "z3 finds the reduced statement false", res)
     return step("for all a2 > 0, b2 with a2 + 2 b2 > 0: (exists s in (0,1), a2 s^2 + 2 b2 s = 0) <=> b2 < 0",
                 "decision procedure (z3 nonlinear real arithmetic)", "negation unsat")
 
@@ -115,7 +117,7 @@ def z3_finds_the_terminator_gap(reading=lambda b: b <= 0) -> ProofStep:
     solver.add(A > 0, A + 2 * B > 0, z3.Not(exists == reading(B)))
     check(solver.check() == z3.sat, "expected the terminator counterexample")
     m = solver.model()
-    check(m[B] is not None and m.eval(B).as_fraction() == 0, f"unexpected model {m}")
+    check(m[B] is not None and m.eval(B).as_fraction() == 0, "the counterexample is not on the terminator", m)
     return step("'self-shadowed <=> max(0, mu) = 0' fails exactly on the terminator b2 = 0 (mu = 0)",
                 "decision procedure (z3)", f"model {m}")
 
@@ -128,6 +130,8 @@ def negative_controls() -> list[Control]:
         Control(b2_is_r_times_length_times_mu, {"length": lambda a: 2 * sp.sqrt(a)}, "b2 = 2 r |L - P| mu"),
         Control(z3_decides_the_reduced_statement, {"light_outside": False},
                 "self-shadowed <=> b2 < 0 with the light anywhere, inside the sphere too"),
+        Control(z3_finds_the_terminator_gap, {"reading": lambda b: b < -1},
+                "'self-shadowed <=> b2 < -1' fails only on the terminator b2 = 0, as max(0, mu) = 0 does"),
         Control(z3_finds_the_terminator_gap, {"reading": lambda b: b < 0},
                 "'self-shadowed <=> mu < 0' also fails somewhere (it does not: it is the theorem)"),
     ]

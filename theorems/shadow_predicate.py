@@ -96,18 +96,19 @@ def vertex_value_is_minus_delta_over_a(delta=DELTA) -> ProofStep:
 
 
 def endpoint_values(claimed=(c2, a2 + 2 * b2 + c2)) -> ProofStep:
-    check(F_OF_S.subs(s, 0) == claimed[0], f"f(0) != {claimed[0]}")
-    check(sp.expand(F_OF_S.subs(s, 1) - claimed[1]) == 0, f"f(1) = {sp.expand(F_OF_S.subs(s, 1))} != {claimed[1]}")
+    check(F_OF_S.subs(s, 0) == claimed[0], "f(0) is not the claimed value", claimed[0])
+    check(sp.expand(F_OF_S.subs(s, 1) - claimed[1]) == 0, "f(1) is not the claimed value",
+          f"{sp.expand(F_OF_S.subs(s, 1))} != {claimed[1]}")
     return step("f(0) = c2 and f(1) = a2 + 2 b2 + c2", "sympy identity")
 
 
-def sturm_sequence_is_f_fprime_delta(delta=DELTA) -> ProofStep:
-    seq = sp.sturm(sp.Poly(F_OF_S, s))
-    check(len(seq) == 3, f"expected a Sturm sequence of length 3, got {len(seq)}")
+def sturm_sequence_is_f_fprime_delta(delta=DELTA, f=F_OF_S) -> ProofStep:
+    seq = sp.sturm(sp.Poly(f, s))
+    check(len(seq) == 3, "the Sturm sequence does not have three terms", len(seq))
     # sympy returns multiples by the positive factors 1/a2 and 1/a2^2 (a2 > 0)
-    expected = [F_OF_S / a2, sp.diff(F_OF_S, s) / a2, delta / a2**2]
+    expected = [f / a2, sp.diff(f, s) / a2, delta / a2**2]
     for got, want in zip(seq, expected, strict=True):
-        check(sp.simplify(got.as_expr() - want) == 0, f"Sturm term {got} != {want}")
+        check(sp.simplify(got.as_expr() - want) == 0, "a Sturm term is not the claimed one", f"{got} != {want}")
     return step("the Sturm sequence of f is (f, f', Delta_s / a2) up to positive factors", "sympy sturm",
                 "sturm(f) == [f/a2, f'/a2, Delta_s/a2^2]")
 
@@ -138,14 +139,15 @@ def sign_variation_count_matches_predicate(predicate_of=_predicate) -> ProofStep
         seq1 = [1, sab] + ([sd] if sd != 0 else [])
         count = _variations(seq0) - _variations(seq1)
         predicate = predicate_of(sb, sab, sd)
-        check((count > 0) == predicate, f"signs {(sb, sab, sd)}: Sturm count {count}, predicate {predicate}")
+        check((count > 0) == predicate, "Sturm's count and the predicate disagree",
+              f"signs {(sb, sab, sd)}: Sturm count {count}, predicate {predicate}")
     return step("Sturm's count of roots in (0, 1) is positive exactly when Delta_s >= 0, b2 < 0, a2 + b2 > 0",
                 "Sturm sign count", f"{checked} realizable sign patterns of (b2, a2+b2, Delta_s), each checked")
 
 
 def receiver_on_the_skin_roots_are_zero_and_minus_two_b_over_a(claimed=(0, -2 * b2 / a2)) -> ProofStep:
     roots = sp.solve(sp.Eq(F_OF_S.subs(c2, 0), 0), s)
-    check(set(roots) == set(claimed), f"roots {roots}")
+    check(set(roots) == set(claimed), "the roots are not the claimed ones", roots)
     return step("with c2 = 0 the roots are 0 and -2 b2 / a2 (the boundary case Sturm's count excludes)",
                 "sympy solve")
 
@@ -164,7 +166,7 @@ def _z3_statement(strict_light: bool, closed: bool):
 def z3_decides_the_corrected_statement(strict_light: bool = True) -> ProofStep:
     solver, _ = _z3_statement(strict_light=strict_light, closed=False)
     res = solver.check()
-    check(res == z3.unsat, f"z3 says {res}: {solver.model() if res == z3.sat else ''}")
+    check(res == z3.unsat, "z3 finds the statement false", f"{res}: {solver.model() if res == z3.sat else ''}")
     return step("for all real a2 > 0, b2, c2 >= 0 with f(1) > 0: (exists s in (0,1), f(s) = 0) <=> predicate",
                 "decision procedure (z3 nonlinear real arithmetic)", "negation unsat")
 
@@ -209,13 +211,20 @@ def negative_controls() -> list[Control]:
         t = algebra.stable_terms(p, lv, c, r)
         return t._replace(delta_s=-t.delta_s)
 
+    def dot_reversed(p, lv, c, r):
+        t = algebra.stable_terms(p, lv, c, r)
+        return t._replace(ab=-t.ab)
+
     return [
         Control(segment_gives_the_shadow_quadratic, {"quadratic": b2_reversed},
                 "the segment meets the sphere where a2 s^2 - 2 b2 s + c2 = 0 (b2 = (P - C).(P - L))"),
         Control(vertex_value_is_minus_delta_over_a, {"delta": b2**2 + a2 * c2}, "f(s_v) = -(b2^2 + a2 c2) / a2"),
+        Control(endpoint_values, {"claimed": (-c2, a2 + 2 * b2 + c2)}, "f(0) = -c2"),
         Control(endpoint_values, {"claimed": (c2, a2 + b2 + c2)}, "f(1) = a2 + b2 + c2"),
         Control(sturm_sequence_is_f_fprime_delta, {"delta": b2**2 + a2 * c2},
                 "the Sturm sequence ends in (b2^2 + a2 c2) / a2"),
+        Control(sturm_sequence_is_f_fprime_delta, {"f": F_OF_S * (s - 2)},
+                "the Sturm sequence of the cubic (s - 2) f(s) has three terms, as f's does"),
         Control(sign_variation_count_matches_predicate, {"predicate_of": lambda sb, sab, sd: sd >= 0 and sb < 0},
                 "Sturm's count is positive exactly when Delta_s >= 0 and b2 < 0 (a2 + b2 > 0 dropped)"),
         Control(receiver_on_the_skin_roots_are_zero_and_minus_two_b_over_a, {"claimed": (0, -b2 / a2)},
@@ -228,6 +237,8 @@ def negative_controls() -> list[Control]:
                 "under the seed's hypotheses the predicate decides the open reading f(s) = 0 (the printed 3.1)"),
         Control(stable_forms_are_lagrange_identities, {"forms": lagrange_reversed},
                 "Delta_s = |(P-C) x (L-P)|^2 - r^2 a2, Lagrange's form with its sign reversed"),
+        Control(stable_forms_are_lagrange_identities, {"forms": dot_reversed},
+                "a2 + b2 = -(L - C).(L - P), the dot product with its sign reversed"),
     ]
 
 

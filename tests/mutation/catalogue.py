@@ -40,17 +40,22 @@ CORE: dict[str, tuple[str, ...]] = {
     "renderers/shadow.py": ("tests/property/test_shadow_methods.py", "tests/unit/test_oracle.py",
                             "tests/theorems/test_registry.py::test_property[3.C8a]"),
     # half_width is the camera's, tested with the scene
+    # and the proofs that run its formulas symbolically (Theorems 3.1, 3.2, 3.3c, 3.4, 3.C8b)
     "renderers/algebra.py": ("tests/property/test_shadow_methods.py", "tests/property/test_rounding_radii.py",
-                             "tests/unit/test_oracle.py", "tests/unit/test_scene.py"),
-    "renderers/exact.py": ("tests/unit/test_oracle.py", "tests/property/test_symbolic_agreement.py"),
+                             "tests/unit/test_oracle.py", "tests/unit/test_scene.py",
+                             *(f"tests/theorems/test_registry.py::test_proof[{t}]" for t in ("3.1", "3.2", "3.3c",
+                                                                                              "3.4", "3.C8b"))),
+    "renderers/exact.py": ("tests/unit/test_oracle.py", "tests/property/test_symbolic_agreement.py",
+                           "tests/unit/test_records.py"),
     "renderers/census.py": ("tests/unit/test_oracle.py", "tests/property/test_symbolic_agreement.py",
-                            "tests/property/test_boundaries.py", "tests/unit/test_bad_input.py"),
-    "renderers/effects.py": ("tests/property/test_effects.py", "tests/unit/test_scene.py"),
+                            "tests/property/test_boundaries.py", "tests/unit/test_bad_input.py", "tests/unit/test_records.py"),
+    "renderers/effects.py": ("tests/property/test_effects.py", "tests/unit/test_scene.py", "tests/unit/test_records.py"),
     # docs/scene-errors.md states every message of the checks
     "renderers/assumptions.py": ("tests/unit/test_scene.py", "tests/unit/test_bad_input.py",
                                  "tests/unit/test_error_doc.py"),
-    "renderers/scene.py": ("tests/unit/test_scene.py", "tests/unit/test_bad_input.py", "tests/unit/test_error_doc.py"),
-    "renderers/expressions.py": ("tests/unit/test_codegen.py", "tests/unit/test_symbolic.py"),
+    "renderers/scene.py": ("tests/unit/test_scene.py", "tests/unit/test_bad_input.py", "tests/unit/test_error_doc.py",
+                           "tests/unit/test_records.py"),
+    "renderers/expressions.py": ("tests/unit/test_codegen.py", "tests/unit/test_symbolic.py", "tests/unit/test_records.py"),
 }
 #: the theorem modules: each judged by the registry's tests of its own theorem (:func:`tests_for`)
 THEOREM_MODULES = ("shadow_predicate", "self_shadow", "constant_order", "power_order", "conic_silhouette",

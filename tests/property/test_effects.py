@@ -18,6 +18,7 @@
 
 from __future__ import annotations
 
+import difflib
 import math
 from dataclasses import replace
 
@@ -402,3 +403,55 @@ def test_the_chapter_scene_moved_off_the_origin_culls_the_same_shadows():
     culled = {(r.receiver, r.blocker, r.light) for r in analyse(moved).culled if r.kind == "shadow"}
     assert culled == {("B", "A", "L1"), ("B", "A", "L2")}, culled
     assert analyse(moved).counts["shadow"] == {"simulated": 2, "culled": 2}
+
+
+#: the chapter scene's effects, as `symrender report` prints them: light 2's cones overlap by under a tenth of a
+#: degree, and of each pair of overlapping cones the one whose sphere is nearer the light is the blocker (Thm 3.3c)
+CHAPTER_EFFECTS = """simulated:
+  light (light L1): enabled, colour [1.0, 1.0, 1.0]
+  light (light L2): enabled, colour [0.9, 0.65, 0.25]
+  specular: ks = 0.5
+  ambient: ka = 0.1, ambient = [0.15, 0.15, 0.16]
+  sphere (receiver A): its silhouette meets the view
+  sphere (receiver B): its silhouette meets the view
+  order: nearest-first by the camera's power, compared exactly (Thm 3.3c): B, A
+  shadow (receiver A, blocker B, light L1): cones from the light overlap by 5.46 deg and the blocker comes first (Thm 3.3c)
+  shadow (receiver A, blocker B, light L2): cones from the light overlap by 0.0953 deg and the blocker comes first (Thm 3.3c)
+culled:
+  shadow (receiver B, blocker A, light L1): cones overlap by 5.46 deg but the receiver comes first from the light (power 116.088 < 149, Thm 3.3c)
+  shadow (receiver B, blocker A, light L2): cones overlap by 0.0953 deg but the receiver comes first from the light (power 89.2876 < 103, Thm 3.3c)"""
+
+#: every kind of cull at once: L1 disabled, L2 black, no specular or ambient term, a sphere C far out of view, and
+#: a light "key" below whose cones all fall apart
+EVERY_CULL = """simulated:
+  light (light key): enabled, colour [1.0, 1.0, 1.0]
+  sphere (receiver A): its silhouette meets the view
+  sphere (receiver B): its silhouette meets the view
+  order: nearest-first by the camera's power, compared exactly (Thm 3.3c): B, A, C
+  shadow (receiver A, blocker B, light L2): cones from the light overlap by 0.0953 deg and the blocker comes first (Thm 3.3c)
+culled:
+  light (light L1): disabled in the scene file
+  light (light L2): colour (0, 0, 0): its terms are 0 (its lit bit is kept)
+  specular: ks = 0.0
+  ambient: ka = 0.0, ambient = [0.15, 0.15, 0.16]
+  sphere (receiver C): its silhouette ellipse (Thm 3.4) misses the view (it still casts shadows)
+  shadow (receiver A, blocker C, light L2): cones from the light apart by 31.9 deg
+  shadow (receiver B, blocker A, light L2): cones overlap by 0.0953 deg but the receiver comes first from the light (power 89.2876 < 103, Thm 3.3c)
+  shadow (receiver B, blocker C, light L2): cones from the light apart by 28.1 deg
+  shadow (receiver A, blocker B, light key): cones from the light apart by 0.852 deg
+  shadow (receiver A, blocker C, light key): cones from the light apart by 67.9 deg
+  shadow (receiver B, blocker A, light key): cones from the light apart by 0.852 deg
+  shadow (receiver B, blocker C, light key): cones from the light apart by 70.3 deg"""
+
+
+def test_every_kind_of_effect_simulated_or_culled_reads_in_full_as_the_report_prints_it():
+    s = Scene.default()
+    every = replace(s, lights=(replace(s.lights[0], enabled=False), replace(s.lights[1], color=(0.0, 0.0, 0.0)),
+                               Light((0.0, -9.0, 3.0), (1.0, 1.0, 1.0), "key")),
+                    shading=replace(s.shading, ks=0.0, ka=0.0),
+                    spheres=(*s.spheres, Sphere("C", (40.0, 0.0, -5.0), 0.5, (0.5, 0.5, 0.5))))
+    assert not every.violations(), every.violations()
+    for scene, text in ((s, CHAPTER_EFFECTS), (every, EVERY_CULL)):
+        got = analyse(scene).describe()
+        assert got == text, "\n".join(difflib.unified_diff(text.splitlines(), got.splitlines(), "expected", "now",
+                                                           lineterm=""))

@@ -310,3 +310,28 @@ def test_every_method_broadcasts_its_arguments_as_numpy_does(method):
     one = np.array([[run(p, l, c[i, j], r[j]) for j in range(4)] for i in range(3)])
     assert got.shape == (3, 4) and one.shape == (3, 4), (got.shape, one.shape)
     assert (got == one).all() and 0 < (got > 0).sum() < got.size, (got, one)  # both answers occur
+
+
+def test_stage_two_s_underflow_terms_cover_dot_products_that_fall_into_the_subnormals():
+    """TINY_DOT and TINY_DELTA are the absolute errors of gradual underflow: with |P - C| and |L - P| near 2^-537
+    each product f_i d_i lies among the subnormals, where rounding is absolute and the relative bounds (DOT_GAMMA
+    e_b, FILTER_GAMMA e_d) underflow to nothing.  Checked in exact arithmetic: every value is within its bound of
+    the exact one, and the dot products are off by more than 0 (so an absolute term is needed)."""
+    rng = np.random.default_rng(31)
+    n = 300
+    unit = rng.normal(size=(n, 3))
+    f = np.ldexp(unit / np.linalg.norm(unit, axis=1)[:, None], -536)
+    d = np.ldexp(rng.uniform(-1.0, 1.0, (n, 3)), -537)
+    p = np.zeros((n, 3))
+    batch = families.Batch(p, p + d, p - f, np.linalg.norm(f, axis=1) * rng.uniform(0.5, 0.999, n))
+    assert (np.abs(f * d).max(axis=1) < np.finfo(np.float64).smallest_normal).all()
+    vals, errs = shadow.stable_terms(batch.p, batch.l, batch.c, batch.r)
+    off = np.zeros((n, 3))
+    for i in range(n):
+        exact = exact_values(batch.p[i], batch.l[i], batch.c[i], batch.r[i])
+        off[i] = [abs(Fraction(float(vals[i, k])) - exact[k]) for k in range(3)]
+        for k, name in enumerate(("Delta_s", "b2", "a2 + b2")):
+            assert off[i, k] <= Fraction(float(errs[i, k])), (
+                f"stage 2's {name} is off by {float(off[i, k])!r}, past its bound {errs[i, k]!r}, at P={batch.p[i]}, "
+                f"L={batch.l[i]}, C={batch.c[i]}, r={batch.r[i]!r}")
+    assert (off[:, 1] > 0).mean() > 0.1 and (off[:, 2] > 0).mean() > 0.1, (off[:, 1:] > 0).mean(axis=0)

@@ -38,7 +38,7 @@ def test_the_symbolic_product_control_names_the_assignment_it_breaks_on():
 
     control = next(c for c in for_all_product.negative_controls()
                    if c.step is for_all_product.the_symbolic_product_is_the_and_for_a_few_blockers)
-    assert theorems.run_control(control) == "product wrong at {s1: False, s2: False, s3: False, s4: False}"
+    assert theorems.run_control(control) == "the product is not the AND: {s1: False, s2: False, s3: False, s4: False}"
 
 
 def test_the_swell_s_row_for_one_blocker_counts_that_blocker_s_predicate():

@@ -12,6 +12,7 @@ import difflib
 import importlib
 import pkgutil
 import re
+import textwrap
 from pathlib import Path
 
 import pytest
@@ -67,10 +68,38 @@ def test_every_proof_step_rejects_a_statement_known_to_be_false(theorem):
     controls = theorem.controls()
     uncovered = sorted(set(steps) - {c.step.__name__ for c in controls})
     assert not uncovered, f"{theorem.id}: no negative control for the step(s) {uncovered} (theorems.Control)"
-    for control in controls:
-        message = theorems.run_control(control)
-        assert message.strip(), f"{theorem.id}: {control.step.__name__} failed on a false statement without saying why"
-    assert_documented(theorem, theorem_doc.controls_block(theorem))
+    rejections = [theorems.rejection(control) for control in controls]
+    for control, r in zip(controls, rejections, strict=True):
+        assert r.message.strip(), f"{theorem.id}: {control.step.__name__} failed on a false statement without saying why"
+    fired = {r.site for r in rejections}
+    # and every check() of every step is seen failing: a check no false statement reaches is one nobody has seen
+    # able to fail (a weakened condition, a wrong message there, would pass every test)
+    unseen = sorted(check_sites({c.step for c in controls}) - fired)
+    assert not unseen, (f"{theorem.id}: no negative control makes these checks fail: "
+                        + "; ".join(f"{m}:{n} {_line(m, n)!r}" for m, n in unseen))
+    assert_documented(theorem, theorem_doc.controls_block(theorem, rejections))
+
+
+def check_sites(steps) -> set[tuple[str, int]]:
+    """(module, line) of each call of theorems.check written in the body of each step function."""
+    import ast
+    import inspect
+
+    sites = set()
+    for f in steps:
+        lines, first = inspect.getsourcelines(f)
+        for node in ast.walk(ast.parse(textwrap.dedent("".join(lines)))):
+            named = isinstance(node, ast.Call) and (  # check(...) or theorems.check(...), never solver.check()
+                (isinstance(node.func, ast.Name) and node.func.id == "check")
+                or (isinstance(node.func, ast.Attribute) and node.func.attr == "check"
+                    and isinstance(node.func.value, ast.Name) and node.func.value.id == "theorems"))
+            if named:
+                sites.add((f.__module__, first + node.lineno - 1))
+    return sites
+
+
+def _line(module: str, n: int) -> str:
+    return Path(importlib.import_module(module).__file__).read_text().split("\n")[n - 1].strip()
 
 
 @pytest.mark.parametrize("theorem", THEOREMS, ids=IDS)
@@ -158,3 +187,21 @@ def test_ids_are_unique_and_each_statement_is_the_docstring_s():
         hypotheses = section(module.__doc__, "Hypotheses")
         for h in t.hypotheses:
             assert f"{h.name}:" in hypotheses, f"{t.id}: hypothesis {h.name!r} is not stated in the docstring"
+
+
+def _a_step_that_checks(ok: bool = True, evidence=None):
+    theorems.check(ok, "the step's reason", evidence)
+    return theorems.step("nothing", "a test")
+
+
+def test_a_rejection_names_the_message_and_the_check_that_gave_it():
+    import inspect
+
+    line = inspect.getsourcelines(_a_step_that_checks)[1] + 1
+    control = theorems.Control(_a_step_that_checks, {"ok": False}, "a false statement")
+    assert theorems.rejection(control) == ("the step's reason", (__name__, line), "the step's reason")
+    assert check_sites([_a_step_that_checks]) == {(__name__, line)}
+    shown = theorems.Control(_a_step_that_checks, {"ok": False, "evidence": [1, 2]}, "a false statement")
+    assert theorems.rejection(shown) == ("the step's reason: [1, 2]", (__name__, line), "the step's reason")
+    with pytest.raises(AssertionError, match="accepted a false statement: a true one"):
+        theorems.rejection(theorems.Control(_a_step_that_checks, {"ok": True}, "a true one"))

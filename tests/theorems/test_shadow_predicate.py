@@ -64,7 +64,8 @@ def test_the_sign_count_control_names_the_sign_pattern_it_breaks_on():
     control = next(c for c in shadow_predicate.negative_controls()
                    if c.step is shadow_predicate.sign_variation_count_matches_predicate)
     # with a2 + b2 > 0 dropped, b2 < 0 and a2 + b2 < 0 (the roots lie past s = 1) is called shadowed
-    assert theorems.run_control(control) == "signs (-1, -1, 0): Sturm count 0, predicate True"
+    assert theorems.run_control(control) == ("Sturm's count and the predicate disagree: signs (-1, -1, 0): Sturm count 0, "
+                                             "predicate True")
 
 
 @settings(max_examples=examples(0.2))

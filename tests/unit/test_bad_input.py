@@ -227,3 +227,13 @@ def test_a_colour_so_large_that_shading_overflows_is_refused(where):
         s = replace(s, shading=replace(s.shading, kd=huge))
     with pytest.raises(SceneError, match="2\\^64"):
         render(s, 8, method="numeric")
+
+
+def test_a_sphere_is_too_small_to_see_by_its_angle_from_the_camera_not_by_its_radius():
+    # radius 9e-8 subtends 2.1e-7 at 0.42 from the camera (seen) and 2e-8 at 4.5 (below 1e-7: refused)
+    a = Sphere("A", (0.0, 0.0, 0.0), 1.0, (0.5, 0.5, 0.5))
+    near = Scene(e=1.5, spheres=(a, Sphere("T", (0.3, 0.0, 1.2), 9e-8, (0.5, 0.5, 0.5))), lights=())
+    far = replace(near, spheres=(a, Sphere("T", (0.3, 0.0, -3.0), 9e-8, (0.5, 0.5, 0.5))))
+    assert near.violations() == []
+    assert [v.assumption for v in far.violations()] == ["limits"], far.violations()
+    assert "sphere T subtends r / |E - C| = 2e-08 from the camera, below 1e-07" in far.violations()[0].message

@@ -205,6 +205,13 @@ def test_census_and_oracle_comparisons_are_immutable_records_of_their_frames():
         c.flips = 0
     d = c.as_dict()
     assert d["size"] == [16, 16] and d["flips"] == c.flips, d
+    # the ledger's JSON (symrender census --json): each field under its own name
+    assert d == {"methods": ["numeric", "exact"], "size": [16, 16], "interior_pixels": c.interior_pixels,
+                 "interior_max": c.interior_max, "interior_max_eps": c.interior_max / np.finfo(np.float64).eps,
+                 "interior_nan": c.interior_nan, "flips": c.flips, "flips_by_boundary": c.flips_by_boundary,
+                 "arbitration": c.arbitration}, d
+    assert cmp.as_dict() == {"method": "numeric", "wrong_chambers": cmp.wrong_chambers, "ties": cmp.ties,
+                             "max_abs_error": cmp.max_abs_error, "max_error_eps": cmp.max_error_eps}, cmp.as_dict()
 
 
 @pytest.mark.parametrize(("signs", "tie"), [
