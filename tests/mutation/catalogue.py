@@ -38,7 +38,7 @@ EQUIVALENTS = Path(__file__).with_name("equivalent.toml")
 CORE: dict[str, tuple[str, ...]] = {
     # shadow.lit is Cell 8(a)'s product, whose property (3.C8a) is its test
     "renderers/shadow.py": ("tests/property/test_shadow_methods.py", "tests/unit/test_oracle.py",
-                            "tests/theorems/test_registry.py::test_property[3.C8a]"),
+                            "tests/theorems/test_registry.py::test_property[3.C8a]", "tests/unit/test_bad_input.py"),
     # half_width is the camera's, tested with the scene
     # and the proofs that run its formulas symbolically (Theorems 3.1, 3.2, 3.3c, 3.4, 3.C8b)
     "renderers/algebra.py": ("tests/property/test_shadow_methods.py", "tests/property/test_rounding_radii.py",

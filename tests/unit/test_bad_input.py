@@ -6,11 +6,13 @@ import math
 from dataclasses import replace
 from pathlib import Path
 
+import numpy as np
 import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from renderers import Effects, InvalidArgument, Light, Scene, SceneError, Sphere, census, render
+from renderers import Effects, InvalidArgument, Light, Scene, SceneError, Sphere, census, render, shadow
+from renderers.census import against_oracle
 from renderers.scene import MAX_SCENE_BYTES
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -27,6 +29,18 @@ def _with(**changes) -> Scene:
                                                       "not str"),
     (lambda: census(None, render(Scene.default(), 8)), "the first argument must be a renderers.Frame (from render), "
                                                        "not NoneType"),
+    (lambda: census(render(Scene.default(), 8), render(Scene.default(), 4)),
+     "cannot compare frames of shapes (8, 8) and (4, 4)"),
+    (lambda: census(render(Scene.default(), 8), render(Scene.default().scaled(2.0), 8)),
+     "cannot compare frames of different scenes"),
+    (lambda: census(render(Scene.default(), 8), render(Scene.default(), 8), arbiter="float"),
+     "unknown arbiter 'float'; use 'exact' or None"),
+    (lambda: against_oracle(render(Scene.default(), 8), render(Scene.default(), 8)),
+     "the oracle frame must come from method 'exact', not 'numeric'"),
+    (lambda: shadow.blocked(np.zeros(3), np.ones(3), np.full(3, 3.0), 1.0, method="exact"),
+     "unknown shadow method 'exact'; choose one of roots, naive, stable, certified"),
+    (lambda: shadow.delta_sign(np.zeros(3), np.ones(3), np.full(3, 3.0), 1.0, method="roots"),
+     "unknown discriminant method 'roots'; choose one of naive, stable, certified"),
     (lambda: render(_with(e="4"), 8), "camera distance e must be a number"),
     (lambda: render(_with(spheres=(replace(A, radius=None),)), 8), "radius must be a number"),
     (lambda: render(_with(spheres=(replace(A, radius=10**400),)), 8), "too large for a float"),

@@ -235,3 +235,15 @@ def test_the_near_root_is_minus_b_minus_root_delta_over_a_for_a_not_one():
     # a t^2 + 2 b t + c with a = 2, b = -3, c = 4: Delta = b^2 - a c = 1, roots (3 -+ 1) / 2 = 1 and 2
     q = Quadratic(2.0, -3.0, 4.0)
     assert near_root(q, 1.0) == 1.0 and q.a * 1.0 + 2 * q.b + q.c == 0
+
+
+def test_the_oracle_shows_a_progress_bar_when_asked_hides_it_when_told_and_decides_by_the_terminal_otherwise(capsys):
+    from renderers.exact import _progress
+
+    items = list(range(3000))
+    assert _progress(items, False, "exact") is items and _progress(items[:1999], True, "exact") == items[:1999]
+    shown = _progress(items, True, "exact")
+    assert shown.disable is False and list(shown) == items
+    assert "exact" in capsys.readouterr().err  # drawn on stderr
+    auto = _progress(items, None, "exact")  # no terminal under pytest's capture: hidden
+    assert auto.disable is True and list(auto) == items

@@ -213,10 +213,12 @@ def test_both_shading_models_of_the_chapter_load(tmp_path):
         assert scene.shading.model == model
 
 
-def test_the_squared_distance_sign_is_exact_on_near_tangent_spheres():
+@pytest.mark.parametrize("k", [0, -530])
+def test_the_squared_distance_sign_is_exact_on_near_tangent_spheres(k):
     # two spheres placed tangent in floats: |C_1 - C_2|^2 - (r_1 + r_2)^2 is a few roundings from 0, of either
     # sign, and the float difference often has the wrong one: the margin (gamma(8) of the terms) must send those
-    # rows to exact arithmetic (issue 18: u = 2^-53 made 3^-53 survived)
+    # rows to exact arithmetic (issue 18: u = 2^-53 made 3^-53 survived).  At 2^-530 the squares fall among the
+    # subnormals, whose rounding is absolute: no relative margin holds there, and those rows go exact too
     from fractions import Fraction
 
     import numpy as np
@@ -225,10 +227,10 @@ def test_the_squared_distance_sign_is_exact_on_near_tangent_spheres():
 
     rng = np.random.default_rng(18)
     n = 4000
-    p = rng.uniform(-10, 10, (n, 3))
+    p = np.ldexp(rng.uniform(-10, 10, (n, 3)), k)
     u = rng.normal(size=(n, 3))
     u /= np.linalg.norm(u, axis=1)[:, None]
-    r1, r2 = rng.uniform(0.1, 2, n), rng.uniform(0.1, 2, n)
+    r1, r2 = np.ldexp(rng.uniform(0.1, 2, n), k), np.ldexp(rng.uniform(0.1, 2, n), k)
     q = p + u * (r1 + r2)[:, None]
     got = squared_distance_sign(p, q, (r1, r2), (1, 1))
     exact = []
