@@ -126,5 +126,5 @@ def test_a_bad_option_is_the_project_s_error_naming_it(options, words):
 
 def test_the_light_terms_refuse_a_shading_model_the_chapter_does_not_have():
     hit = ex.camera_hit(ex.sphere(0))
-    with pytest.raises(ValueError, match="^unknown shading model 'cook-torrance'$"):
+    with pytest.raises(ValueError, match=r"^unknown shading model 'cook-torrance'$"):
         ex.light_terms(hit, ex.light(0).position, "cook-torrance")
