@@ -168,6 +168,19 @@ def population(root: Path = ROOT) -> list[Mutant]:
     return out
 
 
+def population_at(commit: str, root: Path = ROOT) -> list[Mutant]:
+    """The :func:`population` of the core as it was at ``commit`` (its files read with git)."""
+    import tempfile
+
+    with tempfile.TemporaryDirectory() as tmp:
+        for path in core_paths():
+            text = subprocess.run(["git", "show", f"{commit.split()[0]}:{path}"], cwd=root, capture_output=True,
+                                  text=True, check=True).stdout
+            (Path(tmp) / path).parent.mkdir(parents=True, exist_ok=True)
+            (Path(tmp) / path).write_text(text)
+        return population(Path(tmp))
+
+
 def recorded_in_core(record: dict, root: Path = ROOT) -> bool:
     """Whether a run's record is of a mutant in the core, as its file was at the record's (first) commit: a run
     before the core was narrowed to the proof sections also judged the theorem modules' other sections."""

@@ -84,7 +84,8 @@ def markdown(records: list[dict], population: int | None, outside: list[dict] = 
              f"- **Code:** commit `{commit}`; mutants are mutmut 2.5.1's operators on that commit's files.",
              f"- **Sample:** {s['sampled']} mutants judged, of a seeded random sample of {planned} "
              f"(sample size and seed {', '.join(f'{n}, {k}' for n, k in seeds)})"
-             + (f" from the core's {population} mutants." if population else ".")
+             + (f" from the core's {population} mutants (at the commit most of it was first judged on)."
+                if population else ".")
              + (" The run was stopped before the rest; its items run in the random order drawn, so those "
                 "judged are themselves a random sample." if s["sampled"] + len(outside) < planned else "")
              + (f" {len(outside)} of them fall outside the core (below), so the {s['sampled']} in it are a random "
@@ -186,7 +187,8 @@ def main(argv: list[str] | None = None) -> int:
     outside = [r for r in records if r not in core]
     if not core:
         p.error(f"no mutation results of the core in {args.results}: run tests/mutation/mutants.py (README)")
-    population = len(catalogue.population())
+    drawn = Counter((r.get("first") or r)["commit"] for r in records).most_common(1)[0][0]  # the sample's commit
+    population = len(catalogue.population_at(drawn))
     tmp = args.out.with_name(args.out.name + ".tmp")
     tmp.write_text(markdown(core, population, outside))
     tmp.replace(args.out)

@@ -233,3 +233,24 @@ def test_a_record_of_a_strategy_line_judged_before_the_core_was_narrowed_is_repo
     assert "**Killed:** 1; **survived:** 0" in text and "1 of them fall outside the core (below)" in text, text
     assert "## Outside the core" in text and "0 killed of 1 (0 argued equivalent): 0.0%" in text, text
     assert f"`theorems/self_shadow.py:{data['line_number']}` (mutation 0)" in text.split("## Outside the core")[1]
+
+
+def test_the_population_at_a_commit_is_read_from_that_commit_not_from_the_files_now(tmp_path):
+    import shutil
+    import subprocess
+
+    def git(*a):
+        subprocess.run(["git", "-c", "user.name=t", "-c", "user.email=t@t", *a], cwd=tmp_path, check=True,
+                       capture_output=True)
+
+    for path in catalogue.core_paths():
+        (tmp_path / path).parent.mkdir(parents=True, exist_ok=True)
+        shutil.copy(catalogue.ROOT / path, tmp_path / path)
+    git("init", "-q")
+    git("add", ".")
+    git("commit", "-q", "-m", "core")
+    then = len(catalogue.population(tmp_path))
+    with open(tmp_path / "renderers" / "algebra.py", "a") as f:
+        f.write("\n\nEXTRA = 1 + 2\n")  # two more mutants now, none at the commit
+    assert len(catalogue.population(tmp_path)) > then
+    assert len(catalogue.population_at("HEAD", tmp_path)) == then
