@@ -3,7 +3,8 @@
 Each case is one change to the chapter's scene, either to its file (``scenes/chapter3.toml``, edited as
 text) or to ``Scene.default()`` through the API (a Python expression, shown as it is run).  The document
 gives, for each, every violation the scene checks report: its assumption key (``Violation.assumption``,
-the field a program can match on) and its message.  ``tests/unit/test_error_doc.py`` checks
+the field a program can match on) and its message.  Last, the files refused as a whole (missing, a folder,
+too large, not UTF-8) and the error's text as a user reads it.  ``tests/unit/test_error_doc.py`` checks
 that the committed document is what the checks say now, so a changed message or a changed verdict fails
 until the document is regenerated and the change is read:
 
@@ -12,13 +13,17 @@ until the document is regenerated and the change is read:
 
 from __future__ import annotations
 
+import contextlib
 import math
 import sys
+import tempfile
 import tomllib
+from collections.abc import Callable
 from dataclasses import dataclass, replace
 from pathlib import Path
 
 from renderers import Effects, Light, Scene, SceneError, Shading, Sphere
+from renderers.scene import MAX_SCENE_BYTES
 
 CHAPTER3 = Path(__file__).resolve().parents[1] / "scenes" / "chapter3.toml"
 
@@ -138,6 +143,49 @@ API_CASES = (
 )
 
 
+@dataclass(frozen=True)
+class ReadCase:
+    """A scene file that is refused as a whole, before or while it is read: ``write`` makes it as ``scene.toml``
+    in an empty folder, and the document gives the :class:`SceneError`'s text."""
+
+    name: str
+    what: str
+    write: Callable[[Path], None]
+
+
+def _edited(*edits: tuple[str, str]) -> Callable[[Path], None]:
+    def write(path: Path) -> None:
+        text = CHAPTER3.read_text()
+        for old, new in edits:
+            text = text.replace(old, new, 1)
+        path.write_text(text)
+    return write
+
+
+READ_CASES = (
+    ReadCase("missing", "no such file", lambda path: None),
+    ReadCase("a-folder", "a folder of that name", lambda path: path.mkdir()),
+    ReadCase("too-large", f"a file one byte over the limit ({MAX_SCENE_BYTES:,} bytes)",
+             lambda path: path.write_bytes(b"#" * (MAX_SCENE_BYTES + 1))),
+    ReadCase("not-utf-8", "a file that is not UTF-8 text", lambda path: path.write_bytes(b"e = 4.0 # \xff\n")),
+    ReadCase("one-problem", "the chapter's file with B's radius 0: the message says the problem",
+             _edited(("radius = 0.32", "radius = 0.0"))),
+    ReadCase("two-problems", "the chapter's file with B's radius 0 and ka negative: every problem, counted",
+             _edited(("radius = 0.32", "radius = 0.0"), ("ka = 0.1", "ka = -0.1"))),
+)
+
+
+def read_error(case: ReadCase) -> str:
+    """The :class:`SceneError` text for the case's file, read as ``scene.toml`` from the current folder."""
+    with tempfile.TemporaryDirectory() as tmp, contextlib.chdir(tmp):
+        case.write(Path("scene.toml"))
+        try:
+            Scene.from_toml("scene.toml")
+        except SceneError as exc:
+            return str(exc)
+    raise ValueError(f"{case.name}: the file is read without an error, so it is no error")
+
+
 def file_violations(case: FileCase, text: str) -> list[tuple[str, str]]:
     """(assumption, message) of each violation of the chapter's file ``text`` after the case's edits."""
     for old, new in case.edits:
@@ -200,6 +248,10 @@ def document() -> str:
               "Scene, Sphere, Light, Shading, Effects`, `from dataclasses import replace`); a call that is refused "
               "is listed under `refused`.\n"]
     parts += [api_block(c) for c in API_CASES]
+    parts += ["## Reading the file\n\nA file refused as a whole, before or while it is read, and what the error says "
+              "(`SceneError`'s text; on the command line, after `symrender: error: `). Each is `scene.toml` in the "
+              "current folder.\n"]
+    parts += [f"### `{c.name}`: {c.what}\n\n- {read_error(c)}\n" for c in READ_CASES]
     return "\n".join(parts)
 
 

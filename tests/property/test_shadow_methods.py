@@ -335,3 +335,20 @@ def test_stage_two_s_underflow_terms_cover_dot_products_that_fall_into_the_subno
                 f"stage 2's {name} is off by {float(off[i, k])!r}, past its bound {errs[i, k]!r}, at P={batch.p[i]}, "
                 f"L={batch.l[i]}, C={batch.c[i]}, r={batch.r[i]!r}")
     assert (off[:, 1] > 0).mean() > 0.1 and (off[:, 2] > 0).mean() > 0.1, (off[:, 1:] > 0).mean(axis=0)
+
+
+def test_certified_counts_every_test_the_ones_stage_one_leaves_and_the_ones_that_go_exact():
+    # 40 segments tangent to the blocker exactly (Delta_s = 0: no float bound decides them, each goes exact) among
+    # 200 far from any boundary (stage 1 decides them); the counts accumulate over calls (the report sums them)
+    rng = np.random.default_rng(9)
+    x = rng.uniform(1.0, 3.0, 40)
+    tangent = (np.stack([-x, np.ones(40), np.zeros(40)], 1), np.stack([x, np.ones(40), np.zeros(40)], 1))
+    far = (rng.uniform(-1, 1, (200, 3)) + [0.0, 0.0, 10.0], rng.uniform(-1, 1, (200, 3)) + [0.0, 0.0, 20.0])
+    p, l = np.concatenate([tangent[0], far[0]]), np.concatenate([tangent[1], far[1]])
+    stats: dict = {}
+    got = shadow.certified(p, l, np.zeros(3), 1.0, stats=stats)
+    assert got[:40].all() and not got[40:].any()  # tangent inside the open segment: blocked (Theorem 3.1)
+    assert stats["evaluated"] == 240 and stats["exact_fallbacks"] == 40 and 40 <= stats["refined"] < 240, stats
+    first = dict(stats)
+    shadow.certified(p, l, np.zeros(3), 1.0, stats=stats)
+    assert stats == {k: 2 * v for k, v in first.items()}, (first, stats)

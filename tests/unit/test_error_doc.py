@@ -38,12 +38,16 @@ def test_every_assumption_key_the_checks_can_report_has_a_case():
 
 
 def test_each_case_is_a_scene_the_checks_refuse_and_names_are_unique():
-    for cases in (error_doc.FILE_CASES, error_doc.API_CASES):
+    for cases in (error_doc.FILE_CASES, error_doc.API_CASES, error_doc.READ_CASES):
         names = [c.name for c in cases]
         assert len(names) == len(set(names)), names
     accepted = error_doc.FileCase("nothing-wrong", "the chapter's scene as it is", (("e = 4.0", "e = 4.0"),))
     with pytest.raises(ValueError, match="nothing-wrong: the checks accept this scene"):
         error_doc.file_block(accepted, error_doc.CHAPTER3.read_text())
+    readable = error_doc.ReadCase("readable", "the chapter's file", lambda path: path.write_text(
+        error_doc.CHAPTER3.read_text()))
+    with pytest.raises(ValueError, match="readable: the file is read without an error"):
+        error_doc.read_error(readable)
     stale = error_doc.FileCase("stale", "an edit of text the file lacks", (("e = 5.0", "e = 6.0"),))
     with pytest.raises(ValueError, match=re.escape("the edit of 'e = 5.0' no longer applies")):
         error_doc.file_violations(stale, error_doc.CHAPTER3.read_text())
