@@ -124,6 +124,16 @@ API_CASES = (
             "replace(S, spheres=(S.spheres[0], replace(S.spheres[1], center=0.5)))"),
     ApiCase("center-a-string", "B's centre a string of three characters",
             'replace(S, spheres=(S.spheres[0], replace(S.spheres[1], center="0.5")))'),
+    ApiCase("material-two-numbers", "A's material of two numbers",
+            "replace(S, spheres=(replace(S.spheres[0], material=(0.5, 0.5)), S.spheres[1]))"),
+    ApiCase("position-a-string", "L1's position a string",
+            'replace(S, lights=(replace(S.lights[0], position="above"), S.lights[1]))'),
+    ApiCase("color-holding-a-string", "a component of L2's colour a string",
+            'replace(S, lights=(S.lights[0], replace(S.lights[1], color=(0.9, "0.65", 0.25))))'),
+    ApiCase("ambient-two-numbers", "the ambient light of two numbers",
+            "replace(S, shading=replace(S.shading, ambient=(0.15, 0.15)))"),
+    ApiCase("ka-a-string", "ka a string", 'replace(S, shading=replace(S.shading, ka="0.1"))'),
+    ApiCase("shininess-none", "the shininess missing", "replace(S, shading=replace(S.shading, shininess=None))"),
     ApiCase("light-name-not-a-string", "L2's name a number", "replace(S, lights=(S.lights[0], replace(S.lights[1], "
                                                               "name=7)))"),
     ApiCase("enabled-not-a-flag", "L1 enabled \"yes\"", 'replace(S, lights=(replace(S.lights[0], enabled="yes"), '
