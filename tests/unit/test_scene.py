@@ -32,6 +32,12 @@ def test_the_default_scene_breaks_no_assumption():
 def test_a_scene_round_trips_through_its_toml_text(tmp_path):
     s = Scene.default().scaled(3.0)
     assert Scene.from_toml(write(tmp_path, s.to_toml())) == s
+    # every optional field written: a named light, a disabled one, the phong model, shadows off
+    named = replace(s.toggled(shadows=False, disabled=["L2"]), shading=replace(s.shading, model="phong"),
+                    lights=(replace(s.lights[0], name="key"), replace(s.lights[1], enabled=False)))
+    text = named.to_toml()
+    assert 'name = "key"' in text and "enabled = false" in text and "shadows = false" in text, text
+    assert Scene.from_toml(write(tmp_path, text)) == named
 
 
 # (edit applied to the chapter-3 file, words the message must contain)
@@ -265,3 +271,15 @@ def test_the_messages_of_a_bad_ambient_and_a_bad_enabled_flag_are_these_sentence
                           (flag, "[[lights]] #1 enabled must be true or false, not 'yes'")):
         _, violations = Scene.from_toml(write(tmp_path, text), strict=False)
         assert [v.message for v in violations] == [message], violations
+
+
+def test_scaling_multiplies_every_length_and_nothing_else():
+    s = Scene.default()
+    t = s.scaled(3.0)
+    assert t.e == 3.0 * s.e and t.shading == s.shading and t.effects == s.effects
+    for a, b in zip(s.spheres, t.spheres, strict=True):
+        assert b.center == tuple(3.0 * v for v in a.center) and b.radius == 3.0 * a.radius
+        assert (b.name, b.material) == (a.name, a.material)
+    for a, b in zip(s.lights, t.lights, strict=True):
+        assert b.position == tuple(3.0 * v for v in a.position) and (b.color, b.name, b.enabled) == (
+            a.color, a.name, a.enabled)
