@@ -30,6 +30,7 @@ import shutil
 import signal
 import stat
 import struct
+import sys
 import zlib
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
@@ -262,3 +263,21 @@ def replace_folder(out: Path) -> Iterator[Path]:
         if owned:
             shutil.rmtree(work, ignore_errors=True)
         raise
+
+
+def write_document(argv: list[str], prog: str, default: str, document: Callable[[], str]) -> int:
+    """The command line of a generated document (``python -m reports.theorem_doc OUT.md``): ``document()``'s text
+    written whole to the one path given, after the target is checked; exit code 2 with one line on a bad command
+    line or a target it may not replace, and nothing written."""
+    if len(argv) != 1 or argv[0].startswith("-"):
+        print(f"usage: {prog} OUT.md ({default} in the repository)", file=sys.stderr)
+        return 2
+    out = Path(argv[0])
+    try:
+        with atomic_outputs([out]) as write:  # the target is checked before the document is computed
+            write(out, document().encode("utf-8"))
+    except OutputError as exc:
+        print(f"{prog}: {exc}", file=sys.stderr)
+        return 2
+    print(f"wrote {out}", file=sys.stderr)
+    return 0

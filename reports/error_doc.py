@@ -266,21 +266,9 @@ def document() -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
-    args = sys.argv[1:] if argv is None else argv
-    if len(args) != 1 or args[0].startswith("-"):
-        print("usage: python -m reports.error_doc OUT.md (docs/scene-errors.md in the repository)", file=sys.stderr)
-        return 2
-    from ._files import OutputError, atomic_outputs
+    from ._files import write_document
 
-    out = Path(args[0])
-    try:
-        with atomic_outputs([out]) as write:
-            write(out, document().encode("utf-8"))
-    except OutputError as exc:
-        print(f"python -m reports.error_doc: {exc}", file=sys.stderr)
-        return 2
-    print(f"wrote {out}", file=sys.stderr)
-    return 0
+    return write_document(sys.argv[1:] if argv is None else argv, "python -m reports.error_doc", "docs/scene-errors.md", lambda: document())
 
 
 if __name__ == "__main__":

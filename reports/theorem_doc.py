@@ -13,7 +13,6 @@ regenerated and the change is read:
 from __future__ import annotations
 
 import sys
-from pathlib import Path
 
 import theorems
 from theorems import Evidence, ProofRecord, Rejection, Theorem
@@ -87,21 +86,9 @@ def document(progress: bool = True) -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
-    args = sys.argv[1:] if argv is None else argv
-    if len(args) != 1 or args[0].startswith("-"):
-        print("usage: python -m reports.theorem_doc OUT.md (docs/theorems.md in the repository)", file=sys.stderr)
-        return 2
-    from ._files import OutputError, atomic_outputs
+    from ._files import write_document
 
-    out = Path(args[0])
-    try:
-        with atomic_outputs([out]) as write:  # checks the target before the minute of proofs
-            write(out, document().encode("utf-8"))
-    except OutputError as exc:
-        print(f"python -m reports.theorem_doc: {exc}", file=sys.stderr)
-        return 2
-    print(f"wrote {out}", file=sys.stderr)
-    return 0
+    return write_document(sys.argv[1:] if argv is None else argv, "python -m reports.theorem_doc", "docs/theorems.md", lambda: document())
 
 
 if __name__ == "__main__":
