@@ -130,10 +130,12 @@ def test_non_strict_loading_returns_the_scene_and_its_violations(tmp_path):
 
 def test_malformed_toml_is_a_scene_error_naming_the_file(tmp_path):
     path = write(tmp_path, "[camera\ne = 4")
-    with pytest.raises(SceneError, match="is not valid TOML"):
+    with pytest.raises(SceneError) as info:
         Scene.from_toml(path)
-    with pytest.raises(tomllib.TOMLDecodeError):  # the stdlib error is what we translate
+    with pytest.raises(tomllib.TOMLDecodeError) as parsed:  # the stdlib error is what we translate
         tomllib.loads("[camera\ne = 4")
+    # the parser's own words follow, whatever this Python's tomllib says
+    assert str(info.value) == f"scene file {str(path)!r} is not valid TOML: {parsed.value}", str(info.value)
 
 
 def test_a_missing_file_is_a_scene_error(tmp_path):
