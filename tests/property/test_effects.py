@@ -444,6 +444,17 @@ culled:
   shadow (receiver B, blocker C, light key): cones from the light apart by 70.3 deg"""
 
 
+#: one sphere under one light: nothing to cull
+NOTHING_CULLED = """simulated:
+  light (light L1): enabled, colour [1.0, 1.0, 1.0]
+  specular: ks = 0.5
+  ambient: ka = 0.1, ambient = [0.15, 0.15, 0.16]
+  sphere (receiver A): its silhouette meets the view
+  order: nearest-first by the camera's power, compared exactly (Thm 3.3c): A
+culled:
+  nothing"""
+
+
 def test_every_kind_of_effect_simulated_or_culled_reads_in_full_as_the_report_prints_it():
     s = Scene.default()
     every = replace(s, lights=(replace(s.lights[0], enabled=False), replace(s.lights[1], color=(0.0, 0.0, 0.0)),
@@ -451,7 +462,8 @@ def test_every_kind_of_effect_simulated_or_culled_reads_in_full_as_the_report_pr
                     shading=replace(s.shading, ks=0.0, ka=0.0),
                     spheres=(*s.spheres, Sphere("C", (40.0, 0.0, -5.0), 0.5, (0.5, 0.5, 0.5))))
     assert not every.violations(), every.violations()
-    for scene, text in ((s, CHAPTER_EFFECTS), (every, EVERY_CULL)):
+    alone = replace(s, spheres=s.spheres[:1], lights=s.lights[:1])
+    for scene, text in ((s, CHAPTER_EFFECTS), (every, EVERY_CULL), (alone, NOTHING_CULLED)):
         got = analyse(scene).describe()
         assert got == text, "\n".join(difflib.unified_diff(text.splitlines(), got.splitlines(), "expected", "now",
                                                            lineterm=""))

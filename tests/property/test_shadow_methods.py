@@ -352,3 +352,32 @@ def test_certified_counts_every_test_the_ones_stage_one_leaves_and_the_ones_that
     first = dict(stats)
     shadow.certified(p, l, np.zeros(3), 1.0, stats=stats)
     assert stats == {k: 2 * v for k, v in first.items()}, (first, stats)
+
+
+@pytest.mark.parametrize("method", shadow.METHODS)
+def test_lit_is_the_and_of_its_method_s_own_shadow_tests_over_the_blockers(method):
+    # Cell 8(a) with each formulation: lit by L past every blocker, in that formulation, not another; on grazing
+    # segments the formulations disagree, so a product taken in the wrong one shows.  Two blockers per point: the
+    # family's, and one far off the segments
+    batch = population("grazing", batch_size(4000), seed=14)
+    far_c, far_r = np.array([50.0, 50.0, 50.0]), 1.0
+    stats: dict = {}
+    kw = {"stats": stats} if method == "certified" else {}
+    got = np.array([shadow.lit(batch.p[i:i + 1], batch.l[i], np.stack([batch.c[i], far_c]), [batch.r[i], far_r],
+                               method=method, **kw)[0] for i in range(200)])
+    own = ~shadow.blocked(batch.p[:200], batch.l[:200], batch.c[:200], batch.r[:200], method=method)
+    assert (got == own).all(), np.flatnonzero(got != own)[:5]
+    if method == "certified":
+        assert stats["evaluated"] == 2 * 200, stats  # every point against both blockers, counted
+    truth = ~shadow.blocked(batch.p[:200], batch.l[:200], batch.c[:200], batch.r[:200], method="certified")
+    naive = ~shadow.blocked(batch.p[:200], batch.l[:200], batch.c[:200], batch.r[:200], method="naive")
+    assert (naive != truth).any(), "the first 200 grazing segments no longer tell naive from certified"
+
+
+def test_the_stable_tangency_sign_is_stable_s_float_value_and_can_be_wrong_where_certified_is_not():
+    batch = population("grazing", batch_size(4000), seed=14)
+    vals, _errs = shadow.stable_terms(batch.p, batch.l, batch.c, batch.r)
+    stable = shadow.delta_sign(batch.p, batch.l, batch.c, batch.r, method="stable")
+    certified = shadow.delta_sign(batch.p, batch.l, batch.c, batch.r, method="certified")
+    assert (stable == np.sign(vals[:, 0])).all()
+    assert (stable != certified).any(), "stable's float sign of Delta_s never differs from the exact one here"
