@@ -206,12 +206,6 @@ def light_terms(hit: CameraHit, l: sp.Matrix, model: str) -> LightTerms:
     return LightTerms(mu, spec_cos)
 
 
-def intensity(hit: CameraHit, l: LightSymbols, model: str, kd, ks, m, colour, lit=1) -> sp.Expr:
-    """One channel of one light's contribution at the hit: lit * c * (kd m max(0, mu) + ks spec)."""
-    lt = light_terms(hit, l.position, model)
-    return lit * colour * (kd * m * lt.diffuse + ks * lt.spec)
-
-
 # ---------------------------------------------------------------------------------------
 # What the renderers run: the generic functions printed by renderers.codegen
 # ---------------------------------------------------------------------------------------

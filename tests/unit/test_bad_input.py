@@ -25,6 +25,23 @@ def _with(**changes) -> Scene:
 
 @pytest.mark.parametrize("call, words", [
     (lambda: render(Scene.default(), 8, method="symbolic", plan="garbage"), "plan must be"),
+    (lambda: render(_with(e="4"), 8), "camera distance e must be a number"),
+    (lambda: render(_with(spheres=(replace(A, radius=None),)), 8), "radius must be a number"),
+    (lambda: render(_with(spheres=(replace(A, radius=10**400),)), 8), "too large for a float"),
+    (lambda: render(_with(effects=Effects("no")), 8), "shadows True or False"),
+    (lambda: render(_with(lights=(replace(Scene.default().lights[0], enabled="no"),)), 8), "enabled must be True"),
+    (lambda: render(Scene.default(), 8, method="symbolic", cull="no"), "cull must be True or False"),
+    (lambda: render("scene", 8), "needs a renderers.Scene"),
+    (lambda: Scene.from_dict({"camera": 4.0, "spheres": [], "shading": "abc"}), "[camera] must be a table"),
+    (lambda: Scene.from_dict([1, 2]), "the scene file must be a table"),
+])
+def test_api_misuse_is_the_project_s_error_naming_the_problem(call, words):
+    with pytest.raises(InvalidArgument) as info:
+        call()
+    assert words in str(info.value)
+
+
+@pytest.mark.parametrize("call, message", [
     (lambda: census(render(Scene.default(), 8), "b"), "the second argument must be a renderers.Frame (from render), "
                                                       "not str"),
     (lambda: census(None, render(Scene.default(), 8)), "the first argument must be a renderers.Frame (from render), "
@@ -41,20 +58,11 @@ def _with(**changes) -> Scene:
      "unknown shadow method 'exact'; choose one of roots, naive, stable, certified"),
     (lambda: shadow.delta_sign(np.zeros(3), np.ones(3), np.full(3, 3.0), 1.0, method="roots"),
      "unknown discriminant method 'roots'; choose one of naive, stable, certified"),
-    (lambda: render(_with(e="4"), 8), "camera distance e must be a number"),
-    (lambda: render(_with(spheres=(replace(A, radius=None),)), 8), "radius must be a number"),
-    (lambda: render(_with(spheres=(replace(A, radius=10**400),)), 8), "too large for a float"),
-    (lambda: render(_with(effects=Effects("no")), 8), "shadows True or False"),
-    (lambda: render(_with(lights=(replace(Scene.default().lights[0], enabled="no"),)), 8), "enabled must be True"),
-    (lambda: render(Scene.default(), 8, method="symbolic", cull="no"), "cull must be True or False"),
-    (lambda: render("scene", 8), "needs a renderers.Scene"),
-    (lambda: Scene.from_dict({"camera": 4.0, "spheres": [], "shading": "abc"}), "[camera] must be a table"),
-    (lambda: Scene.from_dict([1, 2]), "the scene file must be a table"),
 ])
-def test_api_misuse_is_the_project_s_error_naming_the_problem(call, words):
+def test_the_census_and_shadow_apis_refuse_misuse_in_these_words(call, message):
     with pytest.raises(InvalidArgument) as info:
         call()
-    assert words in str(info.value)
+    assert str(info.value) == message
 
 
 def test_issue_12_a_malformed_table_names_the_key_never_returns_none(tmp_path):
