@@ -123,10 +123,11 @@ def test_verify_one_theorem_writes_the_documented_json(tmp_path, capsys):
     assert t["proof"]["status"] == "proved" and t["proof"]["steps"]
     assert set(t["evidence"]) >= {"examples", "hard_examples", "failures", "oracle"}
     assert all(set(n) >= {"hypothesis", "counterexample"} for n in t["necessity"])
-    # a negative control for each of its 3 proof steps, each rejected with a message
-    assert [c["step"] for c in t["controls"]] == [s["name"] for s in t["proof"]["steps"]]
+    # a negative control for each of its 3 proof steps (two for the step of two checks), each rejected with a message
+    assert [c["step"] for c in t["controls"]] == [s["name"] for s in t["proof"]["steps"]] + [
+        "quadratic_part_is_negative_definite"]
     assert all(c["rejected"] and c["message"] for c in t["controls"])
-    assert "3/3" in text
+    assert "4/4" in text
 
 
 def test_verify_fails_a_theorem_whose_proof_step_accepts_its_false_statement(capsys, monkeypatch):
@@ -147,7 +148,7 @@ def test_verify_fails_a_theorem_whose_proof_step_accepts_its_false_statement(cap
     monkeypatch.setattr(theorems, "get", lambda theorem_id: planted)
     code, text, err = run(["verify", "--theorem", "3.4", "--profile", "dev"], capsys)
     assert code == 1, (code, text, err)
-    assert "2/3" in text and "delta_is_quadratic_in_the_pixel accepted a false statement" in err + text
+    assert "3/4" in text and "delta_is_quadratic_in_the_pixel accepted a false statement" in err + text
 
 
 def test_verify_rejects_an_unknown_theorem_or_profile(capsys):
