@@ -254,3 +254,23 @@ def test_the_population_at_a_commit_is_read_from_that_commit_not_from_the_files_
         f.write("\n\nEXTRA = 1 + 2\n")  # two more mutants now, none at the commit
     assert len(catalogue.population(tmp_path)) > then
     assert len(catalogue.population_at("HEAD", tmp_path)) == then
+
+
+def test_the_report_command_scores_the_core_and_lists_a_run_s_other_records_apart(tmp_path, capsys):
+    import subprocess
+
+    text = subprocess.run(["git", "show", "HEAD:theorems/self_shadow.py"], cwd=catalogue.ROOT, capture_output=True,
+                          text=True, check=True).stdout
+    proof = catalogue.proof_lines(text)
+    outside = next(i for i in range(proof.stop + 5, len(text.split("\n"))) if text.split("\n")[i].strip())
+    records = [{**_record("renderers/scene.py", 10, "killed"), "commit": "HEAD"},
+               {**_record("theorems/self_shadow.py", proof.start + 5, "killed"), "commit": "HEAD"},
+               {**_record("theorems/self_shadow.py", outside + 1, "survived"), "commit": "HEAD"}]
+    for k, r in enumerate(records):
+        (tmp_path / f"{k}.json").write_text(json.dumps(r))
+    out = tmp_path / "mutation.md"
+    assert report.main([str(tmp_path), "--out", str(out)]) == 0
+    doc = out.read_text()
+    assert "**Killed:** 2; **survived:** 0" in doc and "1 of them fall outside the core (below)" in doc, doc
+    assert f"`theorems/self_shadow.py:{outside + 1}`" in doc.split("## Outside the core")[1], doc
+    assert "2/2 killed, 100.0%" in capsys.readouterr().out
