@@ -160,7 +160,7 @@ class ReadCase:
 
     name: str
     what: str
-    write: Callable[[Path], None]
+    write: Callable[[Path], object]
 
 
 def _edited(*edits: tuple[str, str]) -> Callable[[Path], None]:
