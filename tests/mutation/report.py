@@ -11,6 +11,7 @@ from __future__ import annotations
 import argparse
 import json
 import re
+import subprocess
 import sys
 from collections import Counter
 from pathlib import Path
@@ -183,12 +184,17 @@ def main(argv: list[str] | None = None) -> int:
     equivalents = catalogue.equivalents()
     for r in records:  # an argument written after the run counts too
         r["equivalent"] = r["equivalent"] or equivalents.get((r["path"], r["line"], r["mutated"]))
-    core = [r for r in records if catalogue.recorded_in_core(r)]
-    outside = [r for r in records if r not in core]
+    drawn = Counter((r.get("first") or r)["commit"] for r in records).most_common(1)[0][0]  # the sample's commit
+    try:  # a record's file is read at its commit, which must be in this repository's history
+        flags = [catalogue.recorded_in_core(r) for r in records]
+        population = len(catalogue.population_at(drawn))
+    except subprocess.CalledProcessError as exc:
+        p.error(f"the results name a commit this repository does not hold ({' '.join(exc.cmd[1:])} failed): "
+                "report them from a clone with the run's history")
+    core = [r for r, f in zip(records, flags, strict=True) if f]
+    outside = [r for r, f in zip(records, flags, strict=True) if not f]
     if not core:
         p.error(f"no mutation results of the core in {args.results}: run tests/mutation/mutants.py (README)")
-    drawn = Counter((r.get("first") or r)["commit"] for r in records).most_common(1)[0][0]  # the sample's commit
-    population = len(catalogue.population_at(drawn))
     tmp = args.out.with_name(args.out.name + ".tmp")
     tmp.write_text(markdown(core, population, outside))
     tmp.replace(args.out)

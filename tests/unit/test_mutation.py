@@ -107,6 +107,12 @@ def test_the_report_command_refuses_a_missing_or_empty_results_folder_and_a_miss
         report.main([str(tmp_path), "--out", str(tmp_path / "no" / "mutation.md")])
     assert info.value.code == 2 and "does not exist" in capsys.readouterr().err
     assert not (tmp_path / "no").exists()
+    (tmp_path / "r.json").write_text(json.dumps({**_record("theorems/self_shadow.py", 1, "killed"),
+                                                "commit": "0000000"}))
+    with pytest.raises(SystemExit) as info:
+        report.main([str(tmp_path), "--out", str(tmp_path / "mutation.md")])
+    assert info.value.code == 2 and "the results name a commit this repository does not hold" in capsys.readouterr().err
+    assert not (tmp_path / "mutation.md").exists()
 
 
 def test_a_survivor_judged_again_keeps_its_first_verdict_and_the_report_gives_both_scores():
