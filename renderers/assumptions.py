@@ -106,10 +106,16 @@ def squared_distance_sign(p: np.ndarray, q: np.ndarray, s_terms: Iterable[np.nda
 
 
 def sum_less_than(a: np.ndarray, b: np.ndarray, c: float) -> np.ndarray:
-    """a + b < c exactly for the float inputs (fl(a + b) is within u |a + b| of the sum)."""
+    """a + b < c exactly for the finite float inputs.
+
+    Rounding to nearest is monotone and leaves the float c fixed, so a + b < c
+    gives fl(a + b) <= c and a + b >= c gives fl(a + b) >= c (an overflow to
+    +-inf included): fl(a + b) decides wherever it differs from c, and only
+    fl(a + b) = c is summed exactly.
+    """
     with np.errstate(all="ignore"):
         s = a + b
-        decided = np.isfinite(s) & (np.abs(s - c) > U * (np.abs(a) + np.abs(b)) + 2.0**-1070)
+    decided = s != c
     out = np.where(decided, s < c, False)
     for i in np.flatnonzero(~decided):
         out[i] = Fraction(float(a[i])) + Fraction(float(b[i])) < Fraction(float(c))

@@ -109,7 +109,8 @@ def overlapping_scenes(draw, *, n_pixels: int = 16) -> OverlapCase:
     Sphere i sits at distance d_i along D0 with a lateral offset below its
     radius.  Disjoint: d_2 - d_1 > r_1 + r_2 (then |C_1 - C_2| >= d_2 - d_1).  Both lie in
     front of the camera: D0 is within 30 degrees of -z and d_i > 3 r_i, so
-    e - c_z >= 0.86 d_i - r_i > r_i.  Either sphere may be listed first.
+    e - c_z >= 0.86 d_i - r_i > r_i.  Either sphere may be listed first.  One case in four nearly
+    touches, with no lateral offsets.
     """
     e = draw(log_uniform(1e-2, 1e2))
     x0, y0 = draw(_COMP) * 0.5 * e, draw(_COMP) * 0.5 * e
@@ -119,12 +120,18 @@ def overlapping_scenes(draw, *, n_pixels: int = 16) -> OverlapCase:
     r1 = scale * draw(log_uniform(0.1, 10.0))
     dist1 = r1 * (3.0 + draw(log_uniform(1e-3, 1e2)))
     r2 = scale * draw(log_uniform(0.1, 10.0))
-    dist2 = max(dist1 + (r1 + r2) * (1.0 + draw(log_uniform(1e-9, 1e2))), 3.03 * r2)
+    # one case in four nearly touching (the hard family): both centres on D0, |C_1 - C_2| - r_1 - r_2 at most
+    # 1e-7 (r_1 + r_2), so that even a run of 100 examples meets some (all but 0.75^100 ~ 3e-13 of them)
+    touching = draw(st.integers(0, 3)) == 0
+    if touching:
+        dist1 = max(dist1, 3.03 * r2)
+    gaps = log_uniform(1e-9, 1e-7) if touching else log_uniform(1e-9, 1e2)
+    dist2 = max(dist1 + (r1 + r2) * (1.0 + draw(gaps)), 3.03 * r2)
     helper = (1.0, 0.0, 0.0)
     e1 = np.cross(d0, helper)
     e1 /= np.linalg.norm(e1)
     e2 = np.cross(d0, e1)
-    f1, f2 = draw(st.floats(0.0, 0.9)), draw(st.floats(0.0, 0.9))
+    f1, f2 = (0.0, 0.0) if touching else (draw(st.floats(0.0, 0.9)), draw(st.floats(0.0, 0.9)))
     a1, a2 = draw(st.floats(0.0, 6.283)), draw(st.floats(0.0, 6.283))
     eye = np.array([0.0, 0.0, e])
     c1 = eye + dist1 * np.array(d0) + f1 * r1 * (np.cos(a1) * e1 + np.sin(a1) * e2)

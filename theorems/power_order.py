@@ -164,7 +164,7 @@ def ray_pairs(draw, *, overlap: bool = False, inside: bool = False) -> RayPair:
     r_1 + r_2 (then |C_1 - C_2| >= d_2 - d_1).  ``overlap=True`` drops
     disjointness: d_2 - d_1 < r_1 + r_2 with zero offsets, so the balls
     interpenetrate.  ``inside=True`` puts O inside ball 1.  Either ball may be
-    the larger; scales 1e-6 to 1e6.
+    the larger; scales 1e-6 to 1e6.  Disjoint balls nearly touch in one case of four, with no offsets.
     """
     scale = draw(log_uniform(1e-6, 1e6))
     o = tuple(draw(_COMP) * 10 * scale for _ in range(3))
@@ -180,8 +180,11 @@ def ray_pairs(draw, *, overlap: bool = False, inside: bool = False) -> RayPair:
         d2 = d1 + gap
         off1 = off2 = (0.0, 0.0, 0.0)
     else:
-        d2 = d1 + (r1 + r2) * (1.0 + draw(log_uniform(1e-9, 1e2)))
-        f1, f2 = draw(st.floats(0.0, 0.99)), draw(st.floats(0.0, 0.99))
+        # one case in four nearly touching (the hard family): no lateral offsets, |C_1 - C_2| - r_1 - r_2 at most
+        # 1e-7 (r_1 + r_2), so that even a run of 100 examples meets some (all but 0.75^100 ~ 3e-13 of them)
+        touching = draw(st.integers(0, 3)) == 0
+        d2 = d1 + (r1 + r2) * (1.0 + draw(log_uniform(1e-9, 1e-7) if touching else log_uniform(1e-9, 1e2)))
+        f1, f2 = (0.0, 0.0) if touching else (draw(st.floats(0.0, 0.99)), draw(st.floats(0.0, 0.99)))
         ang1, ang2 = draw(st.floats(0.0, 6.283)), draw(st.floats(0.0, 6.283))
         off1 = _perp(u, f1 * r1 * np.cos(ang1), f1 * r1 * np.sin(ang1))
         off2 = _perp(u, f2 * r2 * np.cos(ang2), f2 * r2 * np.sin(ang2))

@@ -154,7 +154,7 @@ def receiver_on_the_skin_roots_are_zero_and_minus_two_b_over_a(claimed=(0, -2 * 
 
 def _z3_statement(strict_light: bool, closed: bool):
     A, B, C, S = z3.Reals("a2 b2 c2 s")
-    f = A * S * S + 2 * B * S + C
+    f = algebra.value(algebra.Quadratic(A, B, C), S)  # the renderers' f(s), in z3's reals
     exists = z3.Exists([S], z3.And(S > 0, S < 1, f <= 0 if closed else f == 0))
     pred = z3.And(B * B - A * C >= 0, B < 0, A + B > 0)
     light = A + 2 * B + C > 0 if strict_light else A + 2 * B + C >= 0
@@ -175,7 +175,7 @@ def z3_decides_the_degenerate_segment(light_outside=lambda c: c > 0) -> ProofSte
     # a2 = 0 only when P = L, and then b2 = 0 and f is the constant c2 = f(1) > 0
     A, B, C, S = z3.Reals("a2 b2 c2 s")
     solver = z3.Solver()
-    f = A * S * S + 2 * B * S + C
+    f = algebra.value(algebra.Quadratic(A, B, C), S)
     solver.add(A == 0, B == 0, light_outside(C),
                z3.Not(z3.Exists([S], z3.And(S > 0, S < 1, f == 0)) == z3.And(B * B - A * C >= 0, B < 0, A + B > 0)))
     check(solver.check() == z3.unsat, "degenerate segment not decided")

@@ -139,3 +139,25 @@ def test_each_running_operation_rounds_as_float64_does_and_bounds_the_exact_resu
         if not np.isfinite(float(got.value)) or not np.isfinite(float(got.bound)):
             return  # nothing claimed
         assert abs(mpmath.mpf(float(got.value)) - truth) <= mpmath.mpf(float(got.bound))
+
+
+def _squarings(x: np.ndarray, times: int) -> np.ndarray:
+    for _ in range(times):
+        x = x * x
+    return x
+
+
+def test_a_whole_specular_exponent_below_two_to_the_sixteen_is_taken_by_squaring_and_one_at_it_by_pow():
+    # the contract of renderers.algebra.specular_power (its docstring): the chapter's 32 and every whole exponent
+    # below 2^16 as binary exponentiation, the same multiplications in numpy and numba; from 2^16 on, numpy's **.
+    # A power of two is pure squarings, which differ from pow in the last bits for most cosines.
+    x = np.random.default_rng(3).random(4096)
+    near_one = 1.0 - np.arange(1, 4097) * 2.0**-50     # where x^(2^16) is neither 0 nor 1
+    assert np.array_equal(algebra.specular_power(x, 32.0), _squarings(x, 5))
+    assert not np.array_equal(_squarings(x, 5), x**32.0)
+    assert np.array_equal(algebra.specular_power(near_one, 2.0**15), _squarings(near_one, 15))
+    assert np.array_equal(algebra.specular_power(near_one, 2.0**16), near_one**2.0**16)
+    assert not np.array_equal(_squarings(near_one, 16), near_one**2.0**16)
+    # the cosine is clamped at 0 first, and a fractional exponent is pow's
+    assert np.array_equal(algebra.specular_power(-x, 32.0), np.zeros_like(x))
+    assert np.array_equal(algebra.specular_power(x, 31.5), x**31.5)

@@ -259,3 +259,59 @@ def test_a_sphere_is_too_small_to_see_by_its_angle_from_the_camera_not_by_its_ra
     assert near.violations() == []
     assert [v.assumption for v in far.violations()] == ["limits"], far.violations()
     assert "sphere T subtends r / |E - C| = 2e-08 from the camera, below 1e-07" in far.violations()[0].message
+
+
+def test_issue_12_a_camera_exactly_on_a_skin_is_not_outside_it_and_one_ulp_off_it_is():
+    from renderers.assumptions import camera_outside
+    e = Scene.default().e
+    # a 3-4-5 triangle: |E - C| = 5 exactly, off the axis
+    on = _with(spheres=(A, replace(A, name="B", center=(3.0, 0.0, e - 4.0), radius=5.0)))
+    found = camera_outside(on)
+    assert [v.assumption for v in found] == ["camera-outside"], f"the camera on B's skin is not refused: {found}"
+    assert "not outside sphere B" in found[0].message, found
+    assert camera_outside(replace(on, spheres=(A, replace(on.spheres[1], radius=math.nextafter(5.0, 0.0))))) == []
+
+
+@pytest.mark.parametrize("e", [2.0, 3.5, 1024.0])
+def test_the_normalizing_scale_is_refused_where_dividing_by_it_would_round_a_subnormal_radius(e):
+    from renderers.assumptions import normalizing_exponent
+    k = math.frexp(e)[1] - 1
+    assert normalizing_exponent(_with(e=e)) == k >= 1
+    # 2^-1074 / 2^k rounds (to 0): the scene is left at its own scale
+    tiny = _with(e=e, spheres=(A, replace(A, name="B", center=(0.0, 0.0, -4.0), radius=5e-324)))
+    assert normalizing_exponent(tiny) == 0
+
+
+_near = st.builds(lambda m, k: math.ldexp(m, k), st.integers(-2**53, 2**53), st.integers(-1074, 971))
+
+
+@given(_near, _near, st.integers(-3, 3), st.sampled_from([None, "sum", "a"]))
+def test_the_sum_comparison_is_exact_even_where_the_float_sum_rounds_onto_c(a, b, ulps, at):
+    # c drawn at, and a few ulps from, fl(a + b) or a itself: the ties and near-ties the check must settle
+    from fractions import Fraction
+
+    from renderers.assumptions import sum_less_than
+    with np.errstate(over="ignore"):
+        base = {"sum": a + b, "a": a, None: b}[at]
+    if not math.isfinite(base):
+        base = math.copysign(np.finfo(float).max, base)
+    c = base
+    for _ in range(abs(ulps)):
+        c = math.nextafter(c, math.copysign(math.inf, ulps))
+    if not math.isfinite(c):
+        c = base
+    got = sum_less_than(np.array([a]), np.array([b]), c)[0]
+    assert got == (Fraction(a) + Fraction(b) < Fraction(c)), (a, b, c)
+
+
+@pytest.mark.parametrize("a, b, c, less", [
+    (2.0**60, -1.0, 2.0**60, True),     # fl(a + b) = c, yet a + b is below it
+    (2.0**60, 1.0, 2.0**60, False),     # and above it
+    (1.0, -2.0**-54, 1.0, True),        # a tie to even, rounded up onto c
+    (2.0**-1074, -2.0**-1074, 0.0, False),
+    (1.7e308, 1.7e308, 1.7976931348623157e308, False),    # fl(a + b) overflows to inf
+    (-1.7e308, -1.7e308, -1.7976931348623157e308, True),
+])
+def test_the_sum_comparison_settles_the_cases_where_the_float_sum_equals_c_or_overflows(a, b, c, less):
+    from renderers.assumptions import sum_less_than
+    assert sum_less_than(np.array([a]), np.array([b]), c)[0] == less

@@ -247,3 +247,16 @@ def test_the_oracle_shows_a_progress_bar_when_asked_hides_it_when_told_and_decid
     assert "exact" in capsys.readouterr().err  # drawn on stderr
     auto = _progress(items, None, "exact")  # no terminal under pytest's capture: hidden
     assert auto.disable is True and list(auto) == items
+
+
+def test_where_two_near_hits_coincide_the_pixel_is_a_tie_kept_by_the_first_listed_sphere():
+    # disjointness dropped (as 3.3's necessity case drops it): spheres at (-+3, 0, -10) of radius 5 cross on
+    # the circle x = 0, y^2 + (z + 10)^2 = 16, and the central ray enters both at (0, 0, -6), transversally
+    sphere = Scene.default().spheres[0].__class__
+    scene = Scene(e=5.0, spheres=(sphere("A", (-3.0, 0.0, -10.0), 5.0, (1, 0, 0)),
+                                  sphere("B", (3.0, 0.0, -10.0), 5.0, (0, 1, 0))))
+    dec = Oracle(scene).decide(0.0, 0.0)
+    assert (dec.tie, dec.owner) == (True, 0), dec
+    # a hair to the right, B's hit is the nearer one, and decided
+    right = Oracle(scene).decide(2.0**-20, 0.0)
+    assert (right.tie, right.owner) == (False, 1), right

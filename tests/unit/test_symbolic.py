@@ -128,3 +128,13 @@ def test_the_light_terms_refuse_a_shading_model_the_chapter_does_not_have():
     hit = ex.camera_hit(ex.sphere(0))
     with pytest.raises(ValueError, match=r"^unknown shading model 'cook-torrance'$"):
         ex.light_terms(hit, ex.light(0).position, "cook-torrance")
+
+
+def test_the_symbolic_scene_is_real_with_positive_radii_so_roots_of_squares_simplify():
+    # the derivations (3.1's stable forms, 3.4's conic) rely on it: sqrt(r^2) = r, sqrt(c^2) = |c|, conj(c) = c
+    spheres = [ex.SPHERE, ex.BLOCKER, ex.sphere(2)]
+    coords = [*ex.LIGHT.params, *ex.POINT, *(c for s in spheres for c in s.center)]
+    assert all(c.is_real for c in coords) and all(s.radius.is_positive for s in spheres)
+    assert [sp.sqrt(c**2) for c in coords] == [sp.Abs(c) for c in coords]
+    assert [sp.conjugate(c) for c in coords] == coords
+    assert [sp.sqrt(s.radius**2) for s in spheres] == [s.radius for s in spheres]

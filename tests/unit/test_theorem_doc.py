@@ -46,3 +46,32 @@ def test_it_does_not_write_through_a_symbolic_link(tmp_path, quick, capsys):
     link.symlink_to(target)
     assert theorem_doc.main([str(link)]) == 2
     assert "symbolic link" in capsys.readouterr().err and target.read_text() == "not ours\n"
+
+
+def _negated(x):
+    """A docstring, which is not the statement."""
+    y = -x
+    return y
+
+
+def test_a_control_is_shown_fed_its_own_source_text_whichever_lambda_of_a_line_it_is():
+    import sympy as sp
+    import z3
+
+    from theorems import Control
+    pair = {"f": lambda a, b: a + b, "g": lambda a, b: a - b}  # two lambdas on one line, told apart
+
+    def local(x):
+        """Its docstring is left out."""
+        return x * 2
+
+    s = sp.Symbol("s")
+    control = Control(_a_step, {**pair, "h": local, "k": frozenset({"b", "a"}), "m": (s + 1,), "z": z3.And,
+                                "n": _negated, "o": {"x": 1.5}}, "a false statement")
+    assert theorem_doc.fed(control) == (
+        "f=lambda a, b: a + b, g=lambda a, b: a - b, h=def local(x): return x * 2, k={'a', 'b'}, m=(s + 1,), "
+        "z=z3.z3.And, n=tests.unit.test_theorem_doc._negated, o={'x': 1.5}")
+
+
+def _a_step(**_):
+    raise AssertionError("not run")
