@@ -85,12 +85,12 @@ def _gamma(n: int) -> float:
 def squared_distance_sign(p: np.ndarray, q: np.ndarray, s_terms: Iterable[np.ndarray],
                           s_signs: Iterable[int]) -> np.ndarray:
     """sign(|p - q|^2 - s^2), s = sum of sign_k * s_k, exactly for the float inputs (int8, per row)."""
-    terms, signs = list(s_terms), list(s_signs)
+    signed = list(zip(s_signs, s_terms, strict=True))
     with np.errstate(all="ignore"):
         d = p - q
         d2 = np.sum(d * d, axis=-1)
-        s = sum(sg * t for sg, t in zip(signs, terms, strict=True))
-        big_s = sum(np.abs(t) for t in terms)
+        s = sum(sg * t for sg, t in signed)
+        big_s = sum(np.abs(t) for _, t in signed)
         v = d2 - s * s
         scale = d2 + big_s * big_s
         decided = np.isfinite(v) & np.isfinite(scale) & (scale > _LO) & (scale < _HI) & \
@@ -99,7 +99,7 @@ def squared_distance_sign(p: np.ndarray, q: np.ndarray, s_terms: Iterable[np.nda
     for i in np.flatnonzero(~decided):
         pf = [Fraction(float(x)) for x in p[i]]
         qf = [Fraction(float(x)) for x in q[i]]
-        sf = sum(sg * Fraction(float(t[i])) for sg, t in zip(signs, terms, strict=True))
+        sf = sum(sg * Fraction(float(t[i])) for sg, t in signed)
         exact = sum((a - b) ** 2 for a, b in zip(pf, qf, strict=True)) - sf * sf
         out[i] = (exact > 0) - (exact < 0)
     return out
@@ -127,23 +127,24 @@ def sum_less_than(a: np.ndarray, b: np.ndarray, c: float) -> np.ndarray:
 # ---------------------------------------------------------------------------------------
 
 
-def real(where: str, v: Any, out: list[Violation]) -> bool:
+def real(where: str, v: Any, out: list[Violation]) -> None:
+    """Appends to ``out`` why ``v`` is not a real number a float can hold, if it is not."""
     if isinstance(v, bool) or not isinstance(v, Real):
         out.append(Violation("type", f"{where} must be a number, not {shown(repr(v))}"))
-        return False
+        return
     try:
         float(v)
     except OverflowError:
         out.append(Violation("finite", f"{where} = {shown(v, 40)} is too large for a float"))
-        return False
-    return True
 
 
-def vector(where: str, v: Any, out: list[Violation]) -> bool:
+def vector(where: str, v: Any, out: list[Violation]) -> None:
+    """Appends to ``out`` why ``v`` is not 3 real numbers, if it is not (each component's problem)."""
     if isinstance(v, (str, bytes)) or not hasattr(v, "__len__") or len(v) != 3:
         out.append(Violation("vector", f"{where} must be 3 numbers, not {shown(repr(v))}"))
-        return False
-    return all([real(f"{where}[{k}]", c, out) for k, c in enumerate(v)])
+        return
+    for k, c in enumerate(v):
+        real(f"{where}[{k}]", c, out)
 
 
 def numbers(scene: SceneLike) -> list[Violation]:

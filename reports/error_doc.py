@@ -116,6 +116,8 @@ API_CASES = (
             "replace(S, spheres=(replace(S.spheres[0], name=7), S.spheres[1]))"),
     ApiCase("sphere-name-surrogate", "A's name a lone surrogate",
             'replace(S, spheres=(replace(S.spheres[0], name="\\ud800"), S.spheres[1]))'),
+    ApiCase("radius-none", "B's radius None (not a number, and float() refuses it)",
+            "replace(S, spheres=(S.spheres[0], replace(S.spheres[1], radius=None)))"),
     ApiCase("radius-a-string", "B's radius a string", 'replace(S, spheres=(S.spheres[0], replace(S.spheres[1], '
                                                         'radius="0.32")))'),
     ApiCase("center-two-numbers", "B's centre of two numbers",

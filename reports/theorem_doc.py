@@ -1,6 +1,7 @@
 """``docs/theorems.md``: every registered theorem as its module states it, with no number from a run.
 
-For each theorem: the statement and hypotheses, what each proof step establishes and how, the false
+For each theorem: the statement and hypotheses, what each proof step establishes and how (and, for a step
+that asks z3, the whole question it asks), the false
 statement each negative control feeds its step and the reason the step rejects it, what the evidence is checked against, the pinned
 counterexample for each dropped hypothesis, and the corrections to the seed.  Each part is one block,
 a pure function of what the registry returns; ``tests/theorems/test_registry.py`` checks that each
@@ -45,6 +46,8 @@ def proof_block(t: Theorem, record: ProofRecord) -> str:
     for k, s in enumerate(record.steps, 1):
         lines.append(f"{k}. `{s.name}` establishes {s.establishes} ({s.method}"
                      + (f"; {s.detail})" if s.detail else ")"))
+        if s.asked:  # the whole question, so that a hypothesis made stronger there shows here
+            lines.append(f"   - z3 was asked to satisfy: `{s.asked}`")
     return "\n".join(lines) + "\n"
 
 

@@ -43,6 +43,7 @@ class ProofStep:
     detail: str = ""
     seconds: float = 0.0
     name: str = ""
+    asked: str = ""   # a decision procedure's whole question, as :func:`z3_text` writes it
 
 
 @dataclass(frozen=True)
@@ -190,7 +191,8 @@ def run_steps(steps: list[Callable[[], ProofStep]]) -> ProofRecord:
         except AssertionError as exc:
             return ProofRecord("failed", tuple(done), f"{step.__name__}: {exc}", getattr(exc, "site", None),
                                getattr(exc, "reason", None))
-        done.append(ProofStep(rec.establishes, rec.method, rec.detail, time.perf_counter() - t0, step.__name__))
+        done.append(ProofStep(rec.establishes, rec.method, rec.detail, time.perf_counter() - t0, step.__name__,
+                              rec.asked))
     return ProofRecord("proved", tuple(done))
 
 
@@ -213,8 +215,36 @@ def section(doc: str | None, name: str) -> str:
     return textwrap.dedent("\n".join(body)).strip()
 
 
-def step(establishes: str, method: str, detail: str = "") -> ProofStep:
-    return ProofStep(establishes, method, detail)
+def step(establishes: str, method: str, detail: str = "", asked: Any = None) -> ProofStep:
+    """A step's record.  ``asked``: the z3 solver whose verdict the step checked; what it was asked, its
+    assertions, is recorded in :func:`z3_text`'s words, so that a hypothesis changed in the question (made
+    stronger, which a proof cannot notice) shows in ``docs/theorems.md``."""
+    solvers = () if asked is None else asked if isinstance(asked, tuple) else (asked,)
+    question = "; then ".join(" and ".join(z3_text(a) for a in s.assertions()) for s in solvers)
+    return ProofStep(establishes, method, detail, asked=question)
+
+
+def z3_text(e: Any, bound: tuple[str, ...] = ()) -> str:
+    """A z3 formula in this package's own prefix form, ``(op arg ...)``, numbers as fractions: built from the
+    formula's own tree (declarations, numerals, binders), not z3's printer, so it reads the same under any z3
+    release that builds the same formula.  ``bound``: the names of the variables bound outside ``e``."""
+    import z3
+
+    if z3.is_quantifier(e):
+        names = tuple(e.var_name(i) for i in range(e.num_vars()))
+        kind = "forall" if e.is_forall() else "exists"
+        return f"({kind} ({' '.join(names)}) {z3_text(e.body(), bound + names)})"
+    if z3.is_var(e):
+        return bound[len(bound) - 1 - z3.get_var_index(e)]
+    if z3.is_rational_value(e):
+        return str(e.as_fraction())
+    if z3.is_int_value(e):
+        return str(e.as_long())
+    if z3.is_true(e) or z3.is_false(e):
+        return "true" if z3.is_true(e) else "false"
+    if e.num_args() == 0:
+        return e.decl().name()
+    return f"({e.decl().name()} {' '.join(z3_text(a, bound) for a in e.children())})"
 
 
 class CheckFailed(AssertionError):

@@ -128,7 +128,7 @@ def quadratic_part_is_negative_definite(in_front: bool = True, qxx_form=_qxx) ->
                (E - Z) * (E - Z) > R * R if in_front else z3.BoolVal(True), z3.Not(z3.And(qxx < 0, det > 0)))
     check(solver.check() == z3.unsat, "z3 did not decide definiteness")
     return step("under camera-outside and in-front, Q_xx < 0 and the determinant > 0: negative definite, an ellipse",
-                "sympy identity + decision procedure (z3)", "Q_xx = -(c_y^2 + (e - c_z)^2 - r^2); Sylvester")
+                "sympy identity + decision procedure (z3)", "Q_xx = -(c_y^2 + (e - c_z)^2 - r^2); Sylvester", asked=solver)
 
 
 def negative_controls() -> list[Control]:

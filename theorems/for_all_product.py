@@ -69,7 +69,7 @@ def missing_the_union_is_missing_every_ball(combine=z3.Or) -> ProofStep:
     res = solver.check()
     check(res == z3.unsat, "z3 finds the union and the blockers disagree", res)
     return step("the segment meets the union of the blockers iff it meets one of them", "decision procedure (z3)",
-                "exists s distributes over or, for any predicates; with k blockers by induction on k")
+                "exists s distributes over or, for any predicates; with k blockers by induction on k", asked=solver)
 
 
 def each_factor_is_the_shadow_predicate(strict_light: bool = True) -> ProofStep:
@@ -87,11 +87,11 @@ def a_product_of_zero_one_masks_is_their_and(values: tuple[int, int] = (0, 1)) -
     solver.add(z3.Or(p == lo, p == hi), z3.Or(lam == lo, lam == hi),
                z3.Not((p * lam == 1) == z3.And(p == 1, lam == 1)))
     check(solver.check() == z3.unsat, "the product of 0/1 masks is not their AND")
-    solver = z3.Solver()
-    solver.add(z3.Or(p == lo, p == hi), z3.Or(lam == lo, lam == hi), z3.Not(z3.Or(p * lam == 0, p * lam == 1)))
-    check(solver.check() == z3.unsat, "a product of 0/1 masks left {0, 1}")
+    closure = z3.Solver()
+    closure.add(z3.Or(p == lo, p == hi), z3.Or(lam == lo, lam == hi), z3.Not(z3.Or(p * lam == 0, p * lam == 1)))
+    check(closure.check() == z3.unsat, "a product of 0/1 masks left {0, 1}")
     return step("for lambda_j in {0, 1}: prod_j lambda_j = 1 iff every lambda_j = 1, and the product stays in {0, 1}",
-                "decision procedure (z3, integers) and induction on k", "the proof's last step")
+                "decision procedure (z3, integers) and induction on k", "the proof's last step", asked=(solver, closure))
 
 
 def _unshadowed(flag):

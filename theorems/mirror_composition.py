@@ -99,7 +99,7 @@ def a_ray_from_outside_meets_a_sphere_ahead_iff_two_signs(outside: bool = True) 
     res = solver.check()
     check(res == z3.unsat, "z3 finds a ray on which meeting B ahead and the two signs disagree", res)
     return step("for a > 0 and c > 0: (exists s > 0 with a s^2 + 2 b s + c = 0) iff b^2 - a c >= 0 and b < 0",
-                "decision procedure (z3, nonlinear real arithmetic)", "the mirror ray's Shadow Predicate")
+                "decision procedure (z3, nonlinear real arithmetic)", "the mirror ray's Shadow Predicate", asked=solver)
 
 
 def a_point_of_a_lies_outside_a_disjoint_b(apart=lambda d, ra, rb: d > ra + rb) -> ProofStep:
@@ -112,7 +112,7 @@ def a_point_of_a_lies_outside_a_disjoint_b(apart=lambda d, ra, rb: d > ra + rb) 
     res = solver.check()
     check(res == z3.unsat, "z3 finds a point of A that a disjoint B holds", res)
     return step("a point of A lies outside any sphere B disjoint from A: c_r > 0", "decision procedure (z3)",
-                "coordinates with C_A = 0 and C_B on the x axis; the statement is invariant under rigid motions")
+                "coordinates with C_A = 0 and C_B on the x axis; the statement is invariant under rigid motions", asked=solver)
 
 
 def the_composition_stays_in_q_sqrt_delta(quadratic=None) -> ProofStep:

@@ -84,7 +84,7 @@ def disjoint_balls_share_no_point(apart=lambda d, r1, r2: d > r1 + r2) -> ProofS
     res = solver.check()
     check(res == z3.unsat, "z3 finds a point in both balls", res)
     return step("disjoint balls share no point, so their chords on any line are disjoint intervals",
-                "decision procedure (z3 nonlinear real arithmetic)", "after placing C_1 = 0, C_2 = (d, 0, 0)")
+                "decision procedure (z3 nonlinear real arithmetic)", "after placing C_1 = 0, C_2 = (d, 0, 0)", asked=solver)
 
 
 def disjoint_positive_chords_order_their_products(ahead: bool = True) -> ProofStep:
@@ -93,7 +93,7 @@ def disjoint_positive_chords_order_their_products(ahead: bool = True) -> ProofSt
     solver.add(a > 0 if ahead else z3.BoolVal(True), a <= b, b < c, c <= d, z3.Not(a * b < c * d))
     check(solver.check() == z3.unsat, "chord products not ordered")
     return step("0 < t1n <= t1f < t2n <= t2f implies t1n t1f < t2n t2f: the first chord has the smaller power",
-                "decision procedure (z3)")
+                "decision procedure (z3)", asked=solver)
 
 
 def a_ball_containing_the_origin_of_the_ray_is_met_first(forward: bool = True) -> ProofStep:
@@ -103,7 +103,7 @@ def a_ball_containing_the_origin_of_the_ray_is_met_first(forward: bool = True) -
     solver.add(a < 0, b > 0, c <= d, d > 0 if forward else z3.BoolVal(True), z3.Or(b < c, d < a), z3.Not(b < c))
     check(solver.check() == z3.unsat, "inside case not decided")
     return step("if O is inside ball 1 (negative power), ball 2's forward chord lies beyond ball 1's exit",
-                "decision procedure (z3)", "so the conclusion holds for O inside one ball as well")
+                "decision procedure (z3)", "so the conclusion holds for O inside one ball as well", asked=solver)
 
 
 def negative_controls() -> list[Control]:

@@ -98,28 +98,33 @@ def b2_is_r_times_length_times_mu(length=sp.sqrt) -> ProofStep:
                 "simplify(b2 - r sqrt(a2) mu) == 0 at the camera hit point of renderers.expressions")
 
 
+def _blocked_inside(A, B, S):
+    """Exists s in (0, 1) with f(s) = 0, for the receiver's own sphere (c2 = 0: P lies on it), in z3's reals."""
+    return z3.Exists([S], z3.And(S > 0, S < 1, algebra.value(algebra.Quadratic(A, B, 0), S) == 0))
+
+
 def z3_decides_the_reduced_statement(light_outside: bool = True) -> ProofStep:
     A, B, S = z3.Reals("a2 b2 s")
     solver = z3.Solver()
-    exists = z3.Exists([S], z3.And(S > 0, S < 1, A * S * S + 2 * B * S == 0))
+    exists = _blocked_inside(A, B, S)
     solver.add(A > 0, A + 2 * B > 0 if light_outside else z3.BoolVal(True), z3.Not(exists == (B < 0)))
     res = solver.check()
     check(res == z3.unsat, "z3 finds the reduced statement false", res)
     return step("for all a2 > 0, b2 with a2 + 2 b2 > 0: (exists s in (0,1), a2 s^2 + 2 b2 s = 0) <=> b2 < 0",
-                "decision procedure (z3 nonlinear real arithmetic)", "negation unsat")
+                "decision procedure (z3 nonlinear real arithmetic)", "negation unsat", asked=solver)
 
 
 def z3_finds_the_terminator_gap(reading=lambda b: b <= 0) -> ProofStep:
     A, B, S = z3.Reals("a2 b2 s")
     solver = z3.Solver()
-    exists = z3.Exists([S], z3.And(S > 0, S < 1, A * S * S + 2 * B * S == 0))
+    exists = _blocked_inside(A, B, S)
     # "self-shadowed <=> max(0, mu) = 0", i.e. <=> b2 <= 0
     solver.add(A > 0, A + 2 * B > 0, z3.Not(exists == reading(B)))
     check(solver.check() == z3.sat, "expected the terminator counterexample")
     m = solver.model()
     check(m[B] is not None and m.eval(B).as_fraction() == 0, "the counterexample is not on the terminator", m)
     return step("'self-shadowed <=> max(0, mu) = 0' fails exactly on the terminator b2 = 0 (mu = 0)",
-                "decision procedure (z3)", f"model {m}")
+                "decision procedure (z3)", f"model {m}", asked=solver)
 
 
 def negative_controls() -> list[Control]:

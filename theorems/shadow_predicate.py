@@ -168,7 +168,7 @@ def z3_decides_the_corrected_statement(strict_light: bool = True) -> ProofStep:
     res = solver.check()
     check(res == z3.unsat, "z3 finds the statement false", f"{res}: {solver.model() if res == z3.sat else ''}")
     return step("for all real a2 > 0, b2, c2 >= 0 with f(1) > 0: (exists s in (0,1), f(s) = 0) <=> predicate",
-                "decision procedure (z3 nonlinear real arithmetic)", "negation unsat")
+                "decision procedure (z3 nonlinear real arithmetic)", "negation unsat", asked=solver)
 
 
 def z3_decides_the_degenerate_segment(light_outside=lambda c: c > 0) -> ProofStep:
@@ -180,7 +180,7 @@ def z3_decides_the_degenerate_segment(light_outside=lambda c: c > 0) -> ProofSte
                z3.Not(z3.Exists([S], z3.And(S > 0, S < 1, f == 0)) == z3.And(B * B - A * C >= 0, B < 0, A + B > 0)))
     check(solver.check() == z3.unsat, "degenerate segment not decided")
     return step("P = L (a2 = b2 = 0) with the light strictly outside: both sides are false",
-                "decision procedure (z3)", "so a2 > 0 is not a hypothesis")
+                "decision procedure (z3)", "so a2 > 0 is not a hypothesis", asked=solver)
 
 
 def z3_decides_the_closed_ball_reading_under_the_seed_hypotheses(closed: bool = True) -> ProofStep:
@@ -188,7 +188,7 @@ def z3_decides_the_closed_ball_reading_under_the_seed_hypotheses(closed: bool = 
     check(solver.check() == z3.unsat, "closed-ball reading not proved")
     return step("under the seed's own hypotheses (f(1) >= 0) the predicate decides "
                 "exists s in (0,1) with f(s) <= 0: the open segment meets the closed ball",
-                "decision procedure (z3)", "negation unsat")
+                "decision procedure (z3)", "negation unsat", asked=solver)
 
 
 def stable_forms_are_lagrange_identities(forms=algebra.stable_terms) -> ProofStep:

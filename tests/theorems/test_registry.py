@@ -205,3 +205,20 @@ def test_a_rejection_names_the_message_and_the_check_that_gave_it():
     assert theorems.rejection(shown) == ("the step's reason: [1, 2]", (__name__, line), "the step's reason")
     with pytest.raises(AssertionError, match="accepted a false statement: a true one"):
         theorems.rejection(theorems.Control(_a_step_that_checks, {"ok": True}, "a true one"))
+
+
+def test_a_step_records_the_whole_question_it_asks_z3_bound_variables_and_fractions_included():
+    import z3
+
+    from theorems._core import z3_text
+    x, y = z3.Reals("x y")
+    n = z3.Int("n")
+    first, second = z3.Solver(), z3.Solver()
+    first.add(x > z3.RealVal("1/3"), z3.ForAll([y], z3.Exists([x], z3.And(x * y <= 2, y != x))), z3.BoolVal(True))
+    second.add(n >= -2, z3.Not(z3.BoolVal(False)))
+    recorded = theorems.step("nothing", "a test", asked=(first, second))
+    # x > RealVal(1/3) is built as 1/3 < x: Python tries the subclass's reflected comparison first
+    assert recorded.asked == ("(< 1/3 x) and (forall (y) (exists (x) (and (<= (* x y) 2) (distinct y x)))) and true; "
+                              "then (>= n -2) and (not false)")
+    assert theorems.step("nothing", "a test", asked=second).asked == "(>= n -2) and (not false)"
+    assert theorems.step("nothing", "a test").asked == "" and z3_text(x + 1) == "(+ x 1)"

@@ -315,3 +315,16 @@ def test_the_sum_comparison_is_exact_even_where_the_float_sum_rounds_onto_c(a, b
 def test_the_sum_comparison_settles_the_cases_where_the_float_sum_equals_c_or_overflows(a, b, c, less):
     from renderers.assumptions import sum_less_than
     assert sum_less_than(np.array([a]), np.array([b]), c)[0] == less
+
+
+def test_a_scene_file_that_grows_past_the_limit_while_it_is_read_is_refused_in_these_words(tmp_path, monkeypatch):
+    import io
+
+    from renderers import scene as scene_module
+    small = tmp_path / "growing.toml"
+    small.write_text("e = 4.0\n", encoding="utf-8")
+    # the stat said 8 bytes; by the time it is read, the file (another program writing it) holds more than the limit
+    monkeypatch.setattr(scene_module, "open", lambda *a, **k: io.BytesIO(b"#" * (MAX_SCENE_BYTES + 1)), raising=False)
+    with pytest.raises(SceneError) as info:
+        Scene.from_toml(small)
+    assert str(info.value) == f"scene file {str(small)!r} grew past 16,777,216 bytes while it was read"

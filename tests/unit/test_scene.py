@@ -285,3 +285,43 @@ def test_scaling_multiplies_every_length_and_nothing_else():
     for a, b in zip(s.lights, t.lights, strict=True):
         assert b.position == tuple(3.0 * v for v in a.position) and (b.color, b.name, b.enabled) == (
             a.color, a.name, a.enabled)
+
+
+def test_unnamed_spheres_are_named_a_to_z_then_by_their_place_counting_from_one():
+    data = tomllib.loads(CHAPTER3)
+    template = {k: v for k, v in data["spheres"][0].items() if k != "name"}
+    data["spheres"] = [{**template, "center": [3.0 * k, 0.0, -40.0], "radius": 1.0} for k in range(28)]
+    scene, _ = Scene.from_dict(data, strict=False)
+    names = [s.name for s in scene.spheres]
+    assert names == [*"ABCDEFGHIJKLMNOPQRSTUVWXYZ", "S27", "S28"], names
+
+
+def test_every_sphere_and_light_a_file_gets_wrong_is_reported_not_only_the_first():
+    data = tomllib.loads(CHAPTER3)
+    a, b = data["spheres"]
+    l1, l2 = data["lights"]
+    data["spheres"] = [{**a, "name": 1}, {**b, "radius": "big"}, {"radius": 1.0}, {**b, "name": "C", "center": "up"}]
+    data["lights"] = [{**l1, "enabled": "yes"}, {**l2, "name": 2}, {"position": [0.0, 0.0, 9.0]},
+                      {**l2, "name": "L4", "color": [1.0, "red", 0.0]}]
+    scene, found = Scene.from_dict(data, strict=False)
+    assert scene is None
+    assert [(v.assumption, v.message) for v in found] == [
+        ("format", "[[spheres]] #1 name must be a string, not 1"),
+        ("format", "sphere B radius must be a number, not 'big'"),
+        ("missing-key", "[[spheres]] #3 is missing the key 'center'"),
+        ("missing-key", "[[spheres]] #3 is missing the key 'material'"),
+        ("vector", "sphere C center must be a list of 3 numbers, not 'up'"),
+        ("format", "[[lights]] #1 enabled must be true or false, not 'yes'"),
+        ("format", "[[lights]] #2 name must be a string, not 2"),
+        ("missing-key", "[[lights]] #3 is missing the key 'color'"),
+        ("format", "light L4 color[1] must be a number, not 'red'"),
+    ], found
+
+
+def test_a_light_or_material_with_a_zero_component_is_accepted_and_a_negative_one_refused():
+    s = Scene.default()
+    red = replace(s, lights=(replace(s.lights[0], color=(1.0, 0.0, 0.0)), *s.lights[1:]),
+                  spheres=(replace(s.spheres[0], material=(0.0, 0.0, 0.5)), *s.spheres[1:]))
+    assert red.violations() == []
+    assert [v.assumption for v in replace(red, lights=(replace(s.lights[0], color=(1.0, -0.0, -1e-300)),)).violations()] \
+        == ["colour"]
