@@ -147,7 +147,8 @@ class PixelDecision:
 
 
 def _predicate(s_delta: int, s_b2: int, s_ab: int) -> bool:
-    return s_delta >= 0 and s_b2 < 0 and s_ab > 0
+    """Theorem 3.1's predicate on the exact signs of (Delta_s, b2, a2 + b2): the renderers' own formula."""
+    return bool(algebra.shadow_signs(s_delta, s_b2, s_ab))
 
 
 def _predicate_tie(signs: tuple[int, int, int]) -> bool:

@@ -352,6 +352,9 @@ def test_shadows_off_culls_exactly_the_triples_that_cull_false_would_test(n):
     every = analyse(scene, cull=False).counts["shadow"]["simulated"]
     off = analyse(scene.toggled(shadows=False)).counts["shadow"]
     assert every == n * (n - 1) * len(scene.lights) and off == {"simulated": 0, "culled": every}, (every, off)
+    # and the plans say it: every triple, or none (an int32 (m, 3) array either way)
+    plans = analyse(scene, cull=False).plan.shadows, analyse(scene.toggled(shadows=False)).plan.shadows
+    assert [(p.shape, p.dtype) for p in plans] == [((every, 3), np.int32), ((0, 3), np.int32)], plans
 
 
 def test_the_chapter_scene_s_effects_read_as_the_report_prints_them():
