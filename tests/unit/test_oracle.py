@@ -260,3 +260,15 @@ def test_where_two_near_hits_coincide_the_pixel_is_a_tie_kept_by_the_first_liste
     # a hair to the right, B's hit is the nearer one, and decided
     right = Oracle(scene).decide(2.0**-20, 0.0)
     assert (right.tie, right.owner) == (False, 1), right
+
+
+def test_the_census_s_interior_maximum_is_the_largest_difference_where_the_chambers_agree_and_skips_nan():
+    from dataclasses import replace as swap
+    a = render(Scene.default(), 16, method="numeric")
+    image = a.image.copy()
+    agree = np.argwhere(a.chambers == a.chambers)  # every pixel: the chambers are a's own
+    (i, j), (k, m) = agree[37], agree[100]
+    image[i, j, 1] += 2.0**-20
+    image[k, m, 0] = np.nan  # a NaN pixel is counted apart, not taken as the maximum
+    c = census(a, swap(a, image=image), arbiter=None)
+    assert (c.interior_max, c.interior_nan) == (2.0**-20, 1), c
