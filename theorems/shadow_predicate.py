@@ -126,10 +126,12 @@ def sign_variation_count_matches_predicate(predicate_of=_predicate) -> ProofStep
     # With c2 > 0 and f(1) > 0, V(0) - V(1) counts the distinct roots in (0, 1].
     # Enumerate every sign pattern of (b2, a2 + b2, Delta_s) that real a2 > 0 admits.
     checked = 0
+    A, B, C = z3.Reals("a2 b2 c2")
+    given = z3.Solver()  # the hypotheses each sign pattern is realized under
+    given.add(A > 0, C > 0, A + 2 * B + C > 0)
     for sb, sab, sd in itertools.product((-1, 0, 1), repeat=3):
         solver = z3.Solver()
-        A, B, C = z3.Reals("a2 b2 c2")
-        solver.add(A > 0, C > 0, A + 2 * B + C > 0)
+        solver.add(*given.assertions())
         for expr, sign in ((B, sb), (A + B, sab), (B * B - A * C, sd)):
             solver.add(expr > 0 if sign > 0 else (expr < 0 if sign < 0 else expr == 0))
         if solver.check() != z3.sat:
@@ -142,7 +144,8 @@ def sign_variation_count_matches_predicate(predicate_of=_predicate) -> ProofStep
         check((count > 0) == predicate, "Sturm's count and the predicate disagree",
               f"signs {(sb, sab, sd)}: Sturm count {count}, predicate {predicate}")
     return step("Sturm's count of roots in (0, 1) is positive exactly when Delta_s >= 0, b2 < 0, a2 + b2 > 0",
-                "Sturm sign count", f"{checked} realizable sign patterns of (b2, a2+b2, Delta_s), each checked")
+                "Sturm sign count", f"{checked} realizable sign patterns of (b2, a2+b2, Delta_s), each checked",
+                asked=given)
 
 
 def receiver_on_the_skin_roots_are_zero_and_minus_two_b_over_a(claimed=(0, -2 * b2 / a2)) -> ProofStep:

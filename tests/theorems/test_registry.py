@@ -222,3 +222,21 @@ def test_a_step_records_the_whole_question_it_asks_z3_bound_variables_and_fracti
                               "then (>= n -2) and (not false)")
     assert theorems.step("nothing", "a test", asked=second).asked == "(>= n -2) and (not false)"
     assert theorems.step("nothing", "a test").asked == "" and z3_text(x + 1) == "(+ x 1)"
+
+
+@pytest.mark.parametrize("theorem", THEOREMS, ids=IDS)
+def test_every_step_that_checks_a_z3_verdict_records_the_question_it_asked(theorem):
+    # a z3 hypothesis made stronger proves a weaker claim, which only the recorded question shows (step(asked=))
+    import ast
+    import inspect
+
+    missing = []
+    for f in sorted({c.step for c in theorem.controls()}, key=lambda f: f.__name__):
+        tree = ast.parse(textwrap.dedent(inspect.getsource(f)))
+        decides = any(isinstance(n, ast.Attribute) and n.attr in ("sat", "unsat")
+                      and isinstance(n.value, ast.Name) and n.value.id == "z3" for n in ast.walk(tree))
+        asks = any(isinstance(n, ast.Call) and isinstance(n.func, ast.Name) and n.func.id == "step"
+                   and any(k.arg == "asked" for k in n.keywords) for n in ast.walk(tree))
+        if decides and not asks:
+            missing.append(f.__name__)
+    assert not missing, f"{theorem.id}: these steps check a z3 verdict but record no question (step(..., asked=solver)): {missing}"
