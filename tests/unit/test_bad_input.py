@@ -321,10 +321,11 @@ def test_a_scene_file_that_grows_past_the_limit_while_it_is_read_is_refused_in_t
     import io
 
     from renderers import scene as scene_module
-    small = tmp_path / "growing.toml"
+    monkeypatch.chdir(tmp_path)  # a short name: a long one is shown shortened
+    small = Path("growing.toml")
     small.write_text("e = 4.0\n", encoding="utf-8")
     # the stat said 8 bytes; by the time it is read, the file (another program writing it) holds more than the limit
     monkeypatch.setattr(scene_module, "open", lambda *a, **k: io.BytesIO(b"#" * (MAX_SCENE_BYTES + 1)), raising=False)
     with pytest.raises(SceneError) as info:
         Scene.from_toml(small)
-    assert str(info.value) == f"scene file {str(small)!r} grew past 16,777,216 bytes while it was read"
+    assert str(info.value) == "scene file 'growing.toml' grew past 16,777,216 bytes while it was read"
