@@ -55,8 +55,9 @@ def test_pytest_proves_checks_and_searches_the_new_theorem(chapter4):
     proc = _run(["-m", "pytest", "tests/theorems/test_registry.py", "-q", "-p", "no:cacheprovider",
                  "-k", "4.1 or chapter4_demo", "-o", "addopts="], chapter4)
     assert proc.returncode == 0, proc.stdout[-2000:]
-    # proof, negative controls, property, necessity, pinned counterexample, and the module's completeness
-    assert re.search(r"\b6 passed\b", proc.stdout), proc.stdout[-500:]
+    # proof, negative controls, property, necessity, pinned counterexample, its z3 questions recorded,
+    # and the module's completeness
+    assert re.search(r"\b7 passed\b", proc.stdout), proc.stdout[-500:]
 
 
 def test_symrender_verify_runs_the_new_theorem(chapter4):
