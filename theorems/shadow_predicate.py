@@ -96,7 +96,7 @@ def vertex_value_is_minus_delta_over_a(delta=DELTA) -> ProofStep:
 
 
 def endpoint_values(claimed=(c2, a2 + 2 * b2 + c2)) -> ProofStep:
-    check(F_OF_S.subs(s, 0) == claimed[0], "f(0) is not the claimed value", claimed[0])
+    check(F_OF_S.subs(s, 0) == claimed[0], "f(0) is not the claimed value", f"{F_OF_S.subs(s, 0)} != {claimed[0]}")
     check(sp.expand(F_OF_S.subs(s, 1) - claimed[1]) == 0, "f(1) is not the claimed value",
           f"{sp.expand(F_OF_S.subs(s, 1))} != {claimed[1]}")
     return step("f(0) = c2 and f(1) = a2 + 2 b2 + c2", "sympy identity")

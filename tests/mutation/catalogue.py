@@ -63,7 +63,8 @@ THEOREM_MODULES = ("shadow_predicate", "self_shadow", "constant_order", "power_o
 #: the registry's tests parametrized by a theorem's id
 REGISTRY_TESTS = ("test_proof", "test_every_proof_step_rejects_a_statement_known_to_be_false", "test_property",
                   "test_necessity", "test_pinned_counterexamples_still_break_the_claim",
-                  "test_docs_theorems_md_states_each_theorem_and_its_corrections_as_its_module_does")
+                  "test_docs_theorems_md_states_each_theorem_and_its_corrections_as_its_module_does",
+                  "test_every_step_that_checks_a_z3_verdict_records_the_question_it_asked")
 
 
 @dataclass(frozen=True, order=True)

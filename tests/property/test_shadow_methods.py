@@ -381,3 +381,17 @@ def test_the_stable_tangency_sign_is_stable_s_float_value_and_can_be_wrong_where
     certified = shadow.delta_sign(batch.p, batch.l, batch.c, batch.r, method="certified")
     assert (stable == np.sign(vals[:, 0])).all()
     assert (stable != certified).any(), "stable's float sign of Delta_s never differs from the exact one here"
+
+
+@pytest.mark.parametrize("method", shadow.METHODS)
+def test_lit_is_the_product_over_every_blocker_for_each_of_several_points(method):
+    # issue 18 (seed 4): lit reading its points as one row (reshape(+1, 3)) survived, every test giving it one point.
+    # Five points against three blockers, each point lit only where no blocker's exact test blocks its segment
+    p = np.array([[0.0, 0.0, 3.0], [2.0, 0.0, 0.0], [0.0, -2.0, 0.0], [-3.0, 0.5, 0.0], [0.0, 0.0, -2.5]])
+    l = np.array([0.0, 0.0, 10.0])
+    c = np.array([[0.0, 0.0, 1.0], [2.0, 0.0, 2.0], [-2.4, 0.4, 2.0]])
+    r = np.array([0.5, 0.5, 0.5])
+    want = np.array([not any(shadow.exact_blocked(pi, l, ci, ri) for ci, ri in zip(c, r, strict=True)) for pi in p])
+    assert want.tolist() == [True, False, True, False, False]  # each blocker casts a shadow on some point
+    got = shadow.lit(p, l, c, r, method=method)
+    assert got.shape == (5,) and got.tolist() == want.tolist(), f"{method}: lit {got.tolist()}, exact {want.tolist()}"

@@ -75,3 +75,18 @@ def test_a_receiver_drawn_on_the_skin_is_on_it_exactly(seg):
 
     q = oracles.exact_segment(seg.p, seg.l, seg.c, seg.r)
     assert q.c == 0, f"c2 = |P - C|^2 - r^2 = {float(q.c)} for {seg}"
+
+
+@pytest.mark.parametrize(("claimed", "shown"), [(("-c2", "a2 + 2*b2 + c2"), "f(0) is not the claimed value: c_2 != -c_2"),
+                                                (("c2", "a2 + b2 + c2"),
+                                                 "f(1) is not the claimed value: a_2 + 2*b_2 + c_2 != a_2 + b_2 + c_2")])
+def test_a_wrong_endpoint_value_is_rejected_showing_the_value_found_and_the_value_claimed(claimed, shown):
+    # issue 18 (seed 4): the f(0) check's evidence made to show the other endpoint's claim survived; the document
+    # records reasons only, so the evidence is pinned here
+    import sympy as sp
+
+    from theorems._core import CheckFailed
+
+    with pytest.raises(CheckFailed) as failed:
+        shadow_predicate.endpoint_values(claimed=tuple(sp.sympify(c, locals=vars(shadow_predicate)) for c in claimed))
+    assert str(failed.value) == shown

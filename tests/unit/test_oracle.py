@@ -244,7 +244,10 @@ def test_the_oracle_shows_a_progress_bar_when_asked_hides_it_when_told_and_decid
     assert _progress(items, False, "exact") is items and _progress(items[:1999], True, "exact") == items[:1999]
     shown = _progress(items, True, "exact")
     assert shown.disable is False and list(shown) == items
-    assert "exact" in capsys.readouterr().err  # drawn on stderr
+    err = capsys.readouterr().err
+    assert "exact" in err  # drawn on stderr
+    # and cleared when done (its last write blanks the line), so the rest of the output reads as if it had not been
+    assert err.endswith("\r") and err.rsplit("\r", 2)[-2].strip() == "", repr(err[-120:])
     auto = _progress(items, None, "exact")  # no terminal under pytest's capture: hidden
     assert auto.disable is True and list(auto) == items
 
@@ -272,3 +275,55 @@ def test_the_census_s_interior_maximum_is_the_largest_difference_where_the_chamb
     image[k, m, 0] = np.nan  # a NaN pixel is counted apart, not taken as the maximum
     c = census(a, swap(a, image=image), arbiter=None)
     assert (c.interior_max, c.interior_nan) == (2.0**-20, 1), c
+
+
+def _small_sphere_in_front() -> Scene:
+    """B (r = 1/4) straight in front of A (r = 1) on the camera's axis: the centre pixel's ray hits both, each
+    with a discriminant below 1 once the scene is normalized."""
+    from renderers import Light, Sphere
+
+    return Scene(e=5.0, spheres=(Sphere("A", (0.0, 0.0, 0.0), 1.0, (0.6, 0.2, 0.2)),
+                                 Sphere("B", (0.0, 0.0, 2.0), 0.25, (0.2, 0.6, 0.2))),
+                 lights=(Light((1.0, 0.3, 10.0), (1.0, 1.0, 1.0), "L1"),), shading=Scene.default().shading)
+
+
+def test_the_oracle_gives_the_depth_difference_of_every_pair_of_hit_spheres_small_discriminants_included():
+    # issue 18 (seed 4): the oracle's order quantity kept only where Delta >= 1 survived.  On the axis the near hits
+    # are the spheres' front poles, at t_k = (e - z_k - r_k) / e along d = (0, 0, -e)
+    scene = _small_sphere_in_front().normalized()
+    q = Oracle(scene).quantities(0.0, 0.0, 1)
+    assert 0 < q[("delta", 0)] < 1 and 0 < q[("delta", 1)] < 1, {k: float(v) for k, v in q.items()}
+    t = [(F(scene.e) - F(s.center[2]) - F(s.radius)) / F(scene.e) for s in scene.spheres]
+    assert ("order", 0, 1) in q, f"no depth difference for two hit spheres: keys {sorted(q)}"
+    assert q[("order", 0, 1)] == _value(t[0] - t[1]), (float(q[("order", 0, 1)]), float(t[0] - t[1]))
+
+
+def test_a_flip_between_two_surfaces_is_within_rounding_where_their_depths_are_within_their_radii(monkeypatch):
+    # issue 18 (seed 4): the census's depth-order check made to look up no key survived.  Between disjoint spheres
+    # the depth gap is at least the front sphere's chord 2 sqrt(Delta) / a, so with the true radii the discriminant
+    # check decides first; the order check is tested here with the discriminants' radii set to 0 and each depth's to
+    # a share of the gap: within rounding exactly when the gap is at most SAFETY times their sum
+    import importlib
+
+    from renderers.rounding import SAFETY, CameraRadii
+
+    census = importlib.import_module("renderers.census")  # the module (the package's `census` is its function)
+    scene = _small_sphere_in_front()
+    frame = render(scene, 33, method="exact")
+    on_b = int(frame.chambers[16, 16])
+    on_a = (on_b & ~0b11) | 1
+    assert on_b & 0b11 == 2 and not frame.stats["ties"][16, 16], f"the centre pixel should be on B: code {on_b}"
+    assert census.flip_is_within_rounding(scene, 33, 33, 16, 16, on_a, on_b) is False, (
+        "a flip between A and B far from both silhouettes is called within rounding")
+    gap = 0.25  # t_A - t_B on the axis, normalized (the test above)
+    real = census.camera_radii
+    for factor, within in ((1.25, True), (1.0, True), (0.8, False)):
+        share = factor / (2 * SAFETY)  # SAFETY * (rho_A + rho_B) = factor * gap
+
+        def radii(scene_, k, x, y, share=share):
+            r = real(scene_, k, x, y)
+            return CameraRadii(r.b, r.delta, np.zeros_like(r.rho_delta), r.t, np.full_like(r.rho_t, share * gap))
+        monkeypatch.setattr(census, "camera_radii", radii)
+        assert census.flip_is_within_rounding(scene, 33, 33, 16, 16, on_a, on_b) is within, (
+            f"SAFETY x the depth radii = {factor} x the gap: the flip should {'' if within else 'not '}be within "
+            "rounding")
