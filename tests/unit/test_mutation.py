@@ -280,3 +280,16 @@ def test_the_report_command_scores_the_core_and_lists_a_run_s_other_records_apar
     assert "**Killed:** 2; **survived:** 0" in doc and "1 of them fall outside the core (below)" in doc, doc
     assert f"`theorems/self_shadow.py:{outside + 1}`" in doc.split("## Outside the core")[1], doc
     assert "2/2 killed, 100.0%" in capsys.readouterr().out
+
+
+def test_a_theorem_module_s_mutants_are_judged_by_every_registry_test_parametrized_by_theorem():
+    # a registry test added for each theorem and left out of REGISTRY_TESTS would judge no mutant (as the z3-question
+    # test was, until seed 5)
+    import inspect
+
+    from tests.theorems import test_registry
+
+    per_theorem = {name for name, f in inspect.getmembers(test_registry, inspect.isfunction) if name.startswith("test_")
+                   and any(m.name == "parametrize" and m.args[0] == "theorem" for m in getattr(f, "pytestmark", []))}
+    assert len(per_theorem) >= 7 and per_theorem == set(catalogue.REGISTRY_TESTS), (
+        sorted(per_theorem ^ set(catalogue.REGISTRY_TESTS)))
