@@ -201,6 +201,10 @@ class _Ledger:
     def add(self, simulated: bool, rec: EffectRecord, count: int = 1) -> None:
         c = self.counts.setdefault(rec.kind, {"simulated": 0, "culled": 0})
         c["simulated" if simulated else "culled"] += count
+        self.note(simulated, rec)
+
+    def note(self, simulated: bool, rec: EffectRecord) -> None:
+        """Keep ``rec`` as one of its kind's first DETAIL examples on its side, counting nothing."""
         side = self.sim if simulated else self.cul
         if sum(r.kind == rec.kind for r in side) < DETAIL:
             side.append(rec)
@@ -277,19 +281,18 @@ def _analyse(scene: Scene, cull: bool) -> EffectsReport:
 def _shadow_records(scene: Scene, led: _Ledger, rows: np.ndarray, gaps: np.ndarray, tally: dict,
                     examples: list) -> None:
     names = [s.name for s in scene.spheres]
-    led.counts.setdefault("shadow", {"simulated": 0, "culled": 0})
+    # the counts are the triples kept and the tally of those culled; the records are examples of each
+    led.counts["shadow"] = {"simulated": len(rows), "culled": tally["apart"] + tally["behind"]}
     for (rr, l, b), gap in zip(rows[:DETAIL], gaps[:DETAIL], strict=True):
-        led.add(True, EffectRecord("shadow", f"cones from the light overlap by {np.degrees(-gap):.3g} deg and the "
-                                   "blocker comes first (Thm 3.3c)", receiver=names[rr], blocker=names[b],
-                                   light=scene.light_name(l)), count=0)
-    led.counts["shadow"]["simulated"] = len(rows)
+        led.note(True, EffectRecord("shadow", f"cones from the light overlap by {np.degrees(-gap):.3g} deg and the "
+                                    "blocker comes first (Thm 3.3c)", receiver=names[rr], blocker=names[b],
+                                    light=scene.light_name(l)))
     for i, l, j, cone_gap, overlap, pr, pb in examples:
         who = dict(receiver=names[i], blocker=names[j], light=scene.light_name(l))
         if not overlap:
-            led.add(False, EffectRecord("shadow", f"cones from the light apart by {np.degrees(cone_gap):.3g} deg",
-                                        **who), count=0)
+            led.note(False, EffectRecord("shadow", f"cones from the light apart by {np.degrees(cone_gap):.3g} deg",
+                                         **who))
         else:
-            led.add(False, EffectRecord("shadow", f"cones overlap by {np.degrees(-cone_gap):.3g} deg but the "
-                                        f"receiver comes first from the light (power {pr:.6g} < {pb:.6g}, Thm 3.3c)",
-                                        **who), count=0)
-    led.counts["shadow"]["culled"] = tally["apart"] + tally["behind"]
+            led.note(False, EffectRecord("shadow", f"cones overlap by {np.degrees(-cone_gap):.3g} deg but the "
+                                         f"receiver comes first from the light (power {pr:.6g} < {pb:.6g}, Thm 3.3c)",
+                                         **who))
