@@ -138,9 +138,8 @@ class Scene:
         """Build from the parsed TOML table; see :meth:`from_toml`."""
         parser = _Parser(source)
         scene = parser.scene(data)
-        violations = list(parser.violations)
-        if scene is not None:
-            violations += check_assumptions(scene)
+        # a scene is built only from a table with nothing wrong in it: then its violations are the assumptions'
+        violations = list(parser.violations) if scene is None else check_assumptions(scene)
         if strict:
             if violations:
                 raise SceneError(_summary(source, violations), violations)
@@ -508,7 +507,7 @@ class _Parser:
         return Effects(shadows=shadows)
 
     def scene(self, data: Any) -> Scene | None:
-        """The scene, or None with at least one violation recorded saying why."""
+        """The scene, when the table has nothing wrong in it; else None, with at least one violation saying why."""
         n0 = len(self.violations)
         if not self.keys("the scene file", data, {"camera", "spheres", "shading"}, {"lights", "effects"}):
             return None

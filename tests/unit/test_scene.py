@@ -199,6 +199,22 @@ def test_the_limits_check_gives_the_same_verdict_at_every_power_of_two_scale(k):
     assert "below 2^240 times the rest" in found[0].message
 
 
+@pytest.mark.parametrize("far", ["sphere centre", "light"])
+def test_the_limits_check_reads_every_length_sphere_centres_and_light_positions_alike(far):
+    # issue 18 (seed 5): the lengths read as the lights' and the camera's alone (the spheres' centres dropped)
+    # survived: the test above moves a light only
+    s = Scene.default()
+    x = 2.0**241 * s.e
+    if far == "light":
+        s = replace(s, lights=(replace(s.lights[0], position=(x, 0.0, s.e)), *s.lights[1:]))
+    else:
+        s = replace(s, spheres=(*s.spheres[:-1], replace(s.spheres[-1], center=(x, 0.0, 0.0))))
+    carried = [v.message for v in s.violations() if v.message.startswith("float64 cannot carry")]
+    assert len(carried) == 1 and f"to {x:.3g}: no scaling brings {x:.3g} below 2^240 times the rest" in carried[0], (
+        f"a {far} 2^241 e away is not refused by the length range; the scene's violations:",
+        [v.message for v in s.violations()])
+
+
 def test_a_problem_with_an_unnamed_light_names_it_by_its_place_counting_from_one():
     s = Scene.default()
     lights = tuple(replace(li, name="") for li in s.lights)
