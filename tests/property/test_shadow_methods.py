@@ -395,3 +395,27 @@ def test_lit_is_the_product_over_every_blocker_for_each_of_several_points(method
     assert want.tolist() == [True, False, True, False, False]  # each blocker casts a shadow on some point
     got = shadow.lit(p, l, c, r, method=method)
     assert got.shape == (5,) and got.tolist() == want.tolist(), f"{method}: lit {got.tolist()}, exact {want.tolist()}"
+
+
+def test_rounded_up_is_the_least_float_at_or_above_its_rational():
+    # issue 18 (seed 5): rounded_up made to step past a float that is its rational exactly survived
+    from renderers.shadow import gamma_exact, rounded_up
+
+    one_ulp = Fraction(2) ** -52
+    assert rounded_up(Fraction(1)) == 1.0 and rounded_up(Fraction(3, 4)) == 0.75  # exact: themselves
+    assert rounded_up(1 + one_ulp / 4) == 1.0 + 2.0**-52  # rounds to nearest (1.0), then up
+    assert rounded_up(1 - one_ulp / 4) == 1.0  # rounds to nearest (1.0), already above
+    for n in (1, 4, 9, 30):
+        x = rounded_up(gamma_exact(n))
+        assert Fraction(x) >= gamma_exact(n) > Fraction(math.nextafter(x, 0.0)), n
+
+
+def test_every_kernel_of_the_shadow_tests_is_compiled_by_numba():
+    # issue 18 (seed 5): a kernel's @jit removed survived (Python runs it to the same values, only slower); the
+    # fused backend is compiled: each *_kernel is a numba dispatcher
+    import numba
+
+    kernels = {name: f for name, f in vars(shadow).items() if name.endswith("_kernel")}
+    assert len(kernels) >= 9, sorted(kernels)
+    plain = sorted(name for name, f in kernels.items() if not isinstance(f, numba.core.registry.CPUDispatcher))
+    assert plain == [], f"kernels left to Python: {plain}"

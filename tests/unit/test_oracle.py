@@ -46,11 +46,19 @@ def test_exact_zeros_are_exact(a, b, d, s):
     assert sign_surd(a, b, d) == s
 
 
-def test_the_oracle_agrees_with_both_renderers_on_a_small_default_frame():
-    o = render(Scene.default(), 32, method="exact")
+@pytest.mark.parametrize("model", ["blinn", "phong"])
+def test_the_oracle_agrees_with_both_renderers_on_a_small_default_frame_in_each_shading_model(model):
+    # issue 18 (seed 5): the oracle's staged square root passed as None survived: only phong's terms read it
+    from dataclasses import replace
+
+    from renderers.expressions import MODELS
+
+    assert set(MODELS) == {"blinn", "phong"}
+    scene = replace(Scene.default(), shading=replace(Scene.default().shading, model=model))
+    o = render(scene, 32, method="exact")
     assert o.stats["tie_pixels"] == 0
     for method in ("numeric", "symbolic"):
-        f = render(Scene.default(), 32, method=method)
+        f = render(scene, 32, method=method)
         cmp = against_oracle(f, o)
         c = census(f, o, arbiter="exact")
         # every pixel where a renderer differs from the oracle is an arbitrated flip it lost

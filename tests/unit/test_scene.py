@@ -341,3 +341,34 @@ def test_a_light_or_material_with_a_zero_component_is_accepted_and_a_negative_on
     assert red.violations() == []
     assert [v.assumption for v in replace(red, lights=(replace(s.lights[0], color=(1.0, -0.0, -1e-300)),)).violations()] \
         == ["colour"]
+
+
+@pytest.mark.parametrize("what", ["light", "material"])
+def test_a_colour_component_of_exactly_2_to_the_64_is_accepted_and_the_next_float_refused(what):
+    # issue 18 (seed 5): the light colour's limit made strict (> 2^64 -> >= 2^64) survived
+    import math
+
+    from renderers.assumptions import COLOUR_MAX
+
+    s = Scene.default()
+
+    def with_component(c):
+        if what == "light":
+            return replace(s, lights=(replace(s.lights[0], color=(c, 0.0, 0.0)), *s.lights[1:]))
+        return replace(s, spheres=(replace(s.spheres[0], material=(c, 0.0, 0.0)), *s.spheres[1:]))
+
+    assert COLOUR_MAX == 2.0**64
+    assert with_component(COLOUR_MAX).violations() == [], f"a {what} colour component of 2^64 is refused"
+    found = with_component(math.nextafter(COLOUR_MAX, math.inf)).violations()
+    assert [v.assumption for v in found] == ["colour"] and "a component above 2^64" in found[0].message, found
+
+
+def test_a_light_built_without_a_name_is_named_by_its_place_counting_from_one():
+    # issue 18 (seed 5): Light's default name made non-empty survived; every unnamed light in the tests had name=""
+    from renderers import Light
+
+    s = Scene.default()
+    light = Light((1.0, 2.0, 3.0), (-1.0, 0.0, 0.0))
+    assert light.name == ""
+    messages = [v.message for v in replace(s, lights=(*s.lights, light)).violations()]
+    assert messages == [f"light L{len(s.lights) + 1} color [-1.0, 0.0, 0.0] has a negative component"], messages
