@@ -35,10 +35,9 @@ from . import algebra
 
 Root = Callable[[sp.Expr], sp.Expr]
 
-#: the pixel coordinates, the camera distance and the Blinn/Phong exponent
+#: the pixel coordinates and the camera distance
 x, y = sp.symbols("x y", real=True)
 e = sp.Symbol("e", positive=True)
-shininess = sp.Symbol("n_s", positive=True)
 #: the staged near root t and q = sqrt(Delta), computed once per pixel and passed on
 t_staged, q_staged = sp.Symbol("t", real=True), sp.Symbol("q", real=True)
 
@@ -175,14 +174,6 @@ class LightTerms:
 
     mu: sp.Expr
     spec_cos: sp.Expr
-
-    @property
-    def diffuse(self) -> sp.Expr:
-        return sp.Max(0, self.mu)
-
-    @property
-    def spec(self) -> sp.Expr:
-        return sp.Max(0, self.spec_cos) ** shininess
 
 
 MODELS = ("blinn", "phong")

@@ -419,3 +419,13 @@ def test_every_kernel_of_the_shadow_tests_is_compiled_by_numba():
     assert len(kernels) >= 9, sorted(kernels)
     plain = sorted(name for name, f in kernels.items() if not isinstance(f, numba.core.registry.CPUDispatcher))
     assert plain == [], f"kernels left to Python: {plain}"
+
+
+def test_gamma_n_is_n_u_over_1_minus_n_u_correctly_rounded():
+    # issue 18 (seed 5): gamma(n) as n u (1 - n u) and as n u / (1 + n u) survived, each off by about 2 n u relative
+    # (some ulps), below what the bounds' tests can see.  n u and 1 - n u are exact floats, so the one division
+    # rounds gamma(n) to the float nearest the exact n u / (1 - n u)
+    from renderers.shadow import gamma, gamma_exact
+
+    for n in range(1, 65):
+        assert gamma(n) == float(gamma_exact(n)), (n, gamma(n), float(gamma_exact(n)))

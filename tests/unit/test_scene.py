@@ -372,3 +372,22 @@ def test_a_light_built_without_a_name_is_named_by_its_place_counting_from_one():
     assert light.name == ""
     messages = [v.message for v in replace(s, lights=(*s.lights, light)).violations()]
     assert messages == [f"light L{len(s.lights) + 1} color [-1.0, 0.0, 0.0] has a negative component"], messages
+
+
+def test_a_sphere_subtending_exactly_the_least_angular_radius_is_accepted_and_one_ulp_less_refused():
+    # issue 18 (seed 5): the angular size's limit made inclusive (< -> <=) survived.  A centre 1 below the camera
+    # makes r / |E - C| = r exactly
+    import math
+
+    from renderers import Sphere
+    from renderers.assumptions import MIN_ANGULAR_RADIUS
+
+    s = Scene.default()
+
+    def tiny(r):
+        return replace(s, spheres=(*s.spheres, Sphere("T", (0.0, 0.0, s.e - 1.0), r, (0.5, 0.5, 0.5))))
+
+    assert tiny(MIN_ANGULAR_RADIUS).violations() == [], tiny(MIN_ANGULAR_RADIUS).violations()
+    found = [v.message for v in tiny(math.nextafter(MIN_ANGULAR_RADIUS, 0.0)).violations()]
+    assert len(found) == 1 and found[0].startswith("sphere T subtends r / |E - C| = 1e-07 from the camera, below 1e-07"), (
+        found)
