@@ -93,26 +93,31 @@ def markdown(records: list[dict], population: int | None, outside: list[dict] = 
                 "sample of the core's." if outside else ""),
              f"- **Killed:** {s['killed']}; **survived:** {s['survived']}; **argued equivalent:** {s['equivalent']}"
              + (f"; **on lines deleted since:** {s['removed']}" if s["removed"] else "") + ".",
-             f"- **Score** (killed / non-equivalent): {_score_line(s)}",
              ]
     again = [r for r in records if r.get("first")]
-    if again:
+    if not again:
+        lines.append(f"- **Score** (killed / non-equivalent): {_score_line(s)}")
+    else:
+        # the verdict on the core is the first judgement's: the survivors judged again met tests written for them
         f = score(first(records))
         on = Counter(r["commit"] for r in first(records))
-        lines += [f"- **As first judged** ({', '.join(f'`{c}`: {n}' for c, n in sorted(on.items(), key=lambda x: -x[1]))}"
-                  f"): {f['killed']} killed of {f['judged']}, {_score_line(f)} This is the estimate for the whole "
-                  "core: the sample was drawn before any test was written for it.",
-                  f"- **Judged again:** {len(again)} of the first verdicts' survivors, on "
-                  f"`{', '.join(sorted({r['commit'] for r in again}))}`, "
-                  f"after tests were written for them ({sum(r['status'] == 'killed' for r in again)} now killed, "
-                  f"{sum(r['status'] == 'removed' for r in again)} on lines deleted since). The score above counts "
-                  "these verdicts: it is the sampled mutants' score now, and overstates the whole core's, whose other "
-                  "mutants met no test written for them."]
-    low, high = catalogue.wilson(s["killed"], s["sampled"])
+        lines += [f"- **Score of the core, as first judged** "
+                  f"({', '.join(f'`{c}`: {n}' for c, n in sorted(on.items(), key=lambda x: -x[1]))}): "
+                  f"{f['killed']} killed of {f['judged']} non-equivalent, {_score_line(f)} This is the estimate for "
+                  "the whole core: the sample was drawn, and judged, before any test was written for it.",
+                  f"- **These mutants now:** {len(again)} of the first verdicts' survivors were judged again on "
+                  f"`{', '.join(sorted({r['commit'] for r in again}))}`, after tests were written for them "
+                  f"({sum(r['status'] == 'killed' for r in again)} now killed, "
+                  f"{sum(r['status'] == 'removed' for r in again)} on lines deleted since): {s['killed']} killed of "
+                  f"{s['judged']}, {_pct(s['score'])}, 95% interval [{_pct(s['low'])}, {_pct(s['high'])}]. This is "
+                  "the sampled mutants' score now, not the core's: the core's other mutants met no test written "
+                  "for them, so it is no evidence on the target."]
+    base = score(first(records)) if again else s
+    low, high = catalogue.wilson(base["killed"], base["sampled"])
     lines += [
-             f"- **Score counting every argued equivalent as a survivor** (killed / sampled): "
-             f"{_pct(s['killed'] / s['sampled'])}, 95% interval [{_pct(low)}, {_pct(high)}]: the arguments below "
-             "are the difference.", "",
+             f"- **Score counting every argued equivalent as a survivor** (killed / sampled"
+             f"{', as first judged' if again else ''}): {_pct(base['killed'] / base['sampled'])}, 95% interval "
+             f"[{_pct(low)}, {_pct(high)}]: the arguments below are the difference.", "",
              "The core: the renderers' modules below, and each theorem module's proof steps and their negative "
              "controls (its section headed `# Proof`; `tests/mutation/catalogue.py`, `proof_lines`). A theorem "
              "module's strategies, checks against an oracle and necessity cases are the tests' own code.", "",
@@ -198,8 +203,8 @@ def main(argv: list[str] | None = None) -> int:
     tmp = args.out.with_name(args.out.name + ".tmp")
     tmp.write_text(markdown(core, population, outside))
     tmp.replace(args.out)
-    s = score(core)
-    print(f"{args.out}: {s['killed']}/{s['judged']} killed, {_pct(s['score'])} [{_pct(s['low'])}, "
+    s = score(first(core))  # the estimate for the core: each mutant's first verdict
+    print(f"{args.out}: {s['killed']}/{s['judged']} killed as first judged, {_pct(s['score'])} [{_pct(s['low'])}, "
           f"{_pct(s['high'])}]: {s['verdict']}")
     return 0
 

@@ -126,8 +126,13 @@ def test_a_survivor_judged_again_keeps_its_first_verdict_and_the_report_gives_bo
     assert (now["killed"], now["judged"], now["removed"]) == (9, 9, 1), now
     assert (before["killed"], before["judged"], before["removed"]) == (8, 10, 0), before
     text = report.markdown(records, population=50)
-    assert "**As first judged** (`abc1234`: 10): 8 killed of 10, **80.0%**" in text, text
-    assert "2 of the first verdicts' survivors, on `def5678`" in text and "(1 now killed, 1 on lines deleted since)" in text
+    # the verdict on the core is the first judgement's; the survivors' new verdicts are reported without one
+    assert "**Score of the core, as first judged** (`abc1234`: 10): 8 killed of 10 non-equivalent, **80.0%**" in text, text
+    assert "**Score** (killed / non-equivalent)" not in text, text
+    assert ("2 of the first verdicts' survivors were judged again on `def5678`" in text
+            and "(1 now killed, 1 on lines deleted since): 9 killed of 9, 100.0%" in text
+            and "so it is no evidence on the target" in text), text
+    assert "(killed / sampled, as first judged): 80.0%" in text, text
     assert "**line deleted since** (def5678): survived on abc1234" in text
 
 
@@ -279,7 +284,7 @@ def test_the_report_command_scores_the_core_and_lists_a_run_s_other_records_apar
     doc = out.read_text()
     assert "**Killed:** 2; **survived:** 0" in doc and "1 of them fall outside the core (below)" in doc, doc
     assert f"`theorems/self_shadow.py:{outside + 1}`" in doc.split("## Outside the core")[1], doc
-    assert "2/2 killed, 100.0%" in capsys.readouterr().out
+    assert "2/2 killed as first judged, 100.0%" in capsys.readouterr().out
 
 
 def test_a_theorem_module_s_mutants_are_judged_by_every_registry_test_parametrized_by_theorem():
