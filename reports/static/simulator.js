@@ -150,17 +150,23 @@ async function fetchJSON(url, signal) {
 }
 
 // Ask for the current state; an older request still in flight is aborted, and an answer that is not the
-// newest is dropped (the server also skips a render a newer request overtook).  Resolves with the answer
-// drawn, or null when superseded.
-function requestRender() {
+// newest is dropped (the server also skips a render a later-arriving request overtook).  Resolves with the
+// answer drawn, or null when a newer request of this page will answer instead.  Requests can reach the
+// server out of order: an older one arriving after the newest makes the server skip the newest, and the
+// older one's answer is dropped here, so the newest asks again rather than leave the page without a frame.
+function requestRender(asked = performance.now()) {
   const seq = ++app.seq;
-  app.pending.set(seq, performance.now());
+  app.pending.set(seq, asked);
   if (app.inflight) app.inflight.abort();
   const controller = new AbortController();
   app.inflight = controller;
   $("status").textContent = "rendering…";
   return fetchJSON(`/api/render?${query(app.state, { seq })}`, controller.signal)
-    .then((doc) => (doc.superseded || seq !== app.seq ? null : show(doc, seq)))
+    .then((doc) => {
+      if (seq !== app.seq) return null;            // a newer request of this page answers
+      if (doc.superseded) return requestRender(app.pending.get(seq));  // overtaken by an older request
+      return show(doc, seq);
+    })
     .catch((err) => {
       if (err.name === "AbortError") return null;
       $("status").textContent = `error: ${err.message}`;

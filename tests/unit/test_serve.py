@@ -354,3 +354,35 @@ def test_slider_step_to_image_latency_is_measured_at_256(page, record_property):
     record_property("slider_to_image_ms_max", max(ms))
     print(f"slider step -> image drawn at 256^2: median {statistics.median(ms):.0f} ms, "
           f"range {min(ms):.0f}-{max(ms):.0f} ms over {len(ms)} steps")
+
+
+@pytest.mark.slow
+def test_the_newest_request_asks_again_when_the_server_skipped_it_for_an_older_one_arriving_later(page):
+    # requests can reach the server out of order: an older slider step arriving after the newest makes the server
+    # answer the newest {"superseded": true} while the page has dropped the older one, so the page stayed without
+    # its frame (a CI run timed out here).  The server's reply is played back for the newest request once
+    _reset(page)
+    answered: list[str] = []
+
+    def skip_once(route):
+        if answered:
+            route.continue_()
+            return
+        answered.append(route.request.url)
+        seq = route.request.url.rsplit("seq=", 1)[1].split("&")[0]
+        route.fulfill(status=200, content_type="application/json", body=json.dumps({"superseded": True, "seq": seq}))
+
+    page.route("**/api/render?*", skip_once)
+    try:
+        frame = _frame(page)
+        page.focus("#slider-x")
+        page.keyboard.press("ArrowRight")
+        try:
+            page.wait_for_function(f"window.symrender.renders > {frame} && window.symrender.pending.size === 0",
+                                   timeout=60_000)
+        except Exception as exc:  # playwright's TimeoutError
+            raise AssertionError(f"no frame within 60 s after the server skipped the newest request "
+                                 f"({answered}): {exc}") from None
+    finally:
+        page.unroute("**/api/render?*")
+    assert len(answered) == 1 and not page.errors, (answered, page.errors)
