@@ -95,11 +95,11 @@ def markdown(records: list[dict], population: int | None, outside: list[dict] = 
              + (f"; **on lines deleted since:** {s['removed']}" if s["removed"] else "") + ".",
              ]
     again = [r for r in records if r.get("first")]
+    f = score(first(records))  # each mutant's first verdict: the estimate for the core (records itself if none again)
     if not again:
         lines.append(f"- **Score** (killed / non-equivalent): {_score_line(s)}")
     else:
         # the verdict on the core is the first judgement's: the survivors judged again met tests written for them
-        f = score(first(records))
         on = Counter(r["commit"] for r in first(records))
         lines += [f"- **Score of the core, as first judged** "
                   f"({', '.join(f'`{c}`: {n}' for c, n in sorted(on.items(), key=lambda x: -x[1]))}): "
@@ -112,11 +112,10 @@ def markdown(records: list[dict], population: int | None, outside: list[dict] = 
                   f"{s['judged']}, {_pct(s['score'])}, 95% interval [{_pct(s['low'])}, {_pct(s['high'])}]. This is "
                   "the sampled mutants' score now, not the core's: the core's other mutants met no test written "
                   "for them, so it is no evidence on the target."]
-    base = score(first(records)) if again else s
-    low, high = catalogue.wilson(base["killed"], base["sampled"])
+    low, high = catalogue.wilson(f["killed"], f["sampled"])
     lines += [
              f"- **Score counting every argued equivalent as a survivor** (killed / sampled"
-             f"{', as first judged' if again else ''}): {_pct(base['killed'] / base['sampled'])}, 95% interval "
+             f"{', as first judged' if again else ''}): {_pct(f['killed'] / f['sampled'])}, 95% interval "
              f"[{_pct(low)}, {_pct(high)}]: the arguments below are the difference.", "",
              "The core: the renderers' modules below, and each theorem module's proof steps and their negative "
              "controls (its section headed `# Proof`; `tests/mutation/catalogue.py`, `proof_lines`). A theorem "
