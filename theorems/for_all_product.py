@@ -99,13 +99,14 @@ def _unshadowed(flag):
 
 
 def the_symbolic_product_is_the_and_for_a_few_blockers(factor=_unshadowed) -> ProofStep:
-    # a cross-check in sympy: the product of (1 - [shadowed_j]) as Piecewise is 1 exactly when no shadowed_j holds
+    # a cross-check in sympy: the product of (1 - [shadowed_j]) as Piecewise is the 0/1 AND of "not shadowed_j":
+    # 1 when no shadowed_j holds, 0 otherwise (a product that is 1 exactly then but 2 elsewhere is no mask)
     flags = sp.symbols("s1:5")
     product = sp.Mul(*[factor(f) for f in flags])
     for values in np.ndindex(*(2,) * len(flags)):
         sub = {f: bool(v) for f, v in zip(flags, values, strict=True)}
-        check((product.subs(sub) == 1) == (not any(sub.values())), "the product is not the AND", sub)
-    return step("for 4 blockers, prod (1 - [shadowed_j]) = 1 exactly when no shadowed_j holds (all 16 cases)",
+        check(product.subs(sub) == (0 if any(sub.values()) else 1), "the product is not the AND", sub)
+    return step("for 4 blockers, prod (1 - [shadowed_j]) is 1 when no shadowed_j holds and 0 otherwise (all 16 cases)",
                 "sympy substitution", "a cross-check of the induction")
 
 
@@ -121,6 +122,9 @@ def negative_controls() -> list[Control]:
                 "a product of masks valued 1 and 2 stays in {0, 1} (it is their AND, but 2 * 2 = 4)"),
         Control(the_symbolic_product_is_the_and_for_a_few_blockers, {"factor": lambda f: sp.Piecewise((1, f), (0, True))},
                 "prod [shadowed_j] is 1 exactly when no blocker shadows (the factors not complemented)"),
+        Control(the_symbolic_product_is_the_and_for_a_few_blockers,
+                {"factor": lambda f: 1 + sp.Piecewise((1, f), (0, True))},
+                "prod (1 + [shadowed_j]) is the AND (it is 1 exactly when no blocker shadows, but 2 where one does)"),
     ]
 
 

@@ -342,6 +342,58 @@ def test_a_shadow_test_is_kept_while_its_cones_are_within_the_angle_margin_and_c
         f"cones {gap:.3e} rad apart: the tile cull {'kept' if pair.size else 'culled'} B for the region")
 
 
+@pytest.mark.parametrize("below", [1e-16, 3e-16, 1e-15, 2e-15])
+def test_a_shadow_test_whose_cones_are_a_few_ulps_inside_the_angle_margin_is_kept_despite_rounding(below):
+    # the dot-product test keeps a pair when u . w >= cos(a + b + ANGLE_MARGIN) - DOT_SLACK: the slack is
+    # subtracted so that the rounding of u, w and the cosines (a few ulps) can only keep more.  A gap within
+    # ANGLE_MARGIN by less than the slack (here 1e-16 to 2e-15 rad, the slack being about 3e-15 rad at these
+    # cones) is where a slack of the wrong sign culls what the margin promises to keep
+    scene, gap = _cone_gap_scene(ANGLE_MARGIN - below)
+    assert gap <= ANGLE_MARGIN and abs(gap - (ANGLE_MARGIN - below)) < 1e-16, gap  # the float scene's true gap
+    plan = analyse(scene).plan
+    assert (0, 0, 1) in {tuple(row) for row in plan.shadows.tolist()}, (
+        f"cones {ANGLE_MARGIN - gap:.2e} rad inside ANGLE_MARGIN: the shadow of B on A from L1 was culled")
+    widened = 1.0 + POINT_SLACK * scene.e
+    pair, _blocker = tile_filter(scene, replace(plan, shadows=np.array([[0, 0, 1]], dtype=np.int32)),
+                                 np.array([[0.0, 0.0, 0.0]]), np.array([widened]), np.array([0]), np.array([1]))
+    assert pair.size == 1, f"cones {ANGLE_MARGIN - gap:.2e} rad inside ANGLE_MARGIN: the tile cull culled B"
+
+
+def _edge_scene(side: float, over: float) -> Scene:
+    """The chapter's second sphere with a sphere of radius 0.5 beside it, moved along x (by bisection on the float
+    box) until its silhouette box's inner edge lies at ``side`` h (1 + over): ``over`` < 0 inside the image."""
+    s = Scene.default()
+
+    def at(cx: float) -> Scene:
+        return replace(s, spheres=(s.spheres[1], replace(s.spheres[0], center=(side * cx, 0.0, -4.0), radius=0.5)))
+
+    def inner_edge(scene: Scene) -> float:
+        box = silhouette_boxes(scene)[1]
+        return float(box[0] if side > 0 else -box[1])
+
+    lo, hi = 0.0, 100.0
+    for _ in range(200):
+        mid = (lo + hi) / 2
+        lo, hi = (mid, hi) if inner_edge(at(mid)) < at(mid).half_width * (1 + over) else (lo, mid)
+    return at(lo)
+
+
+@pytest.mark.parametrize("side", [1.0, -1.0])
+@pytest.mark.parametrize("over", [-5e-10, -1e-12, 0.0, 2e-9, 1e-6])
+def test_a_sphere_whose_silhouette_box_touches_the_image_square_is_in_view_and_one_just_past_the_margin_is_not(
+        side, over):
+    # the view test widens the closed square [-h, h]^2 by a relative 1e-9 (the box's own rounding is a few ulps);
+    # a margin of the wrong sign (h (1 - 1e-9)) drops a sphere whose box reaches the square by less than that
+    scene = _edge_scene(side, over)
+    box, h = silhouette_boxes(scene)[1], scene.half_width
+    edge = box[0] if side > 0 else -box[1]
+    assert scene.violations() == [] and abs(edge / h - 1 - over) < 1e-12, (edge / h - 1, over)
+    in_view = bool(analyse(scene).counts["sphere"]["simulated"] == 2)
+    assert in_view == (over <= 0.0), (
+        f"a silhouette box whose edge is at {edge / h - 1:+.2e} h past the image's edge was "
+        f"{'in' if in_view else 'out of'} view (the square's margin is a relative 1e-9)")
+
+
 @pytest.mark.parametrize("n", [1, 2, 3])
 def test_shadows_off_culls_exactly_the_triples_that_cull_false_would_test(n):
     # n (n - 1) |lights| (receiver, light, blocker) triples: none for one sphere, which has no other to block it

@@ -429,3 +429,79 @@ def test_gamma_n_is_n_u_over_1_minus_n_u_correctly_rounded():
 
     for n in range(1, 65):
         assert gamma(n) == float(gamma_exact(n)), (n, gamma(n), float(gamma_exact(n)))
+
+
+def _one_by_one(batch) -> list[tuple[bool, int, int]]:
+    """(answer, refined, exact fallbacks) of the certified filter on each segment of a batch alone."""
+    rows = []
+    for i in range(len(batch)):
+        stats: dict[str, int] = {}
+        got = shadow.certified(batch.p[i:i + 1], batch.l[i:i + 1], batch.c[i:i + 1], batch.r[i:i + 1], stats=stats)
+        rows.append((bool(got[0]), stats["refined"], stats["exact_fallbacks"]))
+    return rows
+
+
+@pytest.mark.parametrize("family", ["grazing", "nearly-touching"])
+def test_stage_two_decides_segments_of_both_answers_that_stage_one_leaves(family):
+    # issue 18 (seed 6): stage 2 deciding only "blocked" (sure_false = None) survived: every case it then leaves
+    # goes exact and gets the right answer anyway.  Stage 2 exists to keep those cases out of exact arithmetic:
+    # of the segments stage 1 leaves, it settles some of each answer, and each answer it settles is exact
+    batch = population(family, batch_size(2000), seed=22)
+    rows = _one_by_one(batch)
+    for answer in (False, True):
+        left = [i for i, (a, refined, _) in enumerate(rows) if a == answer and refined]
+        settled = [i for i in left if not rows[i][2]]
+        assert len(left) >= 50 and len(settled) > 0.03 * len(left), (
+            f"{family}: of {len(left)} segments stage 1 left undecided whose answer is {answer}, stage 2 settled "
+            f"{len(settled)}")
+        wrong = [i for i in settled if shadow.exact_blocked(batch.p[i], batch.l[i], batch.c[i], batch.r[i]) != answer]
+        assert wrong == [], f"{family}: stage 2 settled rows {wrong[:5]} wrongly"
+
+
+def test_stage_two_decides_up_to_safe_max_and_leaves_every_segment_past_it_to_exact_arithmetic():
+    # issue 18 (seed 6): SAFE_MAX = 3^250 for 2^250 survived.  Stage 2's bounds assume no intermediate overflows,
+    # which holds while every difference and r stay within 2^250: squares within 2^500, each cross component's
+    # bound within 2^501, its square within 2^1002, and e_d's four terms within 2^1004.  Segments stage 2 settles at
+    # their own scale are scaled by powers of two (no rounding changes) until their spread is in (2^249, 2^250]:
+    # stage 2 still settles them; doubled, past 2^250, every one goes exact, with the same answer
+    batch = population("nearly-touching", batch_size(2000), seed=22)
+    rows = _one_by_one(batch)
+    keep = np.array([i for i, (_a, refined, fallback) in enumerate(rows) if refined and not fallback][:40])
+    assert keep.size == 40, keep.size
+    p, l, c, r = batch.p[keep], batch.l[keep], batch.c[keep], batch.r[keep]
+    spread = np.max(np.abs(np.concatenate([l - p, p - c, r[:, None]], axis=1)), axis=1)
+    k = 250 - np.ceil(np.log2(spread))
+    for extra, past in ((0, False), (1, True)):
+        f = np.ldexp(1.0, (k + extra).astype(int))[:, None]
+        top = np.max(np.abs(np.concatenate([(l - p) * f, (p - c) * f, r[:, None] * f], axis=1)), axis=1)
+        assert ((top > 2.0**250) == past).all(), (extra, top / 2.0**250)
+        went_exact = {}
+        for name, run in (("certified", lambda *a, stats: shadow.certified(*a, stats=stats)),
+                          ("delta_sign", lambda *a, stats: shadow.delta_sign(*a, method="certified", stats=stats))):
+            stats: dict[str, int] = {}
+            got = run(p * f, l * f, c * f, r * f[:, 0], stats=stats)
+            assert (got == run(p, l, c, r, stats={})).all(), f"{name}: scaling by a power of two changed an answer"
+            went_exact[name] = stats["exact_fallbacks"]
+        # below: the filter settles all 40 in stage 2, as at their own scale, and the tangency sign most of them
+        want = {"certified": 40, "delta_sign": 40} if past else {"certified": 0, "delta_sign": went_exact["delta_sign"]}
+        assert went_exact == want and (past or want["delta_sign"] < 40), (
+            f"spread {'past' if past else 'within'} SAFE_MAX: went exact {went_exact}")
+
+
+def test_each_filter_constant_is_the_least_float_that_meets_the_inequalities_its_derivation_states():
+    # issue 18 (seed 6): stage 1's constant with 1.5 gamma(6) (1 - gamma(11)) for 1.5 gamma(6) / (1 - gamma(11))
+    # survived: a relative 2e-15 smaller, far below what sampled errors can show.  The derivation states what each
+    # constant must satisfy (module docstring); each is rounded up, so one float less fails it
+    from renderers.shadow import DOT_GAMMA, FILTER_GAMMA, STAGE1_K
+    from renderers.shadow import gamma_exact as g
+
+    def stage1(k: float) -> bool:  # e = K s^2 covers gamma(13) s^2 / 2 and e / s covers 1.5 gamma(6) s, as computed
+        return (Fraction(k) * (1 - g(17)) >= g(13) / 2) and (Fraction(k) * (1 - g(11)) >= Fraction(3, 2) * g(6))
+
+    def dots(k: float) -> bool:  # sum |f_i d_i| undershoots by gamma(5), the product by one more u
+        return Fraction(k) * (1 - g(7)) >= g(6)
+
+    for name, k, meets in (("STAGE1_K", STAGE1_K, stage1), ("DOT_GAMMA", DOT_GAMMA, dots)):
+        assert meets(k) and not meets(math.nextafter(k, 0.0)), f"{name} = {k!r} is not the least float meeting it"
+    # FILTER_GAMMA is gamma(16), a named gamma rather than the least float: it must cover gamma(12) / (1 - gamma(14))
+    assert Fraction(FILTER_GAMMA) >= g(12) / (1 - g(14)), FILTER_GAMMA

@@ -67,6 +67,24 @@ def test_the_oracle_agrees_with_both_renderers_on_a_small_default_frame_in_each_
         assert np.array_equal(f.chambers, o.chambers)
 
 
+@pytest.mark.parametrize("off", ["L1", "L2"])
+def test_the_oracle_lights_by_every_enabled_light_whichever_light_is_disabled(off):
+    # issue 18 (seed 6): the oracle's light loop ending at a disabled light (break for continue) left L2 unlit
+    # whenever L1 was off; only scenes with the last light disabled were rendered exactly
+    from renderers.chambers import light_bit
+
+    scene = Scene.default().toggled(disabled=[off])
+    n = len(scene.spheres)
+    o = render(scene, 24, method="exact")
+    on = [light_bit(n, k) for k, li in enumerate(scene.lights) if li.enabled]
+    lit = [int(np.count_nonzero(o.chambers & bit)) for bit in on]
+    assert len(on) == 1 and lit[0] > 0, f"with {off} off, no pixel is lit by the other light ({lit})"
+    dark = light_bit(n, [li.name for li in scene.lights].index(off))
+    assert not np.any(o.chambers & dark), f"a pixel is lit by the disabled {off}"
+    f = render(scene, 24, method="numeric")
+    assert np.array_equal(f.chambers, o.chambers), f"{int(np.count_nonzero(f.chambers != o.chambers))} pixels differ"
+
+
 def test_a_pixel_exactly_on_a_silhouette_is_reported_as_a_tie():
     # sphere A of radius 3 seen from e = 5: Delta_A(x, 0) = 225 - 16 x^2 = 0 at x = 15/4, a float
     scene = Scene(e=5.0, spheres=(Scene.default().spheres[0].__class__("A", (0.0, 0.0, 0.0), 3.0, (1, 0, 0)),))
