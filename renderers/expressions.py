@@ -95,10 +95,6 @@ def light(l: int) -> LightSymbols:
     return LightSymbols(sp.Matrix(sp.symbols(f"l_{l}x l_{l}y l_{l}z", real=True)))
 
 
-def eye() -> sp.Matrix:
-    return sp.Matrix(algebra.eye(e))
-
-
 def ray_direction() -> sp.Matrix:
     return sp.Matrix(algebra.sub(algebra.image_point(e, x, y), algebra.eye(e)))
 

@@ -513,8 +513,7 @@ class _Parser:
             return None
         e, spheres, lights = self.camera(data), self.spheres(data), self.lights(data)
         shading, effects = self.shading(data), self.effects(data)
+        # camera and shading give None only after a violation saying why: a None here always has its reason
         if len(self.violations) > n0 or e is None or shading is None:
-            if len(self.violations) == n0:  # never None without a reason
-                self.fail("the scene file does not describe a complete scene")
             return None
         return Scene(e, tuple(spheres), tuple(lights), shading, effects)

@@ -522,3 +522,25 @@ def test_every_kind_of_effect_simulated_or_culled_reads_in_full_as_the_report_pr
         got = analyse(scene).describe()
         assert got == text, "\n".join(difflib.unified_diff(text.splitlines(), got.splitlines(), "expected", "now",
                                                            lineterm=""))
+
+
+def test_an_effect_record_reads_as_the_dict_of_its_fields_which_the_report_writes():
+    eff = analyse(Scene.default().toggled(disabled=["L1"]))
+    record = next(r for r in eff.culled if r.kind == "light")
+    assert record.as_dict() == {"kind": "light", "reason": "disabled in the scene file", "receiver": None,
+                                "blocker": None, "light": "L1"}, record.as_dict()
+
+
+@pytest.mark.parametrize("cull", [True, False])
+def test_a_scene_built_from_lists_is_analysed_as_the_same_scene_built_from_tuples(cull):
+    # a scene holding lists is unhashable, so its analysis is not cached: it must give the same effects and plan
+    s = Scene.default()
+    listed = replace(s, spheres=tuple(replace(sp, center=list(sp.center)) for sp in s.spheres))
+    with pytest.raises(TypeError):
+        hash(listed)
+    a, b = analyse(listed, cull=cull), analyse(s, cull=cull)
+    assert (a.simulated, a.culled, a.counts) == (b.simulated, b.culled, b.counts), a.describe()
+    def fields(p):
+        return p.order, p.lights, p.shaded, p.specular, p.shadows.tolist(), p.cull
+
+    assert fields(a.plan) == fields(b.plan), (a.plan, b.plan)

@@ -329,3 +329,25 @@ def test_a_scene_file_that_grows_past_the_limit_while_it_is_read_is_refused_in_t
     with pytest.raises(SceneError) as info:
         Scene.from_toml(small)
     assert str(info.value) == "scene file 'growing.toml' grew past 16,777,216 bytes while it was read"
+
+
+def test_a_scene_path_that_cannot_be_looked_up_or_read_is_refused_with_the_system_s_reason(tmp_path, monkeypatch):
+    import errno
+    import io
+
+    from renderers import scene as scene_module
+    monkeypatch.chdir(tmp_path)
+    Path("plain.toml").write_text("e = 4.0\n", encoding="utf-8")
+    # a path through a regular file: the lookup itself fails, with an error other than "no such file"
+    with pytest.raises(SceneError) as info:
+        Scene.from_toml(Path("plain.toml") / "scene.toml")
+    assert str(info.value) == "scene file 'plain.toml/scene.toml' cannot be read: Not a directory"
+
+    # the lookup succeeds and the read fails (a failing disk, a network file system gone away)
+    def failing(*_a, **_k) -> io.BytesIO:
+        raise OSError(errno.EIO, "Input/output error")
+
+    monkeypatch.setattr(scene_module, "open", failing, raising=False)
+    with pytest.raises(SceneError) as info:
+        Scene.from_toml(Path("plain.toml"))
+    assert str(info.value) == "scene file 'plain.toml' cannot be read: Input/output error"

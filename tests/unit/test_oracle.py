@@ -135,6 +135,26 @@ def test_injected_flips_are_arbitrated_to_the_renderer_that_kept_the_exact_chamb
         f"both frames wrong at {pixels[0]} (exact {truth[0]}): expected neither 1, got {c.arbitration}")
 
 
+def test_a_flip_at_a_pixel_the_oracle_calls_a_tie_is_arbitrated_a_tie_whichever_frame_has_the_oracle_s_code():
+    # the census's tie verdict was reached by no test (the shipped scenes have no flips on a tie).  A of radius 3
+    # seen from e = 5 in a 5 x 5 frame: the pixel centres (0, +-3.75) and (+-3.75, 0) lie exactly on the silhouette
+    # (Delta = 225 - 16 x^2 = 0), hit by convention and missed by a hair.  A miss planted at (2, 4) is a tie, in either
+    # order of the frames; one planted at (1, 1), well inside, is arbitrated to the frame that kept the hit
+    from renderers import Sphere
+
+    scene = Scene(e=5.0, spheres=(Sphere("A", (0.0, 0.0, 0.0), 3.0, (1.0, 0.0, 0.0)),), lights=())
+    o = render(scene, 5, method="exact")
+    assert o.stats["tie_pixels"] == 4 and bool(o.stats["ties"][2, 4]) and not o.stats["ties"][1, 1]
+    numeric = render(scene, 5, method="numeric")
+    assert np.array_equal(numeric.chambers, o.chambers)
+    missed = _with_chambers(numeric, {(2, 4): 0, (1, 1): 0})
+    for a, b, right in ((numeric, missed, "a_right"), (missed, numeric, "b_right")):
+        c = census(a, b)
+        want = {"a_right": 0, "b_right": 0, "neither": 0} | {"tie": 1, right: 1}
+        assert c.flips == 2 and c.arbitration == want, f"planted misses at (2, 4), a tie, and (1, 1): {c.arbitration}"
+        assert c.flip_verdicts["tie"] == [(2, 4)] and c.flip_verdicts[right] == [(1, 1)], c.flip_verdicts
+
+
 @pytest.mark.parametrize("method", ["roots", "naive", "stable", "certified"])
 def test_every_formulation_blocks_a_segment_exactly_tangent_to_the_blocker_as_exact_arithmetic_does(method):
     # issue 18: the naive kernel's Delta_s >= 0 made strict survived every test.  The segment y = 1 from

@@ -391,3 +391,28 @@ def test_a_sphere_subtending_exactly_the_least_angular_radius_is_accepted_and_on
     found = [v.message for v in tiny(math.nextafter(MIN_ANGULAR_RADIUS, 0.0)).violations()]
     assert len(found) == 1 and found[0].startswith("sphere T subtends r / |E - C| = 1e-07 from the camera, below 1e-07"), (
         found)
+
+
+def test_a_sphere_is_found_by_its_name_and_an_unknown_name_is_refused_naming_the_scene_s_spheres():
+    s = Scene.default()
+    assert [s.sphere_index(sp.name) for sp in s.spheres] == list(range(len(s.spheres)))
+    with pytest.raises(SceneError) as info:
+        s.sphere_index("Z")
+    assert str(info.value) == "no sphere named 'Z'; the scene has ['A', 'B']"
+
+
+def test_a_scene_whose_e_is_already_in_one_two_normalizes_to_itself():
+    s = Scene.default().scaled(2.0 ** -math.floor(math.log2(Scene.default().e)))
+    assert 1.0 <= s.e < 2.0 and s.normalized() is s
+
+
+def test_a_scene_built_from_lists_is_checked_as_the_same_scene_built_from_tuples():
+    # a scene holding lists is unhashable, so its check is not cached: it must give the same violations
+    s = Scene.default()
+    a, b = s.spheres
+    overlapping = replace(s, spheres=(a, replace(b, center=(a.center[0] + a.radius / 2, a.center[1], a.center[2]))))
+    listed = replace(overlapping, spheres=tuple(replace(sp, center=list(sp.center)) for sp in overlapping.spheres))
+    with pytest.raises(TypeError):
+        hash(listed)
+    assert listed.violations() == overlapping.violations() != [], listed.violations()
+    assert replace(s, spheres=tuple(replace(sp, center=list(sp.center)) for sp in s.spheres)).violations() == []
