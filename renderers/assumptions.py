@@ -38,6 +38,7 @@ import numpy as np
 
 from .chambers import CODE_BITS, code_bits
 from .errors import Violation, shown
+from .floats import gamma
 
 
 class SceneLike(Protocol):
@@ -59,7 +60,6 @@ class SceneLike(Protocol):
     @property
     def eye(self) -> tuple[float, float, float]: ...
 
-U = 2.0**-53
 SHADING_MODELS = ("blinn", "phong")
 #: the largest colour component or shading coefficient accepted.  A pixel's colour is a sum over at most 64
 #: lights (the chamber code's bits) of products of at most four of these (light colour, coefficient, material,
@@ -71,10 +71,6 @@ MIN_ANGULAR_RADIUS = 1e-7
 #: Delta and Delta_s are of degree 4 in the lengths: within 2^+-240 every such product stays inside 2^+-960
 LENGTH_RANGE = 2.0**240
 _LO, _HI = 2.0**-900, 2.0**900
-
-
-def _gamma(n: int) -> float:
-    return n * U / (1.0 - n * U)
 
 
 # ---------------------------------------------------------------------------------------
@@ -94,7 +90,7 @@ def squared_distance_sign(p: np.ndarray, q: np.ndarray, s_terms: Iterable[np.nda
         v = d2 - s * s
         scale = d2 + big_s * big_s
         decided = np.isfinite(v) & np.isfinite(scale) & (scale > _LO) & (scale < _HI) & \
-            (np.abs(v) > _gamma(8) * scale)
+            (np.abs(v) > gamma(8) * scale)
     out = np.sign(np.where(decided, v, 0.0)).astype(np.int8)
     for i in np.flatnonzero(~decided):
         pf = [Fraction(float(x)) for x in p[i]]

@@ -59,8 +59,9 @@ from .camera import pixel_centres
 from .chambers import light_bit, lit_of, surface_of
 from .effects import analyse
 from .errors import InvalidArgument
+from .floats import U
 from .frame import Frame
-from .rounding import Running, U, running, select, value
+from .rounding import Running, running, select, value
 from .scene import Scene, vec3
 from .symbolic import shade_points
 

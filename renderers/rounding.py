@@ -43,17 +43,13 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import algebra
+from .floats import U, gamma
 from .scene import Scene
 
-U = 2.0**-53
 #: operations counted per quantity (generous: several orders of evaluation)
 OPS = 16
 #: multiplies a first-order radius once, where it is used, for the second-order terms it drops
 SAFETY = 4.0
-
-
-def gamma(n: int) -> float:
-    return n * U / (1.0 - n * U)
 
 
 G = gamma(OPS)

@@ -110,26 +110,9 @@ import numpy as np
 from . import algebra
 from ._jit import jit
 from .errors import InvalidArgument
+from .floats import gamma, gamma_exact, rounded_up
 
 METHODS = ("roots", "naive", "stable", "certified")
-
-U = 2.0**-53
-
-
-def gamma(n: int) -> float:
-    return n * U / (1.0 - n * U)
-
-
-def gamma_exact(n: int) -> Fraction:
-    """gamma(n) = n u / (1 - n u) as an exact rational."""
-    nu = Fraction(n, 2**53)
-    return nu / (1 - nu)
-
-
-def rounded_up(q: Fraction) -> float:
-    """The least float64 >= q."""
-    x = float(q)
-    return x if Fraction(x) >= q else float(np.nextafter(x, np.inf))
 
 
 FILTER_GAMMA = gamma(16)

@@ -33,6 +33,7 @@ import numpy as np
 
 from . import algebra, shadow
 from .exact import sign_u_plus_root_minus_root
+from .floats import U, gamma
 
 METHODS = ("naive", "stable", "certified")
 
@@ -79,12 +80,11 @@ def near_root_error_bound(e, x, y, c, r) -> np.ndarray:
     p, l, c, r, d, f, aq, b, cc = _coefficients(e, x, y, c, r)
     vals, errs = shadow.stable_terms(p, l, c, r)
     delta, e_delta = vals[..., 0], errs[..., 0]
-    g = shadow.gamma
-    rel_c = g(5) * ((f * f).sum(-1) + r * r) / np.abs(cc)
+    rel_c = gamma(5) * ((f * f).sum(-1) + r * r) / np.abs(cc)
     with np.errstate(divide="ignore", invalid="ignore"):
-        rel_b = g(6) * np.abs(f * d).sum(-1) / np.abs(b)
+        rel_b = gamma(6) * np.abs(f * d).sum(-1) / np.abs(b)
         rel_sq = e_delta / (2.0 * delta)
-    return rel_c + np.maximum(rel_b, rel_sq) + 3.0 * shadow.U
+    return rel_c + np.maximum(rel_b, rel_sq) + 3.0 * U
 
 
 def order_sign(e, x, y, c1, r1, c2, r2, *, method: str = "certified", stats: dict | None = None) -> np.ndarray:

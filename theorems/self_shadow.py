@@ -44,7 +44,7 @@ from renderers import Scene, algebra
 from renderers import expressions as ex
 from renderers import generated as gen
 from renderers.camera import pixel_grid
-from renderers.shadow import gamma
+from renderers.floats import gamma
 
 from ._core import (
     Control,

@@ -45,6 +45,8 @@ CORE: dict[str, tuple[str, ...]] = {
                              "tests/unit/test_oracle.py", "tests/unit/test_scene.py",
                              *(f"tests/theorems/test_registry.py::test_proof[{t}]" for t in ("3.1", "3.2", "3.3c",
                                                                                               "3.4", "3.C8b"))),
+    # the standard model's u and gamma(n), which the shadow filter's and the scene checks' bounds are built from
+    "renderers/floats.py": ("tests/property/test_shadow_methods.py", "tests/unit/test_bad_input.py"),
     "renderers/exact.py": ("tests/unit/test_oracle.py", "tests/property/test_symbolic_agreement.py",
                            "tests/unit/test_records.py"),
     "renderers/census.py": ("tests/unit/test_oracle.py", "tests/property/test_symbolic_agreement.py",

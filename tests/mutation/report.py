@@ -122,10 +122,12 @@ def markdown(records: list[dict], population: int | None, outside: list[dict] = 
              "module's strategies, checks against an oracle and necessity cases are the tests' own code.", "",
              "Each core module's mutants are judged by the tests written for that module "
              "(`tests/mutation/catalogue.py`, `CORE`), under the ci profile; the whole suite could only kill more.",
-             "", "## By module", "", "| module | sampled | killed | survived | equivalent | score |",
-             "|---|---|---|---|---|---|"]
+             "", "## By module", ""]
+    if again:
+        lines += ["Each mutant's first verdict, as the score of the core counts it.", ""]
+    lines += ["| module | sampled | killed | survived | equivalent | score |", "|---|---|---|---|---|---|"]
     by = Counter()
-    for r in records:
+    for r in first(records):
         by[(r["path"], "n")] += 1
         by[(r["path"], r["status"] if r["status"] == "killed" or not r["equivalent"] else "equivalent")] += 1
     for path in sorted({r["path"] for r in records}):

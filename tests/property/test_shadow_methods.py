@@ -18,7 +18,7 @@ import numpy as np
 import pytest
 from hypothesis import example, given, settings, target
 
-from renderers import algebra, shadow, visibility
+from renderers import algebra, floats, shadow, visibility
 from renderers.rounding import Running
 from tests._budget import batch_size, examples
 from theorems.inputs import families
@@ -103,7 +103,7 @@ def first_stage_needs(batch) -> tuple[np.ndarray, np.ndarray]:
     """
     delta, b2, ab, s, e = shadow._stage1_terms.py_func(*_running(batch))
     finite = np.isfinite(e.value)
-    dots = np.maximum(b2.bound, ab.bound) * s.value * (1 + shadow.U)
+    dots = np.maximum(b2.bound, ab.bound) * s.value * (1 + floats.U)
     return delta.bound[finite] / e.value[finite], dots[finite] / e.value[finite]
 
 
@@ -399,7 +399,7 @@ def test_lit_is_the_product_over_every_blocker_for_each_of_several_points(method
 
 def test_rounded_up_is_the_least_float_at_or_above_its_rational():
     # issue 18 (seed 5): rounded_up made to step past a float that is its rational exactly survived
-    from renderers.shadow import gamma_exact, rounded_up
+    from renderers.floats import gamma_exact, rounded_up
 
     one_ulp = Fraction(2) ** -52
     assert rounded_up(Fraction(1)) == 1.0 and rounded_up(Fraction(3, 4)) == 0.75  # exact: themselves
@@ -425,7 +425,7 @@ def test_gamma_n_is_n_u_over_1_minus_n_u_correctly_rounded():
     # issue 18 (seed 5): gamma(n) as n u (1 - n u) and as n u / (1 + n u) survived, each off by about 2 n u relative
     # (some ulps), below what the bounds' tests can see.  n u and 1 - n u are exact floats, so the one division
     # rounds gamma(n) to the float nearest the exact n u / (1 - n u)
-    from renderers.shadow import gamma, gamma_exact
+    from renderers.floats import gamma, gamma_exact
 
     for n in range(1, 65):
         assert gamma(n) == float(gamma_exact(n)), (n, gamma(n), float(gamma_exact(n)))
@@ -492,8 +492,8 @@ def test_each_filter_constant_is_the_least_float_that_meets_the_inequalities_its
     # issue 18 (seed 6): stage 1's constant with 1.5 gamma(6) (1 - gamma(11)) for 1.5 gamma(6) / (1 - gamma(11))
     # survived: a relative 2e-15 smaller, far below what sampled errors can show.  The derivation states what each
     # constant must satisfy (module docstring); each is rounded up, so one float less fails it
+    from renderers.floats import gamma_exact as g
     from renderers.shadow import DOT_GAMMA, FILTER_GAMMA, STAGE1_K
-    from renderers.shadow import gamma_exact as g
 
     def stage1(k: float) -> bool:  # e = K s^2 covers gamma(13) s^2 / 2 and e / s covers 1.5 gamma(6) s, as computed
         return (Fraction(k) * (1 - g(17)) >= g(13) / 2) and (Fraction(k) * (1 - g(11)) >= Fraction(3, 2) * g(6))

@@ -134,6 +134,10 @@ def test_a_survivor_judged_again_keeps_its_first_verdict_and_the_report_gives_bo
             and "so it is no evidence on the target" in text), text
     assert "(killed / sampled, as first judged): 80.0%" in text, text
     assert "**line deleted since** (def5678): survived on abc1234" in text
+    # and the table by module counts the first verdicts too, saying so
+    assert ("Each mutant's first verdict, as the score of the core counts it.\n\n"
+            "| module | sampled | killed | survived | equivalent | score |\n|---|---|---|---|---|---|\n"
+            "| `a.py` | 10 | 8 | 2 | 0 | 80.0% |") in text, text
 
 
 def test_a_recorded_mutant_is_found_again_after_its_line_has_moved(tmp_path):
