@@ -73,6 +73,11 @@ LENGTH_RANGE = 2.0**240
 _LO, _HI = 2.0**-900, 2.0**900
 
 
+def _light_label(i: int, light: Any) -> str:
+    """How a message names light i: by its name, shown escaped, or by its place counting from one."""
+    return shown(light.name) or f"L{i + 1}"
+
+
 # ---------------------------------------------------------------------------------------
 # Exact signs, filtered
 # ---------------------------------------------------------------------------------------
@@ -168,7 +173,7 @@ def numbers(scene: SceneLike) -> list[Violation]:
             out.append(Violation("colour", f"sphere {nm} material {list(s.material)} has a component above "
                                            f"2^64, where the shading would overflow"))
     for i, li in enumerate(scene.lights):
-        nm = shown(li.name) or f"L{i + 1}"
+        nm = _light_label(i, li)
         for label, vec in (("position", li.position), ("color", li.color)):
             if not all(math.isfinite(c) for c in vec):
                 out.append(Violation("finite", f"light {nm} {label} {list(vec)} is not finite"))
@@ -253,7 +258,7 @@ def lights_outside(scene: SceneLike) -> list[Violation]:
         for s, sg in zip(scene.spheres, sign, strict=True):
             if sg <= 0:
                 where = "on" if sg == 0 else "inside"
-                out.append(Violation("light-outside", f"light {shown(li.name) or f'L{i + 1}'} at "
+                out.append(Violation("light-outside", f"light {_light_label(i, li)} at "
                                      f"{list(li.position)} is {where} sphere {shown(s.name)}: |L - C| = "
                                      f"{math.dist(li.position, s.center):.6g} {'=' if sg == 0 else '<'} "
                                      f"r = {s.radius:.6g}"))

@@ -505,3 +505,15 @@ def test_each_filter_constant_is_the_least_float_that_meets_the_inequalities_its
         assert meets(k) and not meets(math.nextafter(k, 0.0)), f"{name} = {k!r} is not the least float meeting it"
     # FILTER_GAMMA is gamma(16), a named gamma rather than the least float: it must cover gamma(12) / (1 - gamma(14))
     assert Fraction(FILTER_GAMMA) >= g(12) / (1 - g(14)), FILTER_GAMMA
+
+
+def test_the_certified_tangency_sign_is_exact_for_float32_inputs_too():
+    # issue 18 (seed 7): certified delta_sign leaving float32 inputs in float32 (mode == 3 for mode == 2) survived.
+    # Its bounds are float64's: float32 inputs are widened first (exactly), and each sign is then the exact sign of
+    # Delta_s for the float32 values.  On grazing segments float32 arithmetic with float64 bounds gets many wrong
+    batch = population("grazing", batch_size(2000), seed=14)
+    p, l, c, r = (np.asarray(v, dtype=np.float32) for v in (batch.p, batch.l, batch.c, batch.r))
+    got = shadow.delta_sign(p, l, c, r, method="certified")
+    want = np.array([shadow.exact_delta_sign(p[i], l[i], c[i], r[i]) for i in range(len(r))])
+    wrong = np.flatnonzero(got != want)
+    assert wrong.size == 0, f"{wrong.size} of {len(r)} float32 segments get a wrong sign, first rows {wrong[:5]}"

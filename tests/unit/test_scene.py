@@ -221,6 +221,10 @@ def test_a_problem_with_an_unnamed_light_names_it_by_its_place_counting_from_one
     bad = replace(s, lights=lights[:1] + (replace(lights[1], color=(-1.0, 0.0, 0.0)),) + lights[2:])
     messages = [v.message for v in bad.violations()]
     assert any(m.startswith("light L2 color") for m in messages), messages
+    # and in the check that lights are outside every sphere (issue 18, seed 7: L{i - 1} there survived)
+    inside = replace(s, lights=lights[:1] + (replace(lights[1], position=s.spheres[1].center),) + lights[2:])
+    messages = [v.message for v in inside.violations() if v.assumption == "light-outside"]
+    assert len(messages) == 1 and messages[0].startswith("light L2 at "), messages
 
 
 def test_a_misspelt_key_is_reported_as_an_unknown_key_and_a_missing_one(tmp_path):
@@ -416,3 +420,13 @@ def test_a_scene_built_from_lists_is_checked_as_the_same_scene_built_from_tuples
         hash(listed)
     assert listed.violations() == overlapping.violations() != [], listed.violations()
     assert replace(s, spheres=tuple(replace(sp, center=list(sp.center)) for sp in s.spheres)).violations() == []
+
+
+def test_of_two_coincident_spheres_the_first_listed_is_named_as_containing_the_other():
+    # issue 18 (seed 7): choosing the container by r_a > r_b rather than >= survived: only equal radii tell them
+    # apart, and one ball contains the other with equal radii only when they coincide
+    s = Scene.default()
+    a = s.spheres[0]
+    twins = replace(s, spheres=(a, replace(a, name="B")))
+    messages = [v.message for v in twins.violations() if v.assumption == "disjoint"]
+    assert messages == ["sphere A contains sphere B: |C_A - C_B| = 0 <= |r_A - r_B| = 0"], messages
