@@ -430,3 +430,11 @@ def test_of_two_coincident_spheres_the_first_listed_is_named_as_containing_the_o
     twins = replace(s, spheres=(a, replace(a, name="B")))
     messages = [v.message for v in twins.violations() if v.assumption == "disjoint"]
     assert messages == ["sphere A contains sphere B: |C_A - C_B| = 0 <= |r_A - r_B| = 0"], messages
+
+
+def test_a_scene_of_one_sphere_is_accepted_and_one_of_none_is_refused():
+    # issue 18 (seed 7): asking for two spheres (< 2 for < 1) survived: every scene the checks' tests accepted had two
+    s = Scene.default()
+    assert replace(s, spheres=s.spheres[:1]).violations() == []
+    assert [(v.assumption, v.message) for v in replace(s, spheres=()).violations()] == [
+        ("spheres", "the scene has no sphere; at least one is needed")]
