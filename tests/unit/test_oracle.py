@@ -298,6 +298,24 @@ def test_the_oracle_shows_a_progress_bar_when_asked_hides_it_when_told_and_decid
     assert auto.disable is True and list(auto) == items
 
 
+def test_the_oracle_s_bar_starts_at_2000_pixels_and_names_the_oracle(capsys):
+    # issue 18 (seed 7): the bar's label rewritten and its threshold moved to 2001 survived.  From 2000 items the
+    # bar is drawn (tqdm), below it the items pass through; oracle_pixels labels its bar "exact oracle"
+    from renderers import Sphere
+    from renderers.exact import _progress, oracle_pixels
+
+    items = list(range(2000))
+    assert _progress(items[:1999], True, "x") == items[:1999]
+    bar = _progress(items, True, "x")
+    assert bar is not items and bar.total == 2000 and list(bar) == items
+    capsys.readouterr()
+    scene = Scene(e=5.0, spheres=(Sphere("A", (0.0, 0.0, 0.0), 1.0, (1.0, 0.0, 0.0)),), lights=())
+    codes, _ties, _ = oracle_pixels(scene, 50, 40, [(j, i) for j in range(40) for i in range(50)], progress=True)
+    assert codes.shape == (2000,) and 0 < int(codes.sum()) < 2000
+    err = capsys.readouterr().err
+    assert "\rexact oracle:   0%|" in err, repr(err[:200])
+
+
 def test_where_two_near_hits_coincide_the_pixel_is_a_tie_kept_by_the_first_listed_sphere():
     # disjointness dropped (as 3.3's necessity case drops it): spheres at (-+3, 0, -10) of radius 5 cross on
     # the circle x = 0, y^2 + (z + 10)^2 = 16, and the central ray enters both at (0, 0, -6), transversally
