@@ -517,3 +517,26 @@ def test_the_certified_tangency_sign_is_exact_for_float32_inputs_too():
     want = np.array([shadow.exact_delta_sign(p[i], l[i], c[i], r[i]) for i in range(len(r))])
     wrong = np.flatnonzero(got != want)
     assert wrong.size == 0, f"{wrong.size} of {len(r)} float32 segments get a wrong sign, first rows {wrong[:5]}"
+
+
+def test_the_tangency_sign_is_settled_by_its_bound_at_a_spread_of_exactly_2_to_the_250_and_goes_exact_past_it():
+    # issue 18 (seed 7): the tangency sign's limit as >= SAFE_MAX survived: the bound holds up to 2^250 inclusive
+    # (the derivation's squares stay within 2^500), so a segment of exactly that spread is settled without exact
+    # arithmetic, and one whose light is one float further is not.  The sign is +1 both times (the blocker's centre
+    # is 2^247 off the segment's line, within its radius 2^248)
+    p, c, r = np.array([[0.0, 0.0, 0.0]]), np.array([[2.0**249, 2.0**247, 0.0]]), np.array([2.0**248])
+    for light_x, exact in ((2.0**250, 0), (math.nextafter(2.0**250, math.inf), 1)):
+        stats: dict[str, int] = {}
+        got = shadow.delta_sign(p, np.array([[light_x, 0.0, 0.0]]), c, r, method="certified", stats=stats)
+        assert got.tolist() == [1] and stats == {"evaluated": 1, "exact_fallbacks": exact}, (light_x, got, stats)
+
+
+def test_the_tangency_sign_s_counts_add_up_over_calls():
+    # issue 18 (seed 7): delta_sign reading its running count under another key (so each call restarted it) survived
+    batch = population("grazing", batch_size(2000), seed=14)
+    stats: dict[str, int] = {}
+    for _ in range(2):
+        shadow.delta_sign(batch.p, batch.l, batch.c, batch.r, method="certified", stats=stats)
+    once: dict[str, int] = {}
+    shadow.delta_sign(batch.p, batch.l, batch.c, batch.r, method="certified", stats=once)
+    assert once["exact_fallbacks"] > 0 and stats == {k: 2 * v for k, v in once.items()}, (once, stats)
