@@ -44,7 +44,9 @@ CORE: dict[str, tuple[str, ...]] = {
     "renderers/algebra.py": ("tests/property/test_shadow_methods.py", "tests/property/test_rounding_radii.py",
                              "tests/unit/test_oracle.py", "tests/unit/test_scene.py",
                              *(f"tests/theorems/test_registry.py::test_proof[{t}]" for t in ("3.1", "3.2", "3.3c",
-                                                                                              "3.4", "3.C8b"))),
+                                                                                              "3.4", "3.C8b")),
+                             # its Vector alias is read only by the type checker
+                             "tests/unit/test_style.py::test_mypy_finds_no_type_error_in_the_package"),
     # the standard model's u and gamma(n), which the shadow filter's and the scene checks' bounds are built from
     "renderers/floats.py": ("tests/property/test_shadow_methods.py", "tests/unit/test_bad_input.py"),
     "renderers/exact.py": ("tests/unit/test_oracle.py", "tests/property/test_symbolic_agreement.py",
@@ -162,10 +164,11 @@ def apply(source: str, m: Mutant) -> str:
     return mutate(source, m.path, line, m.index, m.line_number)
 
 
-def population(root: Path = ROOT) -> list[Mutant]:
-    """Every mutant of the core: of the renderers' core modules, and of the theorem modules' proof sections."""
+def population(root: Path = ROOT, paths: list[str] | None = None) -> list[Mutant]:
+    """Every mutant of the core (or of its files ``paths``): of the renderers' core modules, and of the theorem
+    modules' proof sections."""
     out = []
-    for path in core_paths():
+    for path in core_paths() if paths is None else paths:
         source = (root / path).read_text()
         out += [m for m in mutants_of(path, root) if in_core(path, m.line_number, source)]
     return out
@@ -175,13 +178,19 @@ def population_at(commit: str, root: Path = ROOT) -> list[Mutant]:
     """The :func:`population` of the core as it was at ``commit`` (its files read with git)."""
     import tempfile
 
+    commit = commit.split()[0]
+    subprocess.run(["git", "cat-file", "-e", f"{commit}^{{commit}}"], cwd=root, capture_output=True, check=True)
     with tempfile.TemporaryDirectory() as tmp:
+        held = []
         for path in core_paths():
-            text = subprocess.run(["git", "show", f"{commit.split()[0]}:{path}"], cwd=root, capture_output=True,
-                                  text=True, check=True).stdout
+            if subprocess.run(["git", "cat-file", "-e", f"{commit}:{path}"], cwd=root, capture_output=True).returncode:
+                continue  # a core module added since: the core then had none of its mutants (its code was elsewhere)
+            text = subprocess.run(["git", "show", f"{commit}:{path}"], cwd=root, capture_output=True, text=True,
+                                  check=True).stdout
             (Path(tmp) / path).parent.mkdir(parents=True, exist_ok=True)
             (Path(tmp) / path).write_text(text)
-        return population(Path(tmp))
+            held.append(path)
+        return population(Path(tmp), held)
 
 
 def recorded_in_core(record: dict, root: Path = ROOT) -> bool:

@@ -540,3 +540,24 @@ def test_the_tangency_sign_s_counts_add_up_over_calls():
     once: dict[str, int] = {}
     shadow.delta_sign(batch.p, batch.l, batch.c, batch.r, method="certified", stats=once)
     assert once["exact_fallbacks"] > 0 and stats == {k: 2 * v for k, v in once.items()}, (once, stats)
+
+
+def test_the_roots_formulation_tests_the_open_interval_even_at_roots_of_exactly_0_and_1():
+    # issue 18 (seed 7): the far root's test as s2 <= 1 survived.  P = (-1, 0, 0) and L = (1, 0, 0) on the unit
+    # sphere: a2 = 4, b2 = -2, c2 = 0, roots exactly 0 and 1, neither inside (0, 1), so "roots" (the classic open
+    # interval test) calls it unblocked; the chord's interior lies inside the ball, where no root is
+    p, l = np.array([[-1.0, 0.0, 0.0]]), np.array([[1.0, 0.0, 0.0]])
+    q = shadow.coefficients(p, l, np.zeros(3), 1.0)
+    assert (float(q.a[0]), float(q.b[0]), float(q.c[0])) == (4.0, -2.0, 0.0)
+    assert shadow.blocked(p, l, np.zeros(3), 1.0, method="roots").tolist() == [False]
+
+
+@pytest.mark.parametrize("method", sorted(shadow.DELTA_MODES))
+def test_every_tangency_sign_method_gives_both_signs_as_exact_arithmetic_does_away_from_zero(method):
+    # issue 18 (seed 7): the naive sign as (v > 0) + (v < 0) (+1 where Delta_s < 0) survived.  On generic segments,
+    # far from tangency, every method's sign is the exact one, and both signs occur
+    batch = population("generic", batch_size(2000), seed=15)
+    got = shadow.delta_sign(batch.p, batch.l, batch.c, batch.r, method=method)
+    want = np.array([shadow.exact_delta_sign(batch.p[i], batch.l[i], batch.c[i], batch.r[i]) for i in range(len(batch))])
+    wrong = np.flatnonzero(got != want)
+    assert wrong.size == 0 and set(want.tolist()) == {-1, 1}, (method, wrong[:5], sorted(set(want.tolist())))

@@ -35,3 +35,13 @@ def test_the_necessity_light_is_inside_the_sphere(case):
 def test_the_highlight_count_names_the_sphere_it_counts_on():
     out = self_shadow.highlights_on_self_shadowed_points(size=16)
     assert out["sphere"] == "A" and out["size"] == 16 and set(out["pixels_mu_negative_with_highlight"]) == {"L1", "L2"}
+
+
+def test_the_mu_step_s_control_shows_the_multiple_it_was_fed():
+    # issue 18 (seed 7): this check's evidence rewritten survived (the registry test reads only the reason).  Fed
+    # the length 2 sqrt, the step fails saying which multiple of mu it was given
+    import theorems
+    from theorems import self_shadow
+
+    (control,) = [c for c in self_shadow.negative_controls() if c.step is self_shadow.b2_is_r_times_length_times_mu]
+    assert theorems.rejection(control).message == "b2 is not the claimed multiple of mu: b2 != r 2*sqrt(a2) mu"

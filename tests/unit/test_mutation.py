@@ -269,6 +269,13 @@ def test_the_population_at_a_commit_is_read_from_that_commit_not_from_the_files_
         f.write("\n\nEXTRA = 1 + 2\n")  # two more mutants now, none at the commit
     assert len(catalogue.population(tmp_path)) > then
     assert len(catalogue.population_at("HEAD", tmp_path)) == then
+    # a core module added after the commit had no mutants then: the population at the commit is the other files'
+    floats = [m for m in catalogue.population(tmp_path) if m.path == "renderers/floats.py"]
+    git("rm", "-q", "renderers/floats.py")
+    git("commit", "-q", "-m", "before floats.py")
+    assert floats and len(catalogue.population_at("HEAD", tmp_path)) == then - len(floats)
+    with pytest.raises(subprocess.CalledProcessError):  # and a commit the repository does not hold is an error
+        catalogue.population_at("0" * 40, tmp_path)
 
 
 def test_the_report_command_scores_the_core_and_lists_a_run_s_other_records_apart(tmp_path, capsys):

@@ -316,6 +316,22 @@ def test_the_oracle_s_bar_starts_at_2000_pixels_and_names_the_oracle(capsys):
     assert "\rexact oracle:   0%|" in err, repr(err[:200])
 
 
+def test_the_oracle_s_quantities_at_a_hit_point_of_exact_coordinates_are_the_ones_worked_by_hand():
+    # issue 18 (seed 7): the quantity a2 + b2 given as a2 - b2 survived.  The central ray from e = 5 meets A (unit,
+    # at the origin) at P = (0, 0, 1) exactly (Delta_A = 25, t = 4/5).  To L = (4, 0, 6) past B = (3, 0, -3),
+    # r = 1/2: d = L - P = (4, 0, 5) and f = P - C_B = (-3, 0, 4), so a2 = 41, b2 = f.d = 8, a2 + b2 = 49 and
+    # Delta_s = b2^2 - a2 (|f|^2 - r^2) = 64 - 41 * 24.75 = -950.75
+    from renderers import Light, Sphere
+
+    white = (1.0, 1.0, 1.0)
+    scene = Scene(e=5.0, spheres=(Sphere("A", (0.0, 0.0, 0.0), 1.0, white), Sphere("B", (3.0, 0.0, -3.0), 0.5, white)),
+                  lights=(Light((4.0, 0.0, 6.0), white, "L1"),))
+    assert scene.violations() == []
+    got = {k: float(v) for k, v in Oracle(scene).quantities(0.0, 0.0, 0).items()}
+    assert got == {("delta", 0): 25.0, ("delta", 1): -218.75, ("delta_s", 0, 1): -950.75, ("b2", 0, 1): 8.0,
+                   ("ab", 0, 1): 49.0}, got
+
+
 def test_where_two_near_hits_coincide_the_pixel_is_a_tie_kept_by_the_first_listed_sphere():
     # disjointness dropped (as 3.3's necessity case drops it): spheres at (-+3, 0, -10) of radius 5 cross on
     # the circle x = 0, y^2 + (z + 10)^2 = 16, and the central ray enters both at (0, 0, -6), transversally
