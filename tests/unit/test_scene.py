@@ -438,3 +438,21 @@ def test_a_scene_of_one_sphere_is_accepted_and_one_of_none_is_refused():
     assert replace(s, spheres=s.spheres[:1]).violations() == []
     assert [(v.assumption, v.message) for v in replace(s, spheres=()).violations()] == [
         ("spheres", "the scene has no sphere; at least one is needed")]
+
+
+def test_a_shininess_past_2_to_the_64_is_accepted_where_the_coefficients_are_refused():
+    # issue 18 (seed 7): the exemption of shininess from the 2^64 limit, its key misspelt, survived.  An exponent
+    # makes max(0, cos)^n smaller, never larger, so no size of it overflows; ka, kd, ks past 2^64 are refused
+    s = Scene.default()
+    for key in ("ka", "kd", "ks", "shininess"):
+        broken = [v.message for v in replace(s, shading=replace(s.shading, **{key: 2.0**70})).violations()]
+        want = [] if key == "shininess" else [f"shading {key} = 1.18059e+21 is above 2^64, where the shading would "
+                                              "overflow"]
+        assert broken == want, (key, broken)
+
+
+def test_a_scene_built_without_lights_has_none_and_is_rendered():
+    # issue 18 (seed 7): the lights' default as None survived: every scene the tests built named its lights
+    s = Scene(e=5.0, spheres=Scene.default().spheres[:1])
+    assert s.lights == () and s.violations() == []
+    assert render(s, 8, method="numeric").chambers.max() == 1  # the sphere, with no light bit
