@@ -483,9 +483,9 @@ def test_stage_two_decides_up_to_safe_max_and_leaves_every_segment_past_it_to_ex
             assert (got == run(p, l, c, r, stats={})).all(), f"{name}: scaling by a power of two changed an answer"
             went_exact[name] = stats["exact_fallbacks"]
         # below: the filter settles all 40 in stage 2, as at their own scale, and the tangency sign most of them
-        want = {"certified": 40, "delta_sign": 40} if past else {"certified": 0, "delta_sign": went_exact["delta_sign"]}
-        assert went_exact == want and (past or want["delta_sign"] < 40), (
-            f"spread {'past' if past else 'within'} SAFE_MAX: went exact {went_exact}")
+        settled = went_exact == {"certified": 40, "delta_sign": 40} if past else (
+            went_exact["certified"] == 0 and went_exact["delta_sign"] < 40)
+        assert settled, f"spread {'past' if past else 'within'} 2^250: went exact {went_exact}"
 
 
 def test_each_filter_constant_is_the_least_float_that_meets_the_inequalities_its_derivation_states():
