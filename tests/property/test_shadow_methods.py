@@ -296,6 +296,31 @@ def test_certified_is_exact_for_a_receiver_inside_the_blocker_on_a_segment_squar
     assert 0.2 < truth.mean() < 0.8, truth.mean()  # b2's sign falls both ways: both answers are tested
 
 
+def test_stage_one_leaves_a_witness_exactly_at_its_bound_undecided_and_certified_still_answers_exactly():
+    # |t| <= e is undecided (module docstring).  A receiver inside the unit sphere, a distance beta from its centre
+    # on the segment's line: f.d = -beta is the only small term, so t = fl(beta dx s) is about 2 beta while e = K s^2
+    # with s about 2.  Scanning beta near e / (s dx) lands t on e exactly; there t > 0 and the exact answer is
+    # "blocked", so a stage 1 that decided at |t| == e would answer "not blocked" (t > e is false) and be wrong
+    def at(beta):
+        p, l, c, r = (-beta, 0.0, 0.0), (1.0, 0.0, 0.0), (0.0, 0.0, 0.0), 1.0
+        delta, b2, ab, s, e = shadow._stage1_terms(*p, *l, *c, r)
+        return (p, l, c, r), shadow._stage1_witness(delta, b2, ab, s), e, s
+
+    beta = 2 * shadow.STAGE1_K
+    for _ in range(3):  # beta -> e / (s dx), with dx = fl(1 + beta)
+        _case, _t, e, s = at(beta)
+        beta = e / (s * (1 + beta))
+    step = math.ulp(beta)
+    on_bound = [case for case, t, e, _s in map(at, (beta + k * step for k in range(-60, 61))) if t == e]
+    assert on_bound, f"no receiver distance within 60 ulps of {beta!r} puts stage 1's witness exactly on its bound"
+    for p, l, c, r in on_bound:
+        assert shadow.stage1(*p, *l, *c, r) == (False, False), (
+            f"stage 1 decided at |t| == e for P={p}: {shadow.stage1(*p, *l, *c, r)}; the bound says undecided")
+        truth = shadow.exact_blocked(p, l, c, r)
+        got = bool(shadow.blocked(np.array(p), np.array(l), np.array(c), np.array(r), method="certified"))
+        assert truth and got == truth, f"at |t| == e, P={p}: certified says {got}, exact says {truth}"
+
+
 @pytest.mark.parametrize("method", [*shadow.METHODS, "delta_sign"])
 def test_every_method_broadcasts_its_arguments_as_numpy_does(method):
     # one receiver and one light against a grid of blockers (m, n, 3) with one radius per column (n,): the answer
