@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import difflib
 import json
 from pathlib import Path
 
@@ -14,6 +15,28 @@ def _record(path, n, status, equivalent=None, by="failed"):
     return {"key": f"{path}:{n}:0", "path": path, "line_number": n, "index": 0, "line": f"x = {n}",
             "mutated": f"x = {n + 1}", "status": status, "by": by, "equivalent": equivalent, "sample": 10, "seed": 0,
             "commit": "abc1234"}
+
+
+def _unsaid(text: str, *phrases: str) -> list[tuple[str, str]]:
+    """Each phrase the document does not contain, with the document's line nearest to it (a failure's message)."""
+    lines = [line for line in text.split("\n") if line.strip()] or ["(empty document)"]
+
+    def shared(p: str, line: str) -> int:  # the longest run of characters the phrase and the line share
+        return difflib.SequenceMatcher(None, p, line, autojunk=False).find_longest_match().size
+
+    return [(p, max(lines, key=lambda line: shared(p, line))) for p in phrases if p not in text]
+
+
+def _line_with(text: str, phrase: str) -> list[str]:
+    return [line for line in text.split("\n") if phrase in line]
+
+
+def test_a_missing_phrase_is_named_with_the_document_s_nearest_line():
+    doc = "# Title\n\n- **Killed:** 3; **survived:** 1\n- other"
+    assert _unsaid(doc, "**Killed:** 3", "**Killed:** 2; **survived:** 1") == [
+        ("**Killed:** 2; **survived:** 1", "- **Killed:** 3; **survived:** 1")]
+    assert _unsaid("", "x") == [("x", "(empty document)")]
+    assert _line_with(doc, "survived") == ["- **Killed:** 3; **survived:** 1"]
 
 
 def test_the_wilson_interval_is_the_textbook_one():
@@ -127,17 +150,18 @@ def test_a_survivor_judged_again_keeps_its_first_verdict_and_the_report_gives_bo
     assert (before["killed"], before["judged"], before["removed"]) == (8, 10, 0), before
     text = report.markdown(records, population=50)
     # the verdict on the core is the first judgement's; the survivors' new verdicts are reported without one
-    assert "**Score of the core, as first judged** (`abc1234`: 10): 8 killed of 10 non-equivalent, **80.0%**" in text, text
-    assert "**Score** (killed / non-equivalent)" not in text, text
-    assert ("2 of the first verdicts' survivors were judged again on `def5678`" in text
-            and "(1 now killed, 1 on lines deleted since): 9 killed of 9, 100.0%" in text
-            and "so it is no evidence on the target" in text), text
-    assert "(killed / sampled, as first judged): 80.0%" in text, text
+    assert not (gap := _unsaid(
+        text, "**Score of the core, as first judged** (`abc1234`: 10): 8 killed of 10 non-equivalent, **80.0%**",
+        "2 of the first verdicts' survivors were judged again on `def5678`",
+        "(1 now killed, 1 on lines deleted since): 9 killed of 9, 100.0%", "so it is no evidence on the target",
+        "(killed / sampled, as first judged): 80.0%")), gap
+    assert not _line_with(text, "**Score** (killed / non-equivalent)"), _line_with(text, "**Score** (killed")
     assert "**line deleted since** (def5678): survived on abc1234" in text
     # and the table by module counts the first verdicts too, saying so
     assert ("Each mutant's first verdict, as the score of the core counts it.\n\n"
             "| module | sampled | killed | survived | equivalent | score |\n|---|---|---|---|---|---|\n"
-            "| `a.py` | 10 | 8 | 2 | 0 | 80.0% |") in text, text
+            "| `a.py` | 10 | 8 | 2 | 0 | 80.0% |") in text, _unsaid(text, "| `a.py` | 10 | 8 | 2 | 0 | 80.0% |",
+                                                      "Each mutant's first verdict, as the score of the core counts it.")
 
 
 def test_a_recorded_mutant_is_found_again_after_its_line_has_moved(tmp_path):
@@ -245,8 +269,8 @@ def test_a_record_of_a_strategy_line_judged_before_the_core_was_narrowed_is_repo
     assert catalogue.recorded_in_core(_record("renderers/scene.py", 1, "killed"), tmp_path)
     assert not catalogue.recorded_in_core(_record("a.py", 1, "killed"), tmp_path)
     text = report.markdown([step], population=5, outside=[data])
-    assert "**Killed:** 1; **survived:** 0" in text and "1 of them fall outside the core (below)" in text, text
-    assert "## Outside the core" in text and "0 killed of 1 (0 argued equivalent): 0.0%" in text, text
+    assert not (gap := _unsaid(text, "**Killed:** 1; **survived:** 0", "1 of them fall outside the core (below)",
+                               "## Outside the core", "0 killed of 1 (0 argued equivalent): 0.0%")), gap
     assert f"`theorems/self_shadow.py:{data['line_number']}` (mutation 0)" in text.split("## Outside the core")[1]
 
 
@@ -293,8 +317,10 @@ def test_the_report_command_scores_the_core_and_lists_a_run_s_other_records_apar
     out = tmp_path / "mutation.md"
     assert report.main([str(tmp_path), "--out", str(out)]) == 0
     doc = out.read_text()
-    assert "**Killed:** 2; **survived:** 0" in doc and "1 of them fall outside the core (below)" in doc, doc
-    assert f"`theorems/self_shadow.py:{outside + 1}`" in doc.split("## Outside the core")[1], doc
+    assert not (gap := _unsaid(doc, "**Killed:** 2; **survived:** 0", "1 of them fall outside the core (below)",
+                               "## Outside the core")), gap
+    below = doc.split("## Outside the core")[1]
+    assert f"`theorems/self_shadow.py:{outside + 1}`" in below, _unsaid(below, f"`theorems/self_shadow.py:{outside + 1}`")
     assert "2/2 killed as first judged, 100.0%" in capsys.readouterr().out
 
 
