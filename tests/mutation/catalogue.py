@@ -254,8 +254,13 @@ def equivalents(path: Path = EQUIVALENTS) -> dict[tuple[str, str, str], str]:
     """(file, line text, mutated line text) -> the argument that the mutant changes no behaviour."""
     if not path.exists():
         return {}
-    doc = tomllib.loads(path.read_text())
-    return {(e["path"], e["line"].strip(), e["mutated"].strip()): e["why"] for e in doc.get("equivalent", [])}
+    out: dict[tuple[str, str, str], str] = {}
+    for e in tomllib.loads(path.read_text()).get("equivalent", []):
+        key = (e["path"], e["line"].strip(), e["mutated"].strip())
+        if key in out:  # one mutant, one argument: a second would silently replace the first
+            raise ValueError(f"{path.name} argues {e['path']}'s mutant {key[2]!r} (of {key[1]!r}) more than once")
+        out[key] = e["why"]
+    return out
 
 
 def wilson(k: int, n: int, z: float = 1.959963984540054) -> tuple[float, float]:

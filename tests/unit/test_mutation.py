@@ -96,6 +96,17 @@ def test_every_core_module_and_its_judging_tests_exist():
     assert "tests/theorems/test_registry.py::test_proof[3.1]" in ids and len(ids) >= 9 * 6
 
 
+def test_a_mutant_argued_equivalent_twice_is_refused_by_name(tmp_path):
+    entry = '[[equivalent]]\npath = "a.py"\nline = "x = 1"\nmutated = "x = 2"\nwhy = "{}"\n\n'
+    one = tmp_path / "one.toml"
+    one.write_text(entry.format("first"))
+    assert catalogue.equivalents(one) == {("a.py", "x = 1", "x = 2"): "first"}
+    two = tmp_path / "two.toml"
+    two.write_text(entry.format("first") + entry.format("second"))
+    with pytest.raises(ValueError, match=r"two.toml argues a.py's mutant 'x = 2' \(of 'x = 1'\) more than once"):
+        catalogue.equivalents(two)
+
+
 def test_every_argued_equivalent_names_a_line_of_a_core_module():
     for (path, line, _mutated), why in catalogue.equivalents().items():
         assert path in catalogue.core_paths() and why.strip(), (path, line)
