@@ -226,7 +226,7 @@ def smooth_pieces(scene: Scene, p: Parameter, x: np.ndarray, y: np.ndarray, code
     out = np.zeros(x.shape + (3,))
     sides = np.zeros(x.shape, dtype=np.int64)
     for on, l, lit, mu, cos, term in _light_terms(scene, p, x, y, code, lambda fn, *a: fn(*a)):
-        sides[on] |= ((mu > 0).astype(np.int64) << (2 * l)) | ((cos > 0).astype(np.int64) << (2 * l + 1))
+        sides[on] |= _sides(l, lit, mu, cos)
         out[on] += np.where(lit[:, None], term, 0.0)
     # a point within rounding of a silhouette (Delta_k computed < 0 where the renderer's decision hit) has no
     # finite derivative; it is a set of measure zero, counted 0
@@ -247,6 +247,13 @@ def smooth_radius(scene: Scene, p: Parameter, x: np.ndarray, y: np.ndarray, code
     return np.where(unclipped & np.isfinite(total), bound, 0.0)
 
 
+def _sides(l: int, lit: np.ndarray, mu: np.ndarray, cos: np.ndarray) -> np.ndarray:
+    """Light l's two bits of the piece code, (mu > 0) and (cos > 0), where it lights the point (0 elsewhere, so
+    that a point's code does not depend on which other points share the call)."""
+    return ((((mu > 0) & lit).astype(np.int64) << (2 * l))
+            | (((cos > 0) & lit).astype(np.int64) << (2 * l + 1)))
+
+
 def _piece(scene: Scene, code: np.ndarray, sides: np.ndarray, unclipped: np.ndarray) -> np.ndarray:
     """The piece code: the chamber, each shaded light's (mu > 0, cos > 0) bits, and each channel's unclipped bit."""
     clip_bits = (unclipped.astype(np.int64) << np.arange(3)).sum(axis=-1) << (2 * len(scene.lights))
@@ -256,7 +263,10 @@ def _piece(scene: Scene, code: np.ndarray, sides: np.ndarray, unclipped: np.ndar
 
 def piece_codes(scene: Scene, x: np.ndarray, y: np.ndarray) -> np.ndarray:
     """:func:`smooth_pieces`'s piece codes alone, from the light terms the renderer shades with (mu and the
-    specular cosine), without the derivatives: what the quadrature's breakpoint searches read."""
+    specular cosine), without the derivatives: what the quadrature's breakpoint searches read.
+
+    Each point's code is a function of that point alone (a light's sides are read only where it is lit), as the
+    quadrature's searches require: they compare codes computed in different calls."""
     colour, code = shade(scene, x, y)
     plan = analyse(scene, cull=False).plan
     n = len(scene.spheres)
@@ -271,12 +281,13 @@ def piece_codes(scene: Scene, x: np.ndarray, y: np.ndarray) -> np.ndarray:
         with np.errstate(invalid="ignore", divide="ignore"):
             _delta, t, q = gen.camera_hit(xk, yk, scene.e, *_sphere_args(scene, k))
         for l in plan.lights:
-            if l not in plan.shaded or not lit_of(code[on], n, l).any():
+            lit = lit_of(code[on], n, l).astype(bool)
+            if l not in plan.shaded or not lit.any():
                 continue
             with np.errstate(invalid="ignore", divide="ignore"):
                 mu, cos = (np.asarray(v) for v in terms(xk, yk, scene.e, t, q, *_sphere_args(scene, k),
                                                          *scene.lights[l].position))
-            sides[on] |= ((mu > 0).astype(np.int64) << (2 * l)) | ((cos > 0).astype(np.int64) << (2 * l + 1))
+            sides[on] |= _sides(l, lit, mu, cos)
     return _piece(scene, code, sides, (colour > 0.0) & (colour < 1.0))
 
 
@@ -687,8 +698,7 @@ def derivative(scene: Scene, parameter: str, width: int, height: int | None = No
         colour, code = shade(norm, px, py)
         sub = smooth_at(norm, p, px, py, code, colour)
         average[j0:j1] = sub.reshape(j1 - j0, n_sub, w, n_sub, 3).mean(axis=(1, 3)) / scale
-    curves = tuple(trace_curves(norm, p, w, h, oversample))
-    boundary = boundary_image(list(curves), w, h) / scale
+    curves, boundary = _boundary(norm, p, w, h, oversample, scale)
     near = _near_curves(list(curves), w, h)
     if near.any():  # where a curve is near, the smooth part may be singular (1/sqrt at a silhouette)
         pixels = np.argwhere(near)
@@ -697,6 +707,22 @@ def derivative(scene: Scene, parameter: str, width: int, height: int | None = No
         average[near] = near_average / scale
         error[near] = near_error / scale
     return Derivative(parameter, scene, frame, smooth, boundary, average + boundary, curves, oversample, error)
+
+
+def _boundary(norm: Scene, p: Parameter, w: int, h: int, oversample: int,
+              scale: float) -> tuple[tuple[Curve, ...], np.ndarray]:
+    """The traced curves of the normalized scene and the boundary part they give, in the scene's own units."""
+    curves = tuple(trace_curves(norm, p, w, h, oversample))
+    return curves, boundary_image(list(curves), w, h) / scale
+
+
+def boundary_part(scene: Scene, parameter: str, width: int, height: int | None = None, *,
+                  oversample: int = OVERSAMPLE) -> np.ndarray:
+    """(H, W, 3): :func:`derivative`'s ``boundary`` alone, the curves traced on ``oversample``^2 sub-samples per
+    pixel (the one part of the derivative the oversampling changes: a check of the tracing's convergence)."""
+    p, w, h = validate(scene, parameter, width, height, oversample)
+    norm = scene.normalized()
+    return _boundary(norm, p, w, h, oversample, scene.e / norm.e)[1]
 
 
 # ---------------------------------------------------------------------------------------

@@ -88,6 +88,48 @@ def _evaluate(f: Integrand, x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, n
     return np.concatenate([p[0] for p in parts]), np.concatenate([p[1] for p in parts])
 
 
+#: the most points one call of the chamber function takes in :func:`_descend`.  A call through the reference
+#: backend has a fixed cost of about 1 ms, the cost of a few thousand more points, so several levels of halvings
+#: in one call beat one call per level; past about a thousand points the points' own cost takes over.  Chosen by
+#: measurement: 20 halvings of 2 to 32 brackets on the chapter scene took 3 to 5 times less at 1,024 than one
+#: halving per call, and up to 1.6 times more at 4,096 than at 1,024 (tests/bench/test_bench_quadrature.py
+#: times the two ways interleaved)
+DESCENT_POINTS = 1024
+
+
+def _descend(chambers: Chambers, inside: np.ndarray, outside: np.ndarray, ys: np.ndarray, code: np.ndarray,
+             levels: int, budget: int = DESCENT_POINTS) -> tuple[np.ndarray, np.ndarray]:
+    """Each bracket between ``inside`` (whose chamber is ``code``) and ``outside`` on its line ``ys``, halved
+    ``levels`` times onto where the chamber stops being ``code``: the end of each halving whose midpoint is in
+    the chamber moves to it, otherwise the other end does.
+
+    The result is bit for bit that of one halving per call: the midpoints of several levels are evaluated in one
+    call of the chamber function, each computed as 0.5 (a + b) of the same two floats the halving one at a time
+    would have reached, and the chamber is a function of the point alone.  A round takes as many levels as keep
+    the call within ``budget`` points (one level at the least)."""
+    n = inside.size
+    rows = np.arange(n)
+    done = 0
+    while n and done < levels:
+        m = max(1, min(levels - done, int(np.log2(budget / n + 1))))
+        grid = np.stack([inside, outside], axis=1)  # from inside (column 0) to outside (column 2^m), level by level
+        for _ in range(m):
+            finer = np.empty((n, 2 * grid.shape[1] - 1))
+            finer[:, 0::2] = grid
+            finer[:, 1::2] = 0.5 * (grid[:, :-1] + grid[:, 1:])
+            grid = finer
+        inner = grid[:, 1:-1]
+        same = _codes(chambers, inner.ravel(), np.repeat(ys, inner.shape[1])).reshape(inner.shape) == code[:, None]
+        a, b = np.zeros(n, dtype=np.int64), np.full(n, 1 << m, dtype=np.int64)
+        for _ in range(m):  # the halvings one at a time, read off the evaluated grid
+            mid = (a + b) // 2
+            keep = same[rows, mid - 1]
+            a, b = np.where(keep, mid, a), np.where(keep, b, mid)
+        inside, outside = grid[rows, a], grid[rows, b]
+        done += m
+    return inside, outside
+
+
 def _codes_of(f: Integrand) -> Chambers:
     return lambda x, y: f(x, y)[1]
 
@@ -118,11 +160,7 @@ def _breakpoints(chambers: Chambers, x0: np.ndarray, x1: np.ndarray, ys: np.ndar
     between scanned points (:func:`_scan`; ``extra`` points catch a thin chamber the even scan steps over)."""
     sx, code = _scan(chambers, x0, x1, ys, extra)
     line, k = np.nonzero(code[:, 1:] != code[:, :-1])
-    lo, hi, c_lo, yb = sx[line, k], sx[line, k + 1], code[line, k], ys[line]
-    for _ in range(BISECTIONS):  # every breakpoint at once
-        mid = 0.5 * (lo + hi)
-        left = _codes(chambers, mid, yb) == c_lo
-        lo, hi = np.where(left, mid, lo), np.where(left, hi, mid)
+    lo, hi = _descend(chambers, sx[line, k], sx[line, k + 1], ys[line], code[line, k], BISECTIONS)  # all at once
     cuts = 0.5 * (lo + hi)
     order = np.lexsort((cuts, line))
     line, cuts = line[order], cuts[order]
@@ -179,12 +217,9 @@ def _recentre(chambers: Chambers, ys: np.ndarray, sx: np.ndarray, code: np.ndarr
     in_l = np.where(lm >= 0, sx[m, np.maximum(lm, 0) + 1 - (lm < 0)], sx[m, 0])
     in_r = np.where(rm < w, sx[m, np.minimum(rm, w - 1) - 1 + (rm >= w)], sx[m, w - 1])
     out_r = np.where(rm < w, sx[m, np.minimum(rm, w - 1)], sx[m, w - 1])
-    for _ in range(RECENTRE_BISECTIONS):
-        a, b = 0.5 * (out_l + in_l), 0.5 * (in_r + out_r)
-        codes = _codes(chambers, np.concatenate([a, b]), np.concatenate([ys[m], ys[m]]))
-        left_in, right_in = codes[:m.size] == c[m], codes[m.size:] == c[m]
-        in_l, out_l = np.where(left_in, a, in_l), np.where(left_in, out_l, a)
-        in_r, out_r = np.where(right_in, b, in_r), np.where(right_in, out_r, b)
+    inside, _ = _descend(chambers, np.concatenate([in_l, in_r]), np.concatenate([out_l, out_r]),
+                         np.concatenate([ys[m], ys[m]]), np.concatenate([c[m], c[m]]), RECENTRE_BISECTIONS)
+    in_l, in_r = inside[:m.size], inside[m.size:]
     out = site.copy()
     out[m] = 0.5 * (in_l + in_r)
     return out

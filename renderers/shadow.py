@@ -371,21 +371,31 @@ def _delta_sign_kernel(P, L, C, R, mode, out, undecided):
 # ---------------------------------------------------------------------------------------
 
 
-def _exact_quadratic(p, l, c, r) -> algebra.Quadratic:
-    def fr(v):
-        return tuple(Fraction(float(x)) for x in v)
+def _common_scale(values) -> list[int]:
+    """The floats, each times 2^k for the least k that makes every one of them an integer: exact, and one factor
+    for all (a float is an integer over a power of two)."""
+    ratios = [float(v).as_integer_ratio() for v in values]
+    k = max(den.bit_length() - 1 for _, den in ratios)
+    return [num << (k - (den.bit_length() - 1)) for num, den in ratios]
 
-    return algebra.segment_quadratic(fr(p), fr(l), fr(c), Fraction(float(r)))
+
+def _exact_quadratic(p, l, c, r) -> algebra.Quadratic:
+    """(a2, b2, c2) of one configuration, exactly, times 2^(2k) for one k >= 0: the one formula run on Python
+    integers (every input times 2^k, :func:`_common_scale`).  Each coefficient is homogeneous of degree 2 in the
+    inputs, so the signs the predicate reads (of a2 + b2 and b2, degree 2; of Delta_s, degree 4) are those of the
+    rational coefficients: the same answers as in Fraction arithmetic, without a gcd at every operation."""
+    v = _common_scale([*np.ravel(p), *np.ravel(l), *np.ravel(c), r])
+    return algebra.segment_quadratic(tuple(v[0:3]), tuple(v[3:6]), tuple(v[6:9]), v[9])
 
 
 def exact_blocked(p, l, c, r) -> bool:
-    """The three signs in exact rational arithmetic, for one configuration."""
+    """The three signs in exact arithmetic, for one configuration."""
     q = _exact_quadratic(p, l, c, r)
     return bool(algebra.shadow_signs(algebra.discriminant(q), q.b, q.a + q.b))
 
 
 def exact_delta_sign(p, l, c, r) -> int:
-    """sign(Delta_s) in exact rational arithmetic, for one configuration."""
+    """sign(Delta_s) in exact arithmetic, for one configuration."""
     v = algebra.discriminant(_exact_quadratic(p, l, c, r))
     return (v > 0) - (v < 0)
 

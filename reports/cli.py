@@ -218,8 +218,7 @@ def cmd_report(args: argparse.Namespace) -> int:
     out = Path(args.out)
     check_folder(out)
     plan = report.Settings.make(args.quick)
-    steps = 1 + len(scenes) * (len(plan.sizes) + 1) + 40 + 2
-    with Progress(steps, "report") as bar:
+    with Progress(report.progress_steps(scenes, plan), "report") as bar:
         doc = report.write(scenes, out, quick=args.quick, progress=bar.step)
     th = doc["theorems"]["theorems"]
     proved = sum(t["proof"]["status"] == "proved" for t in th)

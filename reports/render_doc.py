@@ -253,6 +253,32 @@ def _simulator_text(d: dict) -> list[str]:
     ] + ([d["note"]] if d.get("note") else [])
 
 
+TIME_HEAD = ["part", "seconds", "proof", "property check", "necessity", "controls"]
+
+
+def _time_text(env: dict) -> str:
+    sec = env["sections"]
+    side = sec["side_by_side"]
+    return (f"The run took {env['seconds']} s. Its theorems, scenes, derivatives and ledger ran side by side on "
+            f"{side['processes']} processes: {side['busy_seconds']:.1f} s of work in {side['wall_seconds']:.1f} s. "
+            "The sections that publish timings then ran one at a time, so that no neighbour's load is in them.")
+
+
+def _time_rows(env: dict) -> list[list]:
+    """Where the run's time went: each theorem by part, the other side-by-side tasks, then the timed sections."""
+    sec = env["sections"]
+    side = sec["side_by_side"]
+    rows: list[list] = [[f"theorem {tid}", f"{t['seconds']:.1f}", f"{t['proof']:.2f}", f"{t['property']:.2f}",
+                         f"{t['necessity']:.2f}", f"{t['controls']:.2f}"] for tid, t in side["theorems"].items()]
+    rows += [[name, f"{seconds:.1f}", "", "", "", ""] for name, seconds in side["sections"].items()]
+    rows += [[f"{name} (alone)", f"{seconds:.1f}", "", "", "", ""] for name, seconds in sec["one_at_a_time"].items()]
+    return rows
+
+
+def _environment_rows(env: dict) -> list[list]:
+    return [[k, v] for k, v in env.items() if k != "sections"]
+
+
 def to_markdown(doc: dict) -> str:
     env = doc["environment"]
     lines = ["# Chapter 3, proved by testing — report", "",
@@ -318,7 +344,8 @@ def to_markdown(doc: dict) -> str:
     lines += ["", "## Pitfalls, measured", "", _md_table(["claim (seed)", "measured here"],
                                                         [[r["claim"], r["measured"]] for r in pit["seed_vs_measured"]]),
               "", "Seed Cell 2 re-measured: " + ", ".join(f"{k} {_fmt(v)}" for k, v in pit["cell2"].items()), "",
-              "## Environment", "", _md_table(["", ""], [[k, v] for k, v in env.items()]), ""]
+              "## Where this run's time went", "", _time_text(env), "", _md_table(TIME_HEAD, _time_rows(env)), "",
+              "## Environment", "", _md_table(["", ""], _environment_rows(env)), ""]
     return "\n".join(lines)
 
 
@@ -417,5 +444,7 @@ def to_html(doc: dict) -> str:
     parts += ["<h2>Pitfalls, measured</h2>",
               _html_table(["claim (seed)", "measured here"], [[r["claim"], r["measured"]] for r in pit["seed_vs_measured"]]),
               "<p>Seed Cell 2 re-measured:</p>", _html_table(["", ""], [[k, v] for k, v in pit["cell2"].items()]),
-              "<h2>Environment</h2>", _html_table(["", ""], [[k, v] for k, v in env.items()]), CHECK, "</body></html>"]
+              "<h2>Where this run's time went</h2>", f"<p>{_e(_time_text(env))}</p>",
+              _html_table(TIME_HEAD, _time_rows(env)),
+              "<h2>Environment</h2>", _html_table(["", ""], _environment_rows(env)), CHECK, "</body></html>"]
     return "\n".join(parts)

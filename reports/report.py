@@ -17,6 +17,7 @@ import sys
 import time
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import hypothesis
 import mpmath
@@ -25,14 +26,14 @@ import numpy as np
 import sympy
 import z3
 
+import theorems
 from renderers import Scene, boundaries, census, render
 from renderers.effects import analyse
 
-from . import accuracy, derivatives, figures, live, peers, performance
+from . import accuracy, derivatives, figures, live, peers, performance, verify
 from ._files import replace_folder
 from .render_doc import to_html, to_markdown
 from .seed_checks import cell2_skipped
-from .verify import verify_failed, verify_theorems
 
 SCHEMA_VERSION = 1
 ROOT = Path(__file__).resolve().parents[1]
@@ -65,10 +66,15 @@ class Settings:
 # ---------------------------------------------------------------------------------------
 
 
-def theorems_section(plan: Settings, progress) -> dict:
-    progress("theorems: proofs, property checks, necessity")
-    doc = verify_theorems(None, plan.profile, progress=False, slow=not plan.quick)
-    doc["failures"] = verify_failed(doc)
+def theorem_entry(theorem_id: str, plan: Settings) -> dict:
+    """One theorem's proof, property check, necessity searches and controls, as the ``verify`` document holds it."""
+    verify.use_profile(plan.profile)
+    return verify.verify_one(theorems.get(theorem_id), plan.profile, slow=not plan.quick)
+
+
+def theorems_section(entries: list[dict], plan: Settings) -> dict:
+    doc = {"profile": plan.profile, "theorems": entries}
+    doc["failures"] = verify.verify_failed(doc)
     return doc
 
 
@@ -119,7 +125,7 @@ def effects_section(scenes: list[tuple[str, Scene]]) -> list[dict]:
 
 def accuracy_section(plan: Settings, fig_dir: Path, scenes, progress) -> dict:
     cfg = accuracy.Config.quick() if plan.quick else accuracy.Config()
-    doc = accuracy.measure(scenes if not plan.quick else scenes[:2], cfg, lambda m: progress(f"accuracy: {m}"))
+    doc = accuracy.measure(scenes[:2] if plan.quick else scenes, cfg, lambda m: progress(f"accuracy: {m}"))
     (fig_dir / "accuracy.png").write_bytes(accuracy.plot(doc))
     doc["figure"] = "figures/accuracy.png"
     doc["summary"] = accuracy.summary(doc)
@@ -127,7 +133,7 @@ def accuracy_section(plan: Settings, fig_dir: Path, scenes, progress) -> dict:
 
 
 def performance_section(plan: Settings, fig_dir: Path, progress) -> dict:
-    doc = performance.section(plan.quick, progress, os.cpu_count() or 1)
+    doc = performance.section(plan.quick, progress, cores())
     if doc.get("scale", {}).get("series"):
         (fig_dir / "scale.png").write_bytes(performance.scale_figure(doc["scale"]))
         doc["scale"]["figure"] = "figures/scale.png"
@@ -155,7 +161,7 @@ def environment_section(plan: Settings, started: float, load_at_start: dict) -> 
     end = performance.load()
     return {
         "load_average_at_start": load_at_start, "load_average_at_end": end,
-        "busy": performance.busy(load_at_start, end, os.cpu_count() or 1),
+        "busy": performance.busy(load_at_start, end, cores()),
         "peer": peers.mitsuba_version() or peers.why_not(),
         "python": sys.version.split()[0], "platform": platform.platform(), "machine": platform.machine(),
         "cpus": os.cpu_count(), "numpy": np.__version__, "sympy": sympy.__version__, "mpmath": mpmath.__version__,
@@ -171,25 +177,133 @@ def environment_section(plan: Settings, started: float, load_at_start: dict) -> 
 # ---------------------------------------------------------------------------------------
 
 
-def build(scenes: list[tuple[str, Scene]], plan: Settings, work: Path, progress=lambda m: None) -> dict:
+def cores() -> int:
+    """The cores this process may run on (its CPU affinity), not the machine's count."""
+    return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
+
+
+def _task(name: str, fn, *args) -> tuple[str, float, Any]:
+    """Run one section's work in a pool worker (or in this process): its name, its seconds, its result."""
+    t0 = time.perf_counter()
+    value = fn(*args)
+    return name, time.perf_counter() - t0, value
+
+
+def side_by_side_tasks(scenes: list[tuple[str, Scene]], plan: Settings, fig_dir: Path) -> list[tuple]:
+    """The independent sections that publish no timing: each theorem on its own, each scene, the derivatives,
+    the effects ledger.  The long ones go first, so that none is started last: the theorems whose every example
+    is costly (``examples_for`` below the profile's count), then the derivatives (whole frames differentiated)."""
+    costly = [t for t in theorems.registry() if t.examples_for(1000) < 1000]
+    others = [t for t in theorems.registry() if t not in costly]
+    return ([(f"theorem {t.id}", theorem_entry, t.id, plan) for t in costly]
+            + [("derivatives", derivatives.section, 64 if plan.quick else 128, fig_dir, _silent)]
+            + [(f"theorem {t.id}", theorem_entry, t.id, plan) for t in others]
+            + [(f"scene {label}", scene_section, label, s, plan, fig_dir, _silent) for label, s in scenes]
+            + [("effects", effects_section, scenes)])
+
+
+def progress_steps(scenes: list[tuple[str, Scene]], plan: Settings) -> int:
+    """How many progress steps :func:`build` reports: one per side-by-side task, then the timed sections'."""
+    accuracy_scenes = scenes[:2] if plan.quick else scenes
+    return len(side_by_side_tasks(scenes, plan, Path("."))) + 1 + accuracy.steps(accuracy_scenes) + 1
+
+
+def _silent(_message: str) -> None:
+    """A pool worker's progress: the parent reports each section as it ends."""
+
+
+def _run_side_by_side(tasks: list[tuple], workers: int, progress) -> dict[str, tuple[float, Any]]:
+    """Every task's (seconds, result), on ``workers`` processes side by side (1: in this process, in order).
+
+    The workers are spawned, not forked: the parent already runs numba's and the fused renderer's threads, which
+    a fork would copy mid-state.  Each result is the same as the task run alone (every section is deterministic,
+    its inputs read-only, its figures written under its own names).  The workers ignore SIGINT; on any exception
+    in the parent (SIGINT or SIGTERM included) or in a task, every worker is terminated before it propagates, so
+    that an interrupted report ends at once and leaves no process behind."""
+    done: dict[str, tuple[float, Any]] = {}
+    if workers <= 1:
+        for name, fn, *args in tasks:
+            _, seconds, value = _task(name, fn, *args)
+            done[name] = (seconds, value)
+            progress(f"{name}: {seconds:.0f} s")
+        return done
+    import multiprocessing
+
+    pool = multiprocessing.get_context("spawn").Pool(processes=workers, initializer=_ignore_sigint)
+    try:
+        for name, seconds, value in pool.imap_unordered(_task_of, tasks):
+            done[name] = (seconds, value)
+            progress(f"{name}: {seconds:.0f} s")
+        pool.close()
+    except BaseException:
+        pool.terminate()
+        raise
+    finally:
+        pool.join()
+    return {name: done[name] for name, *_ in tasks}  # in the tasks' order, whichever ended first
+
+
+def _task_of(task: tuple) -> tuple[str, float, Any]:
+    return _task(*task)
+
+
+def _ignore_sigint() -> None:
+    """A pool worker leaves Ctrl-C to the parent, which ends the pool."""
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+def build(scenes: list[tuple[str, Scene]], plan: Settings, work: Path, progress=lambda m: None,
+          workers: int | None = None) -> dict:
+    """The report's document, its figures written under ``work``.  The sections that publish no timing run on
+    ``workers`` processes (default: every core this process may use); then the timed ones, one at a time."""
     started = time.perf_counter()
     load_at_start = performance.load()
     fig_dir = work / "figures"
     fig_dir.mkdir(parents=True)
+    workers = cores() if workers is None else workers
+    pool_started = time.perf_counter()
+    done = _run_side_by_side(side_by_side_tasks(scenes, plan, fig_dir), workers, progress)
+    pool_seconds = time.perf_counter() - pool_started
     doc: dict = {"schema_version": SCHEMA_VERSION}
-    doc["theorems"] = theorems_section(plan, progress)
-    doc["scenes"] = [scene_section(label, s, plan, fig_dir, progress) for label, s in scenes]
-    doc["derivatives"] = derivatives.section(64 if plan.quick else 128, fig_dir, progress)
-    doc["simulator"] = live.section(fig_dir, progress)
-    doc["effects"] = effects_section(scenes)
-    doc["accuracy"] = accuracy_section(plan, fig_dir, scenes, progress)
-    doc["performance"] = performance_section(plan, fig_dir, progress)
+    doc["theorems"] = theorems_section([done[f"theorem {t.id}"][1] for t in theorems.registry()], plan)
+    doc["scenes"] = [done[f"scene {label}"][1] for label, _ in scenes]
+    doc["derivatives"] = done["derivatives"][1]
+    doc["simulator"] = doc["effects"] = doc["accuracy"] = doc["performance"] = None  # the sections' order
+    timed: dict[str, float] = {}
+    # the sections that publish timings, one at a time after the others: no neighbour's load is in them
+    for name, fn in (("simulator", lambda: live.section(fig_dir, progress)),
+                     ("accuracy", lambda: accuracy_section(plan, fig_dir, scenes, progress)),
+                     ("performance", lambda: performance_section(plan, fig_dir, progress))):
+        t0 = time.perf_counter()
+        doc[name] = fn()
+        timed[name] = time.perf_counter() - t0
+    doc["effects"] = done["effects"][1]
     doc["pitfalls"] = pitfalls_section(doc["scenes"])
     doc["environment"] = environment_section(plan, started, load_at_start)
+    doc["environment"]["sections"] = sections_record(done, timed, pool_seconds, workers)
     (work / "report.json").write_text(json.dumps(doc, indent=2, default=_json_default) + "\n")
     (work / "report.md").write_text(to_markdown(doc))
     (work / "index.html").write_text(to_html(doc))
     return doc
+
+
+def sections_record(done: dict[str, tuple[float, Any]], timed: dict[str, float], pool_seconds: float,
+                    workers: int) -> dict:
+    """Where the run's time went: each section's seconds (a theorem's by part), the side-by-side phase's wall
+    seconds and its processes, and the timed sections' seconds (run one at a time after it)."""
+    by_theorem = {}
+    for name, (seconds, value) in done.items():
+        if name.startswith("theorem "):
+            by_theorem[value["id"]] = {"seconds": round(seconds, 2), **value["seconds"]}
+    side_by_side = {name: round(seconds, 2) for name, (seconds, _) in done.items() if not name.startswith("theorem ")}
+    return {
+        "side_by_side": {"wall_seconds": round(pool_seconds, 2), "processes": workers,
+                         "busy_seconds": round(sum(s for s, _ in done.values()), 2),
+                         "theorems": by_theorem, "sections": side_by_side},
+        "one_at_a_time": {name: round(seconds, 2) for name, seconds in timed.items()},
+    }
 
 
 def _json_default(o):

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import sys
+import time
 
 from hypothesis import settings
 from hypothesis.configuration import set_hypothesis_home_dir
@@ -17,16 +18,7 @@ def verify_theorems(theorem_id: str | None, profile: str, *, progress: bool = Tr
 
     ``slow`` also runs each theorem's slow measurements into its evidence notes (the full report does).
     """
-    if profile not in profiles.EXAMPLES:
-        raise InvalidArgument(f"unknown profile {profile!r}; choose one of {', '.join(profiles.EXAMPLES)}")
-    profiles.register()
-    # Hypothesis keeps a cache of source constants in its home folder, ./.hypothesis by default: move it into the
-    # suite's own cache, so verify and the report write nothing where they run
-    set_hypothesis_home_dir(cache_root() / "hypothesis")
-    # ci derandomizes: the same commit gives the same numbers; no example database, so that verify and the
-    # report write nothing (no .hypothesis folder) where they run
-    settings.register_profile(f"{profile}-no-database", settings.get_profile(profile), database=None)
-    settings.load_profile(f"{profile}-no-database")
+    use_profile(profile)
     chosen = theorems.registry()
     if theorem_id is not None:
         try:
@@ -37,23 +29,52 @@ def verify_theorems(theorem_id: str | None, profile: str, *, progress: bool = Tr
     for t in chosen:
         if progress:
             print(f"  verifying {t.id} {t.title} ...", file=sys.stderr, flush=True)
-        proof = t.prove()
-        evidence = t.verify(max_examples=profiles.EXAMPLES[profile]).as_dict()
-        if slow and t.slow_measurements is not None:
-            evidence["notes"] = {**(evidence.get("notes") or {}), **t.slow_measurements()}
-        necessity = t.necessity()
-        controls = [_control(c) for c in t.controls()]
-        out.append({
-            "id": t.id, "title": t.title, "statement": t.statement,
-            "hypotheses": [{"name": h.name, "statement": h.statement} for h in t.hypotheses],
-            "reference": t.reference,
-            "proof": proof.as_dict(),
-            "evidence": evidence,
-            "controls": controls,
-            "necessity": [n.as_dict() for n in necessity],
-            "findings": list(t.findings),
-        })
+        out.append(verify_one(t, profile, slow=slow))
     return {"profile": profile, "theorems": out}
+
+
+def verify_one(t: theorems.Theorem, profile: str, *, slow: bool = False) -> dict:
+    """One theorem's entry of the ``verify`` document, with the seconds each part took (``seconds``)."""
+    seconds: dict[str, float] = {}
+
+    def timed(part: str, fn):
+        t0 = time.perf_counter()
+        value = fn()
+        seconds[part] = round(time.perf_counter() - t0, 3)
+        return value
+
+    proof = timed("proof", t.prove)
+    evidence = timed("property", lambda: t.verify(max_examples=profiles.EXAMPLES[profile]).as_dict())
+    if slow and t.slow_measurements is not None:
+        notes = timed("slow_measurements", t.slow_measurements)
+        evidence["notes"] = {**(evidence.get("notes") or {}), **notes}
+    necessity = timed("necessity", t.necessity)
+    controls = timed("controls", lambda: [_control(c) for c in t.controls()])
+    return {
+        "id": t.id, "title": t.title, "statement": t.statement,
+        "hypotheses": [{"name": h.name, "statement": h.statement} for h in t.hypotheses],
+        "reference": t.reference,
+        "proof": proof.as_dict(),
+        "evidence": evidence,
+        "controls": controls,
+        "necessity": [n.as_dict() for n in necessity],
+        "findings": list(t.findings),
+        "seconds": seconds,
+    }
+
+
+def use_profile(profile: str) -> None:
+    """Load ``profile`` (without an example database) in this process, as :func:`verify_theorems` does."""
+    if profile not in profiles.EXAMPLES:
+        raise InvalidArgument(f"unknown profile {profile!r}; choose one of {', '.join(profiles.EXAMPLES)}")
+    profiles.register()
+    # Hypothesis keeps a cache of source constants in its home folder, ./.hypothesis by default: move it into the
+    # suite's own cache, so verify and the report write nothing where they run
+    set_hypothesis_home_dir(cache_root() / "hypothesis")
+    # ci derandomizes: the same commit gives the same numbers; no example database, so that verify and the
+    # report write nothing (no .hypothesis folder) where they run
+    settings.register_profile(f"{profile}-no-database", settings.get_profile(profile), database=None)
+    settings.load_profile(f"{profile}-no-database")
 
 
 #: a negative control's rejection message, as the report shows it

@@ -228,8 +228,9 @@ def transport_reference(case: Case, deriv: dv.Derivative,
                         pixels: list[tuple[int, int]]) -> tuple[np.ndarray, np.ndarray]:
     """(c)'s reference and tolerance at the pixels (j, i), (len(pixels), 3) each: central differences of the
     independently integrated pixel averages, and the a posteriori bound on |total - reference|: FD at h and 2h
-    (Richardson), the derivative's own tracing at two oversamplings, its quadrature's own error estimate, and
-    the integrator's tolerance divided by the step."""
+    (Richardson), the derivative's own tracing at two oversamplings (its boundary part, the one part the
+    oversampling changes), its quadrature's own error estimate, and the integrator's tolerance divided by the
+    step."""
     h = fd_step(case.scene, case.parameter, AVERAGE_STEP)
     v = dv.value_of(case.scene, case.parameter)
     w, hh = deriv.frame.width, deriv.frame.height
@@ -242,13 +243,12 @@ def transport_reference(case: Case, deriv: dv.Derivative,
         return (plus - minus) / (2 * step_h), (e_plus + e_minus) / (2 * step_h)
 
     (f_h, e_h), (f_2h, e_2h) = fd(h), fd(2 * h)
-    finer = dv.derivative(case.scene, case.parameter, w, hh, oversample=2 * deriv.oversample)
-    got = np.array([deriv.total[j, i] for j, i in pixels])
-    got_fine = np.array([finer.total[j, i] for j, i in pixels])
+    finer = dv.boundary_part(case.scene, case.parameter, w, hh, oversample=2 * deriv.oversample)
+    tracing = np.array([np.abs(deriv.boundary[j, i] - finer[j, i]) for j, i in pixels])
     # the integrator's tolerance is 1e-10 of a pixel average (2e-6 after the difference quotient's 1 / (2 h) at
     # the chapter's scale); where it could not reach it (its depth or piece budget), its own estimate says so
-    quad = np.array([deriv.quadrature_error[j, i] + finer.quadrature_error[j, i] for j, i in pixels])
-    return f_h, 4.0 * (np.abs(f_h - f_2h) + np.abs(got - got_fine) + quad + e_h + e_2h) + 2e-10 / h
+    quad = np.array([deriv.quadrature_error[j, i] for j, i in pixels])
+    return f_h, 4.0 * (np.abs(f_h - f_2h) + tracing + quad + e_h + e_2h) + 2e-10 / h
 
 
 def check_total(case: Case, deriv: dv.Derivative, pixels: list[tuple[int, int]]) -> bool:

@@ -9,6 +9,13 @@ import pytest
 from theorems.inputs.families import population
 
 
+def pytest_collection_modifyitems(items):
+    """Under -n, every benchmark shares one worker: the session's seeded populations are built once."""
+    for item in items:
+        if "tests/bench/" in item.nodeid.replace("\\", "/"):
+            item.add_marker(pytest.mark.xdist_group("bench"))
+
+
 def rounds(n: int) -> int:
     """Rounds per variant: ``n``, or a quarter (at least 3) when SYMRENDER_BENCH_QUICK is set (the quick report)."""
     return max(3, n // 4) if os.environ.get("SYMRENDER_BENCH_QUICK") else n

@@ -29,6 +29,9 @@ from theorems.inputs.scenes import scenes
 
 from .._budget import examples
 
+#: under -n, this module's tests share one worker, so its module-scoped fixtures are built once
+pytestmark = pytest.mark.xdist_group("test_derivative")
+
 CHAPTER = Scene.default()
 #: issue 14 (deep profile): a sphere 0.03 across seen from 68 times as far, where a flat 1e-10 failed
 ISSUE_14_FAR_SPHERE = Scene(
@@ -224,6 +227,24 @@ def test_the_smooth_part_is_within_its_running_error_bound_of_the_same_terms_in_
     assert not bad.any(), (f"d/d {parameter}: {int(bad.sum())} of {bad.size} smooth-part values are off the same "
                            f"terms in mpmath by more than smooth_radius, up to {float((off / bound[counted]).max()):.3g}"
                            " times it")
+
+
+@settings(max_examples=examples(0.05, 20))
+@given(scenes(max_spheres=2, max_lights=2), st.integers(0, 2**32 - 1))
+@example(CHAPTER, 0)
+def test_a_point_s_piece_code_is_the_same_alone_as_among_other_points_and_as_smooth_pieces_says(scene, seed):
+    # the quadrature's breakpoint searches compare piece codes computed in different calls: a point's code must not
+    # depend on the points it shares a call with (a shadowed point facing its light is where it could)
+    norm = scene.normalized()
+    rng = np.random.default_rng(seed)
+    h = norm.half_width
+    x, y = rng.uniform(-h, h, 96), rng.uniform(-h, h, 96)
+    together = dv.piece_codes(norm, x, y)
+    alone = np.array([dv.piece_codes(norm, x[i:i + 1], y[i:i + 1])[0] for i in range(x.size)])
+    np.testing.assert_array_equal(together, alone)
+    colour, code = dv.shade(norm, x, y)
+    _smooth, pieces = dv.smooth_pieces(norm, dv.parse(norm, dv.parameters(norm)[0]), x, y, code, colour)
+    np.testing.assert_array_equal(together, pieces)
 
 
 def test_every_parameter_name_is_accepted_and_an_unknown_one_is_refused_with_the_list():

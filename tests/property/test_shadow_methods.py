@@ -17,6 +17,7 @@ from fractions import Fraction
 import numpy as np
 import pytest
 from hypothesis import example, given, settings, target
+from hypothesis import strategies as st
 
 from renderers import algebra, floats, shadow, visibility
 from renderers.rounding import Running
@@ -61,6 +62,42 @@ def test_certified_is_never_wrong_on_any_family(family):
     got = shadow.blocked(batch.p, batch.l, batch.c, batch.r, method="certified")
     truth = np.array([shadow.exact_blocked(*batch.row(i)) for i in range(len(batch))])
     np.testing.assert_array_equal(got, truth)
+
+
+def exact_answers(p, l, c, r) -> tuple[bool, int]:
+    """Blocked and sign(Delta_s) from :func:`exact_values`, this module's own Fraction arithmetic."""
+    delta, b2, ab = exact_values(p, l, c, r)
+    return bool(delta >= 0 and b2 < 0 and ab > 0), (delta > 0) - (delta < 0)
+
+
+#: any finite double, subnormals included, of either sign
+ANY_DOUBLE = st.floats(allow_nan=False, allow_infinity=False)
+
+
+@pytest.mark.parametrize("family", sorted(SHADOW_FAMILIES))
+def test_the_exact_fallback_in_scaled_integers_answers_as_fraction_arithmetic_on_every_family(family):
+    # the certified predicate's last stage runs the one formula on integers (every input times one power of two):
+    # the same answers as rationals, where the hard families put Delta_s, b2 and a2 + b2 at or near zero
+    @settings(max_examples=examples(0.2, 20))
+    @given(shadow_cases(family))
+    def prop(case):
+        assert (shadow.exact_blocked(*case), shadow.exact_delta_sign(*case)) == exact_answers(*case)
+
+    prop()
+    batch = population(family, batch_size(300), seed=13)
+    for i in range(len(batch)):
+        assert (shadow.exact_blocked(*batch.row(i)), shadow.exact_delta_sign(*batch.row(i))) == \
+            exact_answers(*batch.row(i)), batch.row(i)
+
+
+@settings(max_examples=examples(0.5, 50))
+@given(st.lists(ANY_DOUBLE, min_size=9, max_size=9), ANY_DOUBLE)
+@example([5e-324, 0.0, 0.0, 0.0, 0.0, 1e308, 0.0, 0.0, 1e300], 1e300)    # the two ends of the double range
+@example([1.0, 0.0, 0.0, -1.0, 0.0, 0.0, 0.0, 1.0, 0.0], 1.0)           # a segment tangent to the sphere: Delta_s = 0
+@example([3.0, 0.0, 0.0, -3.0, 0.0, 0.0, 0.0, 0.0, 0.0], 1.0)           # through the centre
+def test_the_exact_fallback_in_scaled_integers_answers_as_fraction_arithmetic_across_the_double_range(v, r):
+    p, l, c = np.array(v[0:3]), np.array(v[3:6]), np.array(v[6:9])
+    assert (shadow.exact_blocked(p, l, c, r), shadow.exact_delta_sign(p, l, c, r)) == exact_answers(p, l, c, r)
 
 
 @pytest.mark.parametrize("family", sorted(SHADOW_FAMILIES))

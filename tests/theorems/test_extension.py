@@ -18,6 +18,9 @@ import pytest
 
 import theorems
 
+#: under -n, this module's tests share one worker, so its module-scoped fixtures are built once
+pytestmark = pytest.mark.xdist_group("test_extension")
+
 ROOT = Path(__file__).resolve().parents[2]
 
 
@@ -67,11 +70,15 @@ def test_symrender_verify_runs_the_new_theorem(chapter4):
     assert re.search(r"^4\.1\s+proved\s+1/1\s+\d+\s+\d+\s+0\s+1/1 found", proc.stdout, re.M), proc.stdout
 
 
-@pytest.mark.slow
 def test_the_report_s_theorem_section_includes_the_new_theorem(chapter4):
-    code = ("import json; from reports.report import Settings, theorems_section; "
-            "doc = theorems_section(Settings.make(True), lambda m: None); "
-            "print(json.dumps([(t['id'], t['proof']['status']) for t in doc['theorems']]))")
-    proc = _run(["-c", code], chapter4, timeout=1200)
+    # the report runs one task per registered theorem (every other theorem's entry is the report's own tests')
+    code = ("import json; from pathlib import Path; from reports.report import Settings, side_by_side_tasks, "
+            "theorem_entry, theorems_section; plan = Settings.make(True); "
+            "names = [t[0] for t in side_by_side_tasks([], plan, Path('.'))]; "
+            "doc = theorems_section([theorem_entry('4.1', plan)], plan); "
+            "print(json.dumps([names, [(t['id'], t['proof']['status']) for t in doc['theorems']], doc['failures']]))")
+    proc = _run(["-c", code], chapter4, timeout=600)
     assert proc.returncode == 0, proc.stderr[-2000:]
-    assert ["4.1", "proved"] in json.loads(proc.stdout.strip().splitlines()[-1])
+    names, entries, failures = json.loads(proc.stdout.strip().splitlines()[-1])
+    assert "theorem 4.1" in names and "theorem 3.1" in names
+    assert entries == [["4.1", "proved"]] and failures == []

@@ -7,43 +7,125 @@ import re
 import types
 from fractions import Fraction
 
+import mpmath
 import sympy as sp
 
 from renderers import codegen, generated
 from renderers import expressions as ex
 
 
-def _symbolic_namespace() -> dict:
-    """Run the generated text on sympy symbols: np.sqrt -> sqrt, np.maximum -> Max."""
-    shim = types.SimpleNamespace(sqrt=sp.sqrt, maximum=lambda a, b: sp.Max(a, b))
+def _namespace(sqrt, maximum, rational) -> dict:
+    """The generated text run in another arithmetic: np.sqrt -> ``sqrt``, np.maximum -> ``maximum``, and every float
+    literal (all are dyadic, hence exact) read as the rational it is, through ``rational(p, q)``."""
+    shim = types.SimpleNamespace(sqrt=sqrt, maximum=maximum)
     namespace: dict = {}
     text = codegen.TARGET.read_text().replace("import numpy as np", "")
-    # every float literal is dyadic, hence exact: read it as the rational it is, not as a 15-digit sympy Float
     text = re.sub(r"(?<![\w.])(\d+\.\d*(?:e[-+]?\d+)?)", r'_R("\1")', text)
-    exec(compile(text, str(codegen.TARGET), "exec"), {"np": shim, "_R": sp.Rational}, namespace)
+
+    def literal(t: str):
+        q = sp.Rational(t)
+        return rational(int(q.p), int(q.q))
+
+    exec(compile(text, str(codegen.TARGET), "exec"), {"np": shim, "_R": literal}, namespace)
     return namespace
 
 
+def _symbolic_namespace() -> dict:
+    """The generated text on sympy numbers, exactly."""
+    return _namespace(sp.sqrt, lambda a, b: sp.Max(a, b), sp.Rational)
+
+
+#: digits of the interval evaluation; the comparison is to 40
+INTERVAL_DIGITS = 80
+
+
+def _interval_max(a, b):
+    """An enclosure of max(a, b) for intervals (or numbers) a and b."""
+    a, b = mpmath.iv.mpf(a), mpmath.iv.mpf(b)
+    return mpmath.iv.mpf([max(a.a, b.a), max(a.b, b.b)])
+
+
+def _interval_namespace() -> dict:
+    """The generated text in mpmath interval arithmetic: every operation's result encloses the exact one."""
+    iv = mpmath.iv
+    return _namespace(iv.sqrt, _interval_max, lambda p, q: iv.mpf(p) / q)
+
+
+def _within(o, w) -> bool:
+    """Exactly: |o - w| <= 1e-40 (1 + |w|), for sympy numbers o and w."""
+    return bool(abs(sp.N(o - w, 50)) <= sp.Float(10) ** -40 * (1 + abs(sp.N(w, 50))))
+
+
+def _rational(rng: random.Random, lo: float, hi: float) -> sp.Rational:
+    return sp.Rational(Fraction(rng.uniform(lo, hi)).limit_denominator(10**6))
+
+
+def _hits(values: dict) -> bool:
+    """Whether the camera ray through the pixel meets the sphere: Delta = b^2 - A c > 0 (expressions' own)."""
+    return bool(ex.camera_hit().delta.subs(values) > 0)
+
+
 def test_the_generated_code_computes_the_sympy_expressions():
-    """At random rational points, each generated function equals its expression to 40 digits."""
-    namespace = _symbolic_namespace()
+    """At random rational points, each generated function equals its expression to 40 digits.
+
+    Decided first on enclosures: both sides in 80-digit interval arithmetic (the generated text, and sympy's
+    expression lambdified with its rationals as intervals), where every bound holds, so the comparison is
+    certain whenever the enclosure of |o - w| lies entirely below the tolerance or entirely above it; what the
+    enclosures cannot decide (and every Boolean output) is decided exactly, in sympy, as a whole.
+    """
+    iv = mpmath.iv
+    exact_ns, interval_ns = _symbolic_namespace(), _interval_namespace()
     rng = random.Random(3)
+    decided = {"intervals": 0, "exact": 0}
     for g in ex.generated():
-        fn = namespace[g.name]
+        boolean = any(isinstance(sp.sympify(w), sp.logic.boolalg.Boolean) for w in g.outputs)
+        interval_expr = None if boolean else sp.lambdify(
+            g.args, list(g.outputs), modules=[{"sqrt": iv.sqrt, "Max": _interval_max, "mpf": iv.mpf}, "mpmath"])
         for _ in range(5):
-            values = {a: sp.Rational(Fraction(rng.uniform(0.2, 3.0)).limit_denominator(10**6)) for a in g.args}
-            if ex.e in values:  # keep the camera outside and the pixel near the axis, where Delta >= 0
+            values = {a: _rational(rng, 0.2, 3.0) for a in g.args}
+            if ex.e in values:  # the camera outside, the pixel near the axis and the sphere on it: Delta > 0
                 values[ex.e] = sp.Integer(20)
                 values.update({ex.x: sp.Rational(1, 10), ex.y: sp.Rational(-1, 7)})
-            got = fn(*[values[a] for a in g.args])
-            got = got if isinstance(got, tuple) else (got,)
-            for out, want in zip(got, g.outputs, strict=True):
-                w = sp.sympify(want).subs(values)
-                o = sp.sympify(out).subs(values)
-                if isinstance(w, sp.logic.boolalg.Boolean) or w in (sp.true, sp.false):
-                    assert bool(o) == bool(w), g.name
-                else:
-                    assert abs(sp.N(o - w, 50)) <= sp.Float(10) ** -40 * (1 + abs(sp.N(w, 50))), g.name
+                if set(ex.SPHERE.params) <= set(values):
+                    cx, cy, cz, r = ex.SPHERE.params
+                    values.update({cx: _rational(rng, -0.1, 0.1), cy: _rational(rng, -0.1, 0.1),
+                                   cz: _rational(rng, -3.0, -1.0), r: _rational(rng, 1.0, 2.0)})
+                    assert _hits(values), values
+            args = [values[a] for a in g.args]
+            undecided = list(range(len(g.outputs)))
+            if interval_expr is not None:
+                saved, iv.dps = iv.dps, INTERVAL_DIGITS
+                try:
+                    point = [iv.mpf(int(v.p)) / int(v.q) for v in args]
+                    got = interval_ns[g.name](*point)
+                    got = got if isinstance(got, tuple) else (got,)
+                    want = interval_expr(*point)
+                except mpmath.libmp.ComplexResult:  # a square root's enclosure reaches below 0: decided exactly
+                    got = want = ()
+                finally:
+                    iv.dps = saved
+                if got:
+                    undecided = []
+                    for k, (o, w) in enumerate(zip(got, want, strict=True)):
+                        gap = abs(iv.mpf(o) - iv.mpf(w))
+                        tol = iv.mpf(10) ** -40 * (1 + abs(iv.mpf(w)))
+                        if gap.b <= tol.a:
+                            decided["intervals"] += 1
+                        else:
+                            assert not gap.a > tol.b, f"{g.name}, output {k}: off by more than 1e-40 (intervals)"
+                            undecided.append(k)
+            if undecided:
+                got = exact_ns[g.name](*args)
+                got = got if isinstance(got, tuple) else (got,)
+                for k in undecided:
+                    o, w = sp.sympify(got[k]).subs(values), sp.sympify(g.outputs[k]).subs(values)
+                    if isinstance(w, sp.logic.boolalg.Boolean) or w in (sp.true, sp.false):
+                        assert bool(o) == bool(w), g.name
+                    else:
+                        assert _within(o, w), f"{g.name}, output {k}: off by more than 1e-40"
+                    decided["exact"] += 1
+    # the enclosures decide most of the gradients' outputs; the Boolean ones are always exact
+    assert decided["intervals"] > 300 and decided["exact"] >= 10, decided
 
 
 def test_the_committed_file_is_what_the_generator_prints_with_this_sympy():

@@ -12,6 +12,9 @@ from pathlib import Path
 
 import pytest
 
+#: under -n, this module's tests share one worker, so its module-scoped fixtures are built once
+pytestmark = pytest.mark.xdist_group("test_notebook")
+
 nbformat = pytest.importorskip("nbformat", reason="the notebook test needs the test extras (nbformat)")
 nbclient = pytest.importorskip("nbclient", reason="the notebook test needs the test extras (nbclient)")
 

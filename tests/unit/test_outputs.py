@@ -182,6 +182,44 @@ def test_issue_12_sigterm_during_a_report_leaves_nothing_behind(tmp_path):
     assert sorted(p.name for p in tmp_path.iterdir()) == []
 
 
+def _children(pid: int) -> list[int]:
+    """The processes whose parent is ``pid`` (Linux's /proc)."""
+    out = []
+    for entry in Path("/proc").iterdir():
+        if entry.name.isdigit():
+            try:
+                fields = (entry / "stat").read_text().rsplit(")", 1)[1].split()
+            except OSError:  # ended meanwhile
+                continue
+            if int(fields[1]) == pid:
+                out.append(int(entry.name))
+    return out
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="reads the process tree from Linux's /proc")
+@pytest.mark.parametrize("signum", [signal.SIGTERM, signal.SIGINT], ids=["SIGTERM", "SIGINT"])
+def test_a_signal_while_the_report_s_sections_run_side_by_side_ends_it_at_once_and_every_worker_with_it(tmp_path,
+                                                                                                       signum):
+    proc = subprocess.Popen([sys.executable, "-m", "reports", "report", "--quick", "--out", str(tmp_path / "r")],
+                            cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.time() + 120
+    while len(_children(proc.pid)) < 2 and time.time() < deadline:  # the pool's workers (and its resource tracker)
+        time.sleep(0.2)
+    workers = _children(proc.pid)
+    assert len(workers) >= 2, "the report never started its side-by-side workers"
+    time.sleep(3)  # well into the tasks: a pool that waits for its running tasks would take minutes
+    proc.send_signal(signum)
+    _out, err = proc.communicate(timeout=30)
+    assert proc.returncode == 128 + signum, err[-500:]
+    assert "interrupted" in err and "Traceback" not in err
+    deadline = time.time() + 10  # the resource tracker leaves once the parent's pipe closes
+    while any(Path(f"/proc/{w}").exists() for w in workers) and time.time() < deadline:
+        time.sleep(0.1)
+    assert not [w for w in workers if Path(f"/proc/{w}").exists()], "a worker outlived the report"
+    assert sorted(p.name for p in tmp_path.iterdir()) == []
+
+
 def test_issue_12_verify_writes_no_hypothesis_folder_where_it_runs(tmp_path):
     proc = subprocess.run([sys.executable, "-m", "reports", "verify", "--theorem", "3.4", "--profile", "dev"],
                           cwd=tmp_path, env={**os.environ, "PYTHONPATH": str(ROOT)}, capture_output=True, text=True,

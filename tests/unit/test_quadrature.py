@@ -6,8 +6,12 @@ import math
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from renderers import quadrature
+from tests._bisection import halving_one_per_call
+from tests._budget import examples
 
 
 def half_plane(c: float, slope: float):
@@ -125,3 +129,37 @@ def test_a_wide_chamber_s_tangency_beside_the_box_s_side_shares_a_bracket_with_i
     assert abs(got[0, 0] - area) <= 1e-10 + err[0, 0], (
         f"box average {got[0, 0]!r} against the exact {area!r}: off by {abs(got[0, 0] - area):.3g}, "
         f"estimate {err[0, 0]:.3g}")
+
+
+def steps_across(cuts: np.ndarray, tilt: float):
+    """A chamber function of the point alone: how many of the cuts lie below x + tilt * y."""
+    def chambers(x, y):
+        return np.searchsorted(cuts, x + tilt * y, side="right").astype(np.int64)
+    return chambers
+
+
+@settings(max_examples=examples(0.2))
+@given(cuts=st.lists(st.floats(-1.0, 1.0), min_size=1, max_size=6, unique=True),
+       ends=st.lists(st.tuples(st.floats(-1.2, 1.2), st.floats(-1.2, 1.2), st.floats(-0.5, 0.5)), min_size=1,
+                     max_size=40),
+       tilt=st.sampled_from([0.0, 0.3, -1.0]), levels=st.integers(0, 40),
+       budget=st.sampled_from([1, 3, 64, quadrature.DESCENT_POINTS]))
+def test_the_many_level_descent_gives_the_brackets_of_one_halving_per_call_bit_for_bit(cuts, ends, tilt, levels,
+                                                                                       budget):
+    chambers = steps_across(np.sort(np.array(cuts)), tilt)
+    inside = np.array([e[0] for e in ends])
+    outside = np.array([e[1] for e in ends])
+    ys = np.array([e[2] for e in ends])
+    code = chambers(inside, ys)
+    calls = []
+
+    def counted(x, y):
+        calls.append(x.size)
+        return chambers(x, y)
+
+    got = quadrature._descend(counted, inside, outside, ys, code, levels, budget)
+    want = halving_one_per_call(chambers, inside, outside, ys, code, levels)
+    assert np.array_equal(got[0], want[0]) and np.array_equal(got[1], want[1]), (got, want)
+    # and the call budget is kept: no call over it, except one level of every bracket at once
+    assert all(n <= max(budget, inside.size) for n in calls), (calls, budget)
+    assert len(calls) <= levels

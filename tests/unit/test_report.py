@@ -16,6 +16,9 @@ from renderers import Scene, census, render
 from reports import report
 from reports.live import chromium as _chromium
 
+#: under -n, this module's tests share one worker, so its module-scoped fixtures are built once
+pytestmark = pytest.mark.xdist_group("test_report")
+
 SCHEMA = json.loads((Path(report.__file__).parent / "schema.json").read_text())
 
 
@@ -30,6 +33,26 @@ def built(tmp_path_factory):
 def test_report_json_validates_against_its_schema(built):
     out, _ = built
     jsonschema.validate(json.loads((out / "report.json").read_text()), SCHEMA)
+
+
+@pytest.mark.slow
+def test_the_report_records_where_its_time_went_by_section_and_each_theorem_by_part(built):
+    out, doc = built
+    sec = doc["environment"]["sections"]
+    side = sec["side_by_side"]
+    assert sorted(side["theorems"]) == sorted(t.id for t in theorems.registry())
+    for tid, parts in side["theorems"].items():
+        assert all(parts[k] >= 0 for k in ("proof", "property", "necessity", "controls")), (tid, parts)
+        # the task's own clock includes its parts' (and the profile's loading)
+        assert parts["seconds"] >= parts["proof"] + parts["property"] + parts["necessity"] + parts["controls"] - 0.05
+    assert set(side["sections"]) == {"scene chapter3", "derivatives", "effects"}
+    assert set(sec["one_at_a_time"]) == {"simulator", "accuracy", "performance"}
+    assert side["busy_seconds"] == pytest.approx(sum(t["seconds"] for t in side["theorems"].values())
+                                                 + sum(side["sections"].values()), abs=0.1)
+    # and the page says it: one row per theorem and section
+    md = (out / "report.md").read_text()
+    assert "## Where this run's time went" in md
+    assert all(f"| theorem {tid} |" in md for tid in side["theorems"])
 
 
 @pytest.mark.slow

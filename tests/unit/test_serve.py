@@ -20,6 +20,9 @@ from reports import serve
 from reports import simulator as sim
 from reports.live import chromium as _chromium
 
+#: under -n, this module's tests share one worker, so its module-scoped fixtures are built once
+pytestmark = pytest.mark.xdist_group("test_serve")
+
 
 @pytest.fixture(scope="module")
 def live():
