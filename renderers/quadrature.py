@@ -91,7 +91,7 @@ def _evaluate(f: Integrand, x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, n
 #: the most points one call of the chamber function takes in :func:`_descend`.  A call through the reference
 #: backend has a fixed cost of about 1 ms, the cost of a few thousand more points, so several levels of halvings
 #: in one call beat one call per level; past about a thousand points the points' own cost takes over.  Chosen by
-#: measurement: 20 halvings of 2 to 32 brackets on the chapter scene took 3 to 5 times less at 1,024 than one
+#: measurement: 20 halvings of 2 to 32 brackets on the chapter scene took 2.6 to 4.3 times less at 1,024 than one
 #: halving per call, and up to 1.6 times more at 4,096 than at 1,024 (tests/bench/test_bench_quadrature.py
 #: times the two ways interleaved)
 DESCENT_POINTS = 1024

@@ -384,8 +384,8 @@ def _exact_quadratic(p, l, c, r) -> algebra.Quadratic:
     integers (every input times 2^k, :func:`_common_scale`).  Each coefficient is homogeneous of degree 2 in the
     inputs, so the signs the predicate reads (of a2 + b2 and b2, degree 2; of Delta_s, degree 4) are those of the
     rational coefficients: the same answers as in Fraction arithmetic, without a gcd at every operation."""
-    v = _common_scale([*np.ravel(p), *np.ravel(l), *np.ravel(c), r])
-    return algebra.segment_quadratic(tuple(v[0:3]), tuple(v[3:6]), tuple(v[6:9]), v[9])
+    px, py, pz, lx, ly, lz, cx, cy, cz, rr = _common_scale([*np.ravel(p), *np.ravel(l), *np.ravel(c), r])
+    return algebra.segment_quadratic((px, py, pz), (lx, ly, lz), (cx, cy, cz), rr)
 
 
 def exact_blocked(p, l, c, r) -> bool:

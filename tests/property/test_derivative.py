@@ -22,7 +22,7 @@ from renderers import derivatives as dv
 from renderers import expressions as ex
 from renderers import generated as gen
 from renderers.camera import pixel_centres
-from renderers.chambers import surface_of
+from renderers.chambers import lit_of, surface_of
 from renderers.rounding import running
 from theorems import boundary_transport as bt
 from theorems.inputs.scenes import scenes
@@ -245,6 +245,33 @@ def test_a_point_s_piece_code_is_the_same_alone_as_among_other_points_and_as_smo
     colour, code = dv.shade(norm, x, y)
     _smooth, pieces = dv.smooth_pieces(norm, dv.parse(norm, dv.parameters(norm)[0]), x, y, code, colour)
     np.testing.assert_array_equal(together, pieces)
+
+
+def test_a_lit_point_s_piece_code_carries_its_light_s_diffuse_and_specular_signs_and_an_unlit_point_s_does_not():
+    # piece code = chamber * 2^(2K+3) + clip bits << 2K + sides; light l's sides are bits 2l (mu > 0) and 2l + 1
+    # (cos > 0), read from the generated light terms here, where the light lights the point, and 0 elsewhere
+    scene = CHAPTER.normalized()
+    n, k_lights = len(scene.spheres), len(scene.lights)
+    h = scene.half_width
+    gx, gy = (v.ravel() for v in np.meshgrid(np.linspace(-h, h, 160), np.linspace(-h, h, 160)))
+    piece = dv.piece_codes(scene, gx, gy)
+    _colour, code = dv.shade(scene, gx, gy)
+    terms = gen.light_terms_blinn if scene.shading.model == "blinn" else gen.light_terms_phong
+    seen = set()
+    for k, sphere in enumerate(scene.spheres):
+        on = np.flatnonzero(surface_of(code, n) == k + 1)
+        args = (*sphere.center, sphere.radius)
+        _delta, t, q = gen.camera_hit(gx[on], gy[on], scene.e, *args)
+        for l, light in enumerate(scene.lights):
+            lit = lit_of(code[on], n, l).astype(bool)
+            mu, cos = terms(gx[on], gy[on], scene.e, t, q, *args, *light.position)
+            for bit, value in ((2 * l, mu > 0), (2 * l + 1, cos > 0)):
+                got = (piece[on] >> bit) & 1
+                np.testing.assert_array_equal(got, (value & lit).astype(np.int64), err_msg=f"sphere {k}, bit {bit}")
+                seen |= {(bit, bool(v), bool(w)) for v, w in zip(value, lit, strict=True)}
+    # the frame holds each sign of each bit where lit, and points a light does not reach that face it
+    assert all((b, True, True) in seen and (b, False, True) in seen for b in range(2 * k_lights)), sorted(seen)
+    assert any((b, True, False) in seen for b in range(0, 2 * k_lights, 2)), sorted(seen)
 
 
 def test_every_parameter_name_is_accepted_and_an_unknown_one_is_refused_with_the_list():

@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from renderers import quadrature
@@ -144,6 +144,8 @@ def steps_across(cuts: np.ndarray, tilt: float):
                      max_size=40),
        tilt=st.sampled_from([0.0, 0.3, -1.0]), levels=st.integers(0, 40),
        budget=st.sampled_from([1, 3, 64, quadrature.DESCENT_POINTS]))
+# 10 brackets within 64 points: 2 levels a round (30 points), where 3 levels (70 points) would pass the budget
+@example(cuts=[0.0], ends=[(-1.0, 1.0, 0.0)] * 10, tilt=0.0, levels=20, budget=64)
 def test_the_many_level_descent_gives_the_brackets_of_one_halving_per_call_bit_for_bit(cuts, ends, tilt, levels,
                                                                                        budget):
     chambers = steps_across(np.sort(np.array(cuts)), tilt)
