@@ -34,7 +34,8 @@ Vector = Any  # a 3-sequence over some arithmetic
 #: the functions numba kernels may call (registered by renderers._jit)
 JITABLE = ("dot", "sub", "cross", "discriminant", "value", "power", "ray_quadratic", "segment_quadratic", "eye",
            "image_point",
-           "camera_quadratic", "near_root", "hit_point", "stable_terms", "shadow_signs", "specular_power",
+           "camera_quadratic", "near_root", "hit_point", "stable_terms", "shadow_signs", "whole_exponent",
+           "specular_power",
            "mirror_direction", "ray_meets_ahead")
 
 
@@ -163,6 +164,11 @@ def shadow_signs(delta_s: Any, b2: Any, ab: Any) -> Any:
 SQUARING_LIMIT = 1 << 16
 
 
+def whole_exponent(n: float) -> bool:
+    """Whether :func:`specular_power` takes max(0, cos) ** n by squaring: n a whole number below SQUARING_LIMIT."""
+    return n == int(n) and 0 <= n < SQUARING_LIMIT
+
+
 def specular_power(cos: Any, n: float) -> Any:
     """max(0, cos) ** n, the specular term, the same way in every arithmetic.
 
@@ -176,7 +182,7 @@ def specular_power(cos: Any, n: float) -> Any:
     Other exponents use ``**``.
     """
     x = (cos > 0) * cos  # max(0, cos) without a branch; NaN stays NaN
-    if n == int(n) and 0 <= n < SQUARING_LIMIT:
+    if whole_exponent(n):
         k = int(n)
         result = 1.0
         while k:

@@ -55,6 +55,7 @@ import sympy as sp
 
 from . import algebra, boundaries, quadrature
 from . import generated as gen
+from ._jit import jit
 from .camera import pixel_centres
 from .chambers import light_bit, lit_of, surface_of
 from .effects import analyse
@@ -209,6 +210,31 @@ def _light_terms(scene: Scene, p: Parameter, x: np.ndarray, y: np.ndarray, code:
             yield on, l, lit, value(mu), value(cos), term
 
 
+@jit
+def _gradient_points(model, x, y, e, cx, cy, cz, r, lx, ly, lz, out):
+    for a in range(x.shape[0]):
+        if model == 0:
+            v = gen.light_gradient_blinn(x[a], y[a], e, cx, cy, cz, r, lx, ly, lz)
+        else:
+            v = gen.light_gradient_phong(x[a], y[a], e, cx, cy, cz, r, lx, ly, lz)
+        for m in range(len(v)):
+            out[m, a] = v[m]
+
+
+_GRADIENT_MODELS = {gen.light_gradient_blinn: 0, gen.light_gradient_phong: 1}
+
+
+def _compiled(fn, x, y, *scalars) -> tuple[np.ndarray, ...]:
+    """``fn(x, y, *scalars)`` for a generated light gradient, point by point in numba: the same operations as on
+    numpy arrays (only + - * / and sqrt, no contraction), so the same values bit for bit, without numpy's
+    temporaries."""
+    x = np.ascontiguousarray(x, dtype=np.float64)
+    y = np.ascontiguousarray(y, dtype=np.float64)
+    out = np.empty((2 + 2 * 10, x.shape[0]))
+    _gradient_points(np.int64(_GRADIENT_MODELS[fn]), x, y, *(float(v) for v in scalars), out)
+    return tuple(out)
+
+
 def smooth_pieces(scene: Scene, p: Parameter, x: np.ndarray, y: np.ndarray, code: np.ndarray,
                   colour: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """dI/dtheta of each point's chamber expression (fixed (u, v)), (n, 3), 0 on the background, and the piece
@@ -225,7 +251,7 @@ def smooth_pieces(scene: Scene, p: Parameter, x: np.ndarray, y: np.ndarray, code
     """
     out = np.zeros(x.shape + (3,))
     sides = np.zeros(x.shape, dtype=np.int64)
-    for on, l, lit, mu, cos, term in _light_terms(scene, p, x, y, code, lambda fn, *a: fn(*a)):
+    for on, l, lit, mu, cos, term in _light_terms(scene, p, x, y, code, _compiled):
         sides[on] |= _sides(l, lit, mu, cos)
         out[on] += np.where(lit[:, None], term, 0.0)
     # a point within rounding of a silhouette (Delta_k computed < 0 where the renderer's decision hit) has no
@@ -263,31 +289,23 @@ def _piece(scene: Scene, code: np.ndarray, sides: np.ndarray, unclipped: np.ndar
 
 def piece_codes(scene: Scene, x: np.ndarray, y: np.ndarray) -> np.ndarray:
     """:func:`smooth_pieces`'s piece codes alone, from the light terms the renderer shades with (mu and the
-    specular cosine), without the derivatives: what the quadrature's breakpoint searches read.
+    specular cosine, the fused point kernel's: :func:`renderers.symbolic.shade_points`), without the
+    derivatives: what the quadrature's breakpoint searches read.
 
     Each point's code is a function of that point alone (a light's sides are read only where it is lit), as the
     quadrature's searches require: they compare codes computed in different calls."""
-    colour, code = shade(scene, x, y)
     plan = analyse(scene, cull=False).plan
-    n = len(scene.spheres)
-    terms = gen.light_terms_blinn if scene.shading.model == "blinn" else gen.light_terms_phong
-    sides = np.zeros(x.shape, dtype=np.int64)
-    surf = surface_of(code, n)
-    for k in range(n):
-        on = np.flatnonzero(surf == k + 1)
-        if not on.size:
-            continue
-        xk, yk = x[on], y[on]
-        with np.errstate(invalid="ignore", divide="ignore"):
-            _delta, t, q = gen.camera_hit(xk, yk, scene.e, *_sphere_args(scene, k))
-        for l in plan.lights:
-            lit = lit_of(code[on], n, l).astype(bool)
-            if l not in plan.shaded or not lit.any():
-                continue
-            with np.errstate(invalid="ignore", divide="ignore"):
-                mu, cos = (np.asarray(v) for v in terms(xk, yk, scene.e, t, q, *_sphere_args(scene, k),
-                                                         *scene.lights[l].position))
-            sides[on] |= _sides(l, lit, mu, cos)
+    xf, yf = np.ravel(x), np.ravel(y)
+    sides = np.zeros(xf.shape, dtype=np.int64)
+    colour = np.empty(xf.shape + (3,))
+    code = np.empty(xf.shape, dtype=np.int64)
+    for a in range(0, xf.size, CHUNK):
+        colour[a:a + CHUNK], code[a:a + CHUNK], terms = shade_points(scene, xf[a:a + CHUNK], yf[a:a + CHUNK],
+                                                                     cosines=True)
+        for li, l in enumerate(plan.lights):
+            if l in plan.shaded:
+                sides[a:a + CHUNK] |= _sides(l, lit_of(code[a:a + CHUNK], len(scene.spheres), l).astype(bool),
+                                             terms[:, li, 1], terms[:, li, 0])
     return _piece(scene, code, sides, (colour > 0.0) & (colour < 1.0))
 
 

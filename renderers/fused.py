@@ -19,6 +19,12 @@ A pixel the first stage cannot decide is flagged; the caller re-renders it
 with the reference backend, which decides it exactly.  The kernel releases the
 GIL; chunks of tiles run on a thread per core.  Its machine code is cached on
 disk (:mod:`renderers._jit`): a new process loads it in well under a second.
+
+A second kernel runs steps 1 and 2 at any list of points instead of a grid
+(:func:`points`): what the derivative's quadrature and the pixel-average
+oracle evaluate thousands of times per frame, through
+:func:`renderers.symbolic.shade_points`, which decides the pairs its first
+stage leaves open exactly.
 """
 
 from __future__ import annotations
@@ -195,6 +201,89 @@ def _kernel(t0, t1, xs, ys, size, nx, surface_ptr, surfaces, shadow_ptr, blocker
                 flag[j0 + jj, i0 + ii] = und[a]
     counts[0] += hit_tests
     counts[1] += shadow_tests
+
+
+@jit
+def _point_kernel(x, y, s0, s1, surfaces, shadow_ptr, blockers, plan_lights, shaded, specular, model, e, ns, centers,
+                  radii, materials, light_pos, light_col, amb, kd, ks, surface_bits, colour, code, slot_of, hit, lit,
+                  pending, mu, cosine):
+    """Steps 1 and 2 of the tile kernel at any points, every one in the tile whose slots are ``s0 .. s1 - 1``.
+
+    Per point: the slot of its first surface hit (-1: background), the hit point, the unclipped colour and the
+    chamber code, with stage 1's lit masks.  Per plan light: the lit mask, ``pending`` where stage 1 left a
+    blocker undecided and none that it decided blocks (there the mask and so the code and colour are stage 1's
+    guess: the caller decides them exactly), and at shaded lights the light terms: ``mu`` the one the plan
+    shades with (:func:`renderers.symbolic.light_terms`' choice) and ``cosine`` the shading model's specular
+    cosine and mu (``light_terms_*``)."""
+    n_lights = plan_lights.shape[0]
+    for a in range(x.shape[0]):
+        xa, ya = x[a], y[a]
+        slot, t, q = -1, 0.0, 0.0
+        for s in range(s0, s1):
+            k = surfaces[s]
+            delta, tv, qv = gen.camera_hit(xa, ya, e, centers[k, 0], centers[k, 1], centers[k, 2], radii[k])
+            if delta >= 0.0:
+                slot, t, q = s, tv, qv
+                break
+        slot_of[a] = slot
+        colour[a, 0], colour[a, 1], colour[a, 2] = 0.0, 0.0, 0.0
+        code[a] = 0
+        if slot < 0:
+            continue
+        k = surfaces[slot]
+        cx, cy, cz, r = centers[k, 0], centers[k, 1], centers[k, 2], radii[k]
+        km0, km1, km2 = kd * materials[k, 0], kd * materials[k, 1], kd * materials[k, 2]
+        px, py, pz = gen.hit_point(xa, ya, e, t)
+        hit[a, 0], hit[a, 1], hit[a, 2] = px, py, pz
+        c0, c1, c2 = amb[0], amb[1], amb[2]
+        cd = np.int64(k + 1)
+        for li in range(n_lights):
+            l = plan_lights[li]
+            lx, ly, lz = light_pos[l, 0], light_pos[l, 1], light_pos[l, 2]
+            on, open_ = True, False
+            pair = slot * n_lights + li
+            for b in range(shadow_ptr[pair], shadow_ptr[pair + 1]):
+                bk = blockers[b]
+                decided, blocked = stage1(px, py, pz, lx, ly, lz, centers[bk, 0], centers[bk, 1], centers[bk, 2],
+                                          radii[bk])
+                on = on and not blocked
+                open_ = open_ or not decided
+            lit[a, li] = on
+            pending[a, li] = on and open_
+            cd |= (np.int64(1) << np.int64(surface_bits + l)) if on else np.int64(0)
+            if shaded[li]:
+                if model == 0:
+                    tm, tc = gen.light_terms_blinn(xa, ya, e, t, q, cx, cy, cz, r, lx, ly, lz)
+                else:
+                    tm, tc = gen.light_terms_phong(xa, ya, e, t, q, cx, cy, cz, r, lx, ly, lz)
+                cosine[a, li, 0], cosine[a, li, 1] = tc, tm
+                m = tm if specular else gen.light_mu(xa, ya, e, t, cx, cy, cz, r, lx, ly, lz)
+                mu[a, li] = m
+                spec = algebra.specular_power(tc, ns) if specular else 0.0
+                dif = np.maximum(0.0, m)
+                c0 = c0 + (light_col[l, 0] * (km0 * dif + ks * spec) if on else 0.0)
+                c1 = c1 + (light_col[l, 1] * (km1 * dif + ks * spec) if on else 0.0)
+                c2 = c2 + (light_col[l, 2] * (km2 * dif + ks * spec) if on else 0.0)
+        colour[a, 0], colour[a, 1], colour[a, 2] = c0, c1, c2
+        code[a] = cd
+
+
+def points(arr, plan: Plan, tiles: Tiles, x: np.ndarray, y: np.ndarray) -> dict[str, np.ndarray]:
+    """:func:`_point_kernel` at the points (float64, one dimension), in the first tile of ``tiles`` (for a
+    full-form tile list, every surface and blocker): ``colour`` (n, 3), ``code``, ``slot`` (n,), ``hit``
+    (n, 3), and per plan light ``lit``, ``pending`` (n, L), ``mu`` (n, L) and ``cosine`` (n, L, 2)."""
+    n, n_l = x.shape[0], len(plan.lights)
+    out = {"colour": np.empty((n, 3)), "code": np.empty(n, np.int64), "slot": np.empty(n, np.int64),
+           "hit": np.zeros((n, 3)), "lit": np.zeros((n, n_l), np.bool_), "pending": np.zeros((n, n_l), np.bool_),
+           "mu": np.zeros((n, n_l)), "cosine": np.zeros((n, n_l, 2))}
+    lights = np.asarray(plan.lights, dtype=np.int64)
+    shaded = np.array([l in plan.shaded for l in plan.lights], dtype=np.bool_)
+    _point_kernel(x, y, tiles.surface_ptr[0], tiles.surface_ptr[1], tiles.surfaces, tiles.shadow_ptr, tiles.blockers,
+                  lights, shaded, bool(plan.specular), np.int64(arr.model), arr.e, arr.shininess, arr.centers,
+                  arr.radii, arr.materials, arr.light_pos, arr.light_col, arr.ambient, arr.kd, arr.ks,
+                  np.int64(arr.surface_bits), out["colour"], out["code"], out["slot"], out["hit"], out["lit"],
+                  out["pending"], out["mu"], out["cosine"])
+    return out
 
 
 #: threads for the kernel: the cores this process may run on

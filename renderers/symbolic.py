@@ -247,21 +247,83 @@ def _total(arr: SceneArrays, plan: Plan, x, y, sphere, owned, lits, assembly) ->
     return image
 
 
-def shade_points(scene: Scene, x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+POINT_BACKENDS = ("fused", "numpy")
+
+
+def shade_points(scene: Scene, x: np.ndarray, y: np.ndarray, *, backend: str = "fused",
+                 cosines: bool = False) -> tuple[np.ndarray, ...]:
     """Colour (n, 3), unclipped, and chamber code (n,) at any image-plane points of a checked scene.
 
-    The reference backend with the full form (``cull=False``: one tile that
-    lists every surface and every blocker, so no cull depends on where a point
-    is), select assembly and certified shadows; the points are in the scene's
-    own units (render the normalized scene's points for bit-identity with
-    :func:`renderers.render`).
+    The full form (``cull=False``: one tile that lists every surface and every
+    blocker, so no cull depends on where a point is), select assembly and
+    certified shadows; the points are in the scene's own units (render the
+    normalized scene's points for bit-identity with :func:`renderers.render`).
+    ``backend="numpy"`` is the reference backend; ``"fused"`` (default) runs
+    the fused kernel's first two steps at the points
+    (:func:`renderers.fused.points`), decides exactly, by the reference's own
+    certified lit masks, only the points its first stage leaves open, and
+    assembles their colour (and every colour, where the specular exponent is
+    not a whole number) with the reference's own functions: the same values
+    bit for bit (tests/property/test_symbolic_agreement.py), at a fraction of
+    the reference's cost per call.
+
+    With ``cosines``, a third array (n, L, 2): per plan light, the shading model's specular cosine and mu
+    (``light_terms_*``) at the lit points of shaded lights (0 elsewhere), the signs the derivative's pieces
+    split at (:func:`renderers.derivatives.piece_codes`); fused only.
     """
+    if backend not in POINT_BACKENDS:
+        raise InvalidArgument(f"unknown backend {backend!r}; choose one of {', '.join(POINT_BACKENDS)}")
     tiles = _tiles(scene, False, 1, 1)
     x = np.ascontiguousarray(x, dtype=np.float64).ravel()
     y = np.ascontiguousarray(y, dtype=np.float64).ravel()
-    image, code, _stats = evaluate_points(SceneArrays.of(scene), analyse(scene, cull=False).plan, tiles, x, y,
-                                          np.zeros(x.shape, dtype=np.int64))
-    return image, code
+    arr, plan = _full_form(scene)
+    if backend == "numpy":
+        if cosines:
+            raise InvalidArgument("cosines come from the fused backend's point kernel only")
+        image, code, _stats = evaluate_points(arr, plan, tiles, x, y, np.zeros(x.shape, dtype=np.int64))
+        return image, code
+    from . import fused
+
+    raw = fused.points(arr, plan, tiles, x, y)
+    image, code, lit = raw["colour"], raw["code"], raw["lit"]
+    open_ = np.flatnonzero(raw["pending"].any(axis=1))
+    if open_.size:  # what stage 1 left open, decided by the reference's own certified lit masks
+        masks = lit_masks(arr, plan, tiles, raw["slot"][open_], tuple(raw["hit"][open_, m] for m in range(3)),
+                          "certified", {})
+        for li, mask in enumerate(masks):
+            lit[open_, li] = mask
+    # the kernel's colour is the reference's where the specular power is a whole exponent's (the same
+    # multiplications, algebra.specular_power); elsewhere pow is rounded differently by numpy and libm
+    whole = not plan.specular or algebra.whole_exponent(arr.shininess)
+    again = open_ if whole else np.flatnonzero(raw["slot"] >= 0)
+    if again.size:  # code and colour assembled as the reference assembles them
+        k = tiles.surfaces[raw["slot"][again]]
+        code[again] = k + 1
+        with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
+            colour = np.broadcast_to(arr.ambient, (again.size, 3)).copy()
+            for li, l in enumerate(plan.lights):
+                code[again[lit[again, li]]] |= np.int64(1) << np.int64(arr.surface_bits + l)
+                if l in plan.shaded:
+                    spec = algebra.specular_power(raw["cosine"][again, li, 0], arr.shininess) if plan.specular else 0.0
+                    colour += np.where(lit[again, li, None], shade_term(arr, l, k, raw["mu"][again, li], spec), 0.0)
+        image[again] = colour
+    if not cosines:
+        return image, code
+    return image, code, np.where(lit[..., None], raw["cosine"], 0.0)
+
+
+def _full_form(scene: Scene) -> tuple[SceneArrays, Plan]:
+    """The scene's arrays and its full-form plan (no cull), once per scene: a quadrature calls
+    :func:`shade_points` thousands of times on one scene."""
+    try:
+        return _cached_full_form(scene)
+    except TypeError:  # an unhashable scene
+        return SceneArrays.of(scene), analyse(scene, cull=False).plan
+
+
+@lru_cache(maxsize=16)
+def _cached_full_form(scene: Scene) -> tuple[SceneArrays, Plan]:
+    return SceneArrays.of(scene), analyse(scene, cull=False).plan
 
 
 def _tiles(scene: Scene, cull: bool, width: int, height: int) -> Tiles:

@@ -137,9 +137,9 @@ def pixel_averages(scene, width: int, height: int, pixels: list[tuple[int, int]]
     """(len(pixels), 3): the average of the clipped image over each pixel (j, i), independently of the derivative
     (with ``errors``, also the integrator's own estimate of each one's error).
 
-    The image is the reference backend's (:func:`renderers.symbolic.shade_points`, clipped as a frame is), its
-    chambers give the breakpoints, and :func:`renderers.quadrature.box_averages` integrates it to ``tol``: the
-    image is continuous inside a chamber and goes like sqrt(distance) at a silhouette.  The scene is the one the
+    The image is the reference backend's values (:func:`renderers.symbolic.shade_points`, whose point kernel
+    gives them bit for bit, clipped as a frame is), its chambers give the breakpoints, and
+    :func:`renderers.quadrature.box_averages` integrates it to ``tol``: the image is continuous inside a chamber and goes like sqrt(distance) at a silhouette.  The scene is the one the
     renderers evaluate (normalized); no curve function, gradient or derivative enters.
     """
     xs, ys = pixel_centres(scene, width, height)

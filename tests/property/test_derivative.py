@@ -247,6 +247,27 @@ def test_a_point_s_piece_code_is_the_same_alone_as_among_other_points_and_as_smo
     np.testing.assert_array_equal(together, pieces)
 
 
+@settings(max_examples=examples(0.05, 20))
+@given(scenes(max_spheres=2, max_lights=2), st.integers(0, 2**32 - 1), st.sampled_from(["blinn", "phong"]))
+@example(CHAPTER, 0, "blinn")
+def test_the_compiled_light_gradients_are_the_generated_text_on_arrays_bit_for_bit(scene, seed, model):
+    # the smooth part runs the generated gradients point by point in numba; numpy on arrays is the reference
+    norm = scene.normalized()
+    rng = np.random.default_rng(seed)
+    h = norm.half_width
+    x, y = rng.uniform(-h, h, 300), rng.uniform(-h, h, 300)
+    fn = gen.light_gradient_blinn if model == "blinn" else gen.light_gradient_phong
+    for sphere in norm.spheres:
+        for light in norm.lights:
+            args = (norm.e, *sphere.center, sphere.radius, *light.position)
+            with np.errstate(invalid="ignore", divide="ignore"):
+                reference = fn(x, y, *args)
+            compiled = dv._compiled(fn, x, y, *args)
+            assert len(compiled) == len(reference) == 22
+            for got, want in zip(compiled, reference, strict=True):
+                np.testing.assert_array_equal(got, np.broadcast_to(want, x.shape))
+
+
 def test_a_lit_point_s_piece_code_carries_its_light_s_diffuse_and_specular_signs_and_an_unlit_point_s_does_not():
     # piece code = chamber * 2^(2K+3) + clip bits << 2K + sides; light l's sides are bits 2l (mu > 0) and 2l + 1
     # (cos > 0), read from the generated light terms here, where the light lights the point, and 0 elsewhere

@@ -80,3 +80,69 @@ def test_the_boundary_families_really_produce_flips():
 
     count()
     assert flips > 0
+
+
+def _boundary_points(scene: Scene, lines: int = 6, scan: int = 48, halvings: int = 60) -> tuple[np.ndarray, ...]:
+    """Points on both sides of each chamber change along a few lines, to the last bit: every change the
+    reference backend's codes show between scanned points, halved ``halvings`` times, all at once (there the
+    first stage of the certified predicate cannot decide a shadow boundary)."""
+    from renderers.symbolic import shade_points
+
+    def codes(x, y):
+        return shade_points(scene, x, y, backend="numpy")[1]
+
+    h = scene.half_width
+    x = np.tile(np.linspace(-h, h, scan), lines)
+    y = np.repeat(np.linspace(-0.9 * h, 0.9 * h, lines), scan)
+    code = codes(x, y).reshape(lines, scan)
+    row, k = np.nonzero(code[:, 1:] != code[:, :-1])
+    a, b = x.reshape(lines, scan)[row, k], x.reshape(lines, scan)[row, k + 1]
+    ys, inside = y.reshape(lines, scan)[row, k], code[row, k]
+    for _ in range(halvings):
+        m = 0.5 * (a + b)
+        same = codes(m, ys) == inside
+        a, b = np.where(same, m, a), np.where(same, b, m)
+    return np.concatenate([a, b]), np.concatenate([ys, ys])
+
+
+def _assert_points_agree(scene: Scene, x: np.ndarray, y: np.ndarray) -> None:
+    from renderers.symbolic import shade_points
+
+    fused, reference = shade_points(scene, x, y), shade_points(scene, x, y, backend="numpy")
+    np.testing.assert_array_equal(fused[1], reference[1])
+    np.testing.assert_array_equal(fused[0], reference[0])
+
+
+@settings(max_examples=examples(0.1))
+@given(scenes(max_spheres=3, max_lights=2), st.integers(0, 2**32 - 1))
+@example(Scene.default(), 0)
+def test_the_fused_point_kernel_shades_any_points_as_the_reference_does_bit_for_bit(scene, seed):
+    norm = scene.normalized()
+    rng = np.random.default_rng(seed)
+    h = norm.half_width
+    x, y = rng.uniform(-h, h, 400), rng.uniform(-h, h, 400)
+    bx, by = _boundary_points(norm, lines=3, scan=24, halvings=55)
+    _assert_points_agree(norm, np.concatenate([x, bx]), np.concatenate([y, by]))
+
+
+@settings(max_examples=examples(0.1))
+@given(shadow_pixel_scenes())
+def test_the_fused_point_kernel_agrees_with_the_reference_on_shadow_boundaries_to_the_last_bit(bp: BoundaryPixel):
+    norm = bp.scene.normalized()
+    _assert_points_agree(norm, *_boundary_points(norm, lines=4, scan=32))
+
+
+def test_points_on_a_shadow_boundary_are_left_open_by_stage_one_and_decided_exactly():
+    """Keeps the agreement honest: on the chapter scene's boundaries to the last bit, the kernel's first stage
+    really leaves (point, light) pairs open, and the exact decisions change some of its guesses."""
+    from renderers import fused
+    from renderers.effects import analyse
+    from renderers.symbolic import SceneArrays, _tiles, shade_points
+
+    norm = Scene.default().normalized()
+    x, y = _boundary_points(norm)
+    raw = fused.points(SceneArrays.of(norm), analyse(norm, cull=False).plan, _tiles(norm, False, 1, 1), x, y)
+    assert raw["pending"].sum() >= 4
+    reference = shade_points(norm, x, y, backend="numpy")[1]
+    assert (raw["code"] != reference).any()  # stage 1's guess is wrong somewhere: the exact step is needed
+    _assert_points_agree(norm, x, y)
