@@ -19,7 +19,7 @@ splitting each box where the sequence of chambers along its lines changes
 (:func:`_line_breakpoints`): a kink there, as where a curve leaves through
 the box's left or right edge, is invisible to the rule when it falls between
 its last node and an interval's end (both orders then integrate the smooth
-continuation and agree on a wrong value; issue 14's deep failure: 1.5e-7 of a
+continuation and agree on a wrong value: 1.5e-7 of a
 pixel average at a claimed 1e-12).  Where a chamber is born inside the box (a
 curve's horizontal tangent), the split is the tangency itself, and every
 line samples its x, or the lines beside it would step over the sliver they

@@ -76,7 +76,7 @@ def _ratio(m: dict | None, num: str, den: str) -> dict | None:
     return timing.paired_ratio(m["seconds"][num], m["seconds"][den])
 
 
-#: the issues' targets: certified / naive on 10^6 generic cases (issue 17), numeric / fused at N = 128 (issue 11)
+#: the targets: certified / naive on 10^6 generic cases, numeric / fused at N = 128
 PREDICATE_TARGET, SCALE_TARGET = "<= 1.2", ">= 50"
 
 

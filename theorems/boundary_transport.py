@@ -282,9 +282,9 @@ def cases(draw) -> Case:
     return Case(scene, draw(st.sampled_from(dv.parameters(scene))))
 
 
-#: issue 14: the ci profile's scene where the midpoint rule along the curve summed to 1e-4 of a pixel (A's
+#: the ci profile's scene where the midpoint rule along the curve summed to 1e-4 of a pixel (A's
 #: silhouette against a large B behind it): pinned, so that check (c) fails if the pieces' rule regresses
-ISSUE_14_MIDPOINT = Case(Scene(
+MIDPOINT_ALONG_A_CURVE = Case(Scene(
     e=1.00028111678778,
     spheres=(Sphere("A", (0.1250819530614846, 0.017868850437354943, -1.91506300708639), 0.1786885043735494,
                     (0.8037502511356449, 0.0, 0.0)),
@@ -294,10 +294,10 @@ ISSUE_14_MIDPOINT = Case(Scene(
                   (0.3333333333333333, 0.6337091684758326, 0.09781052928212633), "L1"),),
     shading=Shading((0.4949947621268195, 0.7711257557054334, 0.45939053129707486), 5.944932540973831e-210,
                     0.5985823887374965, 2.5942942219027462e-242, 100.0, "phong")), "A.radius")
-#: issue 14: the deep profile's scene where the shadow of a small A on B leaves a pixel through its side just
+#: the deep profile's scene where the shadow of a small A on B leaves a pixel through its side just
 #: off the box rule's halving point (the kink no node saw: the reference pixel average was 1.5e-7 off at a claimed
 #: 1e-12, so check (c) failed at 4.8e-5): pinned, so that the reference's integrator cannot regress
-ISSUE_14_SIDE_EXIT = Case(Scene(
+SHADOW_LEAVING_BY_A_SIDE = Case(Scene(
     e=0.2625792012863486,
     spheres=(Sphere("A", (3.6817503421317224e-29, 0.0020360664960088824, -0.5493509110417605), 0.0029340676123845734,
                     (0.7606768082204278, 0.7487283045154175, 0.14379558961687947)),
@@ -310,7 +310,7 @@ ISSUE_14_SIDE_EXIT = Case(Scene(
     shading=Shading((3.9098222005662864e-70, 0.8266844153359341, 0.5), 0.6670636238471569, 0.09841885606981096,
                     0.5051603363197809, 32.0, "phong")), "L2.position.z")
 EXAMPLES = tuple(Case(Scene.default(), p) for p in ("B.center.x", "L1.position.y", "A.radius", "e")) + (
-    ISSUE_14_MIDPOINT, ISSUE_14_SIDE_EXIT)
+    MIDPOINT_ALONG_A_CURVE, SHADOW_LEAVING_BY_A_SIDE)
 
 
 def verify(max_examples: int = 1000) -> Evidence:

@@ -24,7 +24,7 @@ Notation
 
 Reference
     Chapter 3, §2 (the scene) and §3 (the quantities); a claim of this suite, behind the renderers'
-    normalization of scale (issue 12).
+    normalization of scale.
 """
 
 from __future__ import annotations

@@ -6,7 +6,7 @@ the mutation on it, the line number), taken from mutmut 2.5.1's library
 trampoline that numba cannot compile, so the ``@jit`` kernels would be out of
 its reach; 2.5.1 mutates the source text, which every kernel is compiled from.
 
-The core is what issue 18 names: the renderers' modules in ``CORE``, and the
+The core is the renderers' modules in ``CORE``, and the
 proof steps of the theorem modules (each one's section headed ``# Proof``:
 its steps and their negative controls, :func:`proof_lines`).  A theorem
 module's other sections, its Hypothesis strategies, its checks against an
