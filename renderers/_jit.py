@@ -21,7 +21,6 @@ refuses such a ``SYMRENDER_CACHE`` with a message (:func:`cache_problem`).
 from __future__ import annotations
 
 import hashlib
-import os
 from collections.abc import Callable
 from functools import cache
 from pathlib import Path
@@ -31,28 +30,10 @@ from numba.core import config
 from numba.extending import register_jitable
 
 from . import algebra, generated
+from ._cache import cache_problem, cache_root
 
-CACHE_ENV = "SYMRENDER_CACHE"
 #: IEEE division and NaN as numpy does them; no fast-math, so nothing is contracted or reordered
 OPTIONS = dict(nogil=True, error_model="numpy")
-
-
-def cache_root() -> Path:
-    base = os.environ.get(CACHE_ENV) or os.path.join(os.path.expanduser("~"), ".cache", "symbolic-rendering")
-    return Path(base)
-
-
-def cache_problem() -> str | None:
-    """Why the kernel cache cannot be used, or None."""
-    root = cache_root()
-    probe = root
-    while not probe.exists() and probe != probe.parent:
-        probe = probe.parent
-    if probe.exists() and not probe.is_dir():
-        return f"the kernel cache {str(root)!r} ({CACHE_ENV}) lies under {str(probe)!r}, which is a file, not a folder"
-    if probe.is_dir() and not os.access(probe, os.W_OK | os.X_OK):
-        return f"the kernel cache {str(root)!r} ({CACHE_ENV}) cannot be created: {str(probe)!r} is not writable"
-    return None
 
 
 @cache

@@ -11,11 +11,14 @@ same operations.  Per tile:
    3.3c) and stops at the first hit, keeping t and sqrt(Delta);
 2. per candidate surface, over the pixels it owns (gathered into contiguous
    buffers, so the loops vectorize): the hit point; per light, the product of
-   the lit masks of the tile's candidate blockers, each the branch-free first
-   stage of the certified Shadow Predicate; the light terms;
+   the lit masks of the tile's candidate blockers, each the chosen shadow
+   test: the branch-free first stage of the certified Shadow Predicate, or
+   the naive, stable or roots formulation as the reference backend evaluates
+   it (the same generated text, or :func:`renderers.shadow.roots_blocked`);
+   the light terms;
 3. the pixels are clamped and stored.
 
-A pixel the first stage cannot decide is flagged; the caller re-renders it
+A pixel the certified test's first stage cannot decide is flagged; the caller re-renders it
 with the reference backend, which decides it exactly.  The kernel releases the
 GIL; chunks of tiles run on a thread per core.  Its machine code is cached on
 disk (:mod:`renderers._jit`): a new process loads it in well under a second.
@@ -42,7 +45,7 @@ from . import algebra
 from . import generated as gen
 from ._jit import jit
 from .plan import Plan, Tiles
-from .shadow import stage1
+from .shadow import roots_blocked, stage1
 
 
 @jit(inline="always")
@@ -89,8 +92,12 @@ def _light_pass(n_own, gx, gy, gt, gq, e, cx, cy, cz, r, lx, ly, lz, specular, m
         c2[b] = c2[b] + (lc2 * (km2 * dif + ks * spec[b]) if on else 0.0)
 
 
+#: the shadow tests the kernel runs, by the code it takes (renderers.shadow.METHODS)
+PREDICATES = {"certified": 0, "naive": 1, "stable": 2, "roots": 3}
+
+
 @jit
-def _kernel(t0, t1, xs, ys, size, nx, surface_ptr, surfaces, shadow_ptr, blockers, plan_lights, shaded, specular,
+def _kernel(t0, t1, predicate, xs, ys, size, nx, surface_ptr, surfaces, shadow_ptr, blockers, plan_lights, shaded, specular,
             model, e, ns, centers, radii, materials, light_pos, light_col, amb, kd, ks, surface_bits, image, code,
             flag, counts):
     width, height = xs.shape[0], ys.shape[0]
@@ -174,10 +181,23 @@ def _kernel(t0, t1, xs, ys, size, nx, surface_ptr, surfaces, shadow_ptr, blocker
                     bk = blockers[q_]
                     bx, by, bz, br = centers[bk, 0], centers[bk, 1], centers[bk, 2], radii[bk]
                     shadow_tests += n_own
-                    for b in range(n_own):
-                        decided, blocked = stage1(ppx[b], ppy[b], ppz[b], lx, ly, lz, bx, by, bz, br)
-                        lit[b] = lit[b] & (not blocked)
-                        undb[b] = undb[b] | (not decided)
+                    if predicate == 0:  # certified: its first stage here, the undecided flagged for the exact one
+                        for b in range(n_own):
+                            decided, blocked = stage1(ppx[b], ppy[b], ppz[b], lx, ly, lz, bx, by, bz, br)
+                            lit[b] = lit[b] & (not blocked)
+                            undb[b] = undb[b] | (not decided)
+                    elif predicate == 1:
+                        for b in range(n_own):
+                            lit[b] = lit[b] & (not gen.shadowed_naive(ppx[b], ppy[b], ppz[b], lx, ly, lz, bx, by, bz,
+                                                                      br))
+                    elif predicate == 2:
+                        for b in range(n_own):
+                            lit[b] = lit[b] & (not gen.shadowed_stable(ppx[b], ppy[b], ppz[b], lx, ly, lz, bx, by,
+                                                                       bz, br))
+                    else:
+                        for b in range(n_own):
+                            q = algebra.segment_quadratic((ppx[b], ppy[b], ppz[b]), (lx, ly, lz), (bx, by, bz), br)
+                            lit[b] = lit[b] & (not roots_blocked(q))
                 bit = np.int64(1) << np.int64(surface_bits + l)
                 for b in range(n_own):
                     cd[own[b]] |= bit if lit[b] else np.int64(0)
@@ -310,9 +330,11 @@ def compiled() -> bool:
     return bool(_kernel.signatures)  # type: ignore[attr-defined]  # numba's Dispatcher, typed as the function
 
 
-def render(arr, plan: Plan, tiles: Tiles, xs: np.ndarray,
-           ys: np.ndarray) -> tuple[np.ndarray, np.ndarray, dict[str, Any]]:
-    """Image, chamber codes and stats (``flagged``: flat indices the first stage left undecided)."""
+def render(arr, plan: Plan, tiles: Tiles, xs: np.ndarray, ys: np.ndarray,
+           shadow: str = "certified") -> tuple[np.ndarray, np.ndarray, dict[str, Any]]:
+    """Image, chamber codes and stats (``flagged``: flat indices the certified test's first stage left undecided;
+    the other tests decide every pair in floating point, as their reference does)."""
+    predicate = np.int64(PREDICATES[shadow])
     height, width = ys.shape[0], xs.shape[0]
     image = np.empty((height, width, 3))
     code = np.empty((height, width), dtype=np.int64)
@@ -321,7 +343,7 @@ def render(arr, plan: Plan, tiles: Tiles, xs: np.ndarray,
     t0 = time.perf_counter()
     compile_s = 0.0
     if not compiled():  # load or compile once, on a frame of one pixel with the argument types of the real call
-        _kernel(0, 0, *args, np.empty((1, 1, 3)), np.empty((1, 1), np.int64), np.empty((1, 1), np.bool_),
+        _kernel(0, 0, predicate, *args, np.empty((1, 1, 3)), np.empty((1, 1), np.int64), np.empty((1, 1), np.bool_),
                 np.zeros(2, np.int64))
         compile_s = time.perf_counter() - t0
     n = tiles.count
@@ -331,7 +353,7 @@ def render(arr, plan: Plan, tiles: Tiles, xs: np.ndarray,
 
     def run(job):
         i, (a, b) = job
-        _kernel(a, b, *args, image, code, flag, counts[i])
+        _kernel(a, b, predicate, *args, image, code, flag, counts[i])
 
     list(_pool().map(run, enumerate(jobs)))
     total = counts.sum(axis=0)

@@ -171,19 +171,24 @@ def _quadratic(P, L, C, R, i):
     return algebra.segment_quadratic(_row(P, i), _row(L, i), _row(C, i), R[i])
 
 
+@jit(inline="always")
+def roots_blocked(q):
+    """The explicit roots s = (-b2 -+ sqrt(Delta_s)) / a2 of the segment's quadratic: blocked when one is in (0, 1)."""
+    dsc = algebra.discriminant(q)
+    hit = False
+    if dsc >= 0:
+        sq = np.sqrt(dsc)
+        s1 = (-q.b - sq) / q.a
+        s2 = (-q.b + sq) / q.a
+        hit = (s1 > 0 and s1 < 1) or (s2 > 0 and s2 < 1)
+    return hit
+
+
 @jit
 def _roots_kernel(P, L, C, R, out):
     P, L, C = _xyz(P, L, C)
     for i in range(R.shape[0]):
-        q = _quadratic(P, L, C, R, i)
-        dsc = algebra.discriminant(q)
-        hit = False
-        if dsc >= 0:
-            sq = np.sqrt(dsc)
-            s1 = (-q.b - sq) / q.a
-            s2 = (-q.b + sq) / q.a
-            hit = (s1 > 0 and s1 < 1) or (s2 > 0 and s2 < 1)
-        out[i] = hit
+        out[i] = roots_blocked(_quadratic(P, L, C, R, i))
 
 
 @jit

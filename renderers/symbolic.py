@@ -59,7 +59,7 @@ from .scene import Scene
 from .tiles import build
 
 ASSEMBLIES = ("select", "regularized", "raw")
-SHADOW_TESTS = ("naive", "stable", "certified")
+SHADOW_TESTS = _shadow.METHODS
 BACKENDS = ("auto", "numpy", "fused")
 MODELS = ("blinn", "phong")
 
@@ -160,7 +160,7 @@ def lit_masks(arr: SceneArrays, plan: Plan, tiles: Tiles, slots: np.ndarray, p: 
 
     The points whose slots list the same blockers are evaluated together by
     :func:`renderers.shadow.lit` (certified), or by the generated signs (naive,
-    stable) multiplied in the same way.
+    stable) or the explicit roots (roots) multiplied in the same way.
     """
     n_l = len(plan.lights)
     pt = np.stack(p, axis=-1) if slots.size else np.zeros((0, 3))
@@ -178,6 +178,10 @@ def lit_masks(arr: SceneArrays, plan: Plan, tiles: Tiles, slots: np.ndarray, p: 
             b = np.asarray(blockers, dtype=np.int64)
             if shadow == "certified":
                 lit[sel] = _shadow.lit(pt[sel], lp, arr.centers[b], arr.radii[b], stats=stats)
+            elif shadow == "roots":
+                for k in b:
+                    lit[sel] &= ~_shadow.blocked(pt[sel], lp, arr.centers[k], arr.radii[k], method="roots")
+                stats["evaluated"] = stats.get("evaluated", 0) + int(sel.size * b.size)
             else:
                 fn: Callable[..., Any] = gen.shadowed_naive if shadow == "naive" else gen.shadowed_stable
                 for k in b:
@@ -346,10 +350,10 @@ def _check(assembly: str, shadow: str, backend: str) -> str:
         raise InvalidArgument(f"unknown shadow test {shadow!r}; choose one of {', '.join(SHADOW_TESTS)}")
     if backend not in BACKENDS:
         raise InvalidArgument(f"unknown backend {backend!r}; choose one of {', '.join(BACKENDS)}")
-    fusable = assembly == "select" and shadow == "certified"
+    fusable = assembly == "select"
     if backend == "fused" and not fusable:
-        raise InvalidArgument("the fused backend implements select assembly with the certified shadow test only "
-                              f"(asked: assembly {assembly!r}, shadow {shadow!r}); use backend 'numpy' or 'auto'")
+        raise InvalidArgument(f"the fused backend implements select assembly only (asked: {assembly!r}); use "
+                              "backend 'numpy' or 'auto'")
     if backend == "auto":
         return "fused" if fusable else "numpy"
     return backend
@@ -385,7 +389,7 @@ def render_symbolic(scene: Scene, width: int, height: int, *, assembly: str = "s
     if chosen == "fused":
         from . import fused
 
-        image, code, stats = fused.render(arr, plan, tiles, xs, ys)
+        image, code, stats = fused.render(arr, plan, tiles, xs, ys, shadow)
         flag = stats.pop("flagged")
         if flag.size:  # the first stage could not decide these: the reference path decides exactly
             jj, ii = np.divmod(flag, width)

@@ -192,11 +192,14 @@ def _table(methods: dict[str, tuple[str, Callable[[fam.Batch], np.ndarray]]], fa
     return rows
 
 
-RENDER_METHODS: tuple[tuple[str, dict[str, Any]], ...] = (
-    ("numeric", {"shadow": "roots"}), ("numeric", {"shadow": "naive"}), ("numeric", {"shadow": "stable"}),
-    ("numeric", {"shadow": "certified"}), ("symbolic", {"shadow": "naive"}), ("symbolic", {"shadow": "stable"}),
-    ("symbolic", {"shadow": "certified"}), ("symbolic", {"shadow": "certified", "backend": "fused"}),
+#: the renderers' backends, each run with every shadow test: like is compared with like along a row
+RENDER_BACKENDS: tuple[tuple[str, dict[str, Any]], ...] = (
+    ("numeric", {"method": "numeric"}),
+    ("symbolic, numpy reference", {"method": "symbolic", "backend": "numpy"}),
+    ("symbolic, fused kernel", {"method": "symbolic", "backend": "fused"}),
 )
+RENDER_METHODS: tuple[tuple[str, str, dict[str, Any]], ...] = tuple(
+    (backend, test, {**opts, "shadow": test}) for backend, opts in RENDER_BACKENDS for test in shadow.METHODS)
 
 
 def _render_table(scenes: list[tuple[str, Scene]], cfg: Config, progress) -> list[dict]:
@@ -206,15 +209,15 @@ def _render_table(scenes: list[tuple[str, Scene]], cfg: Config, progress) -> lis
         progress(f"oracle for {label} at {cfg.oracle_size}^2")
         oracle = render(scene, cfg.oracle_size, method="exact", progress=False)
         timed: dict[str, Callable[[], object]] = {}
-        for method, opts in RENDER_METHODS:
-            name = f"{method} [{', '.join(opts.values())}]"
+        for backend, test, opts in RENDER_METHODS:
+            name = f"{backend} [{test}]"
             progress(f"{label}: {name}")
-            cmp = against_oracle(render(scene, cfg.oracle_size, method=method, **opts), oracle)
-            render(scene, 16, method=method, **opts)  # compile outside the timing
-            timed[name] = functools.partial(render, scene, cfg.timing_size, method=method, **opts)
-            rows.append({"scene": label, "method": name, "oracle_size": cfg.oracle_size,
-                         "wrong_chambers": cmp.wrong_chambers, "ties": cmp.ties, "max_error_eps": cmp.max_error_eps,
-                         "timing_size": cfg.timing_size})
+            cmp = against_oracle(render(scene, cfg.oracle_size, **opts), oracle)
+            render(scene, 16, **opts)  # compile outside the timing
+            timed[name] = functools.partial(render, scene, cfg.timing_size, **opts)
+            rows.append({"scene": label, "method": name, "backend": backend, "shadow": test,
+                         "oracle_size": cfg.oracle_size, "wrong_chambers": cmp.wrong_chambers, "ties": cmp.ties,
+                         "max_error_eps": cmp.max_error_eps, "timing_size": cfg.timing_size})
         samples: dict[str, list[float]] = {name: [] for name in timed}
         for _ in range(RENDER_ROUNDS):
             for name, fn in timed.items():
@@ -269,6 +272,23 @@ def seconds_cell(row: dict | None) -> str:
                                 row["seconds_per_million_high"])
 
 
+def render_grid(doc: dict) -> tuple[list[str], list[list[str]]]:
+    """A1 like for like: one row per scene and backend, one column per shadow test, each cell the wrong chambers
+    against the exact oracle and the seconds per megapixel with its interval."""
+    tests = list(dict.fromkeys(r["shadow"] for r in doc["renders"]))
+    head = ["scene", "backend"] + [f"{t}: wrong, s / Mpx [95%]" for t in tests]
+    rows = []
+    for scene in dict.fromkeys(r["scene"] for r in doc["renders"]):
+        for backend in dict.fromkeys(r["backend"] for r in doc["renders"]):
+            cells = {r["shadow"]: r for r in doc["renders"] if r["scene"] == scene and r["backend"] == backend}
+            rows.append([scene, backend] + [
+                f"{c['wrong_chambers']}, " + timing.interval_cell(c["seconds_per_megapixel"],
+                                                                 c["seconds_per_megapixel_low"],
+                                                                 c["seconds_per_megapixel_high"])
+                if (c := cells.get(t)) else "-" for t in tests])
+    return head, rows
+
+
 def format_tables(doc: dict) -> str:
     lines = []
     for key, title in (("predicate", "Shadow Predicate"), ("hit_test", "camera hit test (sign of Delta)")):
@@ -288,11 +308,11 @@ def format_tables(doc: dict) -> str:
         lines.append("")
     lines.append(f"renders: wrong chambers and max |dI| against the exact oracle at {doc['config']['oracle_size']}^2; "
                  f"seconds per megapixel at {doc['config']['timing_size']}^2")
-    lines.append(f"  {'scene':<24} {'method':<28} {'wrong':>6} {'ties':>5} {'max |dI| / eps':>15} {'s / Mpx':>9}")
-    for r in doc["renders"]:
-        lines.append(f"  {r['scene']:<24} {r['method']:<28} {r['wrong_chambers']:>6} {r['ties']:>5} "
-                     f"{r['max_error_eps']:>15.1f} {r['seconds_per_megapixel']:>9.3f}")
-    lines.append("  (s / Mpx: median of interleaved rounds; intervals in report.json)")
+    head, rows = render_grid(doc)
+    widths = [max(len(str(x)) for x in col) for col in zip(head, *rows, strict=True)]
+    for row in [head, *rows]:
+        lines.append("  " + "  ".join(f"{x!s:<{w}}" for x, w in zip(row, widths, strict=True)))
+    lines.append("  (each cell: wrong chambers, then the median of interleaved rounds with its 95% interval)")
     return "\n".join(lines)
 
 

@@ -20,20 +20,33 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import NoReturn
 
-from renderers import InvalidArgument, Scene, cache_problem, chamber_colours, method_options, methods, render
-from renderers.effects import analyse
+from renderers import DEFAULT_METHOD, InvalidArgument, Scene, cache_problem, method_options, methods
 from renderers.errors import shown
 
 from ._files import OutputError, atomic_outputs, check_folder, png_bytes, to_uint8
-from .ledger import census_ledger, format_ledger, markdown
-from .verify import format_verify, verify_failed, verify_theorems
 
 
 class UsageError(InvalidArgument):
     """A bad combination of options."""
 
 
+class _Help(argparse.HelpFormatter):
+    """Every option's help ends with its default, unless the help already names it or there is none to name."""
+
+    def _get_help_string(self, action: argparse.Action) -> str:
+        text = action.help or ""
+        default = action.default
+        if (action.option_strings and default not in (None, False, argparse.SUPPRESS) and "default" not in text
+                and not isinstance(action, argparse._HelpAction)):
+            text += (" " if text else "") + "(default: %(default)s)"
+        return text
+
+
 class _Parser(argparse.ArgumentParser):
+    def __init__(self, *args, **kwargs) -> None:
+        kwargs.setdefault("formatter_class", _Help)
+        super().__init__(*args, **kwargs)
+
     def error(self, message: str) -> NoReturn:  # argparse's own: exit 2, but one paragraph
         self.exit(2, f"symrender: error: {message} (see '{self.prog} --help')\n")
 
@@ -71,10 +84,41 @@ def _render_options(args: argparse.Namespace) -> dict:
     return opts
 
 
+def _warm_kernels(steps: int | None = None) -> list[tuple[str, float]]:
+    """Load or compile the kernels (the first ``steps`` of them, or all), with a bar once a step takes a second."""
+    from renderers import _warm
+
+    from ._progress import Progress
+
+    done = []
+    todo = _warm.STEPS[:steps]
+    with Progress(len(todo), "kernels (compiled once per machine)", delay=1.0) as bar:
+        for name, seconds in _warm.warm(todo, bar.now):
+            bar.step(name)
+            done.append((name, seconds))
+    return done
+
+
+def cmd_warm(args: argparse.Namespace) -> int:
+    from renderers import cache_root
+
+    t0 = time.perf_counter()
+    for name, seconds in _warm_kernels():
+        print(f"{name}: {seconds:.2f} s")
+    print(f"every kernel is in {cache_root()} ({time.perf_counter() - t0:.1f} s); later processes load it")
+    return 0
+
+
 def cmd_render(args: argparse.Namespace) -> int:
+    from renderers import _warm, chamber_colours, render
+    from renderers.effects import analyse
+
     scene = toggled(load_scene(args.scene), args)
     width, height = _size(args, 256)
     opts = _render_options(args)
+    warmed = 0.0
+    if args.method == "symbolic" and opts.get("backend") != "numpy" and _warm.needed():
+        warmed = sum(s for _, s in _warm_kernels(steps=1))  # the fused tile kernel: a new machine compiles it
     outputs = [Path(args.out)] + ([Path(args.chambers)] if args.chambers else [])
     inputs = (Path(args.scene),) if args.scene else ()
     with atomic_outputs(outputs, inputs=inputs, images=tuple(outputs)) as write:
@@ -86,8 +130,9 @@ def cmd_render(args: argparse.Namespace) -> int:
         if args.chambers:
             pic = chamber_colours(frame.chambers, len(scene.spheres), len(scene.lights))
             write(Path(args.chambers), png_bytes(pic))
-    compiled = frame.stats.get("compile_seconds", 0.0)
-    timing = f"{seconds - compiled:.3f} s" + (f" after {compiled:.1f} s loading or compiling the kernel"
+    kernel = frame.stats.get("compile_seconds", 0.0)
+    compiled = warmed + kernel
+    timing = f"{seconds - kernel:.3f} s" + (f" after {compiled:.1f} s loading or compiling the kernel"
                                               if compiled else "")
     print(f"wrote {args.out} ({width}x{height}, method {args.method}"
           + (f", backend {frame.backend}" if frame.backend else "") + f", {timing})"
@@ -146,6 +191,8 @@ def _methods_pair(text: str) -> tuple[str, str]:
 
 
 def cmd_census(args: argparse.Namespace) -> int:
+    from .ledger import census_ledger, format_ledger, markdown
+
     pair = _methods_pair(args.methods)
     sizes = args.size or [256]
     for n in sizes:
@@ -171,6 +218,8 @@ def cmd_census(args: argparse.Namespace) -> int:
 
 def cmd_verify(args: argparse.Namespace) -> int:
     from theorems import profiles
+
+    from .verify import format_verify, verify_failed, verify_theorems
 
     args.profile = args.profile or profiles.default_profile()
     outputs = [Path(args.json)] if args.json else []
@@ -217,6 +266,7 @@ def cmd_report(args: argparse.Namespace) -> int:
         scenes = default_scenes()
     out = Path(args.out)
     check_folder(out)
+    _warm_kernels()  # up front, with its bar: the report's side-by-side processes then load them from the cache
     plan = report.Settings.make(args.quick)
     with Progress(report.progress_steps(scenes, plan), "report") as bar:
         doc = report.write(scenes, out, quick=args.quick, progress=bar.step)
@@ -274,19 +324,22 @@ def build_parser() -> argparse.ArgumentParser:
     r = sub.add_parser("render", help="render a scene to PNG")
     r.add_argument("--scene", metavar="FILE", help="scene TOML file (default: the chapter-3 scene)")
     r.add_argument("--size", type=int, metavar="N", help="square image of N x N pixels (default 256)")
-    r.add_argument("--width", type=int, metavar="W")
-    r.add_argument("--height", type=int, metavar="H")
-    r.add_argument("--method", default="numeric", choices=methods())
+    r.add_argument("--width", type=int, metavar="W", help="image width, with --height (instead of --size)")
+    r.add_argument("--height", type=int, metavar="H", help="image height, with --width")
+    r.add_argument("--method", default=DEFAULT_METHOD, choices=methods(),
+                   help=f"the renderer (default {DEFAULT_METHOD}: the fused kernel where numba is present, certified "
+                        "shadows; numeric is the chapter's per-pixel baseline, exact the Q(sqrt(D)) oracle)")
     r.add_argument("--out", default="render.png", metavar="FILE.png", help="image output (default render.png)")
     r.add_argument("--chambers", metavar="FILE.png", help="also write the chamber map (seed's 9-colour palette)")
     r.add_argument("--backend", choices=("auto", "numpy", "fused"),
-                   help="symbolic renderer's backend: auto (default: fused where the options allow), numpy (the "
-                        "reference) or fused (one kernel, compiled once per machine)")
+                   help="symbolic renderer's backend: auto (default: fused unless --assembly is raw or regularized), "
+                        "numpy (the reference) or fused (one kernel, compiled once per machine)")
     r.add_argument("--assembly", choices=("select", "regularized", "raw"),
-                   help="symbolic chamber assembly (Try 5: raw shows the cross-chamber NaNs, regularized heals them)")
+                   help="symbolic chamber assembly (default select; Try 5: raw shows the cross-chamber NaNs, "
+                        "regularized heals them)")
     r.add_argument("--shadow", choices=("certified", "naive", "stable", "roots"),
-                   help="the shadow test's formulation (numeric: roots, naive, stable, certified; symbolic: "
-                        "certified, naive, stable)")
+                   help="the shadow test's formulation (default: certified for symbolic, roots for numeric, the "
+                        "chapter's baseline)")
     _toggles(r)
     r.add_argument("--verbose", action="store_true", help="say which effects were simulated and why others were culled")
     r.set_defaults(run=cmd_render)
@@ -297,8 +350,8 @@ def build_parser() -> argparse.ArgumentParser:
                     "L1.position.y or e (a wrong name lists the scene's)")
     dv.add_argument("--scene", metavar="FILE", help="scene TOML file (default: the chapter-3 scene)")
     dv.add_argument("--size", type=int, metavar="N", help="square image of N x N pixels (default 64)")
-    dv.add_argument("--width", type=int, metavar="W")
-    dv.add_argument("--height", type=int, metavar="H")
+    dv.add_argument("--width", type=int, metavar="W", help="image width, with --height (instead of --size)")
+    dv.add_argument("--height", type=int, metavar="H", help="image height, with --width")
     dv.add_argument("--out", default="derivative.png", metavar="FILE.png",
                     help="the figure: the smooth map and the boundary curves coloured by [I] v_n (default "
                          "derivative.png)")
@@ -335,6 +388,10 @@ def build_parser() -> argparse.ArgumentParser:
                     help="address to bind (default 127.0.0.1: this machine only)")
     sv.add_argument("--open", action="store_true", help="open the page in the default browser")
     sv.set_defaults(run=cmd_serve)
+
+    w = sub.add_parser("warm", help="load or compile every kernel now, once per machine, with a progress bar "
+                       "(a first render or report does it otherwise)")
+    w.set_defaults(run=cmd_warm)
 
     rp = sub.add_parser("report", help="the main job: theorems, ledger, effects, accuracy, performance as a report")
     rp.add_argument("--scene", metavar="FILE", action="append", help="scene file (repeatable; default: the chapter "

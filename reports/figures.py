@@ -246,3 +246,35 @@ def transport_check(rows: list[dict]) -> bytes:
     ax.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.2), ncol=3, frameon=False)
     ax.set_title("check (c): the box-filtered image's derivative on the boundary window", fontsize=9)
     return _png(fig)
+
+
+def overview(a: Frame, b: Frame) -> bytes:
+    """One picture of the chapter's argument: the symbolic render, its chambers with the boundary curves they meet
+    on, and where the numeric render differs (rounding inside, flips only on the curves)."""
+    n, k = len(b.scene.spheres), len(b.scene.lights)
+    d = ulps(a.image, b.image)
+    flip = a.chambers != b.chambers
+    fig, axes = plt.subplots(1, 3, figsize=(10.2, 3.6), dpi=100)
+    axes[0].imshow(np.nan_to_num(b.image), interpolation="nearest")
+    axes[0].set_title("symbolic render (certified shadows)", fontsize=9)
+    axes[1].imshow(chamber_colours(b.chambers, n, k), interpolation="nearest")
+    drawn = _draw_curves(axes[1], b, lw=0.7, colour="black")
+    axes[1].set_title(f"chambers and their {len(drawn)} boundary curves", fontsize=9)
+    shown = np.where(flip, np.nan, np.log2(np.maximum(d, 1.0)))
+    axes[2].imshow(shown, cmap=plt.get_cmap("inferno").with_extremes(bad="white"), vmin=0.0, vmax=53.0,
+                   interpolation="nearest")
+    axes[2].set_title(f"|numeric - symbolic|: log2 ulps, flips white ({int(flip.sum())})", fontsize=9)
+    for ax in axes:
+        ax.axis("off")
+    return _png(fig)
+
+
+if __name__ == "__main__":  # python -m reports.figures docs/overview.png: the README's picture, from the renderers
+    import sys
+    from pathlib import Path
+
+    from renderers import render
+
+    size = 256
+    Path(sys.argv[1]).write_bytes(overview(render(Scene.default(), size, method="numeric"),
+                                           render(Scene.default(), size)))

@@ -25,8 +25,9 @@ from . import peers, timing
 
 ROOT = Path(__file__).resolve().parents[1]
 #: the benchmarks the quick report runs (selected by test name)
+#: (Mitsuba 3 at K = 4 too: skipped in a moment where the peers extra is not installed)
 QUICK = ("every_formulation or chapter_scene or (against_the_number_of_spheres and ring and 4 and fused) "
-         "or a_new_process")
+         "or a_new_process or (mitsuba_on_the_same_rings and 4)")
 
 
 def load() -> dict:
@@ -56,7 +57,8 @@ def run_benchmarks(quick: bool, progress) -> dict:
             env["SYMRENDER_BENCH_QUICK"] = "1"
         proc = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, check=False, env=env)
         if proc.returncode != 0 or not out.exists():
-            return {"ran": False, "reason": f"pytest-benchmark exited {proc.returncode}: {proc.stdout[-800:]}"}
+            said = (proc.stdout.strip() + "\n" + proc.stderr.strip()).strip()[-800:] or "it printed nothing"
+            return {"ran": False, "reason": f"pytest-benchmark exited {proc.returncode}: {said}"}
         try:
             data = json.loads(out.read_text())
         except json.JSONDecodeError:
@@ -187,6 +189,9 @@ def section(quick: bool, progress, cores: int) -> dict:
         doc["claims"] = claims(m)
         doc["scale"] = scale(m)
         doc["startup"] = startup(m)
+        doc["help"] = [{"command": f"symrender {v['command']}", "runs": len(v["seconds"]),
+                        "median_s": float(np.median(v["seconds"])), "max_s": float(np.max(v["seconds"]))}
+                       for name, v in sorted(m.items()) if name.startswith("help-")]
         doc["memory"] = m.get("memory")
     return doc
 

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import html
 
+from . import summary
+from .accuracy import render_grid
 from .timing import interval_cell
 
 
@@ -141,6 +143,10 @@ def performance_blocks(perf: dict) -> list[tuple]:
                          f"), with a warm one {st['warm']['median_to_first_frame_s']:.2f} s, of which "
                          f"{st['warm']['median_overhead_s']:.2f} s (at most {st['warm']['max_overhead_s']:.2f} s) is "
                          f"not the render (import, analysis, kernel load); medians of {st['warm']['runs']} processes."))
+    for h in perf.get("help", []):
+        out.append(("p", f"A new process answers `{h['command']}` in a median {h['median_s']:.2f} s (at most "
+                         f"{h['max_s']:.2f} s over {h['runs']} processes): the command line loads no numba, sympy or "
+                         "mpmath before it has a command to run."))
     mem = perf.get("memory")
     if mem:
         out.append(("p", f"Peak memory of a fused {mem['size']}^2 frame: {mem['peak_rss_mib']:.0f} MiB, of which the "
@@ -155,7 +161,7 @@ def performance_blocks(perf: dict) -> list[tuple]:
         elif sc.get("peer_missing"):
             note = f"Mitsuba 3 is not in this run: {sc['peer_missing']}."
         else:
-            note = "Mitsuba 3 is installed but was not timed in this run (the quick report leaves the peer out)."
+            note = "Mitsuba 3 is installed but was not timed in this run (its benchmark did not report)."
         out.append(("p", "Median milliseconds per frame of an unchanged scene; the exponent p fits milliseconds ~ "
                          "N^p over every round (95% bootstrap interval), over all N and over N >= 32 where the size, "
                          "not the fixed overhead, sets the cost. A scene's first frame (one measurement, no interval) "
@@ -183,6 +189,22 @@ def performance_blocks(perf: dict) -> list[tuple]:
         if sc.get("figure"):
             out.append(("img", sc["figure"]))
     return out
+
+
+def _anchor(name: str) -> str:
+    return f'<a id="{name}"></a>'
+
+
+def _theorem_anchor(t: dict) -> str:
+    return "theorem-" + t["id"].replace(".", "-")
+
+
+def _effects_work_text(eff: list) -> str:
+    return " ".join(
+        f"{s['scene']} at {w['size']}^2: the culled frame ran {w['shadow_tests']['culled']:,} shadow tests and "
+        f"{w['surface_tests']['culled']:,} hit tests, the full form {w['shadow_tests']['full']:,} and "
+        f"{w['surface_tests']['full']:,}: " + ("the same frame bit for bit." if w["identical"] else "a DIFFERENT frame.")
+        for s in eff for w in [s["work"]])
 
 
 def _effects_rows(eff: list | None) -> list[list]:
@@ -284,9 +306,10 @@ def to_markdown(doc: dict) -> str:
     lines = ["# Chapter 3, proved by testing — report", "",
              f"Generated {env['date']} in {env['seconds']} s ({'quick' if env['quick'] else 'full'}; "
              f"Hypothesis profile {env['hypothesis_profile']}). Every number below was computed in this run.", "",
-             "## Theorems", "", _md_table(THEOREM_HEAD, _theorem_rows(doc)), ""]
+             *summary.markdown(doc["summary"]),
+             _anchor("theorems"), "## Theorems", "", _md_table(THEOREM_HEAD, _theorem_rows(doc)), ""]
     for t in doc["theorems"]["theorems"]:
-        lines += [f"### {t['id']} {t['title']}", "", t["statement"], "",
+        lines += [_anchor(_theorem_anchor(t)), f"### {t['id']} {t['title']}", "", t["statement"], "",
                   "Hypotheses: " + "; ".join(f"**{h['name']}** {h['statement']}" for h in t["hypotheses"]), "",
                   "Proof steps:", ""]
         lines += [f"1. {s['establishes']} — *{s['method']}*" for s in t["proof"]["steps"]]
@@ -305,7 +328,7 @@ def to_markdown(doc: dict) -> str:
         if t["findings"]:
             lines += ["", "Corrections to the seed:"] + [f"- {f}" for f in t["findings"]]
         lines.append("")
-    lines += ["## Renders and the ledger", ""]
+    lines += [_anchor("renders"), "## Renders and the ledger", ""]
     for s in doc["scenes"]:
         lines += [f"### {s['scene']}", "", _md_table(CENSUS_HEAD, _census_rows(s)), ""]
         if s.get("penumbra"):
@@ -324,13 +347,18 @@ def to_markdown(doc: dict) -> str:
         lines += ["## Live simulator", ""] + [x for t in _simulator_text(d) for x in (t, "")]
         lines += [f"![the live simulator]({d['figure']})", ""] if d.get("figure") else []
     if doc.get("effects"):
-        lines += ["## Effects", "", _md_table(EFFECTS_HEAD, _effects_rows(doc["effects"])), ""]
+        lines += [_anchor("effects"), "## Effects", "", _effects_work_text(doc["effects"]), "",
+                  _md_table(EFFECTS_HEAD, _effects_rows(doc["effects"])), ""]
     acc = doc["accuracy"]
     for key, title in (("predicate", "Shadow Predicate: wrong answers"), ("hit_test", "Camera hit test: wrong answers")):
         head, rows = _accuracy_rows(acc, key)
-        lines += [f"## What accuracy costs — {title}", "", _md_table(head, rows), ""]
-    lines += ["### Renders against the exact oracle", "", _md_table(RENDER_HEAD, _render_rows(acc)), "",
-              f"![accuracy]({acc['figure']})", "", "## Performance", ""]
+        lines += ([_anchor("accuracy")] if key == "predicate" else []) + [
+            f"## What accuracy costs — {title}", "", _md_table(head, rows), ""]
+    lines += [_anchor("renders-like-for-like"), "### Renders against the exact oracle, like for like", "",
+              "Each row is one backend, run with every shadow test; each cell gives the wrong chambers against the "
+              "exact oracle and the seconds per megapixel.", "", _md_table(*render_grid(acc)), "",
+              "Each render in detail:", "", _md_table(RENDER_HEAD, _render_rows(acc)), "",
+              f"![accuracy]({acc['figure']})", "", _anchor("performance"), "## Performance", ""]
     for block in performance_blocks(doc["performance"]):
         if block[0] == "h":
             lines += [f"## {block[1]}", ""]
@@ -387,7 +415,8 @@ def to_html(doc: dict) -> str:
              f"<p>Generated {_e(env['date'])} in {_e(env['seconds'])} s ({'quick' if env['quick'] else 'full'}; "
              f"Hypothesis profile {_e(env['hypothesis_profile'])}). Every number was computed in this run. "
              f"<span id=image-check>images not yet checked</span></p>",
-             "<h2>Theorems</h2>", _html_table(THEOREM_HEAD, _theorem_rows(doc))]
+             summary.html(doc["summary"], _e),
+             "<h2 id=theorems>Theorems</h2>", _html_table(THEOREM_HEAD, _theorem_rows(doc))]
     for t in doc["theorems"]["theorems"]:
         steps = "".join(f"<li>{_e(s['establishes'])} — <i>{_e(s['method'])}</i></li>" for s in t["proof"]["steps"])
         nec = "".join(f"<li>without <b>{_e(n['hypothesis'])}</b>: <code>{_e(n['counterexample'])}</code></li>"
@@ -399,12 +428,12 @@ def to_html(doc: dict) -> str:
                f"{len(t.get('controls', []))} steps rejected a false statement</summary><ul>{ctl}</ul></details>"
                if ctl else "")
         finds = "".join(f"<li>{_e(f)}</li>" for f in t["findings"])
-        parts.append(f"<h3>{_e(t['id'])} {_e(t['title'])}</h3><p>{_e(t['statement'])}</p><ol>{steps}</ol>{ctl}"
+        parts.append(f"<h3 id='{_theorem_anchor(t)}'>{_e(t['id'])} {_e(t['title'])}</h3><p>{_e(t['statement'])}</p><ol>{steps}</ol>{ctl}"
                      f"<p>Evidence: {t['evidence']['examples']} examples ({t['evidence']['hard_examples']} hard), "
                      f"{t['evidence']['failures']} failures; oracle: {_e(t['evidence']['oracle'])}.</p>"
                      + _notes_html(t["evidence"].get("notes")) + f"<ul>{nec}</ul>"
                      + (f"<p>Corrections to the seed:</p><ul>{finds}</ul>" if finds else ""))
-    parts.append("<h2>Renders and the ledger</h2>")
+    parts.append("<h2 id=renders>Renders and the ledger</h2>")
     for s in doc["scenes"]:
         imgs = "".join(f"<img src='{_e(v)}' alt='{_e(k)}'>" for k, v in s["figures"].items())
         pen = (f"<p>Cell 5(b), penumbra as XOR (pixels at the figure size):</p>"
@@ -423,14 +452,20 @@ def to_html(doc: dict) -> str:
         if d.get("figure"):
             parts.append(f"<img src='{_e(d['figure'])}' alt='the live simulator' style='width:auto;max-width:100%'>")
     if doc.get("effects"):
-        parts += ["<h2>Effects</h2>", _html_table(EFFECTS_HEAD, _effects_rows(doc["effects"]))]
+        parts += ["<h2 id=effects>Effects</h2>", f"<p>{_e(_effects_work_text(doc['effects']))}</p>",
+                  _html_table(EFFECTS_HEAD, _effects_rows(doc["effects"]))]
     acc = doc["accuracy"]
     for key, title in (("predicate", "Shadow Predicate: wrong answers"), ("hit_test", "Camera hit test: wrong answers")):
         head, rows = _accuracy_rows(acc, key)
-        parts += [f"<h2>What accuracy costs — {_e(title)}</h2>", _html_table(head, rows)]
-    parts += ["<h3>Renders against the exact oracle</h3>", _html_table(RENDER_HEAD, _render_rows(acc)),
+        anchor = " id=accuracy" if key == "predicate" else ""
+        parts += [f"<h2{anchor}>What accuracy costs — {_e(title)}</h2>", _html_table(head, rows)]
+    parts += ["<h3 id=renders-like-for-like>Renders against the exact oracle, like for like</h3>",
+              "<p>Each row is one backend, run with every shadow test; each cell gives the wrong chambers against "
+              "the exact oracle and the seconds per megapixel.</p>", _html_table(*render_grid(acc)),
+              "<details><summary>Each render in detail</summary>", _html_table(RENDER_HEAD, _render_rows(acc)),
+              "</details>",
               f"<img src='{_e(acc['figure'])}' alt='accuracy against time' style='max-width:720px'>",
-              "<h2>Performance</h2>"]
+              "<h2 id=performance>Performance</h2>"]
     for block in performance_blocks(doc["performance"]):
         if block[0] == "h":
             parts.append(f"<h2>{_e(block[1])}</h2>")

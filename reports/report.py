@@ -30,7 +30,7 @@ import theorems
 from renderers import Scene, boundaries, census, render
 from renderers.effects import analyse
 
-from . import accuracy, derivatives, figures, live, peers, performance, verify
+from . import accuracy, derivatives, figures, live, peers, performance, summary, verify
 from ._files import replace_folder
 from .render_doc import to_html, to_markdown
 from .seed_checks import cell2_skipped
@@ -114,12 +114,24 @@ def scene_section(label: str, scene: Scene, plan: Settings, fig_dir: Path, progr
             "figures": names, "chambers_present": present, "penumbra": boundaries.penumbra_census(b)}
 
 
+#: the frame size at which each scene is rendered culled and in full, to count the work the cull removes
+EFFECTS_SIZE = 64
+
+
 def effects_section(scenes: list[tuple[str, Scene]]) -> list[dict]:
+    """Per scene: what the analysis simulates and culls, and the hit and shadow tests of a culled frame against
+    the full form's, with whether the two frames are the same bit for bit."""
     out = []
     for label, scene in scenes:
         eff = analyse(scene)
+        culled = render(scene, EFFECTS_SIZE, method="symbolic")
+        full = render(scene, EFFECTS_SIZE, method="symbolic", cull=False)
+        work: dict[str, Any] = {"size": EFFECTS_SIZE, "identical": bool(np.array_equal(culled.chambers, full.chambers)
+                                                        and np.array_equal(culled.image, full.image))}
+        for key in ("surface_tests", "shadow_tests"):
+            work[key] = {"culled": int(culled.stats[key]), "full": int(full.stats[key])}
         out.append({"scene": label, "simulated": [r.as_dict() for r in eff.simulated],
-                    "culled": [r.as_dict() for r in eff.culled]})
+                    "culled": [r.as_dict() for r in eff.culled], "work": work})
     return out
 
 
@@ -283,6 +295,7 @@ def build(scenes: list[tuple[str, Scene]], plan: Settings, work: Path, progress=
     doc["pitfalls"] = pitfalls_section(doc["scenes"])
     doc["environment"] = environment_section(plan, started, load_at_start)
     doc["environment"]["sections"] = sections_record(done, timed, pool_seconds, workers)
+    doc = {"schema_version": doc["schema_version"], "summary": summary.summary(doc), **doc}  # the answer first
     (work / "report.json").write_text(json.dumps(doc, indent=2, default=_json_default) + "\n")
     (work / "report.md").write_text(to_markdown(doc))
     (work / "index.html").write_text(to_html(doc))

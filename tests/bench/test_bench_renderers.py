@@ -19,7 +19,8 @@ CASES = {
     "numeric [certified]": {"method": "numeric", "shadow": "certified"},
     "symbolic [fused]": {"method": "symbolic"},
     "symbolic [numpy]": {"method": "symbolic", "backend": "numpy"},
-    "symbolic [naive, numpy]": {"method": "symbolic", "shadow": "naive"},
+    "symbolic [naive, numpy]": {"method": "symbolic", "shadow": "naive", "backend": "numpy"},
+    "symbolic [naive, fused]": {"method": "symbolic", "shadow": "naive", "backend": "fused"},
 }
 
 

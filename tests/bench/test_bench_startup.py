@@ -65,3 +65,20 @@ def test_a_new_process_draws_its_first_frame(benchmark, scene, tmp_path):
                            iterations=1)
         benchmark.extra_info.update(measure=f"startup-{scene}", records=records)
     assert records["cold"][0]["compile_s"] > 0 and records["warm"][-1]["compile_s"] < records["cold"][0]["compile_s"]
+
+
+@pytest.mark.parametrize("argv", [["--help"], ["render", "--help"]])
+def test_a_new_process_answers_help(benchmark, argv):
+    """Whole processes of ``python -m reports ...``: what a user waits for before the first line of help."""
+    cmd = [sys.executable, "-m", "reports", *argv]
+
+    def answer():
+        proc = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, check=True)
+        assert "usage: symrender" in proc.stdout
+
+    if benchmark.disabled:
+        benchmark.pedantic(answer)
+        return
+    benchmark.pedantic(answer, rounds=rounds(12), iterations=1, warmup_rounds=1)
+    benchmark.extra_info.update(measure=f"help-{'-'.join(a.strip('-') for a in argv)}", command=" ".join(argv),
+                                seconds=list(benchmark.stats.stats.data))

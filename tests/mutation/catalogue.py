@@ -30,6 +30,8 @@ import tomllib
 from dataclasses import dataclass, replace
 from pathlib import Path
 
+from theorems import READING_ORDER
+
 ROOT = Path(__file__).resolve().parents[2]
 #: the argued equivalent mutants (file, line text, index, why), read by :func:`equivalents`
 EQUIVALENTS = Path(__file__).with_name("equivalent.toml")
@@ -51,7 +53,7 @@ CORE: dict[str, tuple[str, ...]] = {
     "renderers/floats.py": ("tests/property/test_shadow_methods.py", "tests/unit/test_bad_input.py"),
     "renderers/exact.py": ("tests/unit/test_oracle.py", "tests/property/test_symbolic_agreement.py",
                            "tests/unit/test_records.py"),
-    "renderers/census.py": ("tests/unit/test_oracle.py", "tests/property/test_symbolic_agreement.py",
+    "renderers/_census.py": ("tests/unit/test_oracle.py", "tests/property/test_symbolic_agreement.py",
                             "tests/property/test_boundaries.py", "tests/unit/test_bad_input.py", "tests/unit/test_records.py"),
     "renderers/effects.py": ("tests/property/test_effects.py", "tests/unit/test_scene.py", "tests/unit/test_records.py"),
     # docs/scene-errors.md states every message of the checks
@@ -61,9 +63,9 @@ CORE: dict[str, tuple[str, ...]] = {
                            "tests/unit/test_records.py"),
     "renderers/expressions.py": ("tests/unit/test_codegen.py", "tests/unit/test_symbolic.py", "tests/unit/test_records.py"),
 }
-#: the theorem modules: each judged by the registry's tests of its own theorem (:func:`tests_for`)
-THEOREM_MODULES = ("shadow_predicate", "self_shadow", "constant_order", "power_order", "conic_silhouette",
-                   "boundary_transport", "for_all_product", "mirror_composition", "scale_invariance")
+#: the theorem modules of this repository, read from the registry's reading order (a new theorem is mutated with
+#: no edit here): each judged by the registry's tests of its own theorem (:func:`tests_for`)
+THEOREM_MODULES = tuple(name.removeprefix("theorems.") for name in READING_ORDER)
 #: the registry's tests parametrized by a theorem's id
 REGISTRY_TESTS = ("test_proof", "test_every_proof_step_rejects_a_statement_known_to_be_false", "test_property",
                   "test_necessity", "test_pinned_counterexamples_still_break_the_claim",

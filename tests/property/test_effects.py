@@ -34,6 +34,7 @@ from renderers.bounds import ANGLE_MARGIN, POINT_SLACK, angle_between, cones
 from renderers.camera import pixel_centres
 from renderers.effects import analyse, describe_record
 from renderers.exact import Oracle
+from renderers.symbolic import SHADOW_TESTS
 from renderers.tiles import TILE, build, silhouette_boxes
 from renderers.tiles import _filter as tile_filter
 from tests._budget import examples
@@ -264,9 +265,9 @@ def _forty() -> Scene:
     return Scene(e=4.0, spheres=(a, *ring), lights=Scene.default().lights)
 
 
-def assert_fused_equals_numpy(scene, size, cull=True):
-    a = render(scene, size, method="symbolic", backend="fused", cull=cull)
-    b = render(scene, size, method="symbolic", backend="numpy", cull=cull)
+def assert_fused_equals_numpy(scene, size, cull=True, predicate="certified"):
+    a = render(scene, size, method="symbolic", backend="fused", cull=cull, shadow=predicate)
+    b = render(scene, size, method="symbolic", backend="numpy", cull=cull, shadow=predicate)
     np.testing.assert_array_equal(a.chambers, b.chambers)
     if float(scene.shading.shininess).is_integer():
         np.testing.assert_array_equal(a.image, b.image)  # the same operations: the derived bound is 0
@@ -289,16 +290,17 @@ def test_the_fused_backend_equals_the_numpy_path_on_the_shipped_scenes():
     from reports.accuracy import default_scenes
 
     for _label, scene in default_scenes():
-        assert_fused_equals_numpy(scene, 48)
+        for predicate in SHADOW_TESTS:
+            assert_fused_equals_numpy(scene, 48, predicate=predicate)
     assert_fused_equals_numpy(Scene.default(), 48, cull=False)
 
 
 @settings(max_examples=examples(0.05))
 @given(st.one_of(scenes(min_spheres=1, max_spheres=3, max_lights=2), crowds(max_spheres=12, max_lights=4)),
-       st.booleans())
-@example(ISSUE_19, False)  # issue 19: shininess 100 amplified a different evaluation order to 1.3e-12
-def test_issue_19_the_fused_backend_equals_the_numpy_path_on_random_scenes(scene, cull):
-    assert_fused_equals_numpy(scene, 16, cull)
+       st.booleans(), st.sampled_from(SHADOW_TESTS))
+@example(ISSUE_19, False, "certified")  # shininess 100 amplified a different evaluation order to 1.3e-12
+def test_the_fused_backend_equals_the_numpy_path_on_random_scenes_with_every_shadow_test(scene, cull, predicate):
+    assert_fused_equals_numpy(scene, 16, cull, predicate)
 
 
 def _cone_gap_scene(gap: float) -> tuple[Scene, float]:

@@ -14,7 +14,7 @@ from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from renderers import Scene, census, render
-from renderers.census import flip_is_within_rounding
+from renderers._census import flip_is_within_rounding
 from tests._budget import examples
 from tests._frames import assert_interior_agreement
 from theorems.inputs.scenes import BoundaryPixel, crowds, scenes, shadow_pixel_scenes, silhouette_pixel_scenes

@@ -12,7 +12,7 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from renderers import Effects, InvalidArgument, Light, Scene, SceneError, Sphere, census, render, shadow
-from renderers.census import against_oracle
+from renderers._census import against_oracle
 from renderers.scene import MAX_SCENE_BYTES
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -53,7 +53,7 @@ def test_api_misuse_is_the_project_s_error_naming_the_problem(call, words):
     (lambda: census(render(Scene.default(), 8), render(Scene.default(), 8), arbiter="float"),
      "unknown arbiter 'float'; use 'exact' or None"),
     (lambda: against_oracle(render(Scene.default(), 8), render(Scene.default(), 8)),
-     "the oracle frame must come from method 'exact', not 'numeric'"),
+     "the oracle frame must come from method 'exact', not 'symbolic'"),
     (lambda: shadow.blocked(np.zeros(3), np.ones(3), np.full(3, 3.0), 1.0, method="exact"),
      "unknown shadow method 'exact'; choose one of roots, naive, stable, certified"),
     (lambda: shadow.delta_sign(np.zeros(3), np.ones(3), np.full(3, 3.0), 1.0, method="roots"),

@@ -61,7 +61,8 @@ def test_a_bad_scene_exits_2_with_a_message_and_writes_no_file(tmp_path, capsys,
     (["render", "--width", "8"], "go together"),
     (["render", "--scene", "no/such/file.toml"], "does not exist"),
     (["render", "--size", "8", "--out", "no/such/dir/x.png"], "does not exist"),
-    (["render", "--size", "8", "--backend", "fused"], "--backend applies to --method symbolic"),
+    (["render", "--size", "8", "--method", "numeric", "--backend", "fused"], "--backend applies to --method symbolic"),
+    (["render", "--size", "8", "--backend", "fused", "--assembly", "raw"], "use backend 'numpy' or 'auto'"),
 ])
 def test_a_bad_option_exits_2_with_a_message(tmp_path, capsys, monkeypatch, args, words):
     monkeypatch.chdir(tmp_path)
@@ -76,6 +77,65 @@ def test_argparse_rejections_exit_2_in_one_paragraph(args, capsys):
         main(args)
     err = capsys.readouterr().err
     assert info.value.code == 2 and "symrender: error:" in err and "Traceback" not in err
+
+
+HEAVY = ("numba", "sympy", "mpmath", "hypothesis", "matplotlib", "z3")
+
+
+@pytest.mark.parametrize("argv", [["--help"], ["render", "--help"], ["census", "--help"], ["warm", "--help"]])
+def test_the_command_line_answers_help_without_loading_numba_sympy_or_hypothesis(argv):
+    script = (f"import sys\nfrom reports.cli import main\ntry:\n    main({argv!r})\nexcept SystemExit:\n    pass\n"
+              f"print(sorted(m for m in {HEAVY!r} if m in sys.modules), file=sys.stderr)")
+    proc = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, cwd=ROOT, check=False)
+    assert proc.returncode == 0 and "usage: symrender" in proc.stdout, proc.stderr
+    assert proc.stderr.strip().splitlines()[-1] == "[]", proc.stderr
+
+
+def test_every_option_with_a_default_shows_it_in_its_help():
+    import argparse
+
+    from reports.cli import build_parser
+
+    commands = next(a for a in build_parser()._actions if isinstance(a, argparse._SubParsersAction))
+    checked = 0
+    for name, sub in commands.choices.items():
+        text = " ".join(sub.format_help().split())
+        for action in sub._actions:
+            if action.option_strings and action.default not in (None, False, argparse.SUPPRESS):
+                shown = str(action.default)
+                assert shown in text and "default" in " ".join((action.help or "").split()) + text, (name, action)
+                checked += 1
+    assert checked >= 8
+    render_help = " ".join(commands.choices["render"].format_help().split())
+    assert "(default symbolic: the fused kernel where numba is present, certified shadows" in render_help
+
+
+def test_render_defaults_to_the_symbolic_method_on_the_fused_kernel(tmp_path, capsys):
+    img = tmp_path / "d.png"
+    code, out, _ = run(["render", "--size", "16", "--out", str(img)], capsys)
+    assert code == 0 and "method symbolic, backend fused" in out
+
+
+def test_warm_loads_or_compiles_every_kernel_and_says_where_they_are(capsys):
+    from renderers import cache_root
+
+    code, out, _ = run(["warm"], capsys)
+    lines = out.splitlines()
+    assert code == 0 and [line.split(":")[0] for line in lines[:-1]] == [
+        "the fused tile kernel", "the fused point kernel", "the filtered shadow predicates", "the light gradients"]
+    assert str(cache_root()) in lines[-1]
+
+
+def test_warm_leaves_no_kernel_of_the_runtime_to_compile_later():
+    from numba.core.registry import CPUDispatcher
+
+    from renderers import _warm, derivatives, fused, shadow, symbolic
+
+    list(_warm.warm())
+    kernels = {f"{m.__name__}.{name}": fn for m in (fused, shadow, derivatives, symbolic)
+               for name, fn in vars(m).items() if isinstance(fn, CPUDispatcher)}
+    called = {name: bool(fn.signatures) for name, fn in kernels.items() if fn.targetoptions.get("inline") != "always"}
+    assert len(called) >= 10 and all(called.values()), [name for name, ok in called.items() if not ok]
 
 
 def test_the_installed_command_runs_as_a_module(tmp_path):
@@ -215,9 +275,9 @@ def test_try_5_from_the_cli_raw_assembly_shows_cross_chamber_nans_and_regularize
 
 
 @pytest.mark.parametrize("args, words", [
-    (["render", "--assembly", "raw"], "--assembly applies to --method symbolic, not numeric"),
+    (["render", "--method", "numeric", "--assembly", "raw"], "--assembly applies to --method symbolic, not numeric"),
     (["render", "--method", "exact", "--shadow", "naive"], "--shadow applies to --method numeric or symbolic"),
-    (["render", "--method", "symbolic", "--shadow", "roots"], "unknown shadow test 'roots'"),
+    (["render", "--method", "symbolic", "--backend", "fused", "--assembly", "raw"], "select assembly only"),
     (["render", "--disable-light", "L9"], "no light named 'L9'; the scene's lights are L1, L2"),
     (["census", "--disable-light", "sun"], "no light named 'sun'"),
 ])
@@ -272,3 +332,26 @@ def test_derivative_refuses_a_non_png_name_before_any_work(tmp_path, capsys):
     code, _, err = run(["derivative", "--param", "e", "--out", str(tmp_path / "d.jpg")], capsys)
     assert code == 2 and "must end in .png" in err and "differentiating" not in err
     assert list(tmp_path.iterdir()) == []
+
+
+def test_a_step_that_takes_seconds_shows_its_elapsed_time_moving(monkeypatch):
+    import io
+    import time
+
+    from reports import _progress
+
+    class Terminal(io.StringIO):
+        def isatty(self):
+            return True
+
+    screen = Terminal()
+    monkeypatch.setattr(sys, "stderr", screen)
+    monkeypatch.setattr(_progress, "TICK", 0.05)
+    with _progress.Progress(1, "kernels", delay=0.2) as bar:
+        bar.now("the fused tile kernel")
+        time.sleep(0.1)
+        assert screen.getvalue() == ""  # within the delay: nothing drawn
+        time.sleep(0.5)
+        bar.step("the fused tile kernel")
+    frames = [f for f in screen.getvalue().split("\r") if "kernels" in f]
+    assert len(frames) >= 3 and "the fused tile kernel" in frames[0] and frames[-1].count("1/1") == 1

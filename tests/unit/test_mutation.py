@@ -346,3 +346,11 @@ def test_a_theorem_module_s_mutants_are_judged_by_every_registry_test_parametriz
                    and any(m.name == "parametrize" and m.args[0] == "theorem" for m in getattr(f, "pytestmark", []))}
     assert len(per_theorem) >= 7 and per_theorem == set(catalogue.REGISTRY_TESTS), (
         sorted(per_theorem ^ set(catalogue.REGISTRY_TESTS)))
+
+
+def test_every_theorem_module_of_the_registry_is_in_the_core_with_no_list_to_keep():
+    import theorems
+
+    ours = [name for name in theorems.modules() if name.startswith("theorems.")]
+    assert len(ours) >= 9
+    assert {f"{name.replace('.', '/')}.py" for name in ours} <= set(catalogue.core_paths())

@@ -95,7 +95,7 @@ def test_a_pixel_exactly_on_a_silhouette_is_reported_as_a_tie():
 
 
 def test_census_labels_flips_by_the_boundary_they_lie_on():
-    from renderers.census import boundary_label
+    from renderers._census import boundary_label
     s = Scene.default()
     assert boundary_label(s, 0, 13) == "silhouette A"
     assert boundary_label(s, 14, 13) == "order A|B"
@@ -220,7 +220,7 @@ def _tangent_from_the_second_light() -> Scene:
 def test_a_flip_is_within_rounding_exactly_where_the_bit_it_changes_is_decided_near_zero():
     # issue 18: the census's light loop made to stop at the first light whose bit does not differ ('continue'
     # -> 'break') survived, and so did a broken surface pair ('lo, hi = None'): here each path is taken once
-    from renderers.census import flip_is_within_rounding
+    from renderers._census import flip_is_within_rounding
     from renderers.chambers import light_bit
 
     scene = _tangent_from_the_second_light()
@@ -239,7 +239,7 @@ def test_a_flip_is_within_rounding_exactly_where_the_bit_it_changes_is_decided_n
 def test_census_and_oracle_comparisons_are_immutable_records_of_their_frames():
     import dataclasses
 
-    from renderers.census import against_oracle
+    from renderers._census import against_oracle
 
     scene = Scene.default()
     numeric, exact = render(scene, 16, method="numeric"), render(scene, 16, method="exact")
@@ -387,7 +387,7 @@ def test_a_flip_between_two_surfaces_is_within_rounding_where_their_depths_are_w
 
     from renderers.rounding import SAFETY, CameraRadii
 
-    census = importlib.import_module("renderers.census")  # the module (the package's `census` is its function)
+    census = importlib.import_module("renderers._census")  # the module (the package's `census` is its function)
     scene = _small_sphere_in_front()
     frame = render(scene, 33, method="exact")
     on_b = int(frame.chambers[16, 16])

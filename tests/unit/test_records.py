@@ -11,7 +11,7 @@ import pytest
 
 import renderers
 
-MODULES = sorted(m.name for m in pkgutil.iter_modules(renderers.__path__) if not m.name.startswith("_"))
+MODULES = sorted(m.name for m in pkgutil.iter_modules(renderers.__path__))  # the private modules too
 
 
 def _dataclasses(module_name: str):
@@ -23,7 +23,7 @@ def _dataclasses(module_name: str):
 def test_the_renderers_define_dataclasses_to_check():
     found = [c for m in MODULES for c in _dataclasses(m)]
     names = {f"{c.__module__}.{c.__qualname__}" for c in found}
-    assert {"renderers.scene.Scene", "renderers.census.Census", "renderers.expressions.CameraHit",
+    assert {"renderers.scene.Scene", "renderers._census.Census", "renderers.expressions.CameraHit",
             "renderers.effects.EffectRecord", "renderers.exact.Surd"} <= names, sorted(names)
 
 

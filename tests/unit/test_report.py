@@ -3,8 +3,11 @@
 from __future__ import annotations
 
 import json
+import os
 import re
+import shutil
 import subprocess
+import sys
 from pathlib import Path
 
 import jsonschema
@@ -22,11 +25,41 @@ pytestmark = pytest.mark.xdist_group("test_report")
 SCHEMA = json.loads((Path(report.__file__).parent / "schema.json").read_text())
 
 
+ROOT = Path(__file__).resolve().parents[2]
+#: what the wheel is built from: the project file, the README it names, and the three packages
+WHEEL_SOURCES = ("pyproject.toml", "README.md", "renderers", "theorems", "reports")
+
+
 @pytest.fixture(scope="module")
 def built(tmp_path_factory):
-    out = tmp_path_factory.mktemp("rep") / "latest"
-    doc = report.write([("chapter3", Scene.default())], out, quick=True)
-    return out, doc
+    """The quick report as a user of the built wheel makes it: the wheel installed alone (no checkout on the
+    path), run from an empty folder outside the repository."""
+    work = tmp_path_factory.mktemp("wheel")
+    (work / "src").mkdir()
+    for name in WHEEL_SOURCES:  # built from a copy: pip writes its build folders beside the sources
+        copy = shutil.copytree if (ROOT / name).is_dir() else shutil.copy2
+        copy(ROOT / name, work / "src" / name, **({"ignore": shutil.ignore_patterns("__pycache__", "latest")}
+                                                 if (ROOT / name).is_dir() else {}))
+    pip = [sys.executable, "-m", "pip", "--disable-pip-version-check", "-q"]
+    subprocess.run([*pip, "wheel", "--no-deps", "-w", str(work / "dist"), str(work / "src")], check=True,
+                   capture_output=True)
+    wheel = next((work / "dist").glob("symbolic_rendering-*.whl"))
+    subprocess.run([*pip, "install", "--no-deps", "--target", str(work / "site"), str(wheel)], check=True,
+                   capture_output=True)
+    empty = work / "empty"
+    empty.mkdir()
+    env = {**os.environ, "PYTHONPATH": str(work / "site"), "CI": "true"}
+    where = subprocess.run([sys.executable, "-c", "import renderers, reports, theorems\n"
+                            "print(renderers.__file__, reports.__file__, theorems.__file__)"],
+                           cwd=empty, env=env, capture_output=True, text=True, check=True).stdout.split()
+    assert all(Path(p).is_relative_to(work / "site") for p in where), where
+    out = empty / "latest"
+    proc = subprocess.run([sys.executable, "-m", "reports", "report", "--quick", "--scene",
+                           str(ROOT / "scenes" / "chapter3.toml"), "--out", str(out)],
+                          cwd=empty, env=env, capture_output=True, text=True, check=False)
+    assert proc.returncode == 0, proc.stderr[-4000:]
+    assert sorted(p.name for p in empty.iterdir()) == ["latest"], "the report wrote outside its folder"
+    return out, json.loads((out / "report.json").read_text())
 
 
 @pytest.mark.slow
@@ -53,6 +86,47 @@ def test_the_report_records_where_its_time_went_by_section_and_each_theorem_by_p
     md = (out / "report.md").read_text()
     assert "## Where this run's time went" in md
     assert all(f"| theorem {tid} |" in md for tid in side["theorems"])
+
+
+@pytest.mark.slow
+def test_the_report_opens_with_a_summary_that_answers_the_three_questions_with_its_own_numbers(built):
+    out, doc = built
+    assert list(doc)[:2] == ["schema_version", "summary"]
+    s = doc["summary"]
+    cert = [r for r in doc["accuracy"]["predicate"] if r["method"] == "float64 certified" and r["family"] != "generic"]
+    assert s["A1"]["numbers"]["hard_cases"] == sum(r["n"] for r in cert) > 0
+    assert s["A2"]["numbers"]["certified_wrong"] == sum(r["wrong"] for r in cert) == 0
+    assert s["A2"]["numbers"]["hard_examples"] == sum(t["evidence"]["hard_examples"] for t in doc["theorems"]["theorems"])
+    assert s["A2"]["numbers"]["stable"] and s["A2"]["answer"][0].startswith("Yes, in this run")
+    work = doc["effects"][0]["work"]
+    row = s["A3"]["numbers"]["scenes"][0]
+    assert row["identical"] and row["culled"] == len(doc["effects"][0]["culled"]) > 0
+    assert row["shadow_tests_saved"] == 1 - work["shadow_tests"]["culled"] / work["shadow_tests"]["full"] > 0
+    # run from the wheel, outside a checkout: the benchmarks cannot run, and the summary says why
+    assert not doc["performance"]["benchmarks"]["ran"]
+    assert "did not run" in " ".join(s["A1"]["answer"]) and "source checkout" in " ".join(s["A1"]["answer"])
+    assert [v["id"] for v in s["theorems"]] == [t.id for t in theorems.registry()]
+    assert all(v["verdict"] == "proved and held" for v in s["theorems"])
+    md, page = (out / "report.md").read_text(), (out / "index.html").read_text()
+    first = md[:3000]
+    assert all(f"**{q}." in first for q in ("A1", "A2", "A3")) and "certified" in first and "cull" in first
+    assert md.index("## Summary") < md.index("## Theorems") and page.index("id=summary") < page.index("id=theorems")
+    for target in re.findall(r"\]\(#([\w-]+)\)", md.split("## Theorems")[0]):
+        assert f'<a id="{target}"></a>' in md, target
+    for target in re.findall(r"href='#([\w-]+)'", page):
+        assert re.search(rf"id=(?:'{target}'|{target}\b)", page), target
+
+
+@pytest.mark.slow
+def test_the_accuracy_table_compares_each_backend_with_every_shadow_test_on_it(built):
+    from renderers.shadow import METHODS
+
+    renders = built[1]["accuracy"]["renders"]
+    backends = {r["backend"] for r in renders}
+    assert backends == {"numeric", "symbolic, numpy reference", "symbolic, fused kernel"}
+    for backend in backends:
+        assert sorted(r["shadow"] for r in renders if r["backend"] == backend) == sorted(METHODS)
+    assert all(r["wrong_chambers"] == 0 for r in renders if r["shadow"] == "certified")
 
 
 @pytest.mark.slow

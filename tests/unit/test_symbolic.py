@@ -106,10 +106,12 @@ def test_the_default_backend_is_the_fused_one_and_equals_the_reference_bit_for_b
 
 
 def test_options_the_fused_backend_cannot_run_fall_back_to_numpy_under_auto():
-    f = render(Scene.default(), 16, method="symbolic", shadow="naive")
+    assert all(render(Scene.default(), 16, method="symbolic", shadow=test).backend == "fused"
+               for test in ("roots", "naive", "stable", "certified"))
+    f = render(Scene.default(), 16, method="symbolic", assembly="raw")
     assert f.backend == "numpy"
-    with pytest.raises(InvalidArgument, match="fused backend implements select assembly"):
-        render(Scene.default(), 16, method="symbolic", shadow="naive", backend="fused")
+    with pytest.raises(InvalidArgument, match="fused backend implements select assembly only"):
+        render(Scene.default(), 16, method="symbolic", assembly="regularized", backend="fused")
 
 
 @pytest.mark.parametrize("options, words", [
