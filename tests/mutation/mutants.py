@@ -1,7 +1,7 @@
 """The mutation run: one test per sampled mutant, which fails when the mutant survives its module's tests.
 
 Not part of the suite (pytest collects only ``test_*.py``); a long job, run by
-naming this file, on every core through pytest-xdist (README, "The mutation run")::
+naming this file, on every core through pytest-xdist (docs/usage.md, "The mutation run")::
 
     MUTATION_RESULTS=mutation-results pytest tests/mutation/mutants.py -n auto
     python -m tests.mutation.report mutation-results --out docs/mutation.md

@@ -181,10 +181,10 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--out", type=Path, default=Path("docs/mutation.md"))
     args = p.parse_args(argv)
     if not args.results.is_dir():
-        p.error(f"{args.results} is not a folder of mutation results: run tests/mutation/mutants.py first (README)")
+        p.error(f"{args.results} is not a folder of mutation results: run tests/mutation/mutants.py first (docs/usage.md)")
     records = load(args.results)
     if not records:
-        p.error(f"no mutation results in {args.results}: run tests/mutation/mutants.py first (README)")
+        p.error(f"no mutation results in {args.results}: run tests/mutation/mutants.py first (docs/usage.md)")
     if not args.out.parent.is_dir():
         p.error(f"--out {args.out}: the folder {args.out.parent} does not exist")
     equivalents = catalogue.equivalents()
@@ -200,7 +200,7 @@ def main(argv: list[str] | None = None) -> int:
     core = [r for r, f in zip(records, flags, strict=True) if f]
     outside = [r for r, f in zip(records, flags, strict=True) if not f]
     if not core:
-        p.error(f"no mutation results of the core in {args.results}: run tests/mutation/mutants.py (README)")
+        p.error(f"no mutation results of the core in {args.results}: run tests/mutation/mutants.py (docs/usage.md)")
     tmp = args.out.with_name(args.out.name + ".tmp")
     tmp.write_text(markdown(core, population, outside))
     tmp.replace(args.out)
