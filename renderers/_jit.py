@@ -16,17 +16,30 @@ libraries' numba caches are left where they are.
 If the cache folder cannot be created (a read-only home, ``SYMRENDER_CACHE``
 naming a file), kernels are compiled without a disk cache; the command line
 refuses such a ``SYMRENDER_CACHE`` with a message (:func:`cache_problem`).
+
+The cache is not trusted.  Every file this module writes there (numba's index
+and data files) starts with the SHA-256 of the rest, written in one atomic
+replace; a file that is truncated, overwritten or has a flipped bit fails the
+check, and one that passes it but cannot be unpickled or rebuilt fails too.
+Either is a miss: the kernel is compiled again and its entry rewritten, with
+one warning line on stderr per file.  Machine code is only ever loaded from a
+file whose checksum holds.
 """
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
-from collections.abc import Callable
+import io
+import pickle
+import sys
+from collections.abc import Callable, Iterator
 from functools import cache
 from pathlib import Path
 
 import numba
 from numba.core import config
+from numba.core.caching import FunctionCache, IndexDataCacheFile
 from numba.extending import register_jitable
 
 from . import algebra, generated
@@ -68,6 +81,81 @@ _register(algebra)
 _register(generated)
 
 
+class Untrusted(OSError):
+    """A cache file that fails its checksum, or cannot be read back: a miss (numba treats OSError on load so)."""
+
+
+#: the files already warned about in this process: one line each
+_WARNED: set[str] = set()
+
+
+def _distrust(path: str, why: object) -> None:
+    if path not in _WARNED:
+        _WARNED.add(path)
+        print(f"symrender: warning: the kernel cache entry {path} cannot be used ({why}); compiling it again",
+              file=sys.stderr, flush=True)
+
+
+class _CheckedFile(IndexDataCacheFile):
+    """numba's index and data files, each behind the SHA-256 of its bytes (see the module docstring)."""
+
+    @contextlib.contextmanager
+    def _open_for_write(self, filepath: str) -> Iterator[io.BytesIO]:
+        buf = io.BytesIO()
+        yield buf
+        payload = buf.getvalue()
+        with super()._open_for_write(filepath) as f:  # numba's own: a temporary file, then one atomic replace
+            f.write(hashlib.sha256(payload).digest() + payload)
+
+    @staticmethod
+    def _checked(path: str) -> bytes:
+        with open(path, "rb") as f:
+            raw = f.read()
+        if len(raw) < 32 or hashlib.sha256(raw[32:]).digest() != raw[:32]:
+            raise Untrusted(f"its checksum does not match its {len(raw)} bytes")
+        return raw[32:]
+
+    def _load_index(self) -> dict:
+        try:
+            f = io.BytesIO(self._checked(self._index_path))
+            if pickle.load(f) != self._version:
+                return {}
+            stamp, overloads = pickle.loads(f.read())
+        except FileNotFoundError:
+            return {}
+        except Exception as exc:  # damaged: any failure to read it back is a miss
+            _distrust(self._index_path, exc)
+            return {}
+        return overloads if stamp == self._source_stamp else {}
+
+    def _load_data(self, name: str):
+        path = self._data_path(name)
+        try:
+            return pickle.loads(self._checked(path))
+        except FileNotFoundError:
+            raise
+        except Exception as exc:
+            _distrust(path, exc)
+            raise Untrusted(str(exc)) from exc
+
+
+class _CheckedCache(FunctionCache):
+    """numba's per-function cache on :class:`_CheckedFile`; an entry that cannot be rebuilt is a miss too."""
+
+    def __init__(self, py_func: Callable) -> None:
+        super().__init__(py_func)
+        plain = self._cache_file
+        self._cache_file = _CheckedFile(plain._cache_path, plain._index_name.removesuffix(".nbi"),
+                                        plain._source_stamp)
+
+    def _load_overload(self, sig, target_context):
+        try:
+            return super()._load_overload(sig, target_context)
+        except Exception as exc:
+            _distrust(self._cache_path, exc)
+            return None
+
+
 def jit(fn: Callable | None = None, **options) -> Callable:
     """``numba.njit`` with the runtime's options and its own disk cache (see the module docstring)."""
 
@@ -77,9 +165,12 @@ def jit(fn: Callable | None = None, **options) -> Callable:
         try:
             config.CACHE_DIR = folder or ""  # type: ignore[attr-defined]
             try:
-                return numba.njit(f, cache=folder is not None, **{**OPTIONS, **options})
+                kernel = numba.njit(f, cache=folder is not None, **{**OPTIONS, **options})
             except RuntimeError:  # no source file to key a cache on (a function typed at a prompt)
                 return numba.njit(f, cache=False, **{**OPTIONS, **options})
+            if folder is not None:
+                kernel._cache = _CheckedCache(kernel.py_func)  # type: ignore[attr-defined]  # numba's own slot
+            return kernel
         finally:
             config.CACHE_DIR = saved  # type: ignore[attr-defined]
 

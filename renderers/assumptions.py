@@ -158,6 +158,18 @@ def numbers(scene: SceneLike) -> list[Violation]:
     names = [s.name for s in scene.spheres]
     for n in sorted({n for n in names if names.count(n) > 1}):
         out.append(Violation("names", f"sphere name {shown(repr(n))} is used {names.count(n)} times"))
+    lights = [li.name or f"L{i + 1}" for i, li in enumerate(scene.lights)]
+    for n in sorted({n for n in lights if lights.count(n) > 1}):
+        out.append(Violation("names", f"light name {shown(repr(n))} is used {lights.count(n)} times, so "
+                                      "--disable-light and a derivative's parameter could not name one of them"))
+    for n in sorted(set(names) & set(lights)):
+        out.append(Violation("names", f"{shown(repr(n))} names both a sphere and a light"))
+    for kind, n in [("sphere", n) for n in names] + [("light", n) for n in lights]:
+        hidden = [c for c in n if not c.isprintable()]
+        if hidden:
+            out.append(Violation("names", f"{kind} name {shown(repr(n))} holds a control or invisible character "
+                                          f"(U+{ord(hidden[0]):04X}); every output prints names, so each must be "
+                                          "visible text"))
     for s in scene.spheres:
         nm = shown(s.name)
         for label, vec in (("center", s.center), ("material", s.material)):

@@ -129,6 +129,9 @@ class Scene:
             data = tomllib.loads(text)
         except tomllib.TOMLDecodeError as exc:
             raise SceneError(f"scene file {str(path)!r} is not valid TOML: {exc}") from None
+        except RecursionError:  # tomllib reads nested arrays and inline tables by recursion
+            raise SceneError(f"scene file {str(path)!r} nests its arrays or tables too deeply to read; a scene "
+                             "nests them two levels deep") from None
         return cls.from_dict(data, strict=strict, source=str(path))
 
     @classmethod

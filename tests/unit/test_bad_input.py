@@ -3,6 +3,9 @@
 from __future__ import annotations
 
 import math
+import re
+import subprocess
+import sys
 from dataclasses import replace
 from pathlib import Path
 
@@ -104,11 +107,8 @@ def test_issue_12_to_toml_round_trips_any_name(name):
                   lights=(replace(Scene.default().lights[0], name=name),))
     import tomllib
 
-    from renderers.scene import _Parser  # the file format's own reader, on the text to_toml writes
-
-    back = Scene.from_dict(tomllib.loads(scene.to_toml()), strict=False)[0]
+    back = Scene.from_dict(tomllib.loads(scene.to_toml()), strict=False)[0]  # the file format's own reader
     assert back == scene
-    assert _Parser is not None
 
 
 def test_issue_12_names_with_control_characters_are_shown_escaped():
@@ -116,6 +116,43 @@ def test_issue_12_names_with_control_characters_are_shown_escaped():
     with pytest.raises(SceneError) as info:
         bad.check()
     assert "\x1b" not in str(info.value) and "\\x1b" in str(info.value)
+
+
+_HIDDEN = st.text(min_size=1, max_size=12).filter(
+    lambda t: any(not c.isprintable() for c in t) and not any(0xD800 <= ord(c) <= 0xDFFF for c in t))
+
+
+@given(_HIDDEN, st.sampled_from(["sphere", "light"]))
+def test_a_name_holding_a_control_or_invisible_character_is_refused_and_its_message_is_visible_text(name, kind):
+    default = Scene.default()
+    scene = (_with(spheres=(replace(A, name=name), default.spheres[1])) if kind == "sphere"
+             else _with(lights=(replace(default.lights[0], name=name), default.lights[1])))
+    found = [v for v in scene.violations() if v.assumption == "names"]
+    assert any("control or invisible character" in v.message and v.message.startswith(kind) for v in found), found
+    assert all(c.isprintable() for v in found for c in v.message)
+
+
+@pytest.mark.parametrize("lights, words", [
+    (("L1", "L1"), "light name 'L1' is used 2 times"),
+    (("", "L1"), "light name 'L1' is used 2 times"),  # an unnamed first light is L1 already
+    (("B", ""), "'B' names both a sphere and a light"),
+])
+def test_two_things_of_one_name_are_refused_so_that_every_flag_and_parameter_names_one(lights, words):
+    default = Scene.default()
+    scene = _with(lights=tuple(replace(li, name=n) for li, n in zip(default.lights, lights, strict=True)))
+    with pytest.raises(SceneError, match=re.escape(words)):
+        scene.check()
+
+
+def test_a_scene_file_nested_past_what_the_reader_recurses_is_refused_in_one_paragraph(tmp_path):
+    path = tmp_path / "deep.toml"
+    path.write_text("e = " + "[" * 100_000 + "]" * 100_000 + "\n")
+    with pytest.raises(SceneError, match="nests its arrays or tables too deeply to read"):
+        Scene.from_toml(path)
+    proc = subprocess.run([sys.executable, "-m", "reports", "render", "--scene", str(path), "--out",
+                           str(tmp_path / "x.png")], capture_output=True, text=True, check=False, cwd=tmp_path)
+    assert proc.returncode == 2 and "too deeply" in proc.stderr and "Traceback" not in proc.stderr
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["deep.toml"]
 
 
 # -- the standing assumptions, exactly ---------------------------------------------------
