@@ -22,7 +22,15 @@ routes.  Its surface:
 Every parameter is validated (:func:`reports.simulator.parse_state`); a bad
 one gets a 400 with a message naming it.  Sizes are bounded (64 to 512), so a
 request's memory and time are bounded.  It binds 127.0.0.1 unless told
-otherwise.
+otherwise.  A client cannot hold the server either:
+
+* a connection that sends nothing for :data:`READ_TIMEOUT` seconds (half-open,
+  or too slow to finish a request) is closed;
+* at most :data:`MAX_CONNECTIONS` connections are served at once; one past
+  that gets a 503 at once and is closed;
+* a request line over 64 KiB gets a 414, and more than 100 header lines or one
+  over 64 KiB a 431 (the standard library's own limits); no request body is
+  ever read.
 """
 
 from __future__ import annotations
@@ -48,6 +56,13 @@ STATIC = {"simulator.html": "text/html; charset=utf-8", "simulator.js": "text/ja
           "simulator.css": "text/css; charset=utf-8"}
 #: the longest query string taken (every parameter together is well under 1 kB)
 MAX_QUERY = 2048
+#: seconds a connection may stay silent before it is closed (a page's requests come within milliseconds)
+READ_TIMEOUT = 30.0
+#: connections served at once: the page keeps two or three open
+MAX_CONNECTIONS = 32
+_BUSY_BODY = b'{"error": "too many connections; retry later"}'
+_BUSY = (b"HTTP/1.1 503 Service Unavailable\r\nContent-Type: application/json\r\nContent-Length: "
+         + str(len(_BUSY_BODY)).encode() + b"\r\nConnection: close\r\n\r\n" + _BUSY_BODY)
 
 
 def static_files() -> dict[str, bytes]:
@@ -158,7 +173,37 @@ class Simulator:
         return sim.self_test()
 
 
-def make_handler(app: Simulator) -> type[BaseHTTPRequestHandler]:
+class _Server(ThreadingHTTPServer):
+    """The standard library's threading server, with a cap on the connections served at once."""
+
+    daemon_threads = True
+
+    def __init__(self, address: tuple[str, int], handler: type[BaseHTTPRequestHandler], slots: int) -> None:
+        super().__init__(address, handler)
+        self._slots = threading.BoundedSemaphore(slots)
+
+    def process_request(self, request: Any, client_address: Any) -> None:
+        if not self._slots.acquire(blocking=False):
+            try:
+                request.sendall(_BUSY)
+            except OSError:
+                pass
+            self.shutdown_request(request)
+            return
+        try:
+            super().process_request(request, client_address)
+        except BaseException:
+            self._slots.release()
+            raise
+
+    def process_request_thread(self, request: Any, client_address: Any) -> None:
+        try:
+            super().process_request_thread(request, client_address)
+        finally:
+            self._slots.release()
+
+
+def make_handler(app: Simulator, read_timeout: float = READ_TIMEOUT) -> type[BaseHTTPRequestHandler]:
     routes: dict[str, Callable[[dict[str, list[str]]], dict[str, Any]]] = {
         "/api/render": app.render, "/api/probe": app.probe, "/api/selftest": app.self_test,
         "/api/scene": lambda q: app.description if not q else _no_parameters("/api/scene", q)}
@@ -166,6 +211,8 @@ def make_handler(app: Simulator) -> type[BaseHTTPRequestHandler]:
     class Handler(BaseHTTPRequestHandler):
         server_version = "symrender"
         protocol_version = "HTTP/1.1"
+
+        timeout = read_timeout  # every read of a connection waits at most this long (StreamRequestHandler.setup)
 
         def log_message(self, format: str, *args: Any) -> None:  # quiet: the terminal shows only errors
             pass
@@ -239,13 +286,12 @@ def _finite(v: Any) -> Any:
     return v
 
 
-def server(base: Scene, host: str = "127.0.0.1", port: int = 0) -> ThreadingHTTPServer:
+def server(base: Scene, host: str = "127.0.0.1", port: int = 0, *, timeout: float = READ_TIMEOUT,
+           connections: int = MAX_CONNECTIONS) -> ThreadingHTTPServer:
     """A bound, warmed-up server (not yet serving): ``serve_forever()`` runs it, ``server_address`` has its port."""
     app = Simulator(base)
     app.warm_up()
-    httpd = ThreadingHTTPServer((host, port), make_handler(app))
-    httpd.daemon_threads = True
-    return httpd
+    return _Server((host, port), make_handler(app, timeout), connections)
 
 
 def url_of(httpd: ThreadingHTTPServer) -> str:

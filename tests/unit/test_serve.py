@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import math
+import socket
 import statistics
 import threading
 import time
@@ -389,3 +390,69 @@ def test_the_newest_request_asks_again_when_the_server_skipped_it_for_an_older_o
     finally:
         page.unroute("**/api/render?*")
     assert len(answered) == 1 and not page.errors, (answered, page.errors)
+
+
+@pytest.fixture(scope="module")
+def guarded():
+    """A server with a short read timeout and room for two connections, to test both without waiting long."""
+    httpd = serve.server(Scene.default(), timeout=0.5, connections=2)
+    thread = threading.Thread(target=httpd.serve_forever, daemon=True)
+    thread.start()
+    yield httpd.server_address[:2]
+    httpd.shutdown()
+    httpd.server_close()
+
+
+def _connect(address) -> socket.socket:
+    return socket.create_connection(address, timeout=10)
+
+
+def _closed_within(sock, seconds: float) -> bool:
+    """Whether the server closes the connection (a read returns nothing) within ``seconds``."""
+    sock.settimeout(seconds)
+    try:
+        while sock.recv(4096):
+            pass
+        return True
+    except TimeoutError:
+        return False
+    finally:
+        sock.close()
+
+
+@pytest.mark.parametrize("sent", [b"", b"GET /api/sce"], ids=["half-open", "slow"])
+def test_a_connection_that_goes_silent_is_closed_after_the_read_timeout(guarded, sent):
+    sock = _connect(guarded)
+    sock.sendall(sent)
+    t0 = time.perf_counter()
+    assert _closed_within(sock, 5.0), "the server kept a silent connection open"
+    assert time.perf_counter() - t0 >= 0.4  # not before its timeout
+
+
+def test_past_the_connection_cap_a_client_gets_503_at_once_and_a_slot_frees_when_one_ends(guarded):
+    held = [_connect(guarded) for _ in range(2)]
+    time.sleep(0.1)  # both accepted and holding their slots
+    extra = _connect(guarded)
+    extra.settimeout(5)
+    reply = extra.recv(4096)
+    extra.close()
+    assert reply.startswith(b"HTTP/1.1 503") and b"too many connections" in reply
+    for sock in held:
+        sock.close()
+    time.sleep(0.7)  # the held connections end (closed by their clients, or by the timeout)
+    status, _ = get(f"http://{guarded[0]}:{guarded[1]}/api/scene")
+    assert status == 200
+
+
+# each request ends where the server stops reading it, so that no unread byte turns its close into a reset
+@pytest.mark.parametrize("request_bytes, status", [
+    (b"GET /?" + b"a" * (65_537 - 6), b"414"),
+    (b"GET / HTTP/1.1\r\n" + b"".join(b"X-%d: 1\r\n" % k for k in range(101)), b"431"),
+    (b"GET / HTTP/1.1\r\nX-Big: " + b"b" * (65_537 - 7), b"431"),
+], ids=["long request line", "too many headers", "a header too long"])
+def test_an_oversized_request_is_refused_with_its_status(guarded, request_bytes, status):
+    sock = _connect(guarded)
+    sock.sendall(request_bytes)
+    reply = sock.recv(4096)
+    sock.close()
+    assert reply.split(b" ")[1] == status, reply[:200]
