@@ -22,7 +22,6 @@ the chamber, never guessed.  Shading is evaluated with mpmath at
 
 from __future__ import annotations
 
-import math
 from collections.abc import Iterable
 from dataclasses import dataclass
 from fractions import Fraction
@@ -170,15 +169,18 @@ class Oracle:
         self.spheres = [(tuple(fr(c) for c in s.center), fr(s.radius)) for s in scene.spheres]
         self.lights = [tuple(fr(c) for c in li.position) for li in scene.lights]
 
-    def pixel_centre(self, i: int, j: int, width: int, height: int) -> tuple[float, float]:
-        """The pixel centre the renderers evaluate, in the scene's own units.
+    def pixel_centre(self, i: int, j: int, width: int, height: int) -> tuple[Fraction, Fraction]:
+        """The pixel centre the renderers evaluate, in the scene's own units, exactly (as rationals).
 
         They render the exactly normalized scene (:meth:`Scene.normalized`); its
-        centre times the power of two is this one, exactly, at any scale.
+        float centre times the power of two is this one.  The product is taken
+        in rationals: as a float it would round to the subnormal grid in a tiny
+        scene that is not normalized, and so name a different ray.
         """
         k = normalizing_exponent(self.scene)
         h = self.scene.normalized().half_width
-        return math.ldexp(float(pixel_x(h, i, width)), k), math.ldexp(float(pixel_y(h, j, height)), k)
+        scale = Fraction(2) ** k
+        return Fraction(float(pixel_x(h, i, width))) * scale, Fraction(float(pixel_y(h, j, height))) * scale
 
     # -- the camera ray -------------------------------------------------------------------
     def camera(self, x: Fraction, y: Fraction) -> list[algebra.Quadratic]:
@@ -195,7 +197,7 @@ class Oracle:
         q = algebra.segment_quadratic(p, self.lights[light], c, r)
         return sign(algebra.discriminant(q)), sign(q.b), sign(q.a + q.b)
 
-    def decide(self, x: float, y: float) -> PixelDecision:
+    def decide(self, x: float | Fraction, y: float | Fraction) -> PixelDecision:
         """The exact chamber at the pixel centre (x, y)."""
         fx, fy = Fraction(x), Fraction(y)
         quads = self.camera(fx, fy)
@@ -233,7 +235,7 @@ class Oracle:
         return PixelDecision(code, tie, owner, t)
 
     # -- the deciding quantities, to many digits ----------------------------------------
-    def quantities(self, x: float, y: float, receiver: int) -> dict[tuple, mpmath.mpf]:
+    def quantities(self, x: float | Fraction, y: float | Fraction, receiver: int) -> dict[tuple, mpmath.mpf]:
         """Exact values (as 60-digit mpf) of every quantity a chamber decision reads.
 
         Keys: ``("delta", k)``; ``("order", i, j)`` for t_i - t_j of two hit
@@ -270,7 +272,7 @@ class Oracle:
         return out
 
     # -- shading ----------------------------------------------------------------------------
-    def shade(self, x: float, y: float, decision: PixelDecision) -> np.ndarray:
+    def shade(self, x: float | Fraction, y: float | Fraction, decision: PixelDecision) -> np.ndarray:
         """The pixel's colour at SHADING_DIGITS digits, rounded once to float64.
 
         The light terms are the renderer's own sympy expressions
@@ -294,7 +296,7 @@ class Oracle:
             for l, li in enumerate(sc.lights):
                 if not (decision.code & light_bit(len(sc.spheres), l)):
                     continue
-                mu, cos = terms(mpf(x), mpf(y), mpf(sc.e), tv, qv, *map(mpf, s.center), mpf(s.radius),
+                mu, cos = terms(to_mpf(Fraction(x)), to_mpf(Fraction(y)), mpf(sc.e), tv, qv, *map(mpf, s.center), mpf(s.radius),
                                 *map(mpf, li.position))
                 spec = max(mpf(0), cos) ** mpf(sh.shininess)
                 for m in range(3):
@@ -313,7 +315,7 @@ def _mp_light_terms(model: str):
 
     from . import expressions as ex
 
-    g = next(g for g in ex.generated() if g.name == f"light_terms_{model}")
+    g = ex.light_terms_function(model)  # the generated file's own function, derived alone (no gradients)
     return sp.lambdify(g.args, list(g.outputs), modules="mpmath")
 
 

@@ -208,6 +208,15 @@ class Generated:
     doc: str
 
 
+def light_terms_function(model: str) -> Generated:
+    """``light_terms_<model>``: (mu, specular cosine) of the generic light at the staged hit point."""
+    lt = light_terms(staged_hit(SPHERE), LIGHT.position, model)
+    return Generated(f"light_terms_{model}", (x, y, e, t_staged, q_staged, *SPHERE.params, *LIGHT.params),
+                     (lt.mu, lt.spec_cos),
+                     f"(mu, specular cosine) of a light at the staged hit point ({model}); the specular term "
+                     "is renderers.algebra.specular_power of the cosine")
+
+
 def generated() -> tuple[Generated, ...]:
     """The generic functions both backends of the symbolic renderer evaluate."""
     pix = (x, y, e)
@@ -221,12 +230,7 @@ def generated() -> tuple[Generated, ...]:
     mu = light_terms(staged, LIGHT.position, MODELS[0]).mu
     out.append(Generated("light_mu", (*pix, t_staged, *SPHERE.params, *LIGHT.params), (mu,),
                          "mu = N.w of a light at the staged hit point (no specular term)"))
-    for model in MODELS:
-        lt = light_terms(staged, LIGHT.position, model)
-        out.append(Generated(f"light_terms_{model}", (*pix, t_staged, q_staged, *SPHERE.params, *LIGHT.params),
-                             (lt.mu, lt.spec_cos),
-                             f"(mu, specular cosine) of a light at the staged hit point ({model}); the specular term "
-                             "is renderers.algebra.specular_power of the cosine"))
+    out += [light_terms_function(model) for model in MODELS]
     out += gradients()
     seg = (*POINT, *LIGHT.params, *BLOCKER.params)
     out.append(Generated("shadowed_naive", seg,

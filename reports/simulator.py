@@ -372,9 +372,10 @@ def probe(rendered: Rendered, i: int, j: int) -> dict[str, Any]:
     assert rendered.numeric is not None and rendered.symbolic is not None
     n = rendered.state.size
     oracle = Oracle(scene)
-    x, y = oracle.pixel_centre(i, j, n, n)
-    decision = oracle.decide(x, y)
-    exact_colour = oracle.shade(x, y, decision)
+    fx, fy = oracle.pixel_centre(i, j, n, n)  # exactly; the float path below reads it as the renderers' floats
+    x, y = float(fx), float(fy)
+    decision = oracle.decide(fx, fy)
+    exact_colour = oracle.shade(fx, fy, decision)
     spheres = []
     for s in scene.spheres:
         q = algebra.camera_quadratic(scene.e, x, y, s.center, s.radius)
@@ -387,7 +388,6 @@ def probe(rendered: Rendered, i: int, j: int) -> dict[str, Any]:
         s = scene.spheres[k]
         t = float(np.asarray(gen.camera_hit(x, y, scene.e, *s.center, s.radius)[1]))
         p = algebra.hit_point(scene.e, x, y, t)
-        fx, fy = Fraction(x), Fraction(y)
         assert decision.t is not None
         exact_p = algebra.hit_point(oracle.e, fx, fy, decision.t)
         for l, li in enumerate(scene.lights):
