@@ -206,7 +206,8 @@ def evaluate_points(arr: SceneArrays, plan: Plan, tiles: Tiles, x: np.ndarray, y
     slot_of, t_hit, q_hit, tests = owners(arr, tiles, x, y, tile)
     stats: dict[str, int] = {"surface_tests": tests}
     owned = np.flatnonzero(slot_of >= 0)
-    sphere = np.where(slot_of >= 0, tiles.surfaces[np.maximum(slot_of, 0)], -1)
+    sphere = np.full(slot_of.shape, -1, dtype=np.int64)  # the background, where no tile lists a surface at all
+    sphere[owned] = tiles.surfaces[slot_of[owned]]
     code = np.where(sphere >= 0, sphere + 1, 0).astype(np.int64)
     filt: dict[str, int] = {}
     with np.errstate(invalid="ignore", divide="ignore", over="ignore"):

@@ -277,7 +277,7 @@ def assert_fused_equals_numpy(scene, size, cull=True, predicate="certified"):
         assert np.max(np.abs(a.image - b.image)) <= bound
 
 
-ISSUE_19 = Scene(
+SHININESS_100 = Scene(
     e=1.0,
     spheres=(Sphere("A", (0.042573833108609814, -0.05676511081147975, 0.23580872229713007), 0.05676511081147975,
                     (0.0, 0.0, 0.0)),
@@ -298,7 +298,10 @@ def test_the_fused_backend_equals_the_numpy_path_on_the_shipped_scenes():
 @settings(max_examples=examples(0.05))
 @given(st.one_of(scenes(min_spheres=1, max_spheres=3, max_lights=2), crowds(max_spheres=12, max_lights=4)),
        st.booleans(), st.sampled_from(SHADOW_TESTS))
-@example(ISSUE_19, False, "certified")  # shininess 100 amplified a different evaluation order to 1.3e-12
+@example(SHININESS_100, False, "certified")  # shininess 100 amplified a different evaluation order to 1.3e-12
+@example(Scene(e=1.0, spheres=(Sphere("A", (0.03, 0.03, 0.84875), 0.03, (0.0, 0.0, 0.0)),), lights=(),
+               shading=Shading((0.0, 0.0, 0.0), 0.0, 0.0, 0.0, 32.0, "blinn"), effects=Effects(True)),
+         True, "roots")  # a frame in which no tile lists a surface: the reference indexed an empty list
 def test_the_fused_backend_equals_the_numpy_path_on_random_scenes_with_every_shadow_test(scene, cull, predicate):
     assert_fused_equals_numpy(scene, 16, cull, predicate)
 
@@ -325,7 +328,7 @@ def _cone_gap_scene(gap: float) -> tuple[Scene, float]:
 
 @pytest.mark.parametrize("multiple", [-2.0, -0.5, 0.0, 0.5, 0.9, 1.1, 2.0, 100.0])
 def test_a_shadow_test_is_kept_while_its_cones_are_within_the_angle_margin_and_culled_past_it(multiple):
-    # issue 18: a margin of the wrong sign (half_b - ANGLE_MARGIN) culled a shadow test whose cones overlap by
+    # a margin of the wrong sign (half_b - ANGLE_MARGIN) culled a shadow test whose cones overlap by
     # less than the margin, and no render could tell (no pixel centre falls in a 1e-10 rad sliver of shadow).
     # The decision itself, at gaps of +-the margin and closer: kept up to ANGLE_MARGIN, culled past it
     scene, gap = _cone_gap_scene(multiple * ANGLE_MARGIN)
@@ -450,7 +453,7 @@ def test_a_crowd_lists_a_few_effects_of_each_kind_and_counts_the_rest():
 
 def test_the_chapter_scene_moved_off_the_origin_culls_the_same_shadows():
     # the culls depend on the spheres' and lights' relative positions only; in the chapter scene A sits at the
-    # origin, where |C_A|^2 + |C_B|^2 - 2 C_A.C_B = |C_B|^2 whatever the factor of C_A.C_B (issue 18: 2 -> 3
+    # origin, where |C_A|^2 + |C_B|^2 - 2 C_A.C_B = |C_B|^2 whatever the factor of C_A.C_B (the mutant 2 -> 3
     # survived); moved, every term counts
     s = Scene.default()
     v = np.array([0.75, -0.5, -1.25])

@@ -1,4 +1,4 @@
-"""Bad input never harms and never lies: typed errors, exact assumption checks, files refused before reading (issue 12)."""
+"""Bad input never harms and never lies: typed errors, exact assumption checks, files refused before reading."""
 
 from __future__ import annotations
 
@@ -68,7 +68,7 @@ def test_the_census_and_shadow_apis_refuse_misuse_in_these_words(call, message):
     assert str(info.value) == message
 
 
-def test_issue_12_a_malformed_table_names_the_key_never_returns_none(tmp_path):
+def test_a_malformed_table_names_the_key_never_returns_none(tmp_path):
     for text, words in (("camera = 4.0\nspheres = []\n[shading]\n", "[camera] must be a table"),
                         ('shading = "abc"\n[camera]\ne = 4\n[[spheres]]\ncenter = [0,0,0]\nradius = 1\n'
                          "material = [1,1,1]\n", "[shading] must be a table")):
@@ -80,7 +80,7 @@ def test_issue_12_a_malformed_table_names_the_key_never_returns_none(tmp_path):
         assert scene is None and violations
 
 
-def test_issue_12_a_device_or_an_oversized_file_is_refused_before_it_is_read(tmp_path):
+def test_a_device_or_an_oversized_file_is_refused_before_it_is_read(tmp_path):
     with pytest.raises(SceneError, match="not a regular file"):
         Scene.from_toml("/dev/zero")
     big = tmp_path / "big.toml"
@@ -102,7 +102,7 @@ def test_a_scene_file_of_exactly_the_limit_is_read():
 
 
 @given(st.text(min_size=1, max_size=40).filter(lambda t: not any(0xD800 <= ord(c) <= 0xDFFF for c in t)))
-def test_issue_12_to_toml_round_trips_any_name(name):
+def test_to_toml_round_trips_any_name(name):
     scene = _with(spheres=(replace(A, name=name), replace(Scene.default().spheres[1], name=name + "'")),
                   lights=(replace(Scene.default().lights[0], name=name),))
     import tomllib
@@ -111,7 +111,7 @@ def test_issue_12_to_toml_round_trips_any_name(name):
     assert back == scene
 
 
-def test_issue_12_names_with_control_characters_are_shown_escaped():
+def test_names_with_control_characters_are_shown_escaped():
     bad = _with(spheres=(replace(A, name="A\x1b[31m"), replace(A, name="A\x1b[31m", center=(9.0, 9.0, -9.0))))
     with pytest.raises(SceneError) as info:
         bad.check()
@@ -162,12 +162,12 @@ def _two(c2, r2, r1=1.0) -> Scene:
     return _with(spheres=(replace(A, radius=r1), Sphere("B", c2, r2, (0.3, 0.4, 0.6))), lights=())
 
 
-def test_issue_12_exactly_tangent_spheres_are_refused():
+def test_exactly_tangent_spheres_are_refused():
     assert [v.assumption for v in _two((0.0, 0.0, -3.0), 2.0).violations()] == ["disjoint"]
     assert "touch" in _two((0.0, 0.0, -3.0), 2.0).violations()[0].message
 
 
-def test_issue_12_spheres_overlapping_by_one_ulp_are_refused_and_one_ulp_apart_accepted():
+def test_spheres_overlapping_by_one_ulp_are_refused_and_one_ulp_apart_accepted():
     assert [v.assumption for v in _two((0.0, 0.0, -3.0), math.nextafter(2.0, 3.0)).violations()] == ["disjoint"]
     assert _two((0.0, 0.0, -3.0), math.nextafter(2.0, 1.0)).violations() == []
     # off the axis, where |C_A - C_B| is irrational: 3-4-5 makes it exact, one ulp either way decides
@@ -175,7 +175,7 @@ def test_issue_12_spheres_overlapping_by_one_ulp_are_refused_and_one_ulp_apart_a
     assert _two((3.0, 0.0, -4.0), math.nextafter(4.0, 0.0)).violations() == []
 
 
-def test_issue_12_a_light_exactly_on_a_skin_is_refused():
+def test_a_light_exactly_on_a_skin_is_refused():
     on = _with(lights=(Light((0.0, 0.0, 1.0), (1.0, 1.0, 1.0)),))  # |L| = 1 exactly: on A
     (v,) = on.violations()
     assert v.assumption == "light-outside" and " on sphere A" in v.message
@@ -186,13 +186,13 @@ def test_issue_12_a_light_exactly_on_a_skin_is_refused():
     assert _with(lights=(Light((0.6, 0.8, 0.0), (1.0, 1.0, 1.0)),)).violations() == []
 
 
-def test_issue_12_a_sphere_touching_the_camera_plane_is_refused_exactly():
+def test_a_sphere_touching_the_camera_plane_is_refused_exactly():
     touching = _with(spheres=(A, replace(Scene.default().spheres[1], center=(2.0, 2.0, 3.5), radius=0.5)))
     assert [v.assumption for v in touching.violations()] == ["in-front"]
 
 
 @pytest.mark.parametrize("k", [-540, -300, 300, 600])
-def test_issue_12_a_valid_scene_at_any_scale_is_accepted(k):
+def test_a_valid_scene_at_any_scale_is_accepted(k):
     assert Scene.default().scaled(2.0**k).violations() == []
 
 
@@ -202,7 +202,7 @@ def test_issue_12_a_valid_scene_at_any_scale_is_accepted(k):
     (_with(spheres=(A, replace(Scene.default().spheres[1], center=(0.0, 0.0, -1e6), radius=1e-2))),
      "subtends"),
 ])
-def test_issue_12_what_float64_cannot_render_is_refused_naming_the_bound(scene, words):
+def test_what_float64_cannot_render_is_refused_naming_the_bound(scene, words):
     with pytest.raises(SceneError) as info:
         render(scene, 8)
     assert words in str(info.value) and all(v.assumption == "limits" for v in info.value.violations)
@@ -220,7 +220,7 @@ def test_the_scene_check_is_exact_and_fast_on_512_spheres():
 # -- memory -------------------------------------------------------------------------------
 
 
-def test_issue_12_the_memory_check_honours_a_cgroup_v2_limit(tmp_path):
+def test_the_memory_check_honours_a_cgroup_v2_limit(tmp_path):
     from renderers._render import cgroup_limit
 
     (tmp_path / "cgroup").write_text("0::/job\n")
@@ -233,7 +233,7 @@ def test_issue_12_the_memory_check_honours_a_cgroup_v2_limit(tmp_path):
     assert cgroup_limit(tmp_path / "cgroup", tmp_path / "fs") is None
 
 
-def test_issue_12_the_memory_check_honours_a_cgroup_v1_limit(tmp_path):
+def test_the_memory_check_honours_a_cgroup_v1_limit(tmp_path):
     from renderers._render import cgroup_limit
 
     (tmp_path / "cgroup").write_text("12:cpu,cpuacct:/x\n4:memory:/job\n")
@@ -244,7 +244,7 @@ def test_issue_12_the_memory_check_honours_a_cgroup_v1_limit(tmp_path):
     assert cgroup_limit(tmp_path / "cgroup", tmp_path / "fs") == 1 << 30
 
 
-def test_issue_12_a_frame_the_cgroup_cannot_hold_is_refused_before_any_work(monkeypatch):
+def test_a_frame_the_cgroup_cannot_hold_is_refused_before_any_work(monkeypatch):
     import renderers._render as r
 
     monkeypatch.setattr(r, "cgroup_limit", lambda: 1 << 30)  # a 1 GiB container
@@ -252,7 +252,7 @@ def test_issue_12_a_frame_the_cgroup_cannot_hold_is_refused_before_any_work(monk
         render(Scene.default(), 6000)
 
 
-def test_issue_12_a_frame_one_pixel_high_is_tiled_by_area():
+def test_a_frame_one_pixel_high_is_tiled_by_area():
     """Working memory beyond the frame stays within the reserve the memory check counts on, whatever the width."""
     import tracemalloc
 
@@ -298,7 +298,7 @@ def test_a_sphere_is_too_small_to_see_by_its_angle_from_the_camera_not_by_its_ra
     assert "sphere T subtends r / |E - C| = 2e-08 from the camera, below 1e-07" in far.violations()[0].message
 
 
-def test_issue_12_a_camera_exactly_on_a_skin_is_not_outside_it_and_one_ulp_off_it_is():
+def test_a_camera_exactly_on_a_skin_is_not_outside_it_and_one_ulp_off_it_is():
     from renderers.assumptions import camera_outside
     e = Scene.default().e
     # a 3-4-5 triangle: |E - C| = 5 exactly, off the axis

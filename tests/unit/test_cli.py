@@ -191,7 +191,7 @@ def test_verify_one_theorem_writes_the_documented_json(tmp_path, capsys):
 
 
 def test_verify_fails_a_theorem_whose_proof_step_accepts_its_false_statement(capsys, monkeypatch):
-    # a step made a no-op (check(True), issue 18) accepts its negative control: verify exits 1 and names it
+    # a step made a no-op (check(True)) accepts its negative control: verify exits 1 and names it
     from dataclasses import replace
 
     import theorems

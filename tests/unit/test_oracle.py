@@ -48,7 +48,7 @@ def test_exact_zeros_are_exact(a, b, d, s):
 
 @pytest.mark.parametrize("model", ["blinn", "phong"])
 def test_the_oracle_agrees_with_both_renderers_on_a_small_default_frame_in_each_shading_model(model):
-    # issue 18 (seed 5): the oracle's staged square root passed as None survived: only phong's terms read it
+    # mutant: the oracle's staged square root passed as None would survive without this test: only phong's terms read it
     from dataclasses import replace
 
     from renderers.expressions import MODELS
@@ -69,7 +69,7 @@ def test_the_oracle_agrees_with_both_renderers_on_a_small_default_frame_in_each_
 
 @pytest.mark.parametrize("off", ["L1", "L2"])
 def test_the_oracle_lights_by_every_enabled_light_whichever_light_is_disabled(off):
-    # issue 18 (seed 6): the oracle's light loop ending at a disabled light (break for continue) left L2 unlit
+    # mutant: the oracle's light loop ending at a disabled light (break for continue) left L2 unlit
     # whenever L1 was off; only scenes with the last light disabled were rendered exactly
     from renderers.chambers import light_bit
 
@@ -113,7 +113,7 @@ def _with_chambers(frame, changes: dict[tuple[int, int], int]):
 
 
 def test_injected_flips_are_arbitrated_to_the_renderer_that_kept_the_exact_chamber():
-    # issue 18: swapping the census's verdicts (a_right <-> b_right) survived every test, because the shipped
+    # mutant: swapping the census's verdicts (a_right <-> b_right) would survive every other test, because the shipped
     # scenes have no flips; here the flips are planted, and the oracle's verdict is known for each
     scene = Scene.default()
     numeric, symbolic = render(scene, 32, method="numeric"), render(scene, 32, method="symbolic")
@@ -157,7 +157,7 @@ def test_a_flip_at_a_pixel_the_oracle_calls_a_tie_is_arbitrated_a_tie_whichever_
 
 @pytest.mark.parametrize("method", ["roots", "naive", "stable", "certified"])
 def test_every_formulation_blocks_a_segment_exactly_tangent_to_the_blocker_as_exact_arithmetic_does(method):
-    # issue 18: the naive kernel's Delta_s >= 0 made strict survived every test.  The segment y = 1 from
+    # mutant: the naive kernel's Delta_s >= 0 made strict would survive every other test.  The segment y = 1 from
     # (-2, 1, 0) to (2, 1, 0) touches the unit sphere at (0, 1, 0): a2 = 16, b2 = -8, c2 = 4, Delta_s = 0 in every
     # arithmetic, and f(1/2) = 0 with 1/2 in (0, 1), so Theorem 3.1 calls it blocked
     from renderers import shadow
@@ -218,7 +218,7 @@ def _tangent_from_the_second_light() -> Scene:
 
 
 def test_a_flip_is_within_rounding_exactly_where_the_bit_it_changes_is_decided_near_zero():
-    # issue 18: the census's light loop made to stop at the first light whose bit does not differ ('continue'
+    # mutant: the census's light loop made to stop at the first light whose bit does not differ ('continue'
     # -> 'break') survived, and so did a broken surface pair ('lo, hi = None'): here each path is taken once
     from renderers._census import flip_is_within_rounding
     from renderers.chambers import light_bit
@@ -299,7 +299,7 @@ def test_the_oracle_shows_a_progress_bar_when_asked_hides_it_when_told_and_decid
 
 
 def test_the_oracle_s_bar_starts_at_2000_pixels_and_names_the_oracle(capsys):
-    # issue 18 (seed 7): the bar's label rewritten and its threshold moved to 2001 survived.  From 2000 items the
+    # mutant: the bar's label rewritten and its threshold moved to 2001 would survive without this test.  From 2000 items the
     # bar is drawn (tqdm), below it the items pass through; oracle_pixels labels its bar "exact oracle"
     from renderers import Sphere
     from renderers.exact import _progress, oracle_pixels
@@ -317,7 +317,7 @@ def test_the_oracle_s_bar_starts_at_2000_pixels_and_names_the_oracle(capsys):
 
 
 def test_the_oracle_s_quantities_at_a_hit_point_of_exact_coordinates_are_the_ones_worked_by_hand():
-    # issue 18 (seed 7): the quantity a2 + b2 given as a2 - b2 survived.  The central ray from e = 5 meets A (unit,
+    # mutant: the quantity a2 + b2 given as a2 - b2 would survive without this test.  The central ray from e = 5 meets A (unit,
     # at the origin) at P = (0, 0, 1) exactly (Delta_A = 25, t = 4/5).  To L = (4, 0, 6) past B = (3, 0, -3),
     # r = 1/2: d = L - P = (4, 0, 5) and f = P - C_B = (-3, 0, 4), so a2 = 41, b2 = f.d = 8, a2 + b2 = 49 and
     # Delta_s = b2^2 - a2 (|f|^2 - r^2) = 64 - 41 * 24.75 = -950.75
@@ -368,7 +368,7 @@ def _small_sphere_in_front() -> Scene:
 
 
 def test_the_oracle_gives_the_depth_difference_of_every_pair_of_hit_spheres_small_discriminants_included():
-    # issue 18 (seed 4): the oracle's order quantity kept only where Delta >= 1 survived.  On the axis the near hits
+    # mutant: the oracle's order quantity kept only where Delta >= 1 would survive without this test.  On the axis the near hits
     # are the spheres' front poles, at t_k = (e - z_k - r_k) / e along d = (0, 0, -e)
     scene = _small_sphere_in_front().normalized()
     q = Oracle(scene).quantities(0.0, 0.0, 1)
@@ -379,7 +379,7 @@ def test_the_oracle_gives_the_depth_difference_of_every_pair_of_hit_spheres_smal
 
 
 def test_a_flip_between_two_surfaces_is_within_rounding_where_their_depths_are_within_their_radii(monkeypatch):
-    # issue 18 (seed 4): the census's depth-order check made to look up no key survived.  Between disjoint spheres
+    # mutant: the census's depth-order check made to look up no key would survive without this test.  Between disjoint spheres
     # the depth gap is at least the front sphere's chord 2 sqrt(Delta) / a, so with the true radii the discriminant
     # check decides first; the order check is tested here with the discriminants' radii set to 0 and each depth's to
     # a share of the gap: within rounding exactly when the gap is at most SAFETY times their sum

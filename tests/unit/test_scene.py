@@ -201,7 +201,7 @@ def test_the_limits_check_gives_the_same_verdict_at_every_power_of_two_scale(k):
 
 @pytest.mark.parametrize("far", ["sphere centre", "light"])
 def test_the_limits_check_reads_every_length_sphere_centres_and_light_positions_alike(far):
-    # issue 18 (seed 5): the lengths read as the lights' and the camera's alone (the spheres' centres dropped)
+    # mutant: the lengths read as the lights' and the camera's alone (the spheres' centres dropped)
     # survived: the test above moves a light only
     s = Scene.default()
     x = 2.0**241 * s.e
@@ -221,7 +221,7 @@ def test_a_problem_with_an_unnamed_light_names_it_by_its_place_counting_from_one
     bad = replace(s, lights=lights[:1] + (replace(lights[1], color=(-1.0, 0.0, 0.0)),) + lights[2:])
     messages = [v.message for v in bad.violations()]
     assert any(m.startswith("light L2 color") for m in messages), messages
-    # and in the check that lights are outside every sphere (issue 18, seed 7: L{i - 1} there survived)
+    # and in the check that lights are outside every sphere (the mutant L{i - 1} there would survive without it)
     inside = replace(s, lights=lights[:1] + (replace(lights[1], position=s.spheres[1].center),) + lights[2:])
     messages = [v.message for v in inside.violations() if v.assumption == "light-outside"]
     assert len(messages) == 1 and messages[0].startswith("light L2 at "), messages
@@ -245,7 +245,7 @@ def test_both_shading_models_of_the_chapter_load(tmp_path):
 def test_the_squared_distance_sign_is_exact_on_near_tangent_spheres(k):
     # two spheres placed tangent in floats: |C_1 - C_2|^2 - (r_1 + r_2)^2 is a few roundings from 0, of either
     # sign, and the float difference often has the wrong one: the margin (gamma(8) of the terms) must send those
-    # rows to exact arithmetic (issue 18: u = 2^-53 made 3^-53 survived).  At 2^-530 the squares fall among the
+    # rows to exact arithmetic (a mutant, u = 2^-53 made 3^-53, would survive without this test).  At 2^-530 the squares fall among the
     # subnormals, whose rounding is absolute: no relative margin holds there, and those rows go exact too
     from fractions import Fraction
 
@@ -349,7 +349,7 @@ def test_a_light_or_material_with_a_zero_component_is_accepted_and_a_negative_on
 
 @pytest.mark.parametrize("what", ["light", "material"])
 def test_a_colour_component_of_exactly_2_to_the_64_is_accepted_and_the_next_float_refused(what):
-    # issue 18 (seed 5): the light colour's limit made strict (> 2^64 -> >= 2^64) survived
+    # mutant: the light colour's limit made strict (> 2^64 -> >= 2^64) would survive without this test
     import math
 
     from renderers.assumptions import COLOUR_MAX
@@ -368,7 +368,7 @@ def test_a_colour_component_of_exactly_2_to_the_64_is_accepted_and_the_next_floa
 
 
 def test_a_light_built_without_a_name_is_named_by_its_place_counting_from_one():
-    # issue 18 (seed 5): Light's default name made non-empty survived; every unnamed light in the tests had name=""
+    # mutant: Light's default name made non-empty would survive without this test; every unnamed light in the tests had name=""
     from renderers import Light
 
     s = Scene.default()
@@ -379,7 +379,7 @@ def test_a_light_built_without_a_name_is_named_by_its_place_counting_from_one():
 
 
 def test_a_sphere_subtending_exactly_the_least_angular_radius_is_accepted_and_one_ulp_less_refused():
-    # issue 18 (seed 5): the angular size's limit made inclusive (< -> <=) survived.  A centre 1 below the camera
+    # mutant: the angular size's limit made inclusive (< -> <=) would survive without this test.  A centre 1 below the camera
     # makes r / |E - C| = r exactly
     import math
 
@@ -423,7 +423,7 @@ def test_a_scene_built_from_lists_is_checked_as_the_same_scene_built_from_tuples
 
 
 def test_of_two_coincident_spheres_the_first_listed_is_named_as_containing_the_other():
-    # issue 18 (seed 7): choosing the container by r_a > r_b rather than >= survived: only equal radii tell them
+    # mutant: choosing the container by r_a > r_b rather than >= would survive without this test: only equal radii tell them
     # apart, and one ball contains the other with equal radii only when they coincide
     s = Scene.default()
     a = s.spheres[0]
@@ -433,7 +433,7 @@ def test_of_two_coincident_spheres_the_first_listed_is_named_as_containing_the_o
 
 
 def test_a_scene_of_one_sphere_is_accepted_and_one_of_none_is_refused():
-    # issue 18 (seed 7): asking for two spheres (< 2 for < 1) survived: every scene the checks' tests accepted had two
+    # mutant: asking for two spheres (< 2 for < 1) would survive without this test: every scene the checks' tests accepted had two
     s = Scene.default()
     assert replace(s, spheres=s.spheres[:1]).violations() == []
     assert [(v.assumption, v.message) for v in replace(s, spheres=()).violations()] == [
@@ -441,7 +441,7 @@ def test_a_scene_of_one_sphere_is_accepted_and_one_of_none_is_refused():
 
 
 def test_a_shininess_past_2_to_the_64_is_accepted_where_the_coefficients_are_refused():
-    # issue 18 (seed 7): the exemption of shininess from the 2^64 limit, its key misspelt, survived.  An exponent
+    # mutant: the exemption of shininess from the 2^64 limit, its key misspelt, would survive without this test.  An exponent
     # makes max(0, cos)^n smaller, never larger, so no size of it overflows; ka, kd, ks past 2^64 are refused
     s = Scene.default()
     for key in ("ka", "kd", "ks", "shininess"):
@@ -452,7 +452,7 @@ def test_a_shininess_past_2_to_the_64_is_accepted_where_the_coefficients_are_ref
 
 
 def test_a_scene_built_without_lights_has_none_and_is_rendered():
-    # issue 18 (seed 7): the lights' default as None survived: every scene the tests built named its lights
+    # mutant: the lights' default as None would survive without this test: every scene the tests built named its lights
     s = Scene(e=5.0, spheres=Scene.default().spheres[:1])
     assert s.lights == () and s.violations() == []
     assert render(s, 8, method="numeric").chambers.max() == 1  # the sphere, with no light bit

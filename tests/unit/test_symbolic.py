@@ -86,7 +86,7 @@ def _scenes():
 
 
 def test_no_scene_size_or_cull_compiles_anything_after_the_first_frame():
-    """Issue 11: the kernel is generic; moving a sphere, culling an effect or resizing never recompiles."""
+    """The kernel is generic; moving a sphere, culling an effect or resizing never recompiles."""
     render(Scene.default(), 8, method="symbolic")  # compiles or loads the kernel once
     signatures = list(fused._kernel.signatures)
     assert len(signatures) == 1
