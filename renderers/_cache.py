@@ -24,3 +24,15 @@ def cache_problem() -> str | None:
     if probe.is_dir() and not os.access(probe, os.W_OK | os.X_OK):
         return f"the kernel cache {str(root)!r} ({CACHE_ENV}) cannot be created: {str(probe)!r} is not writable"
     return None
+
+
+def threads_problem() -> str | None:
+    """Why numba would refuse the thread count the environment sets (NUMBA_NUM_THREADS), or None."""
+    raw = os.environ.get("NUMBA_NUM_THREADS")
+    if raw is None:
+        return None
+    try:
+        ok = int(raw) > 0
+    except ValueError:
+        ok = False
+    return None if ok else f"NUMBA_NUM_THREADS must be a whole number of threads above 0, not {raw!r}"

@@ -15,7 +15,11 @@ libraries' numba caches are left where they are.
 
 If the cache folder cannot be created (a read-only home, ``SYMRENDER_CACHE``
 naming a file), kernels are compiled without a disk cache; the command line
-refuses such a ``SYMRENDER_CACHE`` with a message (:func:`cache_problem`).
+refuses such a ``SYMRENDER_CACHE`` with a message (:func:`cache_problem`).  A
+folder that exists but cannot be written (a shared, read-only cache) is read:
+the kernels it holds are loaded, the others compiled in memory, with one
+warning line.  Kernels are cached in that folder or nowhere: never in numba's
+fallbacks, such as the package's own ``__pycache__``.
 
 The cache is not trusted.  Every file this module writes there (numba's index
 and data files) starts with the SHA-256 of the rest, written in one atomic
@@ -31,6 +35,7 @@ from __future__ import annotations
 import contextlib
 import hashlib
 import io
+import os
 import pickle
 import sys
 from collections.abc import Callable, Iterator
@@ -39,7 +44,7 @@ from pathlib import Path
 
 import numba
 from numba.core import config
-from numba.core.caching import FunctionCache, IndexDataCacheFile
+from numba.core.caching import CompileResultCacheImpl, FunctionCache, IndexDataCacheFile, UserProvidedCacheLocator
 from numba.extending import register_jitable
 
 from . import algebra, generated
@@ -96,6 +101,14 @@ def _distrust(path: str, why: object) -> None:
               file=sys.stderr, flush=True)
 
 
+def _unsaved(path: str, why: OSError) -> None:
+    folder = os.path.dirname(path)
+    if folder not in _WARNED:
+        _WARNED.add(folder)
+        print(f"symrender: warning: the kernel cache folder {folder} cannot be written ({why.strerror or why}); "
+              "kernels it lacks are compiled in every process", file=sys.stderr, flush=True)
+
+
 class _CheckedFile(IndexDataCacheFile):
     """numba's index and data files, each behind the SHA-256 of its bytes (see the module docstring)."""
 
@@ -104,8 +117,11 @@ class _CheckedFile(IndexDataCacheFile):
         buf = io.BytesIO()
         yield buf
         payload = buf.getvalue()
-        with super()._open_for_write(filepath) as f:  # numba's own: a temporary file, then one atomic replace
-            f.write(hashlib.sha256(payload).digest() + payload)
+        try:
+            with super()._open_for_write(filepath) as f:  # numba's own: a temporary file, then one atomic replace
+                f.write(hashlib.sha256(payload).digest() + payload)
+        except OSError as exc:  # a read-only cache: what it holds is still loaded, nothing new is kept
+            _unsaved(filepath, exc)
 
     @staticmethod
     def _checked(path: str) -> bytes:
@@ -139,8 +155,24 @@ class _CheckedFile(IndexDataCacheFile):
             raise Untrusted(str(exc)) from exc
 
 
+class _OurFolder(UserProvidedCacheLocator):
+    """The folder this module chose, and nothing else: never numba's fallbacks, such as the package's own
+    ``__pycache__`` (keyed by one file's stamp, so stale after a change elsewhere, and inside the installation).
+    A folder that exists but cannot be written is still read."""
+
+    def ensure_cache_path(self) -> None:
+        os.makedirs(self.get_cache_path(), exist_ok=True)
+
+
+class _OurFolderOnly(CompileResultCacheImpl):
+    _locator_classes = [_OurFolder]
+
+
 class _CheckedCache(FunctionCache):
-    """numba's per-function cache on :class:`_CheckedFile`; an entry that cannot be rebuilt is a miss too."""
+    """numba's per-function cache on :class:`_CheckedFile`, in our folder only; an entry that cannot be rebuilt
+    is a miss too."""
+
+    _impl_class = _OurFolderOnly
 
     def __init__(self, py_func: Callable) -> None:
         super().__init__(py_func)
@@ -164,12 +196,12 @@ def jit(fn: Callable | None = None, **options) -> Callable:
         saved = config.CACHE_DIR  # type: ignore[attr-defined]  # numba.config sets its attributes at import
         try:
             config.CACHE_DIR = folder or ""  # type: ignore[attr-defined]
-            try:
-                kernel = numba.njit(f, cache=folder is not None, **{**OPTIONS, **options})
-            except RuntimeError:  # no source file to key a cache on (a function typed at a prompt)
-                return numba.njit(f, cache=False, **{**OPTIONS, **options})
+            kernel = numba.njit(f, cache=False, **{**OPTIONS, **options})  # numba's own cache would fall back
             if folder is not None:
-                kernel._cache = _CheckedCache(kernel.py_func)  # type: ignore[attr-defined]  # numba's own slot
+                try:
+                    kernel._cache = _CheckedCache(kernel.py_func)  # type: ignore[attr-defined]  # numba's own slot
+                except RuntimeError:  # no source file to key a cache on (a function typed at a prompt)
+                    pass
             return kernel
         finally:
             config.CACHE_DIR = saved  # type: ignore[attr-defined]

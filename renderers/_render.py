@@ -2,13 +2,12 @@
 
 from __future__ import annotations
 
-import os
 from collections.abc import Callable
 from dataclasses import replace
 from importlib import import_module
-from pathlib import Path
 from typing import Any
 
+from ._memory import check_memory
 from .camera import check_size
 from .errors import InvalidArgument
 from .frame import Frame
@@ -73,75 +72,8 @@ def render(scene: Scene, width: int, height: int | None = None, *, method: str =
         allowed = ", ".join(sorted(_OPTIONS[method])) or "none"
         raise InvalidArgument(f"method {method!r} takes no option {', '.join(sorted(unknown))} (its options: {allowed})")
     scene.check()
-    check_memory(width, height)
+    check_memory(scene, width, height, cull=options.get("cull", True) is not False)
     frame = _renderer(method)(scene.normalized(), width, height, **options)
     return replace(frame, scene=scene)  # rendered at the exact power-of-two scale, reported as given
 
 
-#: bytes per pixel of a frame: the float64 image (24), the int64 chamber map (8), the fused kernel's flag (1)
-FRAME_BYTES_PER_PIXEL = 33
-#: working memory beyond the frame: tiles of the array renderers, the tile lists, the interpreter
-WORKING_BYTES = 512 << 20
-
-
-def cgroup_limit(proc: Path = Path("/proc/self/cgroup"), root: Path = Path("/sys/fs/cgroup")) -> int | None:
-    """The memory this process's control group may still use (cgroup v2, else v1), or None for no limit."""
-    try:
-        line = proc.read_text().splitlines()
-    except OSError:
-        return None
-    for entry in line:
-        parts = entry.split(":", 2)
-        if len(parts) != 3:
-            continue
-        rel = parts[2].lstrip("/")
-        if parts[1] == "":  # v2
-            base = root / rel
-            limit, used = base / "memory.max", base / "memory.current"
-        elif "memory" in parts[1].split(","):  # v1
-            base = root / "memory" / rel
-            limit, used = base / "memory.limit_in_bytes", base / "memory.usage_in_bytes"
-        else:
-            continue
-        try:
-            raw = limit.read_text().strip()
-            if raw == "max":
-                return None
-            cap = int(raw)
-            now = int(used.read_text().strip()) if used.exists() else 0
-        except (OSError, ValueError):
-            continue
-        if cap >= 1 << 60:  # v1 writes "no limit" as a huge number
-            return None
-        return max(cap - now, 0)
-    return None
-
-
-def available_memory() -> int:
-    """Bytes this process can get now: the machine's MemAvailable, within its control group's limit."""
-    have = None
-    try:
-        with open("/proc/meminfo") as fh:
-            for line in fh:
-                if line.startswith("MemAvailable:"):
-                    have = int(line.split()[1]) * 1024
-                    break
-    except OSError:
-        pass
-    if have is None:
-        try:
-            have = os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
-        except (ValueError, OSError, AttributeError):
-            have = 1 << 62
-    limit = cgroup_limit()
-    return have if limit is None else min(have, limit)
-
-
-def check_memory(width: int, height: int) -> None:
-    """Refuse, before any work, a frame that cannot fit in memory."""
-    need = width * height * FRAME_BYTES_PER_PIXEL + WORKING_BYTES
-    have = available_memory()
-    if need > have:
-        raise InvalidArgument(f"a {width} x {height} frame needs about {need / 2**30:.1f} GiB "
-                              f"({FRAME_BYTES_PER_PIXEL} bytes a pixel plus working memory) but only "
-                              f"{have / 2**30:.1f} GiB is available to this process")

@@ -36,6 +36,7 @@ from typing import Any, Protocol
 
 import numpy as np
 
+from ._memory import rows_per_block
 from .chambers import CODE_BITS, code_bits
 from .errors import Violation, shown
 from .floats import gamma
@@ -221,10 +222,12 @@ def _arrays(scene: SceneLike):
     return c, r
 
 
-def disjoint(scene: SceneLike, block: int = 512) -> list[Violation]:
-    """Spheres pairwise disjoint: |C_i - C_j| > r_i + r_j, exactly (in blocks of rows, to bound memory)."""
+def disjoint(scene: SceneLike, block: int | None = None) -> list[Violation]:
+    """Spheres pairwise disjoint: |C_i - C_j| > r_i + r_j, exactly (in blocks of rows, to bound memory: by
+    default :func:`renderers._memory.rows_per_block` of them)."""
     c, r = _arrays(scene)
     n = len(r)
+    block = rows_per_block(n) if block is None else max(1, int(block))
     out: list[Violation] = []
     for i0 in range(0, n, block):
         ii, jj = np.nonzero(np.triu(np.ones((min(block, n - i0), n), dtype=bool), k=i0 + 1))

@@ -19,7 +19,16 @@ Margins, each applied once:
   their dot product (a few u), so rounding can only keep more;
 * powers are float sums of three squares minus a square, each within
   gamma(5) of |O - C|^2 + r^2: one power must exceed the other by
-  ``POWER_MARGIN`` = 1e-9 times the sum of both scales.
+  ``POWER_MARGIN`` = 1e-9 times the sum of both scales;
+* two spheres are apart when |C_i - C_j|^2 > (r_i' + r_j)^2, computed as
+  d2 - reach with d2 = |C_i|^2 + |C_j|^2 - 2 C_i . C_j and reach = (r_i' + r_j)^2:
+  the three sums of three products carry gamma(3) each of their terms (the dot
+  product's terms bounded by (|C_i|^2 + |C_j|^2) / 2), two more additions make
+  gamma(5) of |C_i|^2 + |C_j|^2, the square gamma(2) of reach and the final
+  subtraction one u, so |error| <= gamma(6) (|C_i|^2 + |C_j|^2 + reach), with the
+  scale itself computed within gamma(3) (tested against exact rationals in
+  ``tests/property/test_bounds.py``); ``DISTANCE_MARGIN`` = 1e-12 is a
+  thousand times gamma(6), and a larger margin only calls fewer pairs apart.
 """
 
 from __future__ import annotations
@@ -32,6 +41,7 @@ from .scene import Scene
 
 ANGLE_MARGIN = 1e-9
 POWER_MARGIN = 1e-9
+DISTANCE_MARGIN = 1e-12
 POINT_SLACK = 1e-6
 #: the rounding of a dot product of two computed unit vectors is a few u, well inside this
 DOT_SLACK = 1e-15
@@ -126,3 +136,14 @@ def max_over_rectangles(e, c, r, x0, x1, y0, y1) -> np.ndarray:
     return np.where(np.isnan(best), np.inf, best)  # undecidable: keep
 
 
+def separation(ci: np.ndarray, cj: np.ndarray, wi: np.ndarray, rj: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """|C_i - C_j|^2 - (w_i + r_j)^2 for every row i against every row j, and the scale its rounding is bounded by.
+
+    As the module docstring derives: d2 = |C_i|^2 + |C_j|^2 - 2 C_i . C_j (one matrix product for all pairs),
+    reach = (w_i + r_j)^2; the value is off by at most gamma(6) times the scale |C_i|^2 + |C_j|^2 + reach, so
+    ``value > DISTANCE_MARGIN * scale`` proves the two spheres apart.
+    """
+    cci, ccj = np.sum(ci * ci, axis=-1), np.sum(cj * cj, axis=-1)
+    reach = (wi[:, None] + rj[None, :]) ** 2
+    d2 = cci[:, None] + ccj[None, :] - 2.0 * (ci @ cj.T)
+    return d2 - reach, cci[:, None] + ccj[None, :] + reach

@@ -38,14 +38,17 @@ from functools import lru_cache
 import numpy as np
 
 from . import algebra
+from ._memory import BYTES_PER_TRIPLE, require, rows_per_block
 from .bounds import (
     ANGLE_MARGIN,
+    DISTANCE_MARGIN,
     DOT_SLACK,
     POINT_SLACK,
     POWER_MARGIN,
     angle_between,
     cones,
     powers,
+    separation,
     silhouette_boxes,
 )
 from .plan import Plan
@@ -117,7 +120,7 @@ def camera_order(scene: Scene) -> tuple[int, ...]:
     return tuple(sorted(range(len(scene.spheres)), key=lambda k: (pw(k), k)))
 
 
-def shadow_triples(scene: Scene, lights: tuple[int, ...], receivers: np.ndarray):
+def shadow_triples(scene: Scene, lights: tuple[int, ...], receivers: np.ndarray, *, block: int | None = None):
     """(receiver, light, blocker) rows that can shadow, and the tallies of the culled ones by reason.
 
     Vectorized over all pairs per light (:mod:`renderers.bounds` derives the
@@ -126,58 +129,77 @@ def shadow_triples(scene: Scene, lights: tuple[int, ...], receivers: np.ndarray)
     cos(a + b') = cos a cos b' - sin a sin b' (b' = b + ANGLE_MARGIN) the test is a
     matrix product and two outer products per light, and it keeps a pair when
     u . w >= cos(a + b') - DOT_SLACK, so rounding can only keep more.  Rows are
-    sorted by receiver, light, then the blocker's power from the light.
+    sorted by receiver, light, then the blocker's power from the light.  The
+    pairs are taken ``block`` receivers at a time (default
+    :func:`renderers._memory.rows_per_block`), so memory stays bounded whatever
+    the number of spheres; the answer does not depend on the block.
     """
     c = np.array([s.center for s in scene.spheres], dtype=np.float64).reshape(-1, 3)
     r = np.array([s.radius for s in scene.spheres], dtype=np.float64)
     n = len(r)
+    block = rows_per_block(n) if block is None else max(1, int(block))
     eye = np.array(scene.eye)
     slack = POINT_SLACK * np.sqrt(np.sum((c - eye) ** 2, axis=-1))
     widened = r + slack  # the receiver, as the float hit points may stray from it
-    # disjoint (widened receiver, blocker), where the power order applies: |C_i - C_j| > r_i' + r_j, kept
-    # only with a relative margin, since |C_i|^2 + |C_j|^2 - 2 C_i.C_j rounds within gamma(5) of its terms
-    cc = np.sum(c * c, axis=-1)
-    d2 = cc[:, None] + cc[None, :] - 2.0 * (c @ c.T)
-    reach = (widened[:, None] + r[None, :]) ** 2
-    apart = d2 - reach > 1e-12 * (cc[:, None] + cc[None, :] + reach)
     recv = np.zeros(n, dtype=bool)
     recv[receivers] = True
-    pair = recv[:, None] & ~np.eye(n, dtype=bool)
-    rows, gaps = [], []
-    n_apart = n_behind = 0
-    examples: list[tuple] = []
+    per_light = []
     for l in lights:
         lp = np.asarray(scene.lights[l].position, dtype=np.float64)
         ax_r, half_r = cones(lp, c, widened)
         ax_b, half_b = cones(lp, c, r)
-        hb = half_b + ANGLE_MARGIN
-        wide = (half_r[:, None] + hb[None, :]) >= np.pi
-        cos_limit = np.outer(np.cos(half_r), np.cos(hb)) - np.outer(np.sin(half_r), np.sin(hb))
-        overlap = wide | (ax_r @ ax_b.T >= cos_limit - DOT_SLACK)
         pr, sr = powers(lp, c, widened)
         pb, sb = powers(lp, c, r)
-        # the receiver (widened) comes first from the light: only where it stays disjoint from the blocker
-        receiver_first = (pb[None, :] - pr[:, None] > POWER_MARGIN * (sr[:, None] + sb[None, :])) & apart
-        keep = pair & overlap & ~receiver_first
-        n_apart += int((pair & ~overlap).sum())
-        n_behind += int((pair & overlap & receiver_first).sum())
-        kr, kb = np.nonzero(keep)
-        order = np.lexsort((pb[kb], kr))
-        kr, kb = kr[order], kb[order]
-        rows.append(np.stack([kr, np.full(kr.size, l), kb], axis=-1))
-        gaps.append(angle_between(ax_r[kr], ax_b[kb]) - half_r[kr] - half_b[kb])
-        if len(examples) < DETAIL:
-            for i, j in zip(*np.nonzero(pair & ~keep), strict=True):
-                gap = float(angle_between(ax_r[i][None], ax_b[j][None])[0] - half_r[i] - half_b[j])
-                examples.append((i, l, j, gap, bool(overlap[i, j]), float(pr[i]), float(pb[j])))
-                if len(examples) >= DETAIL:
-                    break
-    out = np.concatenate(rows).astype(np.int32) if rows else np.zeros((0, 3), np.int32)
-    gap_out = np.concatenate(gaps) if gaps else np.zeros(0)
+        per_light.append((l, ax_r, half_r, ax_b, half_b + ANGLE_MARGIN, half_b, pr, sr, pb, sb))
+    rows: list[list[np.ndarray]] = [[] for _ in lights]
+    gaps: list[list[np.ndarray]] = [[] for _ in lights]
+    examples: list[list[tuple]] = [[] for _ in lights]
+    n_apart = n_behind = kept = 0
+    for i0 in range(0, n, block):
+        i1 = min(n, i0 + block)
+        ri = np.arange(i0, i1)
+        # disjoint (widened receiver, blocker), where the power order applies: |C_i - C_j| > r_i' + r_j, with
+        # the margin that covers the rounding (renderers.bounds)
+        gap, scale = separation(c[i0:i1], c, widened[i0:i1], r)
+        apart = gap > DISTANCE_MARGIN * scale
+        del gap, scale
+        pair = recv[i0:i1, None] & (ri[:, None] != np.arange(n)[None, :])
+        for at, (l, ax_r, half_r, ax_b, hb, half_b, pr, sr, pb, sb) in enumerate(per_light):
+            wide = (half_r[i0:i1, None] + hb[None, :]) >= np.pi
+            cos_limit = np.outer(np.cos(half_r[i0:i1]), np.cos(hb)) - np.outer(np.sin(half_r[i0:i1]), np.sin(hb))
+            overlap = wide | (ax_r[i0:i1] @ ax_b.T >= cos_limit - DOT_SLACK)
+            del wide, cos_limit
+            # the receiver (widened) comes first from the light: only where it stays disjoint from the blocker
+            receiver_first = (pb[None, :] - pr[i0:i1, None] > POWER_MARGIN * (sr[i0:i1, None] + sb[None, :])) & apart
+            keep = pair & overlap & ~receiver_first
+            n_apart += int((pair & ~overlap).sum())
+            n_behind += int((pair & overlap & receiver_first).sum())
+            kr, kb = np.nonzero(keep)
+            kept += kr.size
+            require(kept * BYTES_PER_TRIPLE, f"the shadow cull of {n:,} spheres and {len(lights)} lights",
+                    "fewer spheres, or fewer of them near one another from a light, would fit")
+            kr = kr + i0
+            order = np.lexsort((pb[kb], kr))
+            kr, kb = kr[order], kb[order]
+            rows[at].append(np.stack([kr, np.full(kr.size, l), kb], axis=-1))
+            gaps[at].append(angle_between(ax_r[kr], ax_b[kb]) - half_r[kr] - half_b[kb])
+            if len(examples[at]) < DETAIL:
+                for i, j in zip(*np.nonzero(pair & ~keep), strict=True):
+                    gap = float(angle_between(ax_r[i + i0][None], ax_b[j][None])[0] - half_r[i + i0] - half_b[j])
+                    examples[at].append((i + i0, l, j, gap, bool(overlap[i, j]), float(pr[i + i0]), float(pb[j])))
+                    if len(examples[at]) >= DETAIL:
+                        break
+    flat_rows = [b for light_rows in rows for b in light_rows]
+    flat_gaps = [g for light_gaps in gaps for g in light_gaps]
+    out = np.concatenate(flat_rows).astype(np.int32) if flat_rows else np.zeros((0, 3), np.int32)
+    gap_out = np.concatenate(flat_gaps) if flat_gaps else np.zeros(0)
     if len(out):
         sort = np.lexsort((np.arange(len(out)), out[:, 1], out[:, 0]))
         out, gap_out = out[sort], gap_out[sort]
-    return out, gap_out, {"apart": n_apart, "behind": n_behind}, examples
+    first: list[tuple] = []
+    for light_examples in examples:  # the first DETAIL culled pairs, light by light, as a single pass finds them
+        first.extend(light_examples[:DETAIL - len(first)])
+    return out, gap_out, {"apart": n_apart, "behind": n_behind}, first
 
 
 def silhouette_in_view(scene: Scene) -> np.ndarray:
@@ -268,8 +290,9 @@ def _analyse(scene: Scene, cull: bool) -> EffectsReport:
                 count=n * max(n - 1, 0) * len(lights))
         rows = np.zeros((0, 3), np.int32)
     elif not cull:
-        rows = np.array([(rr, l, b) for rr in range(n) for l in lights for b in range(n) if b != rr],
-                        dtype=np.int32).reshape(-1, 3)
+        rr, ll, bb = np.meshgrid(np.arange(n), np.asarray(lights, dtype=np.int64), np.arange(n), indexing="ij")
+        rows = np.stack([rr.ravel(), ll.ravel(), bb.ravel()], axis=-1).astype(np.int32)
+        rows = rows[rows[:, 0] != rows[:, 2]]
         led.add(True, EffectRecord("shadow", "every (receiver, light, blocker) triple: cull = False"), count=len(rows))
     else:
         rows, gaps, tally, examples = shadow_triples(scene, tuple(lights), np.flatnonzero(in_view))

@@ -38,7 +38,7 @@ from .chambers import light_bit
 from .frame import Frame
 from .scene import Scene
 
-#: significant digits of the oracle's shading (>= 30, the issue's floor)
+#: significant digits of the oracle's shading (at least 30)
 SHADING_DIGITS = 40
 
 

@@ -1,4 +1,4 @@
-"""The numeric baseline: per-pixel branching and explicit-root shadow rays.
+"""The numeric baseline: per-pixel branching and explicit camera roots.
 
 Two renderers of the same math (seed Cells 1 and 4):
 
@@ -8,12 +8,15 @@ Two renderers of the same math (seed Cells 1 and 4):
   arrays, with boolean masks in place of ifs, and evaluates each surface only
   on the pixels it owns.
 
-Both find roots explicitly: the camera ray's near root
-t = (-b - sqrt(Delta)) / A_q, and for the shadow ray the two roots
-s = (-b2 -+ sqrt(Delta_s)) / a2 tested for membership in the open interval
-(0, 1).  This is deliberately independent of the symbolic renderer, which
-derives its expressions in sympy and tests shadows by the Shadow Predicate's
-signs: the two check each other.
+Both find the camera ray's near root explicitly, t = (-b - sqrt(Delta)) / A_q,
+written here and not taken from :mod:`renderers.algebra`, so that this baseline
+and the symbolic renderer (which derives its expressions in sympy) check each
+other.  Shadows are the certified Shadow Predicate by default: exact for the
+float inputs, so a light a hair from a sphere's skin is never wrongly cleared.
+The vectorized renderer also takes the chapter's fragile formulations
+(``shadow="roots"``, the explicit roots s = (-b2 -+ sqrt(Delta_s)) / a2 tested
+against (0, 1), and ``"naive"``, ``"stable"``), which the report measures
+against the exact oracle; they are chosen by name, never by default.
 
 Shared conventions (every renderer follows them): nearest hit wins, ties go
 to the sphere listed first (the seed's t_A <= t_B); blockers are the *other*
@@ -32,7 +35,7 @@ from .errors import InvalidArgument
 from .frame import Frame
 from .scene import Scene
 from .shadow import METHODS as shadow_methods
-from .shadow import blocked
+from .shadow import blocked, certified_one
 
 # ---------------------------------------------------------------------------------------
 # One pixel at a time
@@ -48,21 +51,6 @@ def _ray_hit(e: float, x: float, y: float, aq: float, c: tuple[float, float, flo
     if disc < 0.0:
         return None
     return (-b - math.sqrt(disc)) / aq
-
-
-def _segment_blocked_by_roots(p: tuple[float, float, float], seg: tuple[float, float, float], a2: float,
-                              c: tuple[float, float, float], r: float) -> bool:
-    """Does P + s (L - P), 0 < s < 1, meet sphere (c, r)?  Explicit roots."""
-    fx, fy, fz = p[0] - c[0], p[1] - c[1], p[2] - c[2]
-    b2 = fx * seg[0] + fy * seg[1] + fz * seg[2]
-    c2 = fx * fx + fy * fy + fz * fz - r * r
-    dsc = b2 * b2 - a2 * c2
-    if dsc < 0.0:
-        return False
-    sq = math.sqrt(dsc)
-    s1 = (-b2 - sq) / a2
-    s2 = (-b2 + sq) / a2
-    return (0.0 < s1 < 1.0) or (0.0 < s2 < 1.0)
 
 
 def render_loop(scene: Scene, width: int, height: int) -> Frame:
@@ -102,10 +90,9 @@ def render_loop(scene: Scene, width: int, height: int) -> Frame:
                     continue
                 seg = (pos[0] - p[0], pos[1] - p[1], pos[2] - p[2])
                 a2 = seg[0] * seg[0] + seg[1] * seg[1] + seg[2] * seg[2]
-                # ---- shadow ray against every other sphere: explicit roots ----
-                if scene.effects.shadows and any(
-                        _segment_blocked_by_roots(p, seg, a2, spheres[b][0], spheres[b][1])
-                        for b in range(n) if b != owner):
+                # ---- shadow ray against every other sphere: the certified predicate, one segment at a time ----
+                if scene.effects.shadows and any(certified_one(p, pos, spheres[b][0], spheres[b][1])
+                                                 for b in range(n) if b != owner):
                     continue  # this light contributes nothing
                 cd |= light_bit(n, li)
                 wn = math.sqrt(a2)
@@ -152,11 +139,12 @@ def nearest_surface(scene: Scene, x: np.ndarray, y: np.ndarray) -> tuple[np.ndar
     return owner, best
 
 
-def render_vectorized(scene: Scene, width: int, height: int, *, shadow: str = "roots") -> Frame:
+def render_vectorized(scene: Scene, width: int, height: int, *, shadow: str = "certified") -> Frame:
     """Seed Cell 4, generalised: the loop's arithmetic on arrays.
 
     ``shadow`` is the shadow test's formulation (:func:`renderers.shadow.blocked`):
-    "roots" (explicit roots, the baseline), "naive", "stable" or "certified".
+    "certified" (the default, exact for the float inputs), or one of the chapter's
+    fragile ones, measured in the report: "roots" (explicit roots), "naive" or "stable".
     """
     if shadow not in shadow_methods:
         raise InvalidArgument(f"unknown shadow test {shadow!r}; choose one of {', '.join(shadow_methods)}")

@@ -352,7 +352,8 @@ MAX_SCENE_BYTES = 16 << 20
 
 
 def _read_scene_file(path: Path) -> str:
-    """The file's text: a regular file of at most MAX_SCENE_BYTES, UTF-8; refused otherwise, before reading."""
+    """The file's text: a regular file of at most MAX_SCENE_BYTES, UTF-8 (a leading byte-order mark dropped);
+    refused otherwise, before reading."""
     where = shown(str(path))
     try:
         st = path.stat()
@@ -370,7 +371,7 @@ def _read_scene_file(path: Path) -> str:
             raw = fh.read(MAX_SCENE_BYTES + 1)
         if len(raw) > MAX_SCENE_BYTES:
             raise SceneError(f"scene file {where!r} grew past {MAX_SCENE_BYTES:,} bytes while it was read")
-        return raw.decode("utf-8")
+        return raw.removeprefix(b"\xef\xbb\xbf").decode("utf-8")  # a byte-order mark, as some editors write: not text
     except OSError as exc:
         raise SceneError(f"scene file {where!r} cannot be read: {exc.strerror}") from None
     except UnicodeDecodeError as exc:

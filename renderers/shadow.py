@@ -399,6 +399,16 @@ def exact_blocked(p, l, c, r) -> bool:
     return bool(algebra.shadow_signs(algebra.discriminant(q), q.b, q.a + q.b))
 
 
+def certified_one(p, l, c, r) -> bool:
+    """The certified predicate for one segment, in scalars: stage 1, and exact arithmetic where it cannot decide.
+
+    For renderers that walk one segment at a time (the numeric loop): the same answers as :func:`certified`,
+    the exact ones for the float inputs, at the cost of one compiled stage-1 call where stage 1 decides.
+    """
+    decided, hit = stage1(p[0], p[1], p[2], l[0], l[1], l[2], c[0], c[1], c[2], r)
+    return bool(hit) if decided else exact_blocked(p, l, c, r)
+
+
 def exact_delta_sign(p, l, c, r) -> int:
     """sign(Delta_s) in exact arithmetic, for one configuration."""
     v = algebra.discriminant(_exact_quadratic(p, l, c, r))

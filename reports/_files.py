@@ -13,7 +13,9 @@ Rules (each refusal is an :class:`OutputError`, exit code 2 on the command line)
 * only ``.png`` images are written (``--out x.jpg`` is refused, never written as PNG bytes);
 * written files get the permissions the umask gives a new file (0644 under 022),
   a written folder the umask's folder permissions;
-* on an exception, SIGINT or SIGTERM nothing staged is left behind.
+* on an exception, SIGINT or SIGTERM nothing staged is left behind, and a
+  signal that arrives while the staged files are renamed into place waits
+  until the last rename is done: the outputs are all written or none is.
 
 A report folder (:func:`replace_folder`) is replaced only if it is empty or
 holds a manifest (``MANIFEST``) a previous report wrote, listing every file in
@@ -27,7 +29,6 @@ import json
 import os
 import secrets
 import shutil
-import signal
 import stat
 import struct
 import sys
@@ -39,6 +40,8 @@ from pathlib import Path
 import numpy as np
 
 from renderers import InvalidArgument
+
+from ._signals import committing, interruptible
 
 MANIFEST = ".symrender-report.json"
 IMAGE_SUFFIXES = (".png",)
@@ -120,23 +123,6 @@ def _same(a: Path, b: Path) -> bool:
         return os.path.abspath(a) == os.path.abspath(b)
 
 
-@contextmanager
-def termination_as_interrupt() -> Iterator[None]:
-    """SIGTERM raises KeyboardInterrupt inside the block, so cleanups run (SIGINT already does)."""
-    def handler(signum, frame):
-        raise KeyboardInterrupt(f"signal {signum}")
-
-    try:
-        previous = signal.signal(signal.SIGTERM, handler)
-    except ValueError:  # not the main thread: leave the signal alone
-        yield
-        return
-    try:
-        yield
-    finally:
-        signal.signal(signal.SIGTERM, previous)
-
-
 def _temporary(folder: Path, suffix: str) -> Path:
     return folder / f".symrender-{secrets.token_hex(6)}{suffix}"
 
@@ -175,11 +161,14 @@ def atomic_outputs(paths: list[Path], *, inputs: tuple[Path, ...] = (),
         staged[path] = tmp
 
     try:
-        with termination_as_interrupt():
+        with interruptible():
             yield write
-            for path, tmp in staged.items():
+            for path in staged:
                 check_target(path)  # nothing else took the name meanwhile
-                os.replace(tmp, path)
+            with committing():
+                for path, tmp in staged.items():
+                    os.replace(tmp, path)
+                staged.clear()
     except BaseException:
         for tmp in staged.values():
             with contextlib.suppress(OSError):
@@ -237,7 +226,7 @@ def replace_folder(out: Path) -> Iterator[Path]:
     try:
         # SIGTERM is an interrupt from before the staging folder exists: one arriving just after mkdir would
         # otherwise kill the process with the folder left behind
-        with termination_as_interrupt():
+        with interruptible():
             try:
                 parent.mkdir(parents=True, exist_ok=True)
                 work.mkdir(mode=0o700)
@@ -252,13 +241,15 @@ def replace_folder(out: Path) -> Iterator[Path]:
                 os.chmod(p, dir_mode if p.is_dir() else file_mode)
             os.chmod(work, dir_mode)
             check_folder(out)
-            old = None
-            if out.exists():
-                old = _temporary(parent, ".old")
-                os.replace(out, old)
-            os.replace(work, out)
-            if old is not None:
-                shutil.rmtree(old, ignore_errors=True)
+            with committing():
+                old = None
+                if out.exists():
+                    old = _temporary(parent, ".old")
+                    os.replace(out, old)
+                os.replace(work, out)
+                owned = False  # it is the report now
+                if old is not None:
+                    shutil.rmtree(old, ignore_errors=True)
     except BaseException:
         if owned:
             shutil.rmtree(work, ignore_errors=True)

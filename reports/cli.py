@@ -11,7 +11,6 @@ import argparse
 import errno
 import json
 import shlex
-import signal
 import socket
 import sys
 import time
@@ -21,9 +20,11 @@ from pathlib import Path
 from typing import NoReturn
 
 from renderers import DEFAULT_METHOD, InvalidArgument, Scene, cache_problem, method_options, methods
+from renderers._cache import threads_problem
 from renderers.errors import shown
 
 from ._files import OutputError, atomic_outputs, check_folder, png_bytes, to_uint8
+from ._signals import interrupted_message, interruptible, outputs_written, stop_raising
 
 
 class UsageError(InvalidArgument):
@@ -111,17 +112,19 @@ def cmd_warm(args: argparse.Namespace) -> int:
 
 def cmd_render(args: argparse.Namespace) -> int:
     from renderers import _warm, chamber_colours, render
+    from renderers._memory import check_memory
     from renderers.effects import analyse
 
     scene = toggled(load_scene(args.scene), args)
     width, height = _size(args, 256)
     opts = _render_options(args)
     warmed = 0.0
-    if args.method == "symbolic" and opts.get("backend") != "numpy" and _warm.needed():
-        warmed = sum(s for _, s in _warm_kernels(steps=1))  # the fused tile kernel: a new machine compiles it
     outputs = [Path(args.out)] + ([Path(args.chambers)] if args.chambers else [])
     inputs = (Path(args.scene),) if args.scene else ()
-    with atomic_outputs(outputs, inputs=inputs, images=tuple(outputs)) as write:
+    with atomic_outputs(outputs, inputs=inputs, images=tuple(outputs)) as write:  # the outputs checked first
+        check_memory(scene, width, height, cull=opts.get("cull", True) is not False)
+        if args.method == "symbolic" and opts.get("backend") != "numpy" and _warm.needed():
+            warmed = sum(s for _, s in _warm_kernels(steps=1))  # the fused tile kernel: a new machine compiles it
         t0 = time.perf_counter()
         frame = render(scene, width, height, method=args.method, **opts)
         seconds = time.perf_counter() - t0
@@ -338,8 +341,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="symbolic chamber assembly (default select; Try 5: raw shows the cross-chamber NaNs, "
                         "regularized heals them)")
     r.add_argument("--shadow", choices=("certified", "naive", "stable", "roots"),
-                   help="the shadow test's formulation (default: certified for symbolic, roots for numeric, the "
-                        "chapter's baseline)")
+                   help="the shadow test's formulation (default certified: exact for the float inputs; the "
+                        "chapter's naive, stable and roots tests can be wrong near a skin, and are kept to measure)")
     _toggles(r)
     r.add_argument("--verbose", action="store_true", help="say which effects were simulated and why others were culled")
     r.set_defaults(run=cmd_render)
@@ -408,6 +411,21 @@ USER_ERRNOS = {errno.ENOSPC, errno.EDQUOT, errno.EROFS, errno.EACCES, errno.EPER
 
 
 def main(argv: Sequence[str] | None = None) -> int:
+    """The command line: its exit code (0; 2 for a user's mistake; 128 + the signal's number when SIGINT or SIGTERM
+    ends it, each with its own status every time)."""
+    try:
+        with interruptible():
+            code = _run(argv)
+            stop_raising()
+        return code
+    except KeyboardInterrupt as exc:
+        stop_raising()
+        code, line = interrupted_message(exc)
+        print(line, file=sys.stderr)
+        return code
+
+
+def _run(argv: Sequence[str] | None) -> int:
     parser = build_parser()
     argv = list(sys.argv[1:] if argv is None else argv)
     args = parser.parse_args(argv)
@@ -417,20 +435,21 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"symrender: error: {shown(problem, 4000)}; unset SYMRENDER_CACHE or point it at a folder",
               file=sys.stderr)
         return 2
+    problem = threads_problem()
+    if problem:
+        print(f"symrender: error: {shown(problem, 4000)}; unset it to use every core", file=sys.stderr)
+        return 2
     try:
         return int(args.run(args))
     except (InvalidArgument, OutputError) as exc:
         print(f"symrender: error: {shown(str(exc), 4000)}", file=sys.stderr)
         return 2
-    except KeyboardInterrupt as exc:
-        signum = int(str(exc).split()[-1]) if str(exc).startswith("signal ") else signal.SIGINT
-        print("symrender: interrupted; no output was written", file=sys.stderr)
-        return 128 + signum
     except OSError as exc:
         if exc.errno not in USER_ERRNOS:
             raise
-        where = f" {exc.filename!r}" if exc.filename else ""
-        print(f"symrender: error: cannot write{where}: {exc.strerror}; nothing was written", file=sys.stderr)
+        where = f" {exc.filename!r}" if exc.filename else " its messages (standard output)"
+        done = "the outputs were written whole before that" if outputs_written() else "nothing was written"
+        print(f"symrender: error: cannot write{where}: {exc.strerror}; {done}", file=sys.stderr)
         return 2
     except Exception:  # a bug, not a user mistake
         traceback.print_exc()
@@ -439,4 +458,6 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    from ._entry import entry
+
+    sys.exit(entry())

@@ -1,6 +1,6 @@
 """The report's "Derivatives" section: Cell 6 on the chapter scene, with its checks measured in this run.
 
-* the smooth part against central differences of the numeric renderer at interior pixels (the issue's
+* the smooth part against central differences of the numeric renderer at interior pixels (the target,
   "about 1e-6 relative", measured);
 * the swept pixels for a step, against the exact oracle's chamber changes (Cell 6(b));
 * on the window of pixels with the largest boundary part: theorem 3.C6's check (c), ``total`` against

@@ -276,5 +276,5 @@ if __name__ == "__main__":  # python -m reports.figures docs/overview.png: the R
     from renderers import render
 
     size = 256
-    Path(sys.argv[1]).write_bytes(overview(render(Scene.default(), size, method="numeric"),
+    Path(sys.argv[1]).write_bytes(overview(render(Scene.default(), size, method="numeric", shadow="roots"),
                                            render(Scene.default(), size)))

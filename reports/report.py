@@ -82,7 +82,7 @@ def scene_section(label: str, scene: Scene, plan: Settings, fig_dir: Path, progr
     rows = []
     for n in plan.sizes:
         progress(f"{label}: census at {n}^2")
-        a = render(scene, n, method="numeric")
+        a = render(scene, n, method="numeric", shadow="roots")  # the chapter's baseline
         b = render(scene, n, method="symbolic")
         row = census(a, b, arbiter="exact").as_dict()
         raw = render(scene, n, method="symbolic", assembly="raw", cull=False)  # the seed: every chamber everywhere
@@ -90,7 +90,7 @@ def scene_section(label: str, scene: Scene, plan: Settings, fig_dir: Path, progr
         rows.append(row)
     progress(f"{label}: figures at {plan.figure_size}^2")
     n = plan.figure_size
-    a = render(scene, n, method="numeric")
+    a = render(scene, n, method="numeric", shadow="roots")  # the chapter's baseline
     b = render(scene, n, method="symbolic")
     raw = render(scene, n, method="symbolic", assembly="raw", cull=False)  # the seed: every chamber everywhere
     pictures = {

@@ -315,8 +315,9 @@ def run(base: Scene, host: str, port: int, open_browser: bool, say: Callable[[st
         webbrowser.open(url)
     try:
         httpd.serve_forever()
-    except KeyboardInterrupt:
+    except KeyboardInterrupt:  # Ctrl-C or SIGTERM: the command ends with the signal's status
         say("stopped")
+        raise
     finally:
         httpd.server_close()
     return 0

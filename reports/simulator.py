@@ -312,7 +312,7 @@ def render_state(base: Scene, state: State) -> Rendered:
         return Rendered(state, scene, None, None, {"diagnostics": [str(v) for v in problems]})
     n = state.size
     t0 = time.perf_counter()
-    numeric = render(scene, n, method="numeric")
+    numeric = render(scene, n, method="numeric", shadow="roots")  # the chapter's baseline
     t1 = time.perf_counter()
     symbolic = render(scene, n, method="symbolic", assembly=state.assembly)
     t2 = time.perf_counter()

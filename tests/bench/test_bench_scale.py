@@ -4,7 +4,7 @@
   N in 2, 8, 32, 128, 512 and K in 1, 4, 16 at 256^2, interleaved across N so the
   fitted growth exponent in N is not a drift of the machine;
 * numpy numeric on the ring where it finishes in reasonable time (N <= 128, K <= 4);
-* the issue's target, fused against numeric at N = 128, K = 4 and 1024^2 (measure "scale-target");
+* the scale target, fused against numeric at N = 128, K = 4 and 1024^2 (measure "scale-target");
 * Mitsuba 3 on the same rings when it is installed (the extra ``peers``).
 """
 

@@ -55,7 +55,8 @@ CORE: dict[str, tuple[str, ...]] = {
                            "tests/unit/test_records.py"),
     "renderers/_census.py": ("tests/unit/test_oracle.py", "tests/property/test_symbolic_agreement.py",
                             "tests/property/test_boundaries.py", "tests/unit/test_bad_input.py", "tests/unit/test_records.py"),
-    "renderers/effects.py": ("tests/property/test_effects.py", "tests/unit/test_scene.py", "tests/unit/test_records.py"),
+    "renderers/effects.py": ("tests/property/test_effects.py", "tests/unit/test_scene.py", "tests/unit/test_records.py",
+                             "tests/unit/test_memory.py"),
     # docs/scene-errors.md states every message of the checks
     "renderers/assumptions.py": ("tests/unit/test_scene.py", "tests/unit/test_bad_input.py",
                                  "tests/unit/test_error_doc.py"),

@@ -1,7 +1,7 @@
 """Cell 6 from Python: the derivative's parts against finite differences, its errors, and its evaluation.
 
 Theorem 3.C6 (theorems/boundary_transport.py) checks (a), (b) and (c) on
-Hypothesis scenes at 24^2; here the issue's own acceptance at 128^2, what
+Hypothesis scenes at 24^2; here the acceptance check at 128^2, what
 point-sampled differences miss, the float64 evaluation's running error bound
 against mpmath, and the errors a user meets.
 """
@@ -33,8 +33,8 @@ from .._budget import examples
 pytestmark = pytest.mark.xdist_group("test_derivative")
 
 CHAPTER = Scene.default()
-#: issue 14 (deep profile): a sphere 0.03 across seen from 68 times as far, where a flat 1e-10 failed
-ISSUE_14_FAR_SPHERE = Scene(
+#: found by the deep profile: a sphere 0.03 across seen from 68 times as far, where a flat 1e-10 failed
+DEEP_FAR_SPHERE = Scene(
     e=1.0, spheres=(Sphere(name="A", center=(0.0, 0.014999999999999998, -2.038515625), radius=0.029999999999999995,
                          material=(0.0, 0.0, 0.0)),),
     lights=(Light(position=(0.6137090304524396, 0.6137090304524396, 2.228645478965784), color=(0.0, 0.0, 0.0),
@@ -43,14 +43,14 @@ ISSUE_14_FAR_SPHERE = Scene(
 
 
 #: the deep profile's: a sphere 0.001 across at the origin, seen from e = 1, a unit sphere just behind it
-ISSUE_14_TINY_SPHERE = Scene(
+DEEP_TINY_SPHERE = Scene(
     e=1.0, spheres=(Sphere(name="A", center=(0.0, 0.0, 0.0), radius=0.001, material=(0.0, 0.0, 0.0)),
                     Sphere(name="B", center=(0.0, 0.0, -1.0019999999999998), radius=1.0, material=(0.0, 0.0, 0.0))),
     lights=(Light(position=(0.20378414236419395, 0.20378414236419395, 1.4079758530131161), color=(0.0, 0.0, 0.0),
                   name="L1"),),
     shading=Shading(ambient=(0.0, 0.0, 0.0), ka=0.0, kd=0.0, ks=0.0, shininess=32.0, model="blinn"))
 #: and the same sphere alone, 100 times smaller, whose derivatives by e were off by 1.37 times 1024 eps kappa
-ISSUE_14_TINY_SPHERE_NEAR = Scene(
+DEEP_TINY_SPHERE_NEAR = Scene(
     e=0.01, spheres=(Sphere(name="A", center=(0.0, 0.0, 0.0), radius=1e-05, material=(0.0, 0.0, 0.0)),),
     lights=(Light(position=(0.0020378414236419395, 0.0020378414236419395, 0.014079758530131162),
                   color=(0.0, 0.0, 0.0), name="L1"),),
@@ -63,7 +63,7 @@ def chapter_128():
 
 
 def test_the_smooth_part_agrees_with_differences_of_the_numeric_render_to_a_millionth(chapter_128):
-    # the issue's acceptance: derivative(Scene.default(), "B.center.x", 128).smooth against central differences
+    # the acceptance check: derivative(Scene.default(), "B.center.x", 128).smooth against central differences
     # of render(..., method="numeric") at interior pixels, "about 1e-6 relative"
     v = dv.value_of(CHAPTER, "B.center.x")
     h = bt.STEP
@@ -162,9 +162,9 @@ def _gradient_errors(mp_gradient, scene: Scene, seed: int, most: int = 12):
 
 @settings(max_examples=examples(0.005, minimum=4))
 @given(scenes(max_spheres=2, min_lights=1, max_lights=1, model="blinn"), st.integers(0, 2**32 - 1))
-@example(ISSUE_14_FAR_SPHERE, 0)  # the deep profile's: a flat 1e-10 failed here at 3.4e-10
-@example(ISSUE_14_TINY_SPHERE, 0)  # and here EVALUATION_ULPS = 256 (a measured constant times kappa) at 657
-@example(ISSUE_14_TINY_SPHERE_NEAR, 0)  # and 1024 at 1.37 times it: the derivatives by e, by more than kappa
+@example(DEEP_FAR_SPHERE, 0)  # the deep profile's: a flat 1e-10 failed here at 3.4e-10
+@example(DEEP_TINY_SPHERE, 0)  # and here EVALUATION_ULPS = 256 (a measured constant times kappa) at 657
+@example(DEEP_TINY_SPHERE_NEAR, 0)  # and 1024 at 1.37 times it: the derivatives by e, by more than kappa
 def test_the_derivative_expressions_evaluate_within_their_running_error_bound_of_mpmath(mp_light_gradient,
                                                                                          scene, seed):
     # the generated float64 text against the same expressions in 40-digit mpmath, at pixel centres on sphere 0:
@@ -180,7 +180,7 @@ def test_the_derivative_expressions_evaluate_within_their_running_error_bound_of
 RUNNING_FACTOR = 64
 
 
-@pytest.mark.parametrize("scene", [CHAPTER, ISSUE_14_FAR_SPHERE, ISSUE_14_TINY_SPHERE, ISSUE_14_TINY_SPHERE_NEAR],
+@pytest.mark.parametrize("scene", [CHAPTER, DEEP_FAR_SPHERE, DEEP_TINY_SPHERE, DEEP_TINY_SPHERE_NEAR],
                          ids=["chapter", "far_sphere", "tiny_sphere", "tiny_sphere_near"])
 def test_the_running_error_bound_is_within_a_stated_factor_of_the_worst_true_error(mp_light_gradient, scene):
     off, bound = _gradient_errors(mp_light_gradient, scene, 0, most=48)
@@ -194,9 +194,9 @@ def test_the_running_error_bound_is_within_a_stated_factor_of_the_worst_true_err
                                                                               "L1.position.x"]),
        st.integers(0, 2**32 - 1))
 @example(CHAPTER, "B.center.x", 0)
-@example(replace(ISSUE_14_TINY_SPHERE, shading=CHAPTER.shading,  # the tiny sphere, coloured
-                 spheres=tuple(replace(s, material=(0.9, 0.5, 0.2)) for s in ISSUE_14_TINY_SPHERE.spheres),
-                 lights=tuple(replace(li, color=(1.0, 1.0, 1.0)) for li in ISSUE_14_TINY_SPHERE.lights)), "e", 0)
+@example(replace(DEEP_TINY_SPHERE, shading=CHAPTER.shading,  # the tiny sphere, coloured
+                 spheres=tuple(replace(s, material=(0.9, 0.5, 0.2)) for s in DEEP_TINY_SPHERE.spheres),
+                 lights=tuple(replace(li, color=(1.0, 1.0, 1.0)) for li in DEEP_TINY_SPHERE.lights)), "e", 0)
 def test_the_smooth_part_is_within_its_running_error_bound_of_the_same_terms_in_mpmath(mp_light_gradient, scene,
                                                                                        parameter, seed):
     # the smooth part's terms, summed over the lights (renderers.derivatives._light_terms, the function

@@ -1,4 +1,4 @@
-"""Fuzz: any document gives a Scene or the project's error, and an accepted scene renders right or is refused (issue 12).
+"""Fuzz: any document gives a Scene or the project's error, and an accepted scene renders right or is refused.
 
 Hypothesis mutates the chapter scene: keys deleted or added, values replaced by
 values of every TOML type (huge and tiny magnitudes, inf and NaN, strings,
@@ -111,7 +111,7 @@ def _with_camera(e: float) -> dict:
 @given(mutated_documents())
 @example(_with_camera(3.9999999999999996e-308))  # deep found it: the limits check scaled 10 by 2^1021 and overflowed
 @example(_with_camera(5e-324))
-def test_issue_12_any_document_loads_as_a_scene_or_the_project_s_error(doc):
+def test_any_document_loads_as_a_scene_or_the_project_s_error(doc):
     try:
         scene = Scene.from_dict(doc)
     except InvalidArgument:
@@ -122,7 +122,7 @@ def test_issue_12_any_document_loads_as_a_scene_or_the_project_s_error(doc):
 
 @settings(max_examples=examples(0.2))
 @given(mutated_texts())
-def test_issue_12_any_scene_file_loads_as_a_scene_or_the_project_s_error(tmp_path_factory, data):
+def test_any_scene_file_loads_as_a_scene_or_the_project_s_error(tmp_path_factory, data):
     path = tmp_path_factory.mktemp("fuzz") / "scene.toml"
     path.write_bytes(data)
     try:
@@ -135,7 +135,7 @@ def test_issue_12_any_scene_file_loads_as_a_scene_or_the_project_s_error(tmp_pat
 
 @settings(max_examples=examples(0.05))
 @given(st.integers(-500, 500))
-def test_issue_12_a_uniformly_scaled_scene_gives_the_unscaled_chambers_or_a_refusal(k):
+def test_a_uniformly_scaled_scene_gives_the_unscaled_chambers_or_a_refusal(k):
     scaled = Scene.default().scaled(2.0**k)
     try:
         scaled.check()

@@ -447,7 +447,7 @@ def test_the_stable_tangency_sign_is_stable_s_float_value_and_can_be_wrong_where
 
 @pytest.mark.parametrize("method", shadow.METHODS)
 def test_lit_is_the_product_over_every_blocker_for_each_of_several_points(method):
-    # issue 18 (seed 4): lit reading its points as one row (reshape(+1, 3)) survived, every test giving it one point.
+    # mutant: lit reading its points as one row (reshape(+1, 3)) survived, every test giving it one point.
     # Five points against three blockers, each point lit only where no blocker's exact test blocks its segment
     p = np.array([[0.0, 0.0, 3.0], [2.0, 0.0, 0.0], [0.0, -2.0, 0.0], [-3.0, 0.5, 0.0], [0.0, 0.0, -2.5]])
     l = np.array([0.0, 0.0, 10.0])
@@ -460,7 +460,7 @@ def test_lit_is_the_product_over_every_blocker_for_each_of_several_points(method
 
 
 def test_rounded_up_is_the_least_float_at_or_above_its_rational():
-    # issue 18 (seed 5): rounded_up made to step past a float that is its rational exactly survived
+    # mutant: rounded_up made to step past a float that is its rational exactly survived
     from renderers.floats import gamma_exact, rounded_up
 
     one_ulp = Fraction(2) ** -52
@@ -473,7 +473,7 @@ def test_rounded_up_is_the_least_float_at_or_above_its_rational():
 
 
 def test_every_kernel_of_the_shadow_tests_is_compiled_by_numba():
-    # issue 18 (seed 5): a kernel's @jit removed survived (Python runs it to the same values, only slower); the
+    # mutant: a kernel's @jit removed survived (Python runs it to the same values, only slower); the
     # fused backend is compiled: each *_kernel is a numba dispatcher
     import numba
 
@@ -484,7 +484,7 @@ def test_every_kernel_of_the_shadow_tests_is_compiled_by_numba():
 
 
 def test_gamma_n_is_n_u_over_1_minus_n_u_correctly_rounded():
-    # issue 18 (seed 5): gamma(n) as n u (1 - n u) and as n u / (1 + n u) survived, each off by about 2 n u relative
+    # mutant: gamma(n) as n u (1 - n u) and as n u / (1 + n u) survived, each off by about 2 n u relative
     # (some ulps), below what the bounds' tests can see.  n u and 1 - n u are exact floats, so the one division
     # rounds gamma(n) to the float nearest the exact n u / (1 - n u)
     from renderers.floats import gamma, gamma_exact
@@ -505,7 +505,7 @@ def _one_by_one(batch) -> list[tuple[bool, int, int]]:
 
 @pytest.mark.parametrize("family", ["grazing", "nearly-touching"])
 def test_stage_two_decides_segments_of_both_answers_that_stage_one_leaves(family):
-    # issue 18 (seed 6): stage 2 deciding only "blocked" (sure_false = None) survived: every case it then leaves
+    # mutant: stage 2 deciding only "blocked" (sure_false = None) survived: every case it then leaves
     # goes exact and gets the right answer anyway.  Stage 2 exists to keep those cases out of exact arithmetic:
     # of the segments stage 1 leaves, it settles some of each answer, and each answer it settles is exact
     batch = population(family, batch_size(2000), seed=22)
@@ -521,7 +521,7 @@ def test_stage_two_decides_segments_of_both_answers_that_stage_one_leaves(family
 
 
 def test_stage_two_decides_up_to_safe_max_and_leaves_every_segment_past_it_to_exact_arithmetic():
-    # issue 18 (seed 6): SAFE_MAX = 3^250 for 2^250 survived.  Stage 2's bounds assume no intermediate overflows,
+    # mutant: SAFE_MAX = 3^250 for 2^250 survived.  Stage 2's bounds assume no intermediate overflows,
     # which holds while every difference and r stay within 2^250: squares within 2^500, each cross component's
     # bound within 2^501, its square within 2^1002, and e_d's four terms within 2^1004.  Segments stage 2 settles at
     # their own scale are scaled by powers of two (no rounding changes) until their spread is in (2^249, 2^250]:
@@ -551,7 +551,7 @@ def test_stage_two_decides_up_to_safe_max_and_leaves_every_segment_past_it_to_ex
 
 
 def test_each_filter_constant_is_the_least_float_that_meets_the_inequalities_its_derivation_states():
-    # issue 18 (seed 6): stage 1's constant with 1.5 gamma(6) (1 - gamma(11)) for 1.5 gamma(6) / (1 - gamma(11))
+    # mutant: stage 1's constant with 1.5 gamma(6) (1 - gamma(11)) for 1.5 gamma(6) / (1 - gamma(11))
     # survived: a relative 2e-15 smaller, far below what sampled errors can show.  The derivation states what each
     # constant must satisfy (module docstring); each is rounded up, so one float less fails it
     from renderers.floats import gamma_exact as g
@@ -570,7 +570,7 @@ def test_each_filter_constant_is_the_least_float_that_meets_the_inequalities_its
 
 
 def test_the_certified_tangency_sign_is_exact_for_float32_inputs_too():
-    # issue 18 (seed 7): certified delta_sign leaving float32 inputs in float32 (mode == 3 for mode == 2) survived.
+    # mutant: certified delta_sign leaving float32 inputs in float32 (mode == 3 for mode == 2) survived.
     # Its bounds are float64's: float32 inputs are widened first (exactly), and each sign is then the exact sign of
     # Delta_s for the float32 values.  On grazing segments float32 arithmetic with float64 bounds gets many wrong
     batch = population("grazing", batch_size(2000), seed=14)
@@ -582,7 +582,7 @@ def test_the_certified_tangency_sign_is_exact_for_float32_inputs_too():
 
 
 def test_the_tangency_sign_is_settled_by_its_bound_at_a_spread_of_exactly_2_to_the_250_and_goes_exact_past_it():
-    # issue 18 (seed 7): the tangency sign's limit as >= SAFE_MAX survived: the bound holds up to 2^250 inclusive
+    # mutant: the tangency sign's limit as >= SAFE_MAX survived: the bound holds up to 2^250 inclusive
     # (the derivation's squares stay within 2^500), so a segment of exactly that spread is settled without exact
     # arithmetic, and one whose light is one float further is not.  The sign is +1 both times (the blocker's centre
     # is 2^247 off the segment's line, within its radius 2^248)
@@ -594,7 +594,7 @@ def test_the_tangency_sign_is_settled_by_its_bound_at_a_spread_of_exactly_2_to_t
 
 
 def test_the_tangency_sign_s_counts_add_up_over_calls():
-    # issue 18 (seed 7): delta_sign reading its running count under another key (so each call restarted it) survived
+    # mutant: delta_sign reading its running count under another key (so each call restarted it) survived
     batch = population("grazing", batch_size(2000), seed=14)
     stats: dict[str, int] = {}
     for _ in range(2):
@@ -605,7 +605,7 @@ def test_the_tangency_sign_s_counts_add_up_over_calls():
 
 
 def test_the_roots_formulation_tests_the_open_interval_even_at_roots_of_exactly_0_and_1():
-    # issue 18 (seed 7): the far root's test as s2 <= 1 survived.  P = (-1, 0, 0) and L = (1, 0, 0) on the unit
+    # mutant: the far root's test as s2 <= 1 survived.  P = (-1, 0, 0) and L = (1, 0, 0) on the unit
     # sphere: a2 = 4, b2 = -2, c2 = 0, roots exactly 0 and 1, neither inside (0, 1), so "roots" (the classic open
     # interval test) calls it unblocked; the chord's interior lies inside the ball, where no root is
     p, l = np.array([[-1.0, 0.0, 0.0]]), np.array([[1.0, 0.0, 0.0]])
@@ -616,7 +616,7 @@ def test_the_roots_formulation_tests_the_open_interval_even_at_roots_of_exactly_
 
 @pytest.mark.parametrize("method", sorted(shadow.DELTA_MODES))
 def test_every_tangency_sign_method_gives_both_signs_as_exact_arithmetic_does_away_from_zero(method):
-    # issue 18 (seed 7): the naive sign as (v > 0) + (v < 0) (+1 where Delta_s < 0) survived.  On generic segments,
+    # mutant: the naive sign as (v > 0) + (v < 0) (+1 where Delta_s < 0) survived.  On generic segments,
     # far from tangency, every method's sign is the exact one, and both signs occur
     batch = population("generic", batch_size(2000), seed=15)
     got = shadow.delta_sign(batch.p, batch.l, batch.c, batch.r, method=method)

@@ -47,7 +47,7 @@ def test_the_pinned_counterexample_breaks_disjointness_and_nothing_else():
 
 
 def test_the_frame_constant_step_names_the_first_sphere_whose_order_quantity_turns_with_the_ray():
-    # issue 18 (seed 6): the evidence of this step's check rewritten ("XXsphere 0XX") survived: the registry's
+    # mutant: the evidence of this step's check rewritten ("XXsphere 0XX") survived: the registry's
     # control test reads only the reason.  The negative control (b, which contains x and y, for the power c)
     # fails at the first sphere it looks at, and says so
     import theorems

@@ -63,7 +63,7 @@ def test_proof(theorem):
 def test_every_proof_step_rejects_a_statement_known_to_be_false(theorem):
     # the negative controls: each step of the proof, run on a false statement (a perturbed identity, a dropped
     # hypothesis, the chapter's printed wording), fails through check() with a message; a step that cannot fail
-    # proves nothing (issue 18: `check(res == z3.unsat)` made `check(True)` survived every test)
+    # proves nothing (a mutant that made `check(res == z3.unsat)` into `check(True)` survived every test)
     steps = [s.name for s in theorem.prove().steps]
     controls = theorem.controls()
     uncovered = sorted(set(steps) - {c.step.__name__ for c in controls})

@@ -38,7 +38,7 @@ def test_the_highlight_count_names_the_sphere_it_counts_on():
 
 
 def test_the_mu_step_s_control_shows_the_multiple_it_was_fed():
-    # issue 18 (seed 7): this check's evidence rewritten survived (the registry test reads only the reason).  Fed
+    # mutant: this check's evidence rewritten survived (the registry test reads only the reason).  Fed
     # the length 2 sqrt, the step fails saying which multiple of mu it was given
     import theorems
     from theorems import self_shadow

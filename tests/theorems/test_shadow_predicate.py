@@ -81,7 +81,7 @@ def test_a_receiver_drawn_on_the_skin_is_on_it_exactly(seg):
                                                 (("c2", "a2 + b2 + c2"),
                                                  "f(1) is not the claimed value: a_2 + 2*b_2 + c_2 != a_2 + b_2 + c_2")])
 def test_a_wrong_endpoint_value_is_rejected_showing_the_value_found_and_the_value_claimed(claimed, shown):
-    # issue 18 (seed 4): the f(0) check's evidence made to show the other endpoint's claim survived; the document
+    # mutant: the f(0) check's evidence made to show the other endpoint's claim survived; the document
     # records reasons only, so the evidence is pinned here
     import sympy as sp
 

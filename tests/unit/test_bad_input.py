@@ -221,7 +221,7 @@ def test_the_scene_check_is_exact_and_fast_on_512_spheres():
 
 
 def test_the_memory_check_honours_a_cgroup_v2_limit(tmp_path):
-    from renderers._render import cgroup_limit
+    from renderers._memory import cgroup_limit
 
     (tmp_path / "cgroup").write_text("0::/job\n")
     job = tmp_path / "fs" / "job"
@@ -234,7 +234,7 @@ def test_the_memory_check_honours_a_cgroup_v2_limit(tmp_path):
 
 
 def test_the_memory_check_honours_a_cgroup_v1_limit(tmp_path):
-    from renderers._render import cgroup_limit
+    from renderers._memory import cgroup_limit
 
     (tmp_path / "cgroup").write_text("12:cpu,cpuacct:/x\n4:memory:/job\n")
     job = tmp_path / "fs" / "memory" / "job"
@@ -245,7 +245,7 @@ def test_the_memory_check_honours_a_cgroup_v1_limit(tmp_path):
 
 
 def test_a_frame_the_cgroup_cannot_hold_is_refused_before_any_work(monkeypatch):
-    import renderers._render as r
+    import renderers._memory as r
 
     monkeypatch.setattr(r, "cgroup_limit", lambda: 1 << 30)  # a 1 GiB container
     with pytest.raises(InvalidArgument, match="available to this process"):
@@ -256,7 +256,7 @@ def test_a_frame_one_pixel_high_is_tiled_by_area():
     """Working memory beyond the frame stays within the reserve the memory check counts on, whatever the width."""
     import tracemalloc
 
-    from renderers._render import WORKING_BYTES
+    from renderers._memory import WORKING_BYTES
 
     def working(width: int) -> int:
         tracemalloc.start()

@@ -355,3 +355,11 @@ def test_a_step_that_takes_seconds_shows_its_elapsed_time_moving(monkeypatch):
         bar.step("the fused tile kernel")
     frames = [f for f in screen.getvalue().split("\r") if "kernels" in f]
     assert len(frames) >= 3 and "the fused tile kernel" in frames[0] and frames[-1].count("1/1") == 1
+
+
+@pytest.mark.parametrize("value", ["0", "-2", "many"])
+def test_a_thread_count_numba_would_refuse_is_exit_2_before_any_work(tmp_path, capsys, monkeypatch, value):
+    monkeypatch.setenv("NUMBA_NUM_THREADS", value)
+    code, _, err = run(["render", "--size", "8", "--out", str(tmp_path / "x.png")], capsys)
+    assert code == 2 and "NUMBA_NUM_THREADS" in err and repr(value) in err and "Traceback" not in err
+    assert list(tmp_path.iterdir()) == []

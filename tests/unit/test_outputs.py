@@ -1,4 +1,4 @@
-"""Outputs never destroy anything: regular files only, never an input, whole or not at all (issue 12)."""
+"""Outputs never destroy anything: regular files only, never an input, whole or not at all."""
 
 from __future__ import annotations
 
@@ -29,7 +29,7 @@ def leftovers(folder: Path) -> list[str]:
     return sorted(p.name for p in folder.iterdir() if p.name.startswith(".symrender-"))
 
 
-def test_issue_12_a_fifo_is_refused_and_left_a_fifo(tmp_path, capsys):
+def test_a_fifo_is_refused_and_left_a_fifo(tmp_path, capsys):
     fifo = tmp_path / "pipe.png"
     os.mkfifo(fifo)
     code, _, err = run(["render", "--size", "8", "--out", str(fifo)], capsys)
@@ -37,7 +37,7 @@ def test_issue_12_a_fifo_is_refused_and_left_a_fifo(tmp_path, capsys):
     assert stat.S_ISFIFO(os.lstat(fifo).st_mode) and leftovers(tmp_path) == []
 
 
-def test_issue_12_a_symbolic_link_is_refused_and_its_target_untouched(tmp_path, capsys):
+def test_a_symbolic_link_is_refused_and_its_target_untouched(tmp_path, capsys):
     target = tmp_path / "precious.txt"
     target.write_text("keep me")
     link = tmp_path / "link.png"
@@ -47,7 +47,7 @@ def test_issue_12_a_symbolic_link_is_refused_and_its_target_untouched(tmp_path, 
     assert link.is_symlink() and target.read_text() == "keep me"
 
 
-def test_issue_12_the_scene_file_is_never_an_output(tmp_path, capsys):
+def test_the_scene_file_is_never_an_output(tmp_path, capsys):
     scene = tmp_path / "scene.png"  # a scene file that happens to end in .png
     scene.write_text((ROOT / "scenes" / "chapter3.toml").read_text())
     before = scene.read_bytes()
@@ -55,21 +55,21 @@ def test_issue_12_the_scene_file_is_never_an_output(tmp_path, capsys):
     assert code == 2 and "input file" in err and scene.read_bytes() == before
 
 
-def test_issue_12_one_file_named_as_two_outputs_is_refused_with_nothing_left(tmp_path, capsys):
+def test_one_file_named_as_two_outputs_is_refused_with_nothing_left(tmp_path, capsys):
     same = tmp_path / "same.png"
     code, _, err = run(["render", "--size", "8", "--out", str(same), "--chambers", str(same)], capsys)
     assert code == 2 and "two outputs" in err
     assert sorted(p.name for p in tmp_path.iterdir()) == []
 
 
-def test_issue_12_a_name_at_the_file_name_limit_is_written(tmp_path, capsys):
+def test_a_name_at_the_file_name_limit_is_written(tmp_path, capsys):
     name = "x" * 246 + ".png"  # 250 characters: valid, and so is its temporary name
     code, _, err = run(["render", "--size", "4", "--out", str(tmp_path / name)], capsys)
     assert code == 0, err
     assert (tmp_path / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and leftovers(tmp_path) == []
 
 
-def test_issue_12_written_files_follow_the_umask(tmp_path):
+def test_written_files_follow_the_umask(tmp_path):
     out = tmp_path / "x.png"
     code = "import os, sys; os.umask(0o022); from reports.cli import main; sys.exit(main(sys.argv[1:]))"
     proc = subprocess.run([sys.executable, "-c", code, "render", "--size", "4", "--out", str(out)], cwd=ROOT,
@@ -79,19 +79,19 @@ def test_issue_12_written_files_follow_the_umask(tmp_path):
 
 
 @pytest.mark.parametrize("name", ["x.jpg", "x.JPEG", "x", "x.png.txt"])
-def test_issue_12_only_png_images_are_written(tmp_path, capsys, name):
+def test_only_png_images_are_written(tmp_path, capsys, name):
     code, _, err = run(["render", "--size", "4", "--out", str(tmp_path / name)], capsys)
     assert code == 2 and "PNG" in err and list(tmp_path.iterdir()) == []
 
 
 @pytest.mark.parametrize("target, words", [("/proc/version.png", "cannot write"),
                                            ("/dev/null", "PNG")])
-def test_issue_12_system_places_are_refused(capsys, target, words):
+def test_system_places_are_refused(capsys, target, words):
     code, _, err = run(["render", "--size", "4", "--out", target], capsys)
     assert code == 2 and words in err and "Traceback" not in err
 
 
-def test_issue_12_a_folder_without_write_permission_is_refused_before_any_work(tmp_path, capsys, monkeypatch):
+def test_a_folder_without_write_permission_is_refused_before_any_work(tmp_path, capsys, monkeypatch):
     # as root every folder is writable, so the permission the OS would refuse is refused here the way it reports it
     import reports._files as files
 
@@ -102,7 +102,7 @@ def test_issue_12_a_folder_without_write_permission_is_refused_before_any_work(t
 
 
 @pytest.mark.parametrize("errno_name", ["ENOSPC", "EROFS", "EACCES"])
-def test_issue_12_a_write_that_fails_is_exit_2_with_nothing_left(tmp_path, capsys, monkeypatch, errno_name):
+def test_a_write_that_fails_is_exit_2_with_nothing_left(tmp_path, capsys, monkeypatch, errno_name):
     import errno
 
     import reports._files as files
@@ -117,7 +117,7 @@ def test_issue_12_a_write_that_fails_is_exit_2_with_nothing_left(tmp_path, capsy
     assert list(tmp_path.iterdir()) == []
 
 
-def test_issue_12_a_kernel_cache_that_is_a_file_is_exit_2(tmp_path):
+def test_a_kernel_cache_that_is_a_file_is_exit_2(tmp_path):
     cache = tmp_path / "cache"
     cache.write_text("not a folder")
     proc = subprocess.run([sys.executable, "-m", "reports", "render", "--size", "4", "--out", str(tmp_path / "x.png")],
@@ -127,7 +127,7 @@ def test_issue_12_a_kernel_cache_that_is_a_file_is_exit_2(tmp_path):
     assert not (tmp_path / "x.png").exists()
 
 
-def test_issue_12_a_report_never_replaces_a_folder_it_did_not_write(tmp_path):
+def test_a_report_never_replaces_a_folder_it_did_not_write(tmp_path):
     out = tmp_path / "mine"
     out.mkdir()
     (out / "thesis.tex").write_text("years of work")
@@ -136,7 +136,7 @@ def test_issue_12_a_report_never_replaces_a_folder_it_did_not_write(tmp_path):
     assert (out / "thesis.tex").read_text() == "years of work" and leftovers(tmp_path) == []
 
 
-def test_issue_12_a_report_replaces_what_a_report_wrote_and_nothing_more(tmp_path):
+def test_a_report_replaces_what_a_report_wrote_and_nothing_more(tmp_path):
     out = tmp_path / "latest"
     with replace_folder(out) as work:
         (work / "index.html").write_text("first")
@@ -157,7 +157,7 @@ def _umask() -> int:
     return mask
 
 
-def test_issue_12_a_failed_report_leaves_no_staging_folder_and_the_old_report_whole(tmp_path):
+def test_a_failed_report_leaves_no_staging_folder_and_the_old_report_whole(tmp_path):
     out = tmp_path / "latest"
     with replace_folder(out) as work:
         (work / "index.html").write_text("previous")
@@ -168,7 +168,7 @@ def test_issue_12_a_failed_report_leaves_no_staging_folder_and_the_old_report_wh
 
 
 @pytest.mark.slow
-def test_issue_12_sigterm_during_a_report_leaves_nothing_behind(tmp_path):
+def test_sigterm_during_a_report_leaves_nothing_behind(tmp_path):
     proc = subprocess.Popen([sys.executable, "-m", "reports", "report", "--quick", "--out", str(tmp_path / "r")],
                             cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     deadline = time.time() + 120
@@ -220,9 +220,20 @@ def test_a_signal_while_the_report_s_sections_run_side_by_side_ends_it_at_once_a
     assert sorted(p.name for p in tmp_path.iterdir()) == []
 
 
-def test_issue_12_verify_writes_no_hypothesis_folder_where_it_runs(tmp_path):
+def test_verify_writes_no_hypothesis_folder_where_it_runs(tmp_path):
     proc = subprocess.run([sys.executable, "-m", "reports", "verify", "--theorem", "3.4", "--profile", "dev"],
                           cwd=tmp_path, env={**os.environ, "PYTHONPATH": str(ROOT)}, capture_output=True, text=True,
                           check=False)
     assert proc.returncode == 0, proc.stderr
     assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.skipif(not Path("/dev/full").exists(), reason="needs Linux's /dev/full, a device that is always full")
+def test_messages_it_cannot_print_are_exit_2_saying_the_outputs_were_written(tmp_path):
+    out = tmp_path / "x.png"
+    with open("/dev/full", "w") as full:
+        proc = subprocess.run([sys.executable, "-m", "reports", "render", "--size", "8", "--out", str(out)], cwd=ROOT,
+                              stdout=full, stderr=subprocess.PIPE, text=True, check=False)
+    assert proc.returncode == 2 and "Traceback" not in proc.stderr, proc.stderr
+    assert "standard output" in proc.stderr and "the outputs were written whole" in proc.stderr
+    assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"

@@ -32,7 +32,7 @@ def unit_box_area(c: float, slope: float) -> float:
 @pytest.mark.parametrize("gap", [1.7e-3, 1e-4, 1e-6, 0.0, -1e-6, -1.7e-3])
 def test_a_kink_where_a_curve_leaves_through_the_box_s_side_just_off_a_halving_point_is_integrated_to_tolerance(gap):
     # the line integral along y kinks where the line leaves through x = 1, at y = 1/2 - gap: right beside the
-    # rule's first halving point, between the last node of each half and its end (issue 14's deep failure: the
+    # rule's first halving point, between the last node of each half and its end (the deep profile's failure: the
     # two orders agreed on the smooth continuation, 1.5e-7 off at a claimed 1e-12)
     slope = 1.7
     c = 1.0 + slope * (0.5 - gap)

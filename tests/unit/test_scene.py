@@ -456,3 +456,10 @@ def test_a_scene_built_without_lights_has_none_and_is_rendered():
     s = Scene(e=5.0, spheres=Scene.default().spheres[:1])
     assert s.lights == () and s.violations() == []
     assert render(s, 8, method="numeric").chambers.max() == 1  # the sphere, with no light bit
+
+
+def test_a_scene_file_with_a_byte_order_mark_reads_as_the_same_file_without_it(tmp_path):
+    text = (Path(__file__).resolve().parents[2] / "scenes" / "chapter3.toml").read_bytes()
+    marked = tmp_path / "marked.toml"
+    marked.write_bytes(b"\xef\xbb\xbf" + text)
+    assert Scene.from_toml(marked) == Scene.default()

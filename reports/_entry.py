@@ -1,0 +1,22 @@
+"""The ``symrender`` program: the signals are the command's before anything heavy is imported."""
+
+from __future__ import annotations
+
+import sys
+
+from ._signals import ignore_from_now, install_interrupts, interrupted_message, stop_raising
+
+
+def entry() -> int:
+    """Run the command line; SIGINT and SIGTERM end it with their own status from its first line to its last."""
+    install_interrupts()
+    try:
+        from .cli import main  # numpy, the renderers' face: a signal meanwhile is handled here
+
+        code = main()
+    except KeyboardInterrupt as exc:
+        stop_raising()
+        code, line = interrupted_message(exc)
+        print(line, file=sys.stderr)
+    ignore_from_now()
+    return code

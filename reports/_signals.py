@@ -1,0 +1,144 @@
+"""SIGINT and SIGTERM as the command's own: each ends it with its status, every time, and never mid-commit.
+
+* the first signal raises :class:`Interrupted` in the main thread, so every
+  cleanup runs; a second one, during those cleanups, is only recorded;
+* a signal that arrives while outputs are renamed into place
+  (:func:`committing`) waits until the last rename is done, then raises,
+  marked as written: the outputs are all in place or none is;
+* an :class:`Interrupted` raised where the interpreter drops exceptions (a C
+  library's callback into Python, such as LLVM's when numba loads a kernel,
+  or a finalizer) reaches ``sys.unraisablehook``: the signal is sent again a
+  moment later, to land in the program proper;
+* once the command has its result, signals are only recorded
+  (:func:`stop_raising`), then ignored through the interpreter's teardown
+  (:func:`ignore_from_now`), which would otherwise put back the default actions.
+
+No numpy here: the program installs this before it imports anything heavy.
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+import sys
+from contextlib import contextmanager
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from collections.abc import Iterator
+
+
+class Interrupted(KeyboardInterrupt):
+    """SIGINT or SIGTERM, raised in the main thread.  ``written``: it arrived while outputs were renamed into place,
+    and was held until every one of them was."""
+
+    def __init__(self, signum: int, *, written: bool = False) -> None:
+        super().__init__(f"signal {signum}")
+        self.signum, self.written = int(signum), written
+
+
+#: the signals' state: whether the first signal raises (only the first ever does), the outputs' commits in
+#: progress, a signal held until they end, and how many commits this process finished
+_SIGNALS: dict = {"raising": False, "committing": 0, "held": None, "commits": 0, "unraisable": sys.unraisablehook}
+
+
+def _on_signal(signum, frame) -> None:
+    if _SIGNALS["committing"]:
+        _SIGNALS["held"] = _SIGNALS["held"] or signum
+    elif _SIGNALS["raising"]:
+        _SIGNALS["raising"] = False  # a second signal, during the cleanups, is not raised in the middle of them
+        raise Interrupted(signum)
+
+
+def outputs_written() -> bool:
+    """Has this process renamed any outputs into place?"""
+    return _SIGNALS["commits"] > 0
+
+
+def stop_raising() -> None:
+    """From here on a signal is only recorded: the command has its result and ends with it."""
+    _SIGNALS["raising"] = False
+
+
+def _deliver_again(signum: int) -> None:
+    os.kill(os.getpid(), signum)
+
+
+def _unraisable(unraisable) -> None:
+    """An :class:`Interrupted` raised where Python cannot raise (a C library's callback into Python, a finalizer)
+    is dropped by the interpreter: the signal is sent again a moment later, to land in the program proper."""
+    exc = unraisable.exc_value
+    if isinstance(exc, Interrupted) and not exc.written:
+        import threading
+
+        _SIGNALS["raising"] = True
+        timer = threading.Timer(0.01, _deliver_again, (exc.signum,))
+        timer.daemon = True
+        timer.start()
+        return
+    _SIGNALS["unraisable"](unraisable)
+
+
+def install_interrupts() -> bool:
+    """SIGINT and SIGTERM raise :class:`Interrupted` in this (main) thread from now on; False where they cannot
+    (not the main thread), and nothing changes."""
+    try:
+        for signum in (signal.SIGINT, signal.SIGTERM):
+            signal.signal(signum, _on_signal)
+    except ValueError:
+        return False
+    if sys.unraisablehook is not _unraisable:
+        _SIGNALS["unraisable"], sys.unraisablehook = sys.unraisablehook, _unraisable
+    _SIGNALS["raising"] = True
+    return True
+
+
+@contextmanager
+def interruptible() -> Iterator[None]:
+    """Inside the block SIGINT and SIGTERM raise :class:`Interrupted`, so cleanups run; as it was after it."""
+    try:
+        previous = {signum: signal.getsignal(signum) for signum in (signal.SIGINT, signal.SIGTERM)}
+    except ValueError:
+        previous = {}
+    was, hook = _SIGNALS["raising"], sys.unraisablehook
+    if not install_interrupts():
+        yield
+        return
+    try:
+        yield
+    finally:
+        _SIGNALS["raising"] = was and _SIGNALS["raising"]  # once a signal was raised, none is again
+        for signum, handler in previous.items():
+            signal.signal(signum, handler if handler is not None else signal.SIG_DFL)
+        if hook is not _unraisable:
+            sys.unraisablehook = hook
+
+
+@contextmanager
+def committing() -> Iterator[None]:
+    """A signal that arrives in the block is held until it ends, then raised as written (if it raises at all)."""
+    _SIGNALS["committing"] += 1
+    try:
+        yield
+    finally:
+        _SIGNALS["committing"] -= 1
+        held = None
+        if not _SIGNALS["committing"]:
+            held, _SIGNALS["held"] = _SIGNALS["held"], None
+    _SIGNALS["commits"] += 1
+    if held and _SIGNALS["raising"]:
+        _SIGNALS["raising"] = False
+        raise Interrupted(held, written=True)
+
+
+def ignore_from_now() -> None:
+    """SIGINT and SIGTERM ignored for the rest of the process (the command has its exit code)."""
+    for signum in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(signum, signal.SIG_IGN)
+
+
+def interrupted_message(exc: BaseException) -> tuple[int, str]:
+    """The exit code and the one line for an interrupted command."""
+    signum = getattr(exc, "signum", signal.SIGINT)
+    done = "its outputs were written whole before it stopped" if outputs_written() else "no output was written"
+    return 128 + signum, f"symrender: interrupted by {signal.Signals(signum).name}; {done}"
