@@ -17,6 +17,7 @@ is measured in ``tests/unit/test_memory.py``).
 
 from __future__ import annotations
 
+import math
 import os
 import re
 from pathlib import Path
@@ -84,9 +85,10 @@ def address_space_left(status: Path = Path("/proc/self/status")) -> int | None:
     if soft == resource.RLIM_INFINITY or soft < 0:
         return None
     try:
-        size = int(re.search(r"^VmSize:\s+(\d+)\s+kB", status.read_text(), re.M).group(1)) * 1024
-    except (OSError, AttributeError, ValueError):
-        size = 0
+        found = re.search(r"^VmSize:\s+(\d+)\s+kB", status.read_text(), re.M)
+    except OSError:
+        found = None
+    size = int(found.group(1)) * 1024 if found else 0
     return max(soft - size, 0)
 
 
@@ -127,7 +129,7 @@ def job_bytes(spheres: int, lights: int, width: int, height: int, *, cull: bool 
 
 def _largest_square(spheres: int, lights: int, have: int, cull: bool) -> int:
     rest = sum(v for k, v in job_bytes(spheres, lights, 0, 0, cull=cull).items())
-    return max(int(((have - rest) / FRAME_BYTES_PER_PIXEL) ** 0.5), 0) if have > rest else 0
+    return math.isqrt((have - rest) // FRAME_BYTES_PER_PIXEL) if have > rest else 0
 
 
 def check_memory(scene, width: int, height: int, *, cull: bool = True) -> None:

@@ -18,7 +18,7 @@ from .scene import Scene
 BUILTIN = {
     "numeric-loop": ("numeric", "render_loop", ()),
     "numeric": ("numeric", "render_vectorized", ("shadow",)),
-    "symbolic": ("symbolic", "render_symbolic", ("assembly", "shadow", "plan", "cull", "backend")),
+    "symbolic": ("symbolic", "render_symbolic", ("assembly", "shadow", "plan", "cull", "backend", "threads")),
     "exact": ("exact", "render_exact", ("progress",)),
 }
 #: the method ``render`` uses when none is named: the fused kernel where numba is present, certified shadows

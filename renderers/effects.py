@@ -160,9 +160,9 @@ def shadow_triples(scene: Scene, lights: tuple[int, ...], receivers: np.ndarray,
         ri = np.arange(i0, i1)
         # disjoint (widened receiver, blocker), where the power order applies: |C_i - C_j| > r_i' + r_j, with
         # the margin that covers the rounding (renderers.bounds)
-        gap, scale = separation(c[i0:i1], c, widened[i0:i1], r)
-        apart = gap > DISTANCE_MARGIN * scale
-        del gap, scale
+        separated, scale = separation(c[i0:i1], c, widened[i0:i1], r)
+        apart = separated > DISTANCE_MARGIN * scale
+        del separated, scale
         pair = recv[i0:i1, None] & (ri[:, None] != np.arange(n)[None, :])
         for at, (l, ax_r, half_r, ax_b, hb, half_b, pr, sr, pb, sb) in enumerate(per_light):
             wide = (half_r[i0:i1, None] + hb[None, :]) >= np.pi

@@ -32,7 +32,6 @@ stage leaves open exactly.
 
 from __future__ import annotations
 
-import os
 import time
 from concurrent.futures import ThreadPoolExecutor
 from functools import lru_cache
@@ -306,13 +305,10 @@ def points(arr, plan: Plan, tiles: Tiles, x: np.ndarray, y: np.ndarray) -> dict[
     return out
 
 
-#: threads for the kernel: the cores this process may run on
-WORKERS = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
-
-
-@lru_cache(maxsize=1)
-def _pool() -> ThreadPoolExecutor:
-    return ThreadPoolExecutor(max_workers=WORKERS, thread_name_prefix="symrender-fused")
+@lru_cache(maxsize=4)
+def _pool(threads: int) -> ThreadPoolExecutor:
+    """Threads for the kernel, which releases the GIL (``nogil``): one pool per thread count asked for."""
+    return ThreadPoolExecutor(max_workers=threads, thread_name_prefix="symrender-fused")
 
 
 def _arguments(arr, plan: Plan, tiles: Tiles, xs, ys) -> tuple:
@@ -330,10 +326,14 @@ def compiled() -> bool:
     return bool(_kernel.signatures)  # type: ignore[attr-defined]  # numba's Dispatcher, typed as the function
 
 
-def render(arr, plan: Plan, tiles: Tiles, xs: np.ndarray, ys: np.ndarray,
-           shadow: str = "certified") -> tuple[np.ndarray, np.ndarray, dict[str, Any]]:
+def render(arr, plan: Plan, tiles: Tiles, xs: np.ndarray, ys: np.ndarray, shadow: str = "certified",
+           threads: int = 1) -> tuple[np.ndarray, np.ndarray, dict[str, Any]]:
     """Image, chamber codes and stats (``flagged``: flat indices the certified test's first stage left undecided;
-    the other tests decide every pair in floating point, as their reference does)."""
+    the other tests decide every pair in floating point, as their reference does).
+
+    With ``threads`` above 1 the tiles are shared out, in chunks, over that many threads.  Each tile writes only
+    its own pixels and each chunk its own counts, so the image, the codes and the stats are the same bit for bit
+    whatever the number of threads; ``threads=1`` runs every tile in the calling thread, in order."""
     predicate = np.int64(PREDICATES[shadow])
     height, width = ys.shape[0], xs.shape[0]
     image = np.empty((height, width, 3))
@@ -347,7 +347,8 @@ def render(arr, plan: Plan, tiles: Tiles, xs: np.ndarray, ys: np.ndarray,
                 np.zeros(2, np.int64))
         compile_s = time.perf_counter() - t0
     n = tiles.count
-    chunks = np.linspace(0, n, min(n, 16 * WORKERS) + 1).astype(np.int64) if n else np.zeros(1, np.int64)
+    pieces = 1 if threads <= 1 else min(n, 16 * threads)  # many chunks a thread: the tiles' costs differ
+    chunks = np.linspace(0, n, pieces + 1).astype(np.int64) if n else np.zeros(1, np.int64)
     jobs = [(int(a), int(b)) for a, b in pairwise(chunks) if b > a]
     counts = np.zeros((max(len(jobs), 1), 2), dtype=np.int64)
 
@@ -355,7 +356,11 @@ def render(arr, plan: Plan, tiles: Tiles, xs: np.ndarray, ys: np.ndarray,
         i, (a, b) = job
         _kernel(a, b, predicate, *args, image, code, flag, counts[i])
 
-    list(_pool().map(run, enumerate(jobs)))
+    if threads <= 1:
+        for job in enumerate(jobs):
+            run(job)
+    else:
+        list(_pool(threads).map(run, enumerate(jobs)))
     total = counts.sum(axis=0)
     return image, code, {"compile_seconds": compile_s, "surface_tests": int(total[0]),
                          "shadow_tests": int(total[1]), "flagged": np.flatnonzero(flag.ravel())}

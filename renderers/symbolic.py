@@ -49,6 +49,7 @@ import numpy as np
 from . import algebra
 from . import generated as gen
 from . import shadow as _shadow
+from ._cores import usable_cores
 from .camera import pixel_centres, tiles_by_area
 from .chambers import surface_bits
 from .effects import EffectsReport, analyse
@@ -62,6 +63,8 @@ ASSEMBLIES = ("select", "regularized", "raw")
 SHADOW_TESTS = _shadow.METHODS
 BACKENDS = ("auto", "numpy", "fused")
 MODELS = ("blinn", "phong")
+#: the most threads a render may ask for
+MAX_THREADS = 1024
 
 
 @dataclass(frozen=True, eq=False)
@@ -362,7 +365,7 @@ def _check(assembly: str, shadow: str, backend: str) -> str:
 
 def render_symbolic(scene: Scene, width: int, height: int, *, assembly: str = "select",
                     shadow: str = "certified", plan: Plan | None = None, cull: bool = True,
-                    backend: str = "auto") -> Frame:
+                    backend: str = "auto", threads: int | None = None) -> Frame:
     """The chamber renderer: see the module docstring.
 
     ``shadow`` chooses the Shadow Predicate's formulation (renderers.shadow):
@@ -370,10 +373,17 @@ def render_symbolic(scene: Scene, width: int, height: int, *, assembly: str = "s
     (the default: exact for the computed hit points).  ``cull`` (default) keeps
     only what the effects analysis and the tiles call for; ``cull=False``
     evaluates every surface and every shadow test in every tile.  ``plan``
-    overrides the analysis (for substitution experiments).
+    overrides the analysis (for substitution experiments).  ``threads``: the
+    fused kernel's threads (default: every core this process may use, within
+    its CPU quota; the frame is the same bit for bit for any count; the numpy
+    reference runs in one).
     """
     if not isinstance(cull, bool):
         raise InvalidArgument(f"cull must be True or False, not {cull!r}")
+    if threads is None:
+        threads = usable_cores()
+    elif isinstance(threads, bool) or not isinstance(threads, (int, np.integer)) or not 1 <= threads <= MAX_THREADS:
+        raise InvalidArgument(f"threads must be a whole number from 1 to {MAX_THREADS}, not {threads!r}")
     if plan is not None and not isinstance(plan, Plan):
         raise InvalidArgument(f"plan must be a renderers.plan.Plan, not {type(plan).__name__}")
     chosen = _check(assembly, shadow, backend)
@@ -390,7 +400,7 @@ def render_symbolic(scene: Scene, width: int, height: int, *, assembly: str = "s
     if chosen == "fused":
         from . import fused
 
-        image, code, stats = fused.render(arr, plan, tiles, xs, ys, shadow)
+        image, code, stats = fused.render(arr, plan, tiles, xs, ys, shadow, int(threads))
         flag = stats.pop("flagged")
         if flag.size:  # the first stage could not decide these: the reference path decides exactly
             jj, ii = np.divmod(flag, width)

@@ -4,14 +4,15 @@ from __future__ import annotations
 
 import sys
 
-from ._signals import ignore_from_now, install_interrupts, interrupted_message, stop_raising
+from ._signals import holding, ignore_from_now, install_interrupts, interrupted_message, stop_raising
 
 
 def entry() -> int:
     """Run the command line; SIGINT and SIGTERM end it with their own status from its first line to its last."""
     install_interrupts()
     try:
-        from .cli import main  # numpy, the renderers' face: a signal meanwhile is handled here
+        with holding():  # numpy's and the renderers' imports: a signal meanwhile waits until they are done
+            from .cli import main
 
         code = main()
     except KeyboardInterrupt as exc:

@@ -18,6 +18,7 @@ No numpy here: the program installs this before it imports anything heavy.
 
 from __future__ import annotations
 
+import contextlib
 import os
 import signal
 import sys
@@ -37,17 +38,26 @@ class Interrupted(KeyboardInterrupt):
         self.signum, self.written = int(signum), written
 
 
-#: the signals' state: whether the first signal raises (only the first ever does), the outputs' commits in
-#: progress, a signal held until they end, and how many commits this process finished
-_SIGNALS: dict = {"raising": False, "committing": 0, "held": None, "commits": 0, "unraisable": sys.unraisablehook}
+#: the signals' state: whether the first signal raises (only the first ever does), the blocks that hold signals
+#: (commits, imports) in progress, a signal held until they end, how many commits this process finished, and
+#: the signal last raised (a library may turn the exception into another: it is still an interrupt)
+_SIGNALS: dict = {"raising": False, "holding": 0, "held": None, "commits": 0, "raised": None,
+                  "unraisable": sys.unraisablehook}
 
 
 def _on_signal(signum, frame) -> None:
-    if _SIGNALS["committing"]:
+    if _SIGNALS["holding"]:
         _SIGNALS["held"] = _SIGNALS["held"] or signum
     elif _SIGNALS["raising"]:
         _SIGNALS["raising"] = False  # a second signal, during the cleanups, is not raised in the middle of them
+        _SIGNALS["raised"] = signum
         raise Interrupted(signum)
+
+
+def raised_signal() -> int | None:
+    """The signal raised as :class:`Interrupted` in this process, if any: an exception that escapes after it may
+    be the interrupt turned into another by a library (a C extension's import reports an ImportError)."""
+    return _SIGNALS["raised"]
 
 
 def outputs_written() -> bool:
@@ -101,6 +111,8 @@ def interruptible() -> Iterator[None]:
     except ValueError:
         previous = {}
     was, hook = _SIGNALS["raising"], sys.unraisablehook
+    if not was:  # the outermost block: no signal raised yet
+        _SIGNALS["raised"] = None
     if not install_interrupts():
         yield
         return
@@ -115,20 +127,31 @@ def interruptible() -> Iterator[None]:
 
 
 @contextmanager
-def committing() -> Iterator[None]:
-    """A signal that arrives in the block is held until it ends, then raised as written (if it raises at all)."""
-    _SIGNALS["committing"] += 1
+def _holding(written: bool) -> Iterator[None]:
+    _SIGNALS["holding"] += 1
     try:
         yield
     finally:
-        _SIGNALS["committing"] -= 1
+        _SIGNALS["holding"] -= 1
         held = None
-        if not _SIGNALS["committing"]:
+        if not _SIGNALS["holding"]:
             held, _SIGNALS["held"] = _SIGNALS["held"], None
-    _SIGNALS["commits"] += 1
+    if written:
+        _SIGNALS["commits"] += 1
     if held and _SIGNALS["raising"]:
-        _SIGNALS["raising"] = False
-        raise Interrupted(held, written=True)
+        _SIGNALS["raising"], _SIGNALS["raised"] = False, held
+        raise Interrupted(held, written=written)
+
+
+def committing() -> contextlib.AbstractContextManager[None]:
+    """A signal that arrives in the block is held until it ends, then raised as written (if it raises at all)."""
+    return _holding(True)
+
+
+def holding() -> contextlib.AbstractContextManager[None]:
+    """A signal that arrives in the block (imports of C extensions, which would report it as an ImportError) is
+    held until it ends, then raised."""
+    return _holding(False)
 
 
 def ignore_from_now() -> None:

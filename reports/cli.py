@@ -24,7 +24,7 @@ from renderers._cache import threads_problem
 from renderers.errors import shown
 
 from ._files import OutputError, atomic_outputs, check_folder, png_bytes, to_uint8
-from ._signals import interrupted_message, interruptible, outputs_written, stop_raising
+from ._signals import Interrupted, interrupted_message, interruptible, outputs_written, raised_signal, stop_raising
 
 
 class UsageError(InvalidArgument):
@@ -68,7 +68,7 @@ def _size(args: argparse.Namespace, default: int) -> tuple[int, int]:
 
 
 #: render options on the command line, and the flag that sets each
-RENDER_FLAGS = {"backend": "--backend", "assembly": "--assembly", "shadow": "--shadow"}
+RENDER_FLAGS = {"backend": "--backend", "assembly": "--assembly", "shadow": "--shadow", "threads": "--threads"}
 
 
 def _render_options(args: argparse.Namespace) -> dict:
@@ -340,6 +340,9 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--assembly", choices=("select", "regularized", "raw"),
                    help="symbolic chamber assembly (default select; Try 5: raw shows the cross-chamber NaNs, "
                         "regularized heals them)")
+    r.add_argument("--threads", type=int, metavar="N",
+                   help="the fused kernel's threads (default: every core this process may use, within its CPU quota; "
+                        "the image is the same for any N)")
     r.add_argument("--shadow", choices=("certified", "naive", "stable", "roots"),
                    help="the shadow test's formulation (default certified: exact for the float inputs; the "
                         "chapter's naive, stable and roots tests can be wrong near a skin, and are kept to measure)")
@@ -445,13 +448,17 @@ def _run(argv: Sequence[str] | None) -> int:
         print(f"symrender: error: {shown(str(exc), 4000)}", file=sys.stderr)
         return 2
     except OSError as exc:
+        if (signum := raised_signal()) is not None:  # the interrupt, reported by a library as an error of its own
+            raise Interrupted(signum) from None
         if exc.errno not in USER_ERRNOS:
             raise
         where = f" {exc.filename!r}" if exc.filename else " its messages (standard output)"
         done = "the outputs were written whole before that" if outputs_written() else "nothing was written"
         print(f"symrender: error: cannot write{where}: {exc.strerror}; {done}", file=sys.stderr)
         return 2
-    except Exception:  # a bug, not a user mistake
+    except Exception:  # a bug, not a user mistake, unless it is the interrupt reported as an error of its own
+        if (signum := raised_signal()) is not None:
+            raise Interrupted(signum) from None
         traceback.print_exc()
         print("symrender: internal error (exit 1): please report the traceback above", file=sys.stderr)
         return 1

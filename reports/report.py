@@ -190,8 +190,10 @@ def environment_section(plan: Settings, started: float, load_at_start: dict) -> 
 
 
 def cores() -> int:
-    """The cores this process may run on (its CPU affinity), not the machine's count."""
-    return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
+    """The cores this process may run on (its CPU affinity, not the machine's count), within its CPU quota."""
+    from renderers._cores import usable_cores
+
+    return usable_cores()
 
 
 def _task(name: str, fn, *args) -> tuple[str, float, Any]:

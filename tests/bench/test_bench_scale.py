@@ -60,3 +60,15 @@ def test_mitsuba_on_the_same_rings(benchmark, k):
         variants[f"mitsuba {n}"] = peers.renderer(layouts.ring(n, k), SIZE)
     interleaved(benchmark, variants, rounds=rounds(8), measure=f"scale-peer-ring-{k}", layout="ring", lights=k,
                 spheres=list(NS), size=SIZE, peer=f"Mitsuba 3 ({peers.VARIANT})")
+
+
+@pytest.mark.parametrize("layout, n", [("grid", 128), ("grid", 512)])
+def test_one_thread_against_every_core_on_a_lattice_at_1024(benchmark, layout, n):
+    from renderers._cores import usable_cores
+
+    scene = getattr(layouts, layout)(n, 4)
+    cores = usable_cores()
+    variants = {"threads 1": partial(render, scene, 1024, method="symbolic", threads=1),
+                f"threads {cores}": partial(render, scene, 1024, method="symbolic")}
+    interleaved(benchmark, variants, rounds=rounds(5), measure=f"threads-{layout}-{n}", spheres=n, lights=4,
+                size=1024, cores=cores)

@@ -363,3 +363,22 @@ def test_a_thread_count_numba_would_refuse_is_exit_2_before_any_work(tmp_path, c
     code, _, err = run(["render", "--size", "8", "--out", str(tmp_path / "x.png")], capsys)
     assert code == 2 and "NUMBA_NUM_THREADS" in err and repr(value) in err and "Traceback" not in err
     assert list(tmp_path.iterdir()) == []
+
+
+def test_render_takes_a_thread_count_and_draws_the_same_image_with_any(tmp_path, capsys):
+    images = []
+    for threads in ("1", "3"):
+        out = tmp_path / f"t{threads}.png"
+        code, _, err = run(["render", "--size", "24", "--threads", threads, "--out", str(out)], capsys)
+        assert code == 0, err
+        images.append(out.read_bytes())
+    assert images[0] == images[1]
+
+
+@pytest.mark.parametrize("args, words", [
+    (["--threads", "0"], "threads must be a whole number from 1 to 1024, not 0"),
+    (["--threads", "2", "--method", "numeric"], "--threads applies to --method symbolic, not numeric"),
+])
+def test_a_bad_thread_count_is_exit_2_with_one_line(tmp_path, capsys, args, words):
+    code, _, err = run(["render", "--size", "8", *args, "--out", str(tmp_path / "x.png")], capsys)
+    assert code == 2 and words in err and "Traceback" not in err and list(tmp_path.iterdir()) == []

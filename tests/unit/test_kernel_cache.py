@@ -82,3 +82,22 @@ def test_every_file_the_cache_holds_carries_the_checksum_of_its_contents(filled)
     for path in files:
         raw = path.read_bytes()
         assert hashlib.sha256(raw[32:]).digest() == raw[:32], path
+
+
+def test_cold_starts_side_by_side_share_one_cache_safely(tmp_path):
+    import hashlib
+
+    cache = tmp_path / "cache"
+    env = {**os.environ, "SYMRENDER_CACHE": str(cache)}
+    starts = [subprocess.Popen([sys.executable, "-c", SCRIPT], cwd=ROOT, env=env, stdout=subprocess.PIPE,
+                               stderr=subprocess.PIPE, text=True) for _ in range(4)]
+    results = [(p.communicate(timeout=300), p.returncode) for p in starts]
+    assert all(code == 0 and err == "" for (_, err), code in results), results
+    assert len({out for (out, _), _ in results}) == 1, "the processes disagree"
+    for path in (p for p in cache.rglob("*") if p.is_file()):  # whichever wrote last, each file is whole
+        raw = path.read_bytes()
+        assert hashlib.sha256(raw[32:]).digest() == raw[:32], path
+    written = {p: p.stat().st_mtime_ns for p in cache.rglob("*") if p.is_file()}
+    after = _run(cache)
+    assert after.returncode == 0 and after.stderr == "" and after.stdout == results[0][0][0]
+    assert {p: p.stat().st_mtime_ns for p in cache.rglob("*") if p.is_file()} == written, "loaded, not compiled again"

@@ -110,3 +110,65 @@ def test_under_an_address_space_limit_the_command_refuses_with_exit_2_and_writes
     assert "Traceback" not in proc.stderr and "internal error" not in proc.stderr
     assert "largest square frame that fits is" in proc.stderr and "available to this process" in proc.stderr
     assert len(proc.stderr.strip().splitlines()) == 1 and list(tmp_path.iterdir()) == []
+
+
+@settings(max_examples=examples(0.2), deadline=None)
+@given(st.integers(1, 1 << 36), st.integers(1, 1 << 17), st.integers(1, 1 << 17), st.integers(1, 20_000),
+       st.integers(0, 60), st.booleans())
+def test_the_memory_check_refuses_exactly_what_exceeds_and_names_a_square_that_fits(have, width, height, spheres,
+                                                                                     lights, cull):
+    from types import SimpleNamespace
+
+    from renderers._memory import check_memory, job_bytes
+
+    scene = SimpleNamespace(spheres=[None] * spheres, lights=[None] * lights)
+    need = sum(job_bytes(spheres, lights, width, height, cull=cull).values())
+    real = memory.available_memory
+    try:
+        memory.available_memory = lambda: have
+        try:
+            check_memory(scene, width, height, cull=cull)
+            text = None
+        except InvalidArgument as exc:
+            text = str(exc)
+    finally:
+        memory.available_memory = real
+    assert (text is None) == (need <= have), (need, have, text)
+    if text is not None:
+        found = re.search(r"largest square frame that fits is ([\d,]+) x", text)
+        if found:
+            side = int(found.group(1).replace(",", ""))
+            assert sum(job_bytes(spheres, lights, side, side, cull=cull).values()) <= have
+            assert sum(job_bytes(spheres, lights, side + 1, side + 1, cull=cull).values()) > have
+        elif "leave culling on" in text:
+            assert not cull and need - job_bytes(spheres, lights, width, height, cull=False)["every shadow triple"] <= have
+        else:
+            assert "no frame of this scene fits" in text
+            assert sum(job_bytes(spheres, lights, 1, 1, cull=cull).values()) > have
+
+
+def test_the_cores_a_render_uses_honour_a_cgroup_v2_cpu_quota(tmp_path, monkeypatch):
+    import renderers._cores as cores
+
+    (tmp_path / "cgroup").write_text("0::/job\n")
+    job = tmp_path / "fs" / "job"
+    job.mkdir(parents=True)
+    (job / "cpu.max").write_text("150000 100000\n")
+    assert cores.cpu_quota(tmp_path / "cgroup", tmp_path / "fs") == 1.5
+    (job / "cpu.max").write_text("max 100000\n")
+    assert cores.cpu_quota(tmp_path / "cgroup", tmp_path / "fs") is None
+    monkeypatch.setattr(cores, "cpu_quota", lambda: 1.5)  # one and a half CPUs' time: two threads
+    assert cores.usable_cores() == min(2, len(os.sched_getaffinity(0)))
+
+
+def test_the_cores_a_render_uses_honour_a_cgroup_v1_cpu_quota(tmp_path):
+    import renderers._cores as cores
+
+    (tmp_path / "cgroup").write_text("5:cpu,cpuacct:/job\n")
+    job = tmp_path / "fs" / "cpu,cpuacct" / "job"
+    job.mkdir(parents=True)
+    (job / "cpu.cfs_quota_us").write_text("50000\n")
+    (job / "cpu.cfs_period_us").write_text("100000\n")
+    assert cores.cpu_quota(tmp_path / "cgroup", tmp_path / "fs") == 0.5
+    (job / "cpu.cfs_quota_us").write_text("-1\n")
+    assert cores.cpu_quota(tmp_path / "cgroup", tmp_path / "fs") is None

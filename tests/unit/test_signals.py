@@ -165,3 +165,23 @@ def test_after_interruptible_the_previous_handlers_are_back():
         assert signal.getsignal(signal.SIGTERM) is not before[1] and sys.unraisablehook is not hook
     assert (signal.getsignal(signal.SIGINT), signal.getsignal(signal.SIGTERM)) == before
     assert sys.unraisablehook is hook
+
+
+def test_an_interrupt_a_library_reports_as_an_error_of_its_own_still_ends_with_the_signal_s_status(monkeypatch,
+                                                                                                     capsys):
+    import reports.cli as cli
+
+    def converting(args):  # as a C extension's import does: the KeyboardInterrupt becomes an ImportError
+        try:
+            os.kill(os.getpid(), signal.SIGTERM)
+            time.sleep(5)
+        except KeyboardInterrupt:
+            raise ImportError("PyCapsule_Import could not import module") from None
+        return 0
+
+    monkeypatch.setattr(cli, "cmd_render", converting)
+    code = cli.main(["render", "--size", "8"])
+    err = capsys.readouterr().err
+    assert code == 128 + signal.SIGTERM and "interrupted by SIGTERM" in err and "Traceback" not in err
+    monkeypatch.undo()
+    assert cli.main(["render", "--size", "0"]) == 2, "a later command in the same process is not an interrupt"
