@@ -208,7 +208,8 @@ def cmd_census(args: argparse.Namespace) -> int:
         for path in scenes:
             scene = toggled(load_scene(path), args)
             ledger = census_ledger(scene, sizes, pair, arbiter=None if args.arbiter == "none" else "exact",
-                                   label=(path or "chapter-3 default scene") + _toggle_note(args))
+                                   label=(path or "chapter-3 default scene") + _toggle_note(args),
+                                   threads=args.threads)
             print(format_ledger(ledger), flush=True)
             ledgers.append(ledger)
         if args.json:
@@ -296,7 +297,7 @@ def cmd_serve(args: argparse.Namespace) -> int:
         raise UsageError(f"--port must be from 0 (any free port) to 65535, not {args.port}")
     scene = load_scene(args.scene)
     try:
-        return run(scene, args.host, args.port, args.open)
+        return run(scene, args.host, args.port, args.open, threads=args.threads)
     except OSError as exc:
         if exc.errno in (errno.EADDRINUSE, errno.EADDRNOTAVAIL, errno.EACCES) or isinstance(exc, socket.gaierror):
             raise UsageError(f"cannot listen on {args.host}:{args.port}: {exc.strerror or exc}; choose another "
@@ -369,6 +370,8 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("--size", type=int, metavar="N", action="append", help="square size (repeatable; default 256)")
     c.add_argument("--methods", default="numeric,symbolic", metavar="A,B", help="the two renderers compared")
     c.add_argument("--arbiter", default="exact", choices=("exact", "none"), help="who decides each flip")
+    c.add_argument("--threads", type=int, metavar="N",
+                   help="the fused kernel's threads for a symbolic render (default: every core this process may use)")
     c.add_argument("--json", metavar="FILE", help="write the ledger as JSON")
     c.add_argument("--markdown", metavar="FILE.md", help="write the ledger and its findings as Markdown "
                    "(how docs/census.md is made)")
@@ -393,6 +396,8 @@ def build_parser() -> argparse.ArgumentParser:
     sv.add_argument("--host", default="127.0.0.1", metavar="HOST",
                     help="address to bind (default 127.0.0.1: this machine only)")
     sv.add_argument("--open", action="store_true", help="open the page in the default browser")
+    sv.add_argument("--threads", type=int, metavar="N",
+                    help="the fused kernel's threads per render (default: every core this process may use)")
     sv.set_defaults(run=cmd_serve)
 
     w = sub.add_parser("warm", help="load or compile every kernel now, once per machine, with a progress bar "
@@ -462,9 +467,3 @@ def _run(argv: Sequence[str] | None) -> int:
         traceback.print_exc()
         print("symrender: internal error (exit 1): please report the traceback above", file=sys.stderr)
         return 1
-
-
-if __name__ == "__main__":
-    from ._entry import entry
-
-    sys.exit(entry())

@@ -8,12 +8,17 @@ from renderers import Scene, census, render
 
 
 def census_ledger(scene: Scene, sizes: Sequence[int], pair: tuple[str, str], *, arbiter: str | None = "exact",
-                  label: str = "scene") -> dict:
-    """Render ``scene`` with both methods at each size and return the ledger as plain data."""
+                  label: str = "scene", threads: int | None = None) -> dict:
+    """Render ``scene`` with both methods at each size and return the ledger as plain data (``threads``: the fused
+    kernel's, for a symbolic method)."""
+    def frame(method: str, n: int):
+        return render(scene, n, method=method, **({"threads": threads} if threads is not None and
+                                                  method == "symbolic" else {}))
+
     rows = []
     for n in sizes:
-        a = render(scene, n, method=pair[0])
-        b = render(scene, n, method=pair[1])
+        a = frame(pair[0], n)
+        b = frame(pair[1], n)
         c = census(a, b, arbiter=arbiter)
         row = c.as_dict()
         if "symbolic" in pair:  # the pitfall, counted for real (seed Cell 7 hides it with nan_to_num)

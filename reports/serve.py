@@ -117,8 +117,9 @@ class Simulator:
     """The server's state: the base scene, the render lock, the newest render ticket and the last render
     (which the probe reads)."""
 
-    def __init__(self, base: Scene) -> None:
+    def __init__(self, base: Scene, threads: int | None = None) -> None:
         self.base = base.check()
+        self.threads = threads
         self.files = static_files()
         self.description = scene_description(self.base)
         self._render_lock = threading.Lock()
@@ -130,7 +131,7 @@ class Simulator:
     def warm_up(self) -> None:
         """Compile (or load) the kernels and build the probe's expressions before the first request."""
         start = sim.default_state(self.base)
-        rendered = sim.render_state(self.base, start)
+        rendered = sim.render_state(self.base, start, self.threads)
         if rendered.numeric is not None:
             sim.probe(rendered, start.size // 2, start.size // 2)
         self._last = rendered
@@ -148,7 +149,7 @@ class Simulator:
         with self._render_lock:
             if ticket < self._newest:
                 return {"superseded": True, "seq": seq}
-            rendered = sim.render_state(self.base, state)
+            rendered = sim.render_state(self.base, state, self.threads)
             if rendered.numeric is not None:
                 self._last = rendered
         return {**rendered.answer, "seq": seq}
@@ -162,7 +163,7 @@ class Simulator:
         with self._render_lock:
             rendered = self._last if self._last is not None and self._last.state == state else None
             if rendered is None:
-                rendered = sim.render_state(self.base, state)
+                rendered = sim.render_state(self.base, state, self.threads)
             if rendered.numeric is None:
                 return {"diagnostics": rendered.answer["diagnostics"]}
             return sim.probe(rendered, i, j)
@@ -287,9 +288,10 @@ def _finite(v: Any) -> Any:
 
 
 def server(base: Scene, host: str = "127.0.0.1", port: int = 0, *, timeout: float = READ_TIMEOUT,
-           connections: int = MAX_CONNECTIONS) -> ThreadingHTTPServer:
-    """A bound, warmed-up server (not yet serving): ``serve_forever()`` runs it, ``server_address`` has its port."""
-    app = Simulator(base)
+           connections: int = MAX_CONNECTIONS, threads: int | None = None) -> ThreadingHTTPServer:
+    """A bound, warmed-up server (not yet serving): ``serve_forever()`` runs it, ``server_address`` has its port.
+    ``threads``: the fused kernel's threads per render (default: every usable core)."""
+    app = Simulator(base, threads)
     app.warm_up()
     return _Server((host, port), make_handler(app, timeout), connections)
 
@@ -301,10 +303,11 @@ def url_of(httpd: ThreadingHTTPServer) -> str:
     return f"http://{shown}:{port}/"
 
 
-def run(base: Scene, host: str, port: int, open_browser: bool, say: Callable[[str], None] = print) -> int:
+def run(base: Scene, host: str, port: int, open_browser: bool, say: Callable[[str], None] = print,
+        threads: int | None = None) -> int:
     t0 = time.perf_counter()
     say("symrender serve: loading the kernels and rendering the first state ...")
-    httpd = server(base, host, port)
+    httpd = server(base, host, port, threads=threads)
     url = url_of(httpd)
     say(f"serving the live simulator at {url} (ready in {time.perf_counter() - t0:.1f} s; Ctrl-C stops it)")
     if host not in ("127.0.0.1", "localhost", "::1"):

@@ -303,7 +303,7 @@ class Rendered:
     answer: dict[str, Any]
 
 
-def render_state(base: Scene, state: State) -> Rendered:
+def render_state(base: Scene, state: State, threads: int | None = None) -> Rendered:
     """Both renders of the state, their census, pictures and readouts; or, for a scene that breaks a standing
     assumption, the validator's messages and nothing rendered."""
     scene = scene_for(base, state)
@@ -314,7 +314,7 @@ def render_state(base: Scene, state: State) -> Rendered:
     t0 = time.perf_counter()
     numeric = render(scene, n, method="numeric", shadow="roots")  # the chapter's baseline
     t1 = time.perf_counter()
-    symbolic = render(scene, n, method="symbolic", assembly=state.assembly)
+    symbolic = render(scene, n, method="symbolic", assembly=state.assembly, threads=threads)
     t2 = time.perf_counter()
     flips = numeric.chambers != symbolic.chambers
     arbitrated = int(flips.sum()) <= MAX_ARBITRATED

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import re
 import subprocess
 import sys
@@ -9,6 +10,7 @@ from pathlib import Path
 
 import pytest
 
+from renderers import Scene
 from reports.cli import main
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -382,3 +384,28 @@ def test_render_takes_a_thread_count_and_draws_the_same_image_with_any(tmp_path,
 def test_a_bad_thread_count_is_exit_2_with_one_line(tmp_path, capsys, args, words):
     code, _, err = run(["render", "--size", "8", *args, "--out", str(tmp_path / "x.png")], capsys)
     assert code == 2 and words in err and "Traceback" not in err and list(tmp_path.iterdir()) == []
+
+
+def test_the_census_takes_a_thread_count_and_its_ledger_is_the_same_with_any(tmp_path, capsys):
+    ledgers = []
+    for threads in ("1", "2"):
+        out = tmp_path / f"c{threads}.json"
+        code, _, err = run(["census", "--size", "16", "--threads", threads, "--json", str(out)], capsys)
+        assert code == 0, err
+        ledgers.append(json.loads(out.read_text()))
+    assert ledgers[0] == ledgers[1]
+
+
+def test_serve_refuses_a_bad_thread_count_with_exit_2_before_it_listens(capsys):
+    code, _, err = run(["serve", "--port", "0", "--threads", "0"], capsys)
+    assert code == 2 and "threads must be a whole number from 1 to 1024, not 0" in err and "Traceback" not in err
+
+
+def test_the_live_simulator_renders_the_same_state_with_any_thread_count():
+    from reports import simulator as sim
+
+    base = Scene.default()
+    state = sim.default_state(base)
+    one, two = sim.render_state(base, state, threads=1), sim.render_state(base, state, threads=2)
+    assert one.symbolic.image.tobytes() == two.symbolic.image.tobytes()
+    assert (one.symbolic.chambers == two.symbolic.chambers).all()
