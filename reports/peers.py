@@ -16,7 +16,6 @@ for timing, not for pixel equality (its shading is physically based):
 from __future__ import annotations
 
 import math
-import time
 from typing import Any
 
 from renderers import Scene
@@ -98,13 +97,3 @@ def renderer(scene: Scene, size: int):
         return image
 
     return run
-
-
-def first_render_seconds(scene: Scene, size: int) -> float | None:
-    """Seconds of the first render in this process (Mitsuba's JIT compiles its kernels then)."""
-    run = renderer(scene, size)
-    if run is None:
-        return None
-    t0 = time.perf_counter()
-    run()
-    return time.perf_counter() - t0
