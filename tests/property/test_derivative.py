@@ -14,7 +14,7 @@ import mpmath
 import numpy as np
 import pytest
 import sympy as sp
-from hypothesis import example, given, settings
+from hypothesis import assume, example, given, settings
 from hypothesis import strategies as st
 
 from renderers import InvalidArgument, Light, Scene, Shading, Sphere, derivative, parameters, render
@@ -202,13 +202,11 @@ def test_the_smooth_part_is_within_its_running_error_bound_of_the_same_terms_in_
     # the smooth part's terms, summed over the lights (renderers.derivatives._light_terms, the function
     # smooth_pieces runs) in 40-digit mpmath, against the float64 smooth part: within smooth_radius, the bound
     # check (a) of theorem 3.C6 adds to its tolerance
-    if parameter not in parameters(scene):
-        return
+    assume(parameter in parameters(scene))
     norm = scene.normalized()
     p = dv.parse(norm, parameter)
     x, y, code, colour = _surface_points(norm, seed)
-    if not x.size:
-        return
+    assume(x.size)
 
     def mp_evaluate(fn, *args):
         pts = [[mpmath.mpf(float(v)) for v in np.broadcast_to(a, x.shape)] for a in args]

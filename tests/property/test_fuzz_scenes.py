@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from hypothesis import example, given, settings
+from hypothesis import event, example, given, settings
 from hypothesis import strategies as st
 
 from renderers import InvalidArgument, Scene, render
@@ -114,10 +114,13 @@ def _with_camera(e: float) -> dict:
 def test_any_document_loads_as_a_scene_or_the_project_s_error(doc):
     try:
         scene = Scene.from_dict(doc)
-    except InvalidArgument:
-        return
-    assert isinstance(scene, Scene) and scene.violations() == []
-    assert_renders_right_or_refused(scene)
+    except InvalidArgument as exc:
+        event("refused")
+        assert str(exc), "a refusal names what is wrong"
+    else:
+        event("accepted")
+        assert isinstance(scene, Scene) and scene.violations() == []
+        assert_renders_right_or_refused(scene)
 
 
 @settings(max_examples=examples(0.2))
@@ -127,10 +130,13 @@ def test_any_scene_file_loads_as_a_scene_or_the_project_s_error(tmp_path_factory
     path.write_bytes(data)
     try:
         scene = Scene.from_toml(path)
-    except InvalidArgument:
-        return
-    assert isinstance(scene, Scene)
-    assert_renders_right_or_refused(scene)
+    except InvalidArgument as exc:
+        event("refused")
+        assert str(exc), "a refusal names what is wrong"
+    else:
+        event("accepted")
+        assert isinstance(scene, Scene)
+        assert_renders_right_or_refused(scene)
 
 
 @settings(max_examples=examples(0.05))
@@ -140,12 +146,14 @@ def test_a_uniformly_scaled_scene_gives_the_unscaled_chambers_or_a_refusal(k):
     try:
         scaled.check()
     except InvalidArgument as exc:
+        event("refused")
         assert all(v.assumption == "limits" for v in exc.violations)
-        return
-    for method in ("numeric", "symbolic"):
-        a, b = render(Scene.default(), 24, method=method), render(scaled, 24, method=method)
-        np.testing.assert_array_equal(a.chambers, b.chambers)
-        np.testing.assert_array_equal(a.image, b.image)
+    else:
+        event("rendered")
+        for method in ("numeric", "symbolic"):
+            a, b = render(Scene.default(), 24, method=method), render(scaled, 24, method=method)
+            np.testing.assert_array_equal(a.chambers, b.chambers)
+            np.testing.assert_array_equal(a.image, b.image)
 
 
 @pytest.mark.parametrize("k", [-1022, -1030, -1060, -1070, -1074])

@@ -17,7 +17,7 @@ from pathlib import Path
 import mpmath
 import numpy as np
 import pytest
-from hypothesis import example, given, settings
+from hypothesis import assume, example, given, settings
 from hypothesis import strategies as st
 
 from renderers import Scene, algebra, render
@@ -134,10 +134,8 @@ def test_each_running_operation_rounds_as_float64_does_and_bounds_the_exact_resu
             truth = exact(xa, xb)
         except ZeroDivisionError:
             truth = mpmath.inf
-        if isinstance(truth, mpmath.mpc):
-            return  # an exact operand outside the operation's domain: there is no exact result to bound
-        if not np.isfinite(float(got.value)) or not np.isfinite(float(got.bound)):
-            return  # nothing claimed
+        assume(not isinstance(truth, mpmath.mpc))  # an exact operand outside the domain: no exact result to bound
+        assume(np.isfinite(float(got.value)) and np.isfinite(float(got.bound)))  # else nothing is claimed
         assert abs(mpmath.mpf(float(got.value)) - truth) <= mpmath.mpf(float(got.bound))
 
 
