@@ -6,27 +6,21 @@ import math
 import os
 from pathlib import Path
 
+from ._memory import control_groups
+
 
 def cpu_quota(proc: Path = Path("/proc/self/cgroup"), root: Path = Path("/sys/fs/cgroup")) -> float | None:
     """The CPUs' worth of time this process's control group may use (cgroup v2 ``cpu.max``, else v1's CFS
     quota over its period), or None for no quota."""
-    try:
-        entries = proc.read_text().splitlines()
-    except OSError:
-        return None
-    for entry in entries:
-        parts = entry.split(":", 2)
-        if len(parts) != 3:
-            continue
-        rel = parts[2].lstrip("/")
+    for controllers, rel in control_groups(proc):
         try:
-            if parts[1] == "":  # v2: "max 100000" or "<quota> <period>"
+            if not controllers:  # v2: "max 100000" or "<quota> <period>"
                 quota, period = (root / rel / "cpu.max").read_text().split()
                 if quota == "max":
                     return None
                 return int(quota) / int(period)
-            if "cpu" in parts[1].split(","):  # v1
-                base = root / parts[1] / rel
+            if "cpu" in controllers:  # v1
+                base = root / ",".join(controllers) / rel
                 quota_us = int((base / "cpu.cfs_quota_us").read_text())
                 period_us = int((base / "cpu.cfs_period_us").read_text())
                 return None if quota_us < 0 else quota_us / period_us

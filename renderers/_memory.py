@@ -41,21 +41,27 @@ def rows_per_block(n: int) -> int:
     return max(1, PAIRS_PER_BLOCK // max(n, 1))
 
 
+def control_groups(proc: Path = Path("/proc/self/cgroup")) -> list[tuple[list[str], str]]:
+    """This process's control groups: (controllers, path) per line of ``proc``; controllers ``[]`` for cgroup v2."""
+    try:
+        lines = proc.read_text().splitlines()
+    except OSError:
+        return []
+    out = []
+    for entry in lines:
+        parts = entry.split(":", 2)
+        if len(parts) == 3:
+            out.append(([c for c in parts[1].split(",") if c], parts[2].lstrip("/")))
+    return out
+
+
 def cgroup_limit(proc: Path = Path("/proc/self/cgroup"), root: Path = Path("/sys/fs/cgroup")) -> int | None:
     """The memory this process's control group may still use (cgroup v2, else v1), or None for no limit."""
-    try:
-        line = proc.read_text().splitlines()
-    except OSError:
-        return None
-    for entry in line:
-        parts = entry.split(":", 2)
-        if len(parts) != 3:
-            continue
-        rel = parts[2].lstrip("/")
-        if parts[1] == "":  # v2
+    for controllers, rel in control_groups(proc):
+        if not controllers:  # v2
             base = root / rel
             limit, used = base / "memory.max", base / "memory.current"
-        elif "memory" in parts[1].split(","):  # v1
+        elif "memory" in controllers:  # v1
             base = root / "memory" / rel
             limit, used = base / "memory.limit_in_bytes", base / "memory.usage_in_bytes"
         else:
