@@ -623,3 +623,17 @@ def test_every_tangency_sign_method_gives_both_signs_as_exact_arithmetic_does_aw
     want = np.array([shadow.exact_delta_sign(batch.p[i], batch.l[i], batch.c[i], batch.r[i]) for i in range(len(batch))])
     wrong = np.flatnonzero(got != want)
     assert wrong.size == 0 and set(want.tolist()) == {-1, 1}, (method, wrong[:5], sorted(set(want.tolist())))
+
+
+@pytest.mark.parametrize("family", sorted(SHADOW_FAMILIES))
+def test_the_one_segment_certified_test_gives_the_exact_answer_on_every_family(family):
+    # certified_one is the numeric loop's shadow test: stage 1 in floats, exact arithmetic where it cannot decide
+    batch = population(family, batch_size(400), seed=11)
+    undecided = wrong = 0
+    for i in range(len(batch)):
+        p, l, c, r = batch.p[i], batch.l[i], batch.c[i], float(batch.r[i])
+        undecided += not shadow.stage1(*p, *l, *c, r)[0]
+        wrong += shadow.certified_one(p, l, c, r) != shadow.exact_blocked(p, l, c, r)
+    assert wrong == 0, f"{family}: {wrong} of {len(batch)} wrong ({undecided} left to exact arithmetic by stage 1)"
+    if family in ("grazing", "nearly-touching"):  # where stage 1 leaves cases open: the exact path is taken
+        assert undecided > 0, f"{family}: stage 1 decided every case, so the exact path went untested"
