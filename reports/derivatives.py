@@ -15,7 +15,7 @@ import numpy as np
 
 from renderers import Scene, render
 from renderers import derivatives as dv
-from renderers.exact import Oracle
+from theorems import oracles
 from theorems.boundary_transport import AVERAGE_STEP, Case, fd_step, interior_pixels, transport_reference
 
 from . import figures
@@ -47,12 +47,13 @@ def smooth_against_numeric(scene: Scene, d: dv.Derivative) -> dict:
 def swept_against_exact(scene: Scene, d: dv.Derivative) -> tuple[dict, np.ndarray]:
     n = d.frame.width
     later = dv.moved(scene, PARAMETER, dv.value_of(scene, PARAMETER) + SWEEP)
-    o1, o2 = Oracle(scene), Oracle(later)
-    exact = np.array([[o1.decide(*o1.pixel_centre(i, j, n, n)).code != o2.decide(*o2.pixel_centre(i, j, n, n)).code
-                       for i in range(n)] for j in range(n)])
+    before, after = oracles.chambers(scene, n, n), oracles.chambers(later, n, n)
+    exact = before.codes != after.codes
     predicted = d.swept(SWEEP)
     unsure = dv.ambiguous(scene, PARAMETER, n, n, SWEEP)
+    left = int(before.exact.sum() + after.exact.sum())
     return {"step": SWEEP, "predicted": int(predicted.sum()), "exact": int(exact.sum()),
+            "decided_by": {oracles.INTERVAL_STAGE: 2 * n * n - left, oracles.EXACT_STAGE: left},
             "disagree": int((predicted != exact).sum()), "disagree_outside_ambiguous": int(((predicted != exact)
                                                                                             & ~unsure).sum()),
             "ambiguous": int(unsure.sum())}, exact

@@ -247,12 +247,24 @@ def _derivative_text(d: dict) -> list[str]:
         f"Swept pixels for a step of {_fmt(sw['step'])}: {sw['predicted']} predicted to first order, {sw['exact']} "
         f"by the exact oracle; {sw['disagree']} disagree, {sw['disagree_outside_ambiguous']} of them outside the "
         f"{sw['ambiguous']} pixels where the linearization is not guaranteed (orange: predicted; blue: missed; "
-        "magenta: predicted wrongly).",
+        "magenta: predicted wrongly). The oracle's chambers, before and after the step: "
+        + _stages(sw["decided_by"]) + ".",
         "Check (c) of theorem 3.C6 on the pixels with the largest boundary part: `total` against central "
         "differences of the pixel averages integrated independently, within the check's a posteriori tolerance "
         "(the worst channel; the other columns sum the channels), and the differences of point samples at the "
         "same step:",
     ]
+
+
+def _stages(decided_by: dict[str, int]) -> str:
+    """How many decisions each stage of a filtered oracle made, in words."""
+    return ", ".join(f"{n:,} decided by {stage}" for stage, n in decided_by.items()) or "no decisions"
+
+
+def _stages_sentence(evidence: dict) -> str:
+    """The oracles' decisions by stage, as a sentence after the evidence line (empty where none was counted)."""
+    decided = evidence.get("decided_by") or {}
+    return f" Oracle decisions: {_stages(decided)}." if decided else ""
 
 
 def _derivative_rows(d: dict) -> list[list]:
@@ -318,7 +330,8 @@ def to_markdown(doc: dict) -> str:
             lines += [f"- `{c['step']}` on \"{c['statement']}\": "
                       + (f"rejected (`{c['message']}`)" if c["rejected"] else "**accepted**") for c in t["controls"]]
         lines += ["", f"Evidence: {t['evidence']['examples']} examples ({t['evidence']['hard_examples']} hard), "
-                  f"{t['evidence']['failures']} failures; oracle: {t['evidence']['oracle']}.", ""]
+                  f"{t['evidence']['failures']} failures; oracle: {t['evidence']['oracle']}."
+                  + _stages_sentence(t["evidence"]), ""]
         sw = swell_rows(t["evidence"].get("notes"))
         if sw:
             lines += ["Swell, measured (sympy count_ops of the lit mask):", "", _md_table(*sw), ""]
@@ -430,7 +443,8 @@ def to_html(doc: dict) -> str:
         finds = "".join(f"<li>{_e(f)}</li>" for f in t["findings"])
         parts.append(f"<h3 id='{_theorem_anchor(t)}'>{_e(t['id'])} {_e(t['title'])}</h3><p>{_e(t['statement'])}</p><ol>{steps}</ol>{ctl}"
                      f"<p>Evidence: {t['evidence']['examples']} examples ({t['evidence']['hard_examples']} hard), "
-                     f"{t['evidence']['failures']} failures; oracle: {_e(t['evidence']['oracle'])}.</p>"
+                     f"{t['evidence']['failures']} failures; oracle: {_e(t['evidence']['oracle'])}."
+                     f"{_e(_stages_sentence(t['evidence']))}</p>"
                      + _notes_html(t["evidence"].get("notes")) + f"<ul>{nec}</ul>"
                      + (f"<p>Corrections to the seed:</p><ul>{finds}</ul>" if finds else ""))
     parts.append("<h2 id=renders>Renders and the ledger</h2>")

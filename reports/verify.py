@@ -44,7 +44,7 @@ def verify_one(t: theorems.Theorem, profile: str, *, slow: bool = False) -> dict
         return value
 
     proof = timed("proof", t.prove)
-    evidence = timed("property", lambda: t.verify(max_examples=profiles.EXAMPLES[profile]).as_dict())
+    evidence = timed("property", lambda: t.check(profiles.EXAMPLES[profile]).as_dict())
     if slow and t.slow_measurements is not None:
         notes = timed("slow_measurements", t.slow_measurements)
         evidence["notes"] = {**(evidence.get("notes") or {}), **notes}

@@ -45,7 +45,7 @@ READING_ORDER = (
     "theorems.scale_invariance",    # 3.S1, the renderers' normalization of scale
 )
 #: modules of this package that are building blocks, not theorems
-SUPPORT = ("theorems.profiles", "theorems.oracles", "theorems.inputs")
+SUPPORT = ("theorems.profiles", "theorems.oracles", "theorems.intervals", "theorems.inputs")
 #: the entry-point group through which other packages register theorem modules
 ENTRY_POINTS = "symrender.theorems"
 

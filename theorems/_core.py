@@ -13,8 +13,11 @@ import math
 import sys
 import textwrap
 import time
-from collections.abc import Callable
-from dataclasses import asdict, dataclass, field
+from collections import Counter
+from collections.abc import Callable, Iterator, Mapping
+from contextlib import contextmanager
+from contextvars import ContextVar
+from dataclasses import asdict, dataclass, field, replace
 from typing import Any, NamedTuple
 
 from hypothesis import HealthCheck, Phase, find, given, settings
@@ -105,6 +108,8 @@ class Evidence:
     precision: str
     failure_example: str | None = None
     notes: dict[str, Any] = field(default_factory=dict)
+    #: how many of the oracles' decisions each stage made (a filtered oracle's float stage, its exact stage, ...)
+    decided_by: dict[str, int] = field(default_factory=dict)
 
     def as_dict(self) -> dict[str, Any]:
         return asdict(self)
@@ -167,6 +172,37 @@ class Theorem:
     def necessity(self) -> list[Necessity]:
         """For each hypothesis, the counterexample Hypothesis finds once it is dropped."""
         return search_necessity(self.necessity_cases())
+
+    def check(self, max_examples: int) -> Evidence:
+        """The property check (``verify``), with how many decisions each stage of its oracles made."""
+        with counting_decisions() as decided:
+            evidence = self.verify(max_examples=max_examples)
+        return replace(evidence, decided_by=dict(sorted(decided.items())))
+
+
+# ---------------------------------------------------------------------------------------
+# Counting the oracles' stages
+# ---------------------------------------------------------------------------------------
+
+_DECIDED: ContextVar[Counter[str] | None] = ContextVar("decided", default=None)
+
+
+@contextmanager
+def counting_decisions() -> Iterator[Counter[str]]:
+    """Collect :func:`count_decided` calls made inside the block (one counter per block, nested blocks apart)."""
+    decided: Counter[str] = Counter()
+    token = _DECIDED.set(decided)
+    try:
+        yield decided
+    finally:
+        _DECIDED.reset(token)
+
+
+def count_decided(stages: Mapping[str, int]) -> None:
+    """An oracle reports how many decisions each of its stages made; counted where a block collects them."""
+    decided = _DECIDED.get()
+    if decided is not None:
+        decided.update({k: int(v) for k, v in stages.items() if v})
 
 
 # ---------------------------------------------------------------------------------------

@@ -41,7 +41,6 @@ from hypothesis import strategies as st
 from renderers import Light, Scene, Shading, Sphere, lit_of, render, surface_of
 from renderers import derivatives as dv
 from renderers.camera import pixel_centres, pixel_grid
-from renderers.exact import Oracle
 from renderers.rounding import shading_radius
 
 from . import oracles
@@ -215,12 +214,9 @@ def check_smooth(case: Case, deriv: dv.Derivative) -> bool:
 def check_swept(case: Case, deriv: dv.Derivative, step_h: float) -> tuple[bool, int]:
     """(b): swept(h) = the pixels whose exact chamber changes, except where the linearization is ambiguous."""
     later = dv.moved(case.scene, case.parameter, dv.value_of(case.scene, case.parameter) + step_h)
-    o1, o2 = Oracle(case.scene), Oracle(later)
-    w = h_ = SIZE
-    exact = np.array([[o1.decide(*o1.pixel_centre(i, j, w, h_)).code != o2.decide(*o2.pixel_centre(i, j, w, h_)).code
-                       for i in range(w)] for j in range(h_)])
+    exact = oracles.chambers(case.scene, SIZE, SIZE).codes != oracles.chambers(later, SIZE, SIZE).codes
     wrong = exact != deriv.swept(step_h)
-    unsure = dv.ambiguous(case.scene, case.parameter, w, h_, step_h)
+    unsure = dv.ambiguous(case.scene, case.parameter, SIZE, SIZE, step_h)
     return bool(not (wrong & ~unsure).any()), int(unsure.sum())
 
 
@@ -319,8 +315,8 @@ def verify(max_examples: int = 1000) -> Evidence:
     tally = run_property(cases(), check_case, max(1, costly_examples(max_examples) - len(EXAMPLES)),
                          explicit=EXAMPLES)
     return Evidence(examples=tally.examples, hard_examples=tally.hard, failures=tally.failures,
-                    oracle="central differences of the symbolic renders (a); the exact oracle's chambers at "
-                           "theta and theta + h (b); the box-filtered image integrated independently by scanlines "
+                    oracle="central differences of the symbolic renders (a); the exact chambers at theta and "
+                           "theta + h, filtered: float64 intervals, exact rationals where they cannot decide (b); the box-filtered image integrated independently by scanlines "
                            "and Gauss-Legendre, differenced (c)",
                     precision="Richardson and refinement estimates per pixel", failure_example=tally.first_failure,
                     notes={"frame": SIZE, "relative steps (a, b, c)": [STEP, SWEEP_STEP, AVERAGE_STEP]})

@@ -42,7 +42,7 @@ from renderers.exact import Oracle, sign_u_plus_root_minus_root
 from renderers.rounding import SAFETY, camera_radii
 from renderers.scene import vec3
 
-from . import power_order
+from . import oracles, power_order
 from ._core import (
     Control,
     Evidence,
@@ -52,12 +52,14 @@ from ._core import (
     ProofStep,
     Theorem,
     check,
+    count_decided,
     run_property,
     run_steps,
     section,
     step,
 )
 from .inputs.vectors import log_uniform
+from .intervals import Interval
 
 # ---------------------------------------------------------------------------------------
 # Proof
@@ -186,20 +188,28 @@ def interpenetrating_scenes(draw, *, n_pixels: int = 16) -> OverlapCase:
 
 
 def order_signs(case: OverlapCase) -> tuple[set[int], int, list[int]]:
-    """Exact sign(t_A - t_B) over the sampled pixels that hit both, and the power comparison."""
+    """Exact sign(t_A - t_B) over the sampled pixels that hit both (2 where a pixel misses one), and the power
+    comparison.  A filtered oracle: each pixel is decided in float64 intervals first
+    (:func:`theorems.oracles.camera_intervals`), in exact rationals where an interval holds 0."""
+    x = Interval.point([p[0] for p in case.pixels])
+    y = Interval.point([p[1] for p in case.pixels])
+    _, _, (qa, qb), (da, db) = oracles.camera_intervals(case.scene, x, y)
+    s_a, s_b = da.sign(), db.sign()
+    # sign(t_A - t_B) = sign((b_B - b_A) + sqrt(D_B) - sqrt(D_A))
+    order = (qb.b - qa.b + db.sqrt() - da.sqrt()).sign()
+    decided = np.where((s_a < 0) | (s_b < 0), 2, np.where((s_a > 0) & (s_b > 0), order, 0))
     oracle = Oracle(case.scene)
-    signs = set()
     per_pixel = []
-    for x, y in case.pixels:
-        qa, qb = oracle.camera(Fraction(x), Fraction(y))
-        ba, da, bb, db = qa.b, algebra.discriminant(qa), qb.b, algebra.discriminant(qb)
-        if da < 0 or db < 0:
-            per_pixel.append(2)  # not in the overlap
+    for (px, py), quick in zip(case.pixels, decided.tolist(), strict=True):
+        if quick:
+            per_pixel.append(quick)
             continue
-        # sign(t_A - t_B) = sign((b_B - b_A) + sqrt(D_B) - sqrt(D_A))
-        sgn = sign_u_plus_root_minus_root(bb - ba, db, da)
-        signs.add(sgn)
-        per_pixel.append(sgn)
+        qa_, qb_ = oracle.camera(Fraction(px), Fraction(py))
+        da_, db_ = algebra.discriminant(qa_), algebra.discriminant(qb_)
+        per_pixel.append(2 if da_ < 0 or db_ < 0 else sign_u_plus_root_minus_root(qb_.b - qa_.b, db_, da_))
+    left = int((decided == 0).sum())
+    count_decided({oracles.INTERVAL_STAGE: len(per_pixel) - left, oracles.EXACT_STAGE: left})
+    signs = {s for s in per_pixel if s != 2}
     eye = algebra.eye(Fraction(case.scene.e))
     powers = [algebra.power(eye, tuple(map(Fraction, s.center)), Fraction(s.radius)) for s in case.scene.spheres]
     power_sign = (powers[0] > powers[1]) - (powers[0] < powers[1])

@@ -6,7 +6,8 @@ from __future__ import annotations
 from hypothesis import HealthCheck, given, settings
 
 from tests._budget import examples
-from theorems import constant_order
+from theorems import constant_order, oracles
+from theorems._core import counting_decisions
 
 #: the renderer's camera needs e > R of the first sphere (a field of view); Theorem 3.3 is about any camera outside
 #: both balls, so its cases may break that renderer assumption and no other
@@ -36,8 +37,11 @@ def test_a_pixel_exactly_on_the_front_sphere_s_silhouette_is_in_the_overlap():
     scene = Scene(e=5.0, spheres=(Sphere("A", (0.0, 0.0, 0.0), 3.0, (0.5,) * 3),
                                   Sphere("B", (7.5, 0.0, -5.0), 1.0, (0.5,) * 3)), lights=())
     assert not scene.violations()
-    signs, power_sign, per_pixel = order_signs(OverlapCase(scene, ((3.75, 0.0), (3.75 + 2.0**-20, 0.0))))
+    with counting_decisions() as decided:
+        signs, power_sign, per_pixel = order_signs(OverlapCase(scene, ((3.75, 0.0), (3.75 + 2.0**-20, 0.0))))
     assert per_pixel == [-1, 2] and signs == {-1} and power_sign == -1, (signs, power_sign, per_pixel)
+    # Delta_A = 0 exactly: no interval decides the tangent pixel, exact arithmetic does; the other is a clear miss
+    assert decided == {oracles.EXACT_STAGE: 1, oracles.INTERVAL_STAGE: 1}, decided
 
 
 def test_the_pinned_counterexample_breaks_disjointness_and_nothing_else():

@@ -105,7 +105,7 @@ def _line(module: str, n: int) -> str:
 @pytest.mark.parametrize("theorem", THEOREMS, ids=IDS)
 def test_property(theorem):
     n = settings.default.max_examples
-    evidence = theorem.verify(max_examples=n)
+    evidence = theorem.check(n)
     assert evidence.failures == 0, f"{evidence.failures} failures; first: {evidence.failure_example}"
     assert evidence.examples >= theorem.examples_for(n)
     # the hard cases are counted, and are some of the cases but not all: a count of none or of all says the
