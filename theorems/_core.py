@@ -20,7 +20,7 @@ from contextvars import ContextVar
 from dataclasses import asdict, dataclass, field, replace
 from typing import Any, NamedTuple
 
-from hypothesis import HealthCheck, Phase, find, given, settings
+from hypothesis import HealthCheck, Phase, find, given, seed, settings
 from hypothesis import strategies as st
 from hypothesis.errors import NoSuchExample
 
@@ -173,11 +173,34 @@ class Theorem:
         """For each hypothesis, the counterexample Hypothesis finds once it is dropped."""
         return search_necessity(self.necessity_cases())
 
-    def check(self, max_examples: int) -> Evidence:
-        """The property check (``verify``), with how many decisions each stage of its oracles made."""
-        with counting_decisions() as decided:
+    def check(self, max_examples: int, shard: tuple[int, int] | None = None) -> Evidence:
+        """The property check (``verify``), with how many decisions each stage of its oracles made.
+
+        ``shard=(k, m)`` runs the k-th of m parts of it (:func:`sharded`): about 1/m of the examples, from a
+        seed of its own, so that m parts spread over pytest-xdist's workers check as many examples as the whole.
+        """
+        with counting_decisions() as decided, sharded(shard):
             evidence = self.verify(max_examples=max_examples)
         return replace(evidence, decided_by=dict(sorted(decided.items())))
+
+
+# ---------------------------------------------------------------------------------------
+# Shards of a property check
+# ---------------------------------------------------------------------------------------
+
+_SHARD: ContextVar[tuple[int, int] | None] = ContextVar("shard", default=None)
+
+
+@contextmanager
+def sharded(shard: tuple[int, int] | None) -> Iterator[None]:
+    """Inside the block, :func:`run_property` runs part k of m (``shard=(k, m)``); None: the whole check."""
+    if shard is not None and not (isinstance(shard[1], int) and shard[1] >= 1 and 0 <= shard[0] < shard[1]):
+        raise ValueError(f"a shard is (k, m) with 0 <= k < m, not {shard!r}")
+    token = _SHARD.set(shard)
+    try:
+        yield
+    finally:
+        _SHARD.reset(token)
 
 
 # ---------------------------------------------------------------------------------------
@@ -326,8 +349,18 @@ def run_property(strategy: st.SearchStrategy, check_one: Callable[[Any], tuple[b
     shrink phase: the count would change while shrinking; the necessity
     searches are where shrinking matters).
     ``explicit`` examples (pinned hard cases) always run first.
+
+    Inside :func:`sharded` with part k of m, the check runs ceil((explicit + max_examples) / m) examples: part 0
+    the explicit ones and the rest drawn, every other part only drawn ones.  Each part draws from its own seed
+    (k), not derandomized, so the parts draw different examples and each part is the same on every run.
     """
     tally = _Tally()
+    shard = _SHARD.get()
+    if shard is not None:
+        k, m = shard
+        share = math.ceil((len(explicit) + max_examples) / m)
+        explicit = explicit if k == 0 else ()
+        max_examples = share - len(explicit)
 
     def record(value: Any) -> bool:
         ok, hard = check_one(value)
@@ -341,15 +374,19 @@ def run_property(strategy: st.SearchStrategy, check_one: Callable[[Any], tuple[b
 
     for value in explicit:
         record(value)
+    if max_examples < 1:
+        return tally
+    run = settings(max_examples=max_examples, database=None, deadline=None,
+                   phases=(Phase.explicit, Phase.reuse, Phase.generate), suppress_health_check=list(HealthCheck))
+    if shard is not None:
+        run = settings(run, derandomize=False)  # each part from its own seed below
 
-    @settings(max_examples=max_examples, database=None, deadline=None,
-              phases=(Phase.explicit, Phase.reuse, Phase.generate),
-              suppress_health_check=list(HealthCheck))
+    @run
     @given(strategy)
     def body(value: Any) -> None:
         record(value)
 
-    body()
+    (body if shard is None else seed(shard[0])(body))()
     return tally
 
 

@@ -16,6 +16,9 @@ from typing import Any
 from hypothesis import HealthCheck, settings
 
 EXAMPLES = {"dev": 100, "ci": 1_000, "deep": 100_000}
+#: the parts each theorem's property check is split into (tests/theorems/test_registry.py), each a test of its
+#: own with its own seed, so that pytest-xdist spreads one check over every worker (and machine) it has
+SHARDS = {"dev": 1, "ci": 1, "deep": 8}
 _COMMON: dict[str, Any] = dict(deadline=None, suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
 
 

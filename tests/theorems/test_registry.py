@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import difflib
 import importlib
+import math
 import pkgutil
 import re
 import textwrap
@@ -20,7 +21,7 @@ from hypothesis import settings
 
 import theorems
 from reports import theorem_doc
-from theorems import registry
+from theorems import profiles, registry
 
 THEOREMS = registry()
 IDS = [t.id for t in THEOREMS]
@@ -102,15 +103,22 @@ def _line(module: str, n: int) -> str:
     return Path(importlib.import_module(module).__file__).read_text().split("\n")[n - 1].strip()
 
 
-@pytest.mark.parametrize("theorem", THEOREMS, ids=IDS)
-def test_property(theorem):
+#: the parts of each property check, one test each (``deep``: 8, spread over the workers; otherwise 1, the whole)
+SHARDS = profiles.SHARDS.get(settings.get_current_profile_name(), 1)
+PARTS = [pytest.param(t, k, id=t.id if SHARDS == 1 else f"{t.id}-part{k + 1}of{SHARDS}")
+         for t in THEOREMS for k in range(SHARDS)]
+
+
+@pytest.mark.parametrize(("theorem", "part"), PARTS)
+def test_property(theorem, part):
     n = settings.default.max_examples
-    evidence = theorem.check(n)
+    evidence = theorem.check(n, shard=None if SHARDS == 1 else (part, SHARDS))
     assert evidence.failures == 0, f"{evidence.failures} failures; first: {evidence.failure_example}"
-    assert evidence.examples >= theorem.examples_for(n)
+    assert evidence.examples >= math.ceil(theorem.examples_for(n) / SHARDS)
     # the hard cases are counted, and are some of the cases but not all: a count of none or of all says the
     # classification (nearly touching, grazing, past the exponent range, ...) is broken, not that there were none
-    some = 0 if theorem.id in NO_HARD_CASE_IN_CI else 1
+    # (in the first part, which holds the pinned cases: a later part of a costly check may draw none)
+    some = 0 if theorem.id in NO_HARD_CASE_IN_CI or part > 0 else 1
     assert some <= evidence.hard_examples < evidence.examples, (
         f"{theorem.id}: {evidence.hard_examples} of {evidence.examples} examples counted hard (the classification of "
         "hard cases is broken, or no longer reached)")

@@ -335,6 +335,11 @@ def test_the_report_command_scores_the_core_and_lists_a_run_s_other_records_apar
     assert "2/2 killed as first judged, 100.0%" in capsys.readouterr().out
 
 
+def _argnames(names) -> tuple[str, ...]:
+    """pytest.mark.parametrize's argument names, given as "a", "a, b" or ("a", "b")."""
+    return tuple(n.strip() for n in names.split(",")) if isinstance(names, str) else tuple(names)
+
+
 def test_a_theorem_module_s_mutants_are_judged_by_every_registry_test_parametrized_by_theorem():
     # a registry test added for each theorem and left out of REGISTRY_TESTS would judge no mutant (as the z3-question
     # test was, until seed 5)
@@ -343,7 +348,8 @@ def test_a_theorem_module_s_mutants_are_judged_by_every_registry_test_parametriz
     from tests.theorems import test_registry
 
     per_theorem = {name for name, f in inspect.getmembers(test_registry, inspect.isfunction) if name.startswith("test_")
-                   and any(m.name == "parametrize" and m.args[0] == "theorem" for m in getattr(f, "pytestmark", []))}
+                   and any(m.name == "parametrize" and "theorem" in _argnames(m.args[0])
+                           for m in getattr(f, "pytestmark", []))}
     assert len(per_theorem) >= 7 and per_theorem == set(catalogue.REGISTRY_TESTS), (
         sorted(per_theorem ^ set(catalogue.REGISTRY_TESTS)))
 
