@@ -374,20 +374,36 @@ def run_property(strategy: st.SearchStrategy, check_one: Callable[[Any], tuple[b
 
     for value in explicit:
         record(value)
-    if max_examples < 1:
-        return tally
-    run = settings(max_examples=max_examples, database=None, deadline=None,
-                   phases=(Phase.explicit, Phase.reuse, Phase.generate), suppress_health_check=list(HealthCheck))
     if shard is not None:
-        run = settings(run, derandomize=False)  # each part from its own seed below
+        _draw_part(strategy, record, max_examples, shard[0])
+        return tally
 
-    @run
+    # under ci, Hypothesis derandomizes by this function's text (its source, decorators included): editing these
+    # lines changes which examples every theorem checks, and with them the checks' cost
+    @settings(max_examples=max_examples, database=None, deadline=None,
+              phases=(Phase.explicit, Phase.reuse, Phase.generate),
+              suppress_health_check=list(HealthCheck))
     @given(strategy)
     def body(value: Any) -> None:
         record(value)
 
-    (body if shard is None else seed(shard[0])(body))()
+    body()
     return tally
+
+
+def _draw_part(strategy: st.SearchStrategy, record: Callable[[Any], bool], max_examples: int, part: int) -> None:
+    """One part's drawn examples (:func:`sharded`): from the seed ``part``, not derandomized."""
+    if max_examples < 1:
+        return
+
+    @settings(max_examples=max_examples, database=None, deadline=None, derandomize=False,
+              phases=(Phase.explicit, Phase.reuse, Phase.generate), suppress_health_check=list(HealthCheck))
+    @seed(part)
+    @given(strategy)
+    def part_body(value: Any) -> None:
+        record(value)
+
+    part_body()
 
 
 def find_counterexample(strategy: st.SearchStrategy, holds: Callable[[Any], bool], *,
