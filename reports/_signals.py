@@ -154,6 +154,40 @@ def holding() -> contextlib.AbstractContextManager[None]:
     return _holding(False)
 
 
+#: the signal a spawned worker is born blocking, where the platform has signal masks
+_MASKED = {signal.SIGINT} if hasattr(signal, "pthread_sigmask") else set()
+
+
+@contextmanager
+def spawning() -> Iterator[None]:
+    """Signals that arrive in the block are held until it ends, then raised, and processes started in it are born
+    blocking SIGINT.
+
+    Held: a worker is started, then sent what it runs; an interrupt between the two would leave it reading a
+    closed pipe, and printing so.  Born blocking SIGINT (a signal mask is inherited through fork and exec, as a
+    handler is not): Ctrl-C reaches the whole process group, and would land in a worker's interpreter start-up as
+    a KeyboardInterrupt and its traceback, before :func:`worker_start` ignores it.  SIGTERM keeps its default
+    action there, so a worker the parent terminates ends at once, silently, wherever it is in its start.  The
+    standard library starts its resource tracker the same way."""
+    with _holding(False):
+        if not _MASKED:
+            yield
+            return
+        previous = signal.pthread_sigmask(signal.SIG_BLOCK, _MASKED)
+        try:
+            yield
+        finally:
+            signal.pthread_sigmask(signal.SIG_SETMASK, previous)
+
+
+def worker_start() -> None:
+    """A pool worker's first step: it ignores Ctrl-C, which the parent answers by ending the pool, then lets
+    through the SIGINT it was born blocking (one that arrived meanwhile is dropped)."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    if _MASKED:
+        signal.pthread_sigmask(signal.SIG_UNBLOCK, _MASKED)
+
+
 def ignore_from_now() -> None:
     """SIGINT and SIGTERM ignored for the rest of the process (the command has its exit code)."""
     for signum in (signal.SIGINT, signal.SIGTERM):

@@ -32,6 +32,7 @@ from renderers.effects import analyse
 
 from . import accuracy, derivatives, figures, live, peers, performance, summary, verify
 from ._files import replace_folder
+from ._signals import spawning, worker_start
 from .render_doc import to_html, to_markdown
 from .seed_checks import cell2_skipped
 
@@ -231,9 +232,10 @@ def _run_side_by_side(tasks: list[tuple], workers: int, progress) -> dict[str, t
 
     The workers are spawned, not forked: the parent already runs numba's and the fused renderer's threads, which
     a fork would copy mid-state.  Each result is the same as the task run alone (every section is deterministic,
-    its inputs read-only, its figures written under its own names).  The workers ignore SIGINT; on any exception
-    in the parent (SIGINT or SIGTERM included) or in a task, every worker is terminated before it propagates, so
-    that an interrupted report ends at once and leaves no process behind."""
+    its inputs read-only, its figures written under its own names).  The workers are started with signals held
+    (:func:`~reports._signals.spawning`) and ignore SIGINT; on any exception in the parent (SIGINT or SIGTERM
+    included) or in a task, every worker is terminated before it propagates, so that an interrupted report ends
+    at once, prints its one line and leaves no process behind."""
     done: dict[str, tuple[float, Any]] = {}
     if workers <= 1:
         for name, fn, *args in tasks:
@@ -242,30 +244,29 @@ def _run_side_by_side(tasks: list[tuple], workers: int, progress) -> dict[str, t
             progress(f"{name}: {seconds:.0f} s")
         return done
     import multiprocessing
+    from multiprocessing import resource_tracker
 
-    pool = multiprocessing.get_context("spawn").Pool(processes=workers, initializer=_ignore_sigint)
+    pool = None
     try:
+        resource_tracker.ensure_running()  # the pool's helper process, started first: its start ends any signal mask
+        with spawning():  # a signal meanwhile is raised as the block ends, with ``pool`` set
+            pool = multiprocessing.get_context("spawn").Pool(processes=workers, initializer=worker_start)
         for name, seconds, value in pool.imap_unordered(_task_of, tasks):
             done[name] = (seconds, value)
             progress(f"{name}: {seconds:.0f} s")
         pool.close()
     except BaseException:
-        pool.terminate()
+        if pool is not None:
+            pool.terminate()
         raise
     finally:
-        pool.join()
+        if pool is not None:
+            pool.join()
     return {name: done[name] for name, *_ in tasks}  # in the tasks' order, whichever ended first
 
 
 def _task_of(task: tuple) -> tuple[str, float, Any]:
     return _task(*task)
-
-
-def _ignore_sigint() -> None:
-    """A pool worker leaves Ctrl-C to the parent, which ends the pool."""
-    import signal
-
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
 def build(scenes: list[tuple[str, Scene]], plan: Settings, work: Path, progress=lambda m: None,

@@ -185,3 +185,74 @@ def test_an_interrupt_a_library_reports_as_an_error_of_its_own_still_ends_with_t
     assert code == 128 + signal.SIGTERM and "interrupted by SIGTERM" in err and "Traceback" not in err
     monkeypatch.undo()
     assert cli.main(["render", "--size", "0"]) == 2, "a later command in the same process is not an interrupt"
+
+
+#: a report's side-by-side pool with a signal sent to the parent alone (as ``kill`` does) or to its whole
+#: process group (as Ctrl-C does) the moment each worker process exists, before the parent has sent it what to
+#: run and once its interpreter is up: the narrowest window a pool has
+_SIGNAL_AS_EACH_WORKER_STARTS = """
+import os, signal, sys, time
+import multiprocessing.util as util
+from reports import report
+from reports._signals import Interrupted, interruptible, interrupted_message
+
+signum, send, spawn = int(sys.argv[1]), sys.argv[2], util.spawnv_passfds
+
+def interpreter_up(pid):  # has the worker's own interpreter (after exec) installed its SIGINT handler?
+    try:
+        with open(f"/proc/{pid}/cmdline", "rb") as f:
+            if b"spawn_main" not in f.read():
+                return False
+        with open(f"/proc/{pid}/status") as f:
+            caught = next(int(line.split()[1], 16) for line in f if line.startswith("SigCgt:"))
+    except OSError:
+        return True  # ended
+    return bool(caught >> (signal.SIGINT - 1) & 1)
+
+def spawn_then_signal(path, args, passfds):
+    pid = spawn(path, args, passfds)
+    if any("spawn_main" in os.fsdecode(a) for a in args):  # a pool worker, not the pool's resource tracker
+        deadline = time.time() + 20
+        while not interpreter_up(pid) and time.time() < deadline:
+            time.sleep(0.001)
+        os.kill(os.getpid(), signum) if send == "parent" else os.killpg(0, signum)
+    return pid
+
+util.spawnv_passfds = spawn_then_signal
+try:
+    with interruptible():
+        report._run_side_by_side([("nap", time.sleep, 60), ("nap too", time.sleep, 60)], 2, print)
+except Interrupted as exc:
+    code, line = interrupted_message(exc)
+    sys.exit(print(line, file=sys.stderr) or code)
+sys.exit("the pool ran to its end: the signal was lost")
+"""
+
+
+def _session(sid: int) -> list[int]:
+    """The processes of session ``sid`` (Linux's /proc)."""
+    out = []
+    for entry in Path("/proc").iterdir():
+        if entry.name.isdigit():
+            try:
+                fields = (entry / "stat").read_text().rsplit(")", 1)[1].split()
+            except OSError:  # ended meanwhile
+                continue
+            if int(fields[3]) == sid:
+                out.append(int(entry.name))
+    return out
+
+
+@pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="reads the process tree from Linux's /proc")
+@pytest.mark.parametrize("send", ["parent", "group"])
+@pytest.mark.parametrize("signum", [signal.SIGTERM, signal.SIGINT], ids=["SIGTERM", "SIGINT"])
+def test_a_signal_as_a_report_s_workers_start_ends_it_with_one_line_and_no_process_left(signum, send):
+    proc = subprocess.Popen([sys.executable, "-c", _SIGNAL_AS_EACH_WORKER_STARTS, str(int(signum)), send], cwd=ROOT,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True)
+    _out, err = proc.communicate(timeout=60)
+    assert proc.returncode == 128 + signum, err
+    assert err.strip() == f"symrender: interrupted by {signal.Signals(signum).name}; no output was written", err
+    deadline = time.time() + 10  # the resource tracker ends when it sees the parent gone
+    while _session(proc.pid) and time.time() < deadline:
+        time.sleep(0.1)
+    assert _session(proc.pid) == []
