@@ -31,6 +31,7 @@ together.
 from __future__ import annotations
 
 from collections.abc import Callable
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -64,6 +65,19 @@ MAX_PIECES = 1 << 18
 Integrand = Callable[[np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray]]
 #: the integrand's chamber codes alone (what the breakpoint searches read)
 Chambers = Callable[[np.ndarray, np.ndarray], np.ndarray]
+
+
+@dataclass(frozen=True)
+class Rounding:
+    """How far the integrand's float values may be from the exact function's: ``radius(x, y, code)`` bounds it
+    at each point whose exact chamber is the one its code names (inf or NaN where it cannot),
+    ``certain(x0, x1, y, code)`` says whether every point of each segment [x0, x1] x {y} is in that exact
+    chamber (a point where x0 = x1), and ``span`` bounds it everywhere (the values and the exact ones both lie
+    in an interval that long)."""
+
+    radius: Callable[[np.ndarray, np.ndarray, np.ndarray], np.ndarray]
+    certain: Callable[[np.ndarray, np.ndarray, np.ndarray, np.ndarray], np.ndarray]
+    span: float
 
 _GX, _GW = {}, {}
 for _n in (LOW, HIGH, LOW_Y, HIGH_Y):
@@ -303,35 +317,100 @@ def _line_breakpoints(chambers: Chambers, x0: np.ndarray, x1: np.ndarray, y0: np
     return np.concatenate(a), np.concatenate(b), np.concatenate(out), sites
 
 
+def _rules_rounding(bound: Callable[[np.ndarray, np.ndarray, np.ndarray], np.ndarray],
+                    nodes: dict[int, tuple[np.ndarray, np.ndarray, np.ndarray]], pieces: np.ndarray,
+                    share: np.ndarray) -> np.ndarray:
+    """(len(pieces),): how far the values' rounding alone can move the two rules' values on those pieces: the
+    sum over both orders of the weighted ``bound`` at their nodes (the weights are positive)."""
+    total = np.zeros(pieces.size)
+    for n, (px, py, codes) in nodes.items():
+        at = (pieces[:, None] * n + np.arange(n)[None, :]).ravel()
+        total += (bound(px[at], py[at], codes[at]).reshape(pieces.size, n) * _cosine_rule(n)[1][None, :]).sum(axis=1)
+    return total * share[pieces]
+
+
+def _explained(rounding: Rounding, nodes: dict[int, tuple[np.ndarray, np.ndarray, np.ndarray]],
+               failed: np.ndarray, gap: np.ndarray, share: np.ndarray,
+               pieces: tuple[np.ndarray, np.ndarray, np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
+    """Which of the ``failed`` pieces (of ``pieces``: their ends a, b and line y) have two orders that differ
+    by no more than ``gap`` (what the tolerance leaves) plus the rounding of their values, and that rounding
+    (the rest: 0).
+
+    The radius alone is tried first, as if every node's chamber were certain (cheap).  Only the pieces it would
+    explain, and those whose nodes do not share one code (a chamber change within rounding, which no radius
+    explains), are then bounded properly: a piece certified whole keeps the radius at every node; in the others
+    each node is certified on its own, the span standing in at each node that is not."""
+    def radius(x, y, code):
+        return np.minimum(rounding.radius(x, y, code), rounding.span)
+
+    def pointwise(x, y, code):
+        return np.where(rounding.certain(x, x, y, code), radius(x, y, code), rounding.span)
+
+    high = nodes[HIGH][2].reshape(-1, HIGH)[failed]
+    mixed = (high != high[:, :1]).any(axis=1)
+    hopeful = mixed | ~(gap > _rules_rounding(radius, nodes, failed, share))  # a NaN is not hopeful
+    floor = np.zeros(failed.size)
+    a, b, y = (v[failed] for v in pieces)
+    whole = hopeful & ~mixed
+    whole[whole] = rounding.certain(a[whole], b[whole], y[whole], high[whole, 0])
+    floor[whole] = _rules_rounding(radius, nodes, failed[whole], share)
+    apart = hopeful & ~whole
+    floor[apart] = _rules_rounding(pointwise, nodes, failed[apart], share)
+    explained = hopeful & np.isfinite(floor) & (gap <= floor)
+    return explained, np.where(explained, floor, 0.0)
+
+
 def line_integrals(f: Integrand, x0: np.ndarray, x1: np.ndarray, ys: np.ndarray, atol: float,
                    depth_x: int = DEPTH_X, extra: np.ndarray | None = None,
-                   chambers: Chambers | None = None) -> tuple[np.ndarray, np.ndarray]:
+                   chambers: Chambers | None = None,
+                   rounding: Rounding | None = None) -> tuple[np.ndarray, np.ndarray]:
     """(len(ys), c) twice: the average of f over [x0_m, x1_m] along each line y_m, each within about ``atol``
     unless a piece reached ``depth_x`` halvings, and the estimate of each one's error (the sum over its pieces
     of the two orders' difference).  ``extra`` (len(ys), k) are points each line's scan samples too;
-    ``chambers`` gives f's codes alone, where that is cheaper than f (the breakpoints need only them)."""
+    ``chambers`` gives f's codes alone, where that is cheaper than f (the breakpoints need only them).
+
+    With ``rounding``, a piece whose two orders differ by no more than the tolerance and their own rounding is
+    not halved: no halving resolves the noise of the values themselves (near a tangency the float evaluation
+    of a hit point cancels, and its values step by 1e-10 where the tolerance asks 1e-11; the rule halved every
+    piece of such a sliver to the deepest level, a minute per pixel).  Its error estimate is then the
+    difference and twice that rounding, a bound on its distance from the exact values' integral as far as the
+    two orders estimate it.  The rounding is consulted only on a line whose open pieces outnumber two per
+    piece it began with, more than the singular ends of its pieces keep open: halving converges everywhere
+    else, and certifying chambers costs about fifty evaluations of the integrand a point."""
     a, b, owner = _breakpoints(chambers or _codes_of(f), x0, x1, ys, extra)
+    first = np.bincount(owner, minlength=len(ys))
     depth = np.zeros(a.shape, dtype=np.int64)
     width = x1 - x0
     out: np.ndarray | None = None
     err: np.ndarray | None = None
     while a.size:
-        q = {}
+        q, nodes_of = {}, {}
         for n in (LOW, HIGH):
             nodes, weights = _cosine_rule(n)
             px = (a[:, None] + (b - a)[:, None] * nodes[None, :]).ravel()
             py = np.repeat(ys[owner], n)
-            vals = _evaluate(f, px, py)[0]
+            vals, codes = _evaluate(f, px, py)
+            nodes_of[n] = (px, py, codes)
             vals = vals.reshape(a.size, n, -1)
             q[n] = (vals * weights[None, :, None]).sum(axis=1) * ((b - a) / width[owner])[:, None]
         if out is None or err is None:
             out, err = np.zeros((len(ys), q[HIGH].shape[1])), np.zeros((len(ys), q[HIGH].shape[1]))
         diff = np.abs(q[HIGH] - q[LOW])
-        done = ~(diff.max(axis=1) > atol * (b - a) / width[owner]) | (depth >= depth_x)  # a NaN is not halved
+        share = (b - a) / width[owner]
+        over = diff.max(axis=1) > atol * share  # a NaN is not halved
+        noise = np.zeros(a.size)
+        if rounding is not None:  # only on the lines whose open pieces outnumber two per piece they began with
+            crowded = np.bincount(owner[over], minlength=len(ys)) > 2 * first
+            failed = np.flatnonzero(over & crowded[owner])
+        if rounding is not None and failed.size:
+            gap = (diff[failed] - atol * share[failed][:, None]).max(axis=1)
+            explained, noise[failed] = _explained(rounding, nodes_of, failed, gap, share, (a, b, ys[owner]))
+            over[failed[explained]] = False
+        done = ~over | (depth >= depth_x)
         if 2 * int((~done).sum()) > MAX_PIECES:
             done[:] = True
         np.add.at(out, owner[done], q[HIGH][done])
-        np.add.at(err, owner[done], diff[done])
+        np.add.at(err, owner[done], diff[done] + 2.0 * noise[done, None])
         a, b, owner, depth = a[~done], b[~done], owner[~done], depth[~done]
         mid = 0.5 * (a + b)
         a, b = np.concatenate([a, mid]), np.concatenate([mid, b])
@@ -343,9 +422,11 @@ def line_integrals(f: Integrand, x0: np.ndarray, x1: np.ndarray, ys: np.ndarray,
 
 def box_averages(f: Integrand, x0: np.ndarray, x1: np.ndarray, y0: np.ndarray, y1: np.ndarray,
                  atol: float, depth_x: int = DEPTH_X, depth_y: int = DEPTH_Y,
-                 chambers: Chambers | None = None) -> tuple[np.ndarray, np.ndarray]:
+                 chambers: Chambers | None = None,
+                 rounding: Rounding | None = None) -> tuple[np.ndarray, np.ndarray]:
     """(len(x0), c) twice: the average of f over each box [x0, x1] x [y0, y1], each within about ``atol``
-    unless the depths were reached, and the estimate of each one's error (the rule's in y plus the lines')."""
+    unless the depths were reached, and the estimate of each one's error (the rule's in y plus the lines').
+    ``rounding`` bounds the values' own rounding (:func:`line_integrals`)."""
     y0, y1 = np.asarray(y0, dtype=np.float64), np.asarray(y1, dtype=np.float64)
     height = y1 - y0
     chambers = chambers or _codes_of(f)
@@ -360,7 +441,7 @@ def box_averages(f: Integrand, x0: np.ndarray, x1: np.ndarray, y0: np.ndarray, y
         rows = np.concatenate([np.repeat(boxes, LOW_Y), np.repeat(boxes, HIGH_Y)])
         # the lines within a tenth of the tolerance, so that their own error never looks like the rule's
         vals, line_err = line_integrals(f, x0[rows], x1[rows], np.concatenate(ys), atol / 10.0, depth_x,
-                                        sites[rows], chambers)
+                                        sites[rows], chambers, rounding)
         v_lo = vals[:ys[0].size].reshape(boxes.size, LOW_Y, -1)
         v_hi = vals[ys[0].size:].reshape(boxes.size, HIGH_Y, -1)
         share = (half / height[boxes])[:, None]

@@ -31,8 +31,9 @@ import numpy as np
 from renderers import Scene, algebra, quadrature
 from renderers.assumptions import normalizing_exponent
 from renderers.camera import pixel_centres
-from renderers.chambers import light_bit
+from renderers.chambers import light_bit, lit_of, surface_of
 from renderers.exact import Oracle, Surd, sign, sign_surd
+from renderers.rounding import shading_radius
 from renderers.symbolic import shade_points
 
 from ._core import count_decided
@@ -165,6 +166,27 @@ def _clipped(scene, x, y):
     return np.clip(np.nan_to_num(colour), 0.0, 1.0), code
 
 
+def _clipped_rounding(scene) -> quadrature.Rounding:
+    """How far each clipped value may be from the exact image's: where float64 intervals certify the point's
+    chamber (or a whole segment's: the intervals then hold every point of it) and it is the one its float code
+    names, the value is that chamber's formula rounded, within
+    :func:`renderers.rounding.shading_radius` (clipping moves no two values further apart); elsewhere it may be
+    another chamber's, and both lie in [0, 1] per channel."""
+    n = len(scene.spheres)
+
+    def radius(x, y, code):
+        lit = np.zeros(code.shape + (len(scene.lights),), dtype=bool)
+        for l in range(len(scene.lights)):
+            lit[..., l] = lit_of(code, n, l).astype(bool)
+        return shading_radius(scene, x, y, surface_of(code, n) - 1, lit)
+
+    def certain(x0, x1, y, code):
+        certified, unsure = _interval_codes(scene, Interval(x0, x1), Interval.point(y))
+        return ~unsure & (certified == code)
+
+    return quadrature.Rounding(radius, certain, span=1.0)
+
+
 def pixel_averages(scene, width: int, height: int, pixels: list[tuple[int, int]], *, tol: float = 1e-10,
                    errors: bool = False):
     """(len(pixels), 3): the average of the clipped image over each pixel (j, i), independently of the derivative
@@ -180,7 +202,8 @@ def pixel_averages(scene, width: int, height: int, pixels: list[tuple[int, int]]
     j = np.array([p[0] for p in pixels])
     i = np.array([p[1] for p in pixels])
     values, error = quadrature.box_averages(lambda x, y: _clipped(scene, x, y), xs[i] - hx / 2, xs[i] + hx / 2,
-                                            ys[j] - hy / 2, ys[j] + hy / 2, tol)
+                                            ys[j] - hy / 2, ys[j] + hy / 2, tol,
+                                            rounding=_clipped_rounding(scene))
     return (values, error) if errors else values
 
 

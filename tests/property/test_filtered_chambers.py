@@ -17,6 +17,7 @@ from hypothesis import strategies as st
 
 from renderers import Light, Scene, Sphere, surface_of
 from renderers.exact import Oracle
+from renderers.symbolic import shade_points
 from tests._budget import examples
 from theorems import oracles
 from theorems._core import counting_decisions
@@ -95,3 +96,26 @@ def test_the_stages_are_counted_per_pixel_inside_a_counting_block_and_nowhere_el
     assert sum(decided.values()) == 120 and sum(inner.values()) == 9
     assert decided[oracles.EXACT_STAGE] == int(got.exact.sum())
     oracles.chambers(scene, 3, 3)  # outside any block: counted nowhere, and no error
+
+
+@settings(max_examples=examples(0.02))
+@given(st.one_of(silhouette_pixel_scenes(), shadow_pixel_scenes()), st.floats(2.0 ** -40, 0.5), st.booleans())
+def test_a_segment_the_pixel_averages_certify_lies_in_one_exact_chamber(case: BoundaryPixel, half: float,
+                                                                       through: bool):
+    # the segment [xc - d, xc + d] on the row of a pixel a boundary passes through (its centre, or a quarter pixel
+    # off it), and a point: where the box rule's rounding bound calls one certain, the exact chamber is the one
+    # the float code names at every point of it
+    norm = case.scene.normalized()
+    xs, ys = oracles.pixel_centres(norm, case.width, case.height)
+    j, i = case.pixel
+    step = xs[1] - xs[0]
+    xc, y = xs[i] + (0.0 if through else 0.25 * step), np.array([ys[j]])
+    x0, x1 = np.array([xc - half * step]), np.array([xc + half * step])
+    code = shade_points(norm, np.array([xc]), y)[1]
+    certain = oracles._clipped_rounding(norm).certain
+    oracle = Oracle(norm)
+    points = np.clip(x0 + (x1 - x0) * np.linspace(0.0, 1.0, 9), x0, x1)
+    if certain(x0, x1, y, code)[0]:
+        assert all(oracle.decide(float(x), float(y[0])).code == code[0] for x in points)
+    if certain(np.array([xc]), np.array([xc]), y, code)[0]:
+        assert oracle.decide(float(xc), float(y[0])).code == code[0]

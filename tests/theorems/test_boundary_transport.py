@@ -5,7 +5,8 @@ from __future__ import annotations
 import numpy as np
 
 import theorems
-from theorems import boundary_transport
+from renderers import Light, Scene, Shading, Sphere, derivatives
+from theorems import boundary_transport, oracles
 
 
 def test_interior_pixels_are_those_whose_chamber_every_map_and_neighbour_shares():
@@ -27,3 +28,46 @@ def test_the_first_order_control_rejects_with_the_half_rate_of_its_statement():
     assert "G_theta / 2" in control.statement
     assert theorems.run_control(control) == ("the first-order expansion is not G + h G_theta: "
                                              "h*Derivative(G(theta), theta)/2")
+
+
+#: a drawn case of Cell 6 whose small sphere's silhouette is tangent to a line of the box rule inside a boundary
+#: pixel: along lines that near the tangency its sliver's values are rounding noise, and its chamber undecided
+GRAZING_SLIVER = boundary_transport.Case(Scene(
+    e=0.13262833370884697,
+    spheres=(Sphere("A", (-0.001069679319933752, 0.0017772030499206579, -0.22851581341568702), 0.003978850011528967,
+                    (8.598776668508196e-254, 0.07333389437403605, 0.8544820076219946)),),
+    lights=(Light((0.2285169541665813, 0.2928332176195879, 0.3627640755851706),
+                  (0.17530332684069164, 0.9761199641180089, 2.831430882052396e-268), "L1"),),
+    shading=Shading((0.9999999999999999, 0.4265724345586256, 4.191811386778407e-81), 3.484564424278528e-60,
+                    0.8598227862917001, 0.29716345510737835, 32.0, "blinn")), "A.center.y")
+
+
+def test_the_reference_pixel_averages_stop_halving_where_only_rounding_is_left(monkeypatch):
+    # check (c)'s reference integrates four moved frames' boundary pixels; with the values' rounding declared,
+    # the noise of a grazed sliver is not halved to the deepest level (4.1 million points; without it 569 million,
+    # a minute), and the check still holds within its bound
+    case = GRAZING_SLIVER
+    deriv = derivatives.derivative(case.scene, case.parameter, boundary_transport.SIZE)
+    pixels = boundary_transport.boundary_pixels(deriv)
+    evaluated = [0]
+    shade = oracles.shade_points
+
+    def counting(scene, x, y):
+        evaluated[0] += x.size
+        return shade(scene, x, y)
+
+    monkeypatch.setattr(oracles, "shade_points", counting)
+    assert boundary_transport.check_total(case, deriv, pixels)
+    assert evaluated[0] <= 20_000_000, f"{evaluated[0]:,} points"
+
+
+def test_a_scene_without_lights_has_its_pixel_averages_bounded_too():
+    # the deep profile's case: the ambient term alone, the rounding bound of no light's term
+    case = boundary_transport.Case(Scene(
+        e=0.07961159468551518,
+        spheres=(Sphere("A", (0.0007117705811441937, -1.4483705788667385e-286, -0.0041155504217274584),
+                        0.0007171215348509959, (1e-08, 0.04199082490571949, 1.401298464324817e-45)),),
+        lights=(),
+        shading=Shading((0.0001, 0.0, 0.0), 0.01804820144197783, 0.19583194818815763, 0.0, 32.0, "blinn")),
+        "A.center.z")
+    assert boundary_transport.check_case(case)[0]

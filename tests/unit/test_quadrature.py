@@ -165,3 +165,74 @@ def test_the_many_level_descent_gives_the_brackets_of_one_halving_per_call_bit_f
     # and the call budget is kept: no call over it, except one level of every bracket at once
     assert all(n <= max(budget, inside.size) for n in calls), (calls, budget)
     assert len(calls) <= levels
+
+
+#: rounding-sized noise: a deterministic function of the point, oscillating far below any piece the rule can
+#: afford (a period of 6e-7), of amplitude NOISE, where the line tolerance asks for a tenth of it
+NOISE = 1e-9
+
+
+def noisy_square(counter: list[int]):
+    """x^2 along a line plus NOISE sin(1e7 x), one chamber; ``counter`` counts the points evaluated."""
+    def f(x, y):
+        counter[0] += x.size
+        return (x * x + NOISE * np.sin(1e7 * x))[:, None], np.zeros(x.size, dtype=np.int64)
+    return f
+
+
+def rounding_of(radius: float, certain=lambda x0, x1, y, code: np.ones(x0.shape, dtype=bool)) -> quadrature.Rounding:
+    return quadrature.Rounding(lambda x, y, code: np.full(x.shape, radius), certain, span=1.0)
+
+
+def test_values_noisier_than_the_tolerance_stop_the_halving_once_their_rounding_explains_the_orders_difference():
+    one = np.array([0.0]), np.array([1.0])
+    plain, declared = [0], [0]
+    _, _ = quadrature.line_integrals(noisy_square(plain), *one, np.array([0.5]), 1e-11)
+    got, err = quadrature.line_integrals(noisy_square(declared), *one, np.array([0.5]), 1e-11,
+                                         rounding=rounding_of(NOISE))
+    exact = 1.0 / 3.0 + NOISE * (1.0 - math.cos(1e7)) / 1e7
+    assert abs(got[0, 0] - exact) <= err[0, 0], f"off by {abs(got[0, 0] - exact):.3g}, estimate {err[0, 0]:.3g}"
+    # the estimate: the orders' difference (at most the tolerance and both orders' rounding) and twice the rounding
+    assert err[0, 0] <= 6 * NOISE + 1e-11
+    assert declared[0] * 10 <= plain[0], f"{declared[0]} points with the rounding declared, {plain[0]} without"
+
+
+def test_values_declared_exact_leave_the_halving_as_it_was():
+    one = np.array([0.0]), np.array([1.0])
+    plain, declared = [0], [0]
+    want = quadrature.line_integrals(noisy_square(plain), *one, np.array([0.5]), 1e-11)
+    got = quadrature.line_integrals(noisy_square(declared), *one, np.array([0.5]), 1e-11,
+                                    rounding=rounding_of(0.0))
+    assert declared[0] == plain[0]
+    assert all(np.array_equal(g, w) for g, w in zip(got, want, strict=True))
+
+
+#: a chamber boundary within rounding, exaggerated: the code flips between 0 and 1 at random in a band this wide
+#: about x = C (the exact chamber changes at C)
+BAND, C = 1e-3, 0.3
+
+
+def undecided_step(counter: list[int]):
+    """The indicator of x > C, undecided (a deterministic coin per point) within BAND / 2 of C."""
+    def f(x, y):
+        counter[0] += x.size
+        coin = (np.floor(np.abs(np.sin(x * 1e13)) * 1e6) % 2).astype(bool)
+        inside = np.where(np.abs(x - C) < BAND / 2, coin, x > C)
+        return inside.astype(np.float64)[:, None], inside.astype(np.int64)
+    return f
+
+
+def uncertain_near_c(x0, x1, y, code):
+    """Certain where the segment keeps out of the band."""
+    return (x1 < C - BAND / 2) | (x0 > C + BAND / 2)
+
+
+def test_a_chamber_boundary_within_rounding_is_bounded_by_the_values_span_where_no_chamber_is_certain():
+    one = np.array([0.0]), np.array([1.0])
+    plain, declared = [0], [0]
+    quadrature.line_integrals(undecided_step(plain), *one, np.array([0.5]), 1e-11)
+    got, err = quadrature.line_integrals(undecided_step(declared), *one, np.array([0.5]), 1e-11,
+                                         rounding=rounding_of(0.0, uncertain_near_c))
+    # the band's pieces are accepted on the span: both orders' weights, doubled, over at most the band's share
+    assert abs(got[0, 0] - (1.0 - C)) <= err[0, 0] <= 6 * BAND, f"got {got[0, 0]!r}, estimate {err[0, 0]:.3g}"
+    assert declared[0] * 10 <= plain[0], f"{declared[0]} points with the rounding declared, {plain[0]} without"
