@@ -374,9 +374,12 @@ def line_integrals(f: Integrand, x0: np.ndarray, x1: np.ndarray, ys: np.ndarray,
     of a hit point cancels, and its values step by 1e-10 where the tolerance asks 1e-11; the rule halved every
     piece of such a sliver to the deepest level, a minute per pixel).  Its error estimate is then the
     difference and twice that rounding, a bound on its distance from the exact values' integral as far as the
-    two orders estimate it.  The rounding is consulted only on a line whose open pieces outnumber two per
-    piece it began with, more than the singular ends of its pieces keep open: halving converges everywhere
-    else, and certifying chambers costs about fifty evaluations of the integrand a point."""
+    two orders estimate it.  The rounding is consulted only on a line whose open pieces outnumber four per
+    piece it began with: the singular ends of its pieces keep two open per level, a kink inside one (a colour
+    clipped) one or two more, and noise doubles them at every level.  Halving converges everywhere else, and
+    certifying chambers costs about fifty evaluations of the integrand a point (at two per piece, Cell 6's
+    ordinary cases took up to a third longer; at four they take as long as without it, and its grazing case
+    evaluates 5.5 million points instead of 4.1)."""
     a, b, owner = _breakpoints(chambers or _codes_of(f), x0, x1, ys, extra)
     first = np.bincount(owner, minlength=len(ys))
     depth = np.zeros(a.shape, dtype=np.int64)
@@ -399,8 +402,8 @@ def line_integrals(f: Integrand, x0: np.ndarray, x1: np.ndarray, ys: np.ndarray,
         share = (b - a) / width[owner]
         over = diff.max(axis=1) > atol * share  # a NaN is not halved
         noise = np.zeros(a.size)
-        if rounding is not None:  # only on the lines whose open pieces outnumber two per piece they began with
-            crowded = np.bincount(owner[over], minlength=len(ys)) > 2 * first
+        if rounding is not None:  # only on the lines whose open pieces outnumber four per piece they began with
+            crowded = np.bincount(owner[over], minlength=len(ys)) > 4 * first
             failed = np.flatnonzero(over & crowded[owner])
         if rounding is not None and failed.size:
             gap = (diff[failed] - atol * share[failed][:, None]).max(axis=1)
