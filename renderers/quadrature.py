@@ -371,8 +371,8 @@ def line_integrals(f: Integrand, x0: np.ndarray, x1: np.ndarray, ys: np.ndarray,
 
     With ``rounding``, a piece whose two orders differ by no more than the tolerance and their own rounding is
     not halved: no halving resolves the noise of the values themselves (near a tangency the float evaluation
-    of a hit point cancels, and its values step by 1e-10 where the tolerance asks 1e-11; the rule halved every
-    piece of such a sliver to the deepest level, a minute per pixel).  Its error estimate is then the
+    of a hit point cancels, and its values step by 1e-10 where the tolerance asks 1e-11; without a rounding the
+    rule halves every piece of such a sliver to the deepest level, a minute per pixel).  Its error estimate is then the
     difference and twice that rounding, a bound on its distance from the exact values' integral as far as the
     two orders estimate it.  The rounding is consulted only on a line whose open pieces outnumber four per
     piece it began with: the singular ends of its pieces keep two open per level, a kink inside one (a colour
