@@ -337,22 +337,23 @@ def _explained(rounding: Rounding, nodes: dict[int, tuple[np.ndarray, np.ndarray
     (the rest: 0).
 
     The radius alone is tried first, as if every node's chamber were certain (cheap).  Only the pieces it would
-    explain, and those whose nodes do not share one code (a chamber change within rounding, which no radius
-    explains), are then bounded properly: a piece certified whole keeps the radius at every node; in the others
-    each node is certified on its own, the span standing in at each node that is not."""
+    explain, and those whose nodes (of both orders) do not share one code (a chamber change within rounding,
+    which no radius explains), are then bounded properly: a piece certified whole in its nodes' one chamber
+    keeps the radius at every node; in the others each node is certified on its own, the span standing in at
+    each node that is not."""
     def radius(x, y, code):
         return np.minimum(rounding.radius(x, y, code), rounding.span)
 
     def pointwise(x, y, code):
         return np.where(rounding.certain(x, x, y, code), radius(x, y, code), rounding.span)
 
-    high = nodes[HIGH][2].reshape(-1, HIGH)[failed]
-    mixed = (high != high[:, :1]).any(axis=1)
-    hopeful = mixed | ~(gap > _rules_rounding(radius, nodes, failed, share))  # a NaN is not hopeful
+    codes = np.concatenate([nodes[n][2].reshape(-1, n)[failed] for n in (LOW, HIGH)], axis=1)
+    mixed = (codes != codes[:, :1]).any(axis=1)
+    hopeful = mixed | (gap <= _rules_rounding(radius, nodes, failed, share))  # a NaN is not hopeful
     floor = np.zeros(failed.size)
     a, b, y = (v[failed] for v in pieces)
     whole = hopeful & ~mixed
-    whole[whole] = rounding.certain(a[whole], b[whole], y[whole], high[whole, 0])
+    whole[whole] = rounding.certain(a[whole], b[whole], y[whole], codes[whole, 0])
     floor[whole] = _rules_rounding(radius, nodes, failed[whole], share)
     apart = hopeful & ~whole
     floor[apart] = _rules_rounding(pointwise, nodes, failed[apart], share)
@@ -371,15 +372,15 @@ def line_integrals(f: Integrand, x0: np.ndarray, x1: np.ndarray, ys: np.ndarray,
 
     With ``rounding``, a piece whose two orders differ by no more than the tolerance and their own rounding is
     not halved: no halving resolves the noise of the values themselves (near a tangency the float evaluation
-    of a hit point cancels, and its values step by 1e-10 where the tolerance asks 1e-11; without a rounding the
-    rule halves every piece of such a sliver to the deepest level, a minute per pixel).  Its error estimate is then the
-    difference and twice that rounding, a bound on its distance from the exact values' integral as far as the
-    two orders estimate it.  The rounding is consulted only on a line whose open pieces outnumber four per
-    piece it began with: the singular ends of its pieces keep two open per level, a kink inside one (a colour
-    clipped) one or two more, and noise doubles them at every level.  Halving converges everywhere else, and
-    certifying chambers costs about fifty evaluations of the integrand a point (at two per piece, Cell 6's
-    ordinary cases took up to a third longer; at four they take as long as without it, and its grazing case
-    evaluates 5.5 million points instead of 4.1)."""
+    of a hit point cancels, and its values step by 1e-10 where the tolerance asks 1e-11; without a rounding
+    the rule halves every piece of such a sliver to the deepest level, a minute per pixel).  Its error
+    estimate is then the difference and twice that rounding, a bound on its distance from the exact values'
+    integral as far as the two orders estimate it.  The rounding is consulted only on a line whose open pieces
+    outnumber four per piece it began with: the singular ends of its pieces keep two open per level, a kink
+    inside one (a colour clipped) one or two more, and noise doubles them at every level.  Halving converges
+    everywhere else, and certifying chambers costs about fifty evaluations of the integrand a point (at two per
+    piece, Cell 6's ordinary cases took up to a third longer; at four they take as long as without it, and its
+    grazing case evaluates 5.3 million points instead of about 4)."""
     a, b, owner = _breakpoints(chambers or _codes_of(f), x0, x1, ys, extra)
     first = np.bincount(owner, minlength=len(ys))
     depth = np.zeros(a.shape, dtype=np.int64)
@@ -405,10 +406,10 @@ def line_integrals(f: Integrand, x0: np.ndarray, x1: np.ndarray, ys: np.ndarray,
         if rounding is not None:  # only on the lines whose open pieces outnumber four per piece they began with
             crowded = np.bincount(owner[over], minlength=len(ys)) > 4 * first
             failed = np.flatnonzero(over & crowded[owner])
-        if rounding is not None and failed.size:
-            gap = (diff[failed] - atol * share[failed][:, None]).max(axis=1)
-            explained, noise[failed] = _explained(rounding, nodes_of, failed, gap, share, (a, b, ys[owner]))
-            over[failed[explained]] = False
+            if failed.size:
+                gap = (diff[failed] - atol * share[failed][:, None]).max(axis=1)
+                explained, noise[failed] = _explained(rounding, nodes_of, failed, gap, share, (a, b, ys[owner]))
+                over[failed[explained]] = False
         done = ~over | (depth >= depth_x)
         if 2 * int((~done).sum()) > MAX_PIECES:
             done[:] = True

@@ -194,8 +194,10 @@ def pixel_averages(scene, width: int, height: int, pixels: list[tuple[int, int]]
 
     The image is the reference backend's values (:func:`renderers.symbolic.shade_points`, whose point kernel
     gives them bit for bit, clipped as a frame is), its chambers give the breakpoints, and
-    :func:`renderers.quadrature.box_averages` integrates it to ``tol``: the image is continuous inside a chamber and goes like sqrt(distance) at a silhouette.  The scene is the one the
-    renderers evaluate (normalized); no curve function, gradient or derivative enters.
+    :func:`renderers.quadrature.box_averages` integrates it to ``tol``: the image is continuous inside a chamber
+    and goes like sqrt(distance) at a silhouette.  The values' rounding is declared to it
+    (:func:`_clipped_rounding`), so that it stops halving where only rounding is left.  The scene is the one
+    the renderers evaluate (normalized); no curve function, gradient or derivative enters.
     """
     xs, ys = pixel_centres(scene, width, height)
     hx, hy = xs[1] - xs[0], ys[0] - ys[1]

@@ -44,7 +44,7 @@ GRAZING_SLIVER = boundary_transport.Case(Scene(
 
 def test_the_reference_pixel_averages_stop_halving_where_only_rounding_is_left(monkeypatch):
     # check (c)'s reference integrates four moved frames' boundary pixels; with the values' rounding declared,
-    # the noise of a grazed sliver is not halved to the deepest level (5.5 million points; without it 569 million,
+    # the noise of a grazed sliver is not halved to the deepest level (5.3 million points; without it 569 million,
     # a minute), and the check still holds within its bound
     case = GRAZING_SLIVER
     deriv = derivatives.derivative(case.scene, case.parameter, boundary_transport.SIZE)
