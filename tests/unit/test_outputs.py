@@ -15,6 +15,7 @@ import pytest
 
 from reports._files import MANIFEST, OutputError, replace_folder
 from reports.cli import main
+from tests._processes import HAS_PROC, PARENT, processes
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -182,31 +183,18 @@ def test_sigterm_during_a_report_leaves_nothing_behind(tmp_path):
     assert sorted(p.name for p in tmp_path.iterdir()) == []
 
 
-def _children(pid: int) -> list[int]:
-    """The processes whose parent is ``pid`` (Linux's /proc)."""
-    out = []
-    for entry in Path("/proc").iterdir():
-        if entry.name.isdigit():
-            try:
-                fields = (entry / "stat").read_text().rsplit(")", 1)[1].split()
-            except OSError:  # ended meanwhile
-                continue
-            if int(fields[1]) == pid:
-                out.append(int(entry.name))
-    return out
-
-
 @pytest.mark.slow
-@pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="reads the process tree from Linux's /proc")
+@pytest.mark.skipif(not HAS_PROC, reason="reads the process tree from Linux's /proc")
 @pytest.mark.parametrize("signum", [signal.SIGTERM, signal.SIGINT], ids=["SIGTERM", "SIGINT"])
 def test_a_signal_while_the_report_s_sections_run_side_by_side_ends_it_at_once_and_every_worker_with_it(tmp_path,
                                                                                                        signum):
     proc = subprocess.Popen([sys.executable, "-m", "reports", "report", "--quick", "--out", str(tmp_path / "r")],
                             cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     deadline = time.time() + 120
-    while len(_children(proc.pid)) < 2 and time.time() < deadline:  # the pool's workers (and its resource tracker)
+    # the pool's workers (and its resource tracker)
+    while len(processes(PARENT, proc.pid)) < 2 and time.time() < deadline:
         time.sleep(0.2)
-    workers = _children(proc.pid)
+    workers = processes(PARENT, proc.pid)
     assert len(workers) >= 2, "the report never started its side-by-side workers"
     time.sleep(3)  # well into the tasks: a pool that waits for its running tasks would take minutes
     proc.send_signal(signum)

@@ -26,6 +26,7 @@ import pytest
 from reports import _files
 from reports._files import atomic_outputs
 from reports._signals import Interrupted, interruptible
+from tests._processes import HAS_PROC, SESSION, processes
 
 ROOT = Path(__file__).resolve().parents[2]
 PNG = b"\x89PNG\r\n\x1a\n"
@@ -229,21 +230,7 @@ sys.exit("the pool ran to its end: the signal was lost")
 """
 
 
-def _session(sid: int) -> list[int]:
-    """The processes of session ``sid`` (Linux's /proc)."""
-    out = []
-    for entry in Path("/proc").iterdir():
-        if entry.name.isdigit():
-            try:
-                fields = (entry / "stat").read_text().rsplit(")", 1)[1].split()
-            except OSError:  # ended meanwhile
-                continue
-            if int(fields[3]) == sid:
-                out.append(int(entry.name))
-    return out
-
-
-@pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="reads the process tree from Linux's /proc")
+@pytest.mark.skipif(not HAS_PROC, reason="reads the process tree from Linux's /proc")
 @pytest.mark.parametrize("send", ["parent", "group"])
 @pytest.mark.parametrize("signum", [signal.SIGTERM, signal.SIGINT], ids=["SIGTERM", "SIGINT"])
 def test_a_signal_as_a_report_s_workers_start_ends_it_with_one_line_and_no_process_left(signum, send):
@@ -253,6 +240,6 @@ def test_a_signal_as_a_report_s_workers_start_ends_it_with_one_line_and_no_proce
     assert proc.returncode == 128 + signum, err
     assert err.strip() == f"symrender: interrupted by {signal.Signals(signum).name}; no output was written", err
     deadline = time.time() + 10  # the resource tracker ends when it sees the parent gone
-    while _session(proc.pid) and time.time() < deadline:
+    while processes(SESSION, proc.pid) and time.time() < deadline:
         time.sleep(0.1)
-    assert _session(proc.pid) == []
+    assert processes(SESSION, proc.pid) == []
