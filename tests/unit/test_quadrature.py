@@ -173,10 +173,11 @@ NOISE = 1e-9
 
 
 def noisy_square(counter: list[int]):
-    """x^2 along a line plus NOISE sin(1e7 x), one chamber; ``counter`` counts the points evaluated."""
+    """x^2 along a line, its values off by NOISE (1 + sin(1e7 x)), within 2 NOISE of it and biased (their
+    integral is NOISE above the exact 1/3); one chamber; ``counter`` counts the points evaluated."""
     def f(x, y):
         counter[0] += x.size
-        return (x * x + NOISE * np.sin(1e7 * x))[:, None], np.zeros(x.size, dtype=np.int64)
+        return (x * x + NOISE * (1.0 + np.sin(1e7 * x)))[:, None], np.zeros(x.size, dtype=np.int64)
     return f
 
 
@@ -189,11 +190,12 @@ def test_values_noisier_than_the_tolerance_stop_the_halving_once_their_rounding_
     plain, declared = [0], [0]
     _, _ = quadrature.line_integrals(noisy_square(plain), *one, np.array([0.5]), 1e-11)
     got, err = quadrature.line_integrals(noisy_square(declared), *one, np.array([0.5]), 1e-11,
-                                         rounding=rounding_of(NOISE))
-    exact = 1.0 / 3.0 + NOISE * (1.0 - math.cos(1e7)) / 1e7
-    assert abs(got[0, 0] - exact) <= err[0, 0], f"off by {abs(got[0, 0] - exact):.3g}, estimate {err[0, 0]:.3g}"
-    # the estimate: the orders' difference (at most the tolerance and both orders' rounding) and twice the rounding
-    assert err[0, 0] <= 6 * NOISE + 1e-11
+                                         rounding=rounding_of(2 * NOISE))
+    # the estimate covers the distance from the exact function's integral, the values' bias included
+    off = abs(got[0, 0] - 1.0 / 3.0)
+    assert off <= err[0, 0], f"off the exact 1/3 by {off:.3g}, estimate {err[0, 0]:.3g}"
+    # and it is the orders' difference (at most the tolerance and both orders' rounding) and twice the rounding
+    assert err[0, 0] <= 12 * NOISE + 1e-11
     assert declared[0] * 10 <= plain[0], f"{declared[0]} points with the rounding declared, {plain[0]} without"
 
 
