@@ -2,15 +2,26 @@
 
 Public surface::
 
-    from renderers import Scene, render, census
+    from renderers import Scene, render, census, derivative
     frame = render(Scene.default(), 256)                        # symbolic: the fused backend, certified shadows
     frame.image, frame.chambers, frame.backend, frame.effects.describe()
     ledger = census(render(Scene.default(), 256, method="numeric"), frame)
     d = derivative(Scene.default(), "B.center.x", 128)          # Cell 6: d.smooth, d.boundary, d.total, d.swept(h)
 
-Building blocks for theorem modules and tools live in the submodules named in
-``docs/extending.md`` (``renderers.algebra``, ``renderers.expressions``,
-``renderers.shadow``, ``renderers.exact``, ...).
+The stages, each a subpackage, in the order a frame passes them (each imports only those above it):
+
+* :mod:`renderers.formulas`: each formula of the chapter once, for any arithmetic, and float64's error model;
+* :mod:`renderers.machine`: what this machine gives a render: memory, cores, the compiled-kernel cache;
+* :mod:`renderers.scene`: the scene model, its standing assumptions, the camera and the scale layouts;
+* :mod:`renderers.effects`: which effects a scene calls for, the plan, the cull bounds and rounding radii;
+* :mod:`renderers.predicates`: the shadow and camera-ray tests, and the exact oracle renderer;
+* :mod:`renderers.numeric` and :mod:`renderers.symbolic`: the renderers, each giving a :class:`Frame`;
+* :mod:`renderers.audit`: a frame against the exact oracle (the census) and the chamber boundaries;
+* :mod:`renderers.derivatives`: Cell 6, the image's derivatives with visibility, and their quadrature.
+
+``render`` (``renderers/_render.py``) is the pipeline read top-down: check the scene, check the memory,
+normalize, and hand it to the method's renderer.  Theorem modules and tools import the building blocks
+from their stage (``docs/extending.md``, ``docs/architecture.md``).
 
 The names below are loaded on first use (PEP 562): ``import renderers`` and
 ``methods()`` cost no numba, sympy or mpmath, so the command line starts at once.
@@ -21,17 +32,14 @@ from __future__ import annotations
 from importlib import import_module
 from typing import TYPE_CHECKING, Any
 
-#: each public name -> the submodule that defines it
+#: each public name -> the module that defines it
 _HOME = {
-    "cache_problem": "_cache", "cache_root": "_cache",
-    "DEFAULT_METHOD": "_render", "method_options": "_render", "methods": "_render", "register_method": "_render", "render": "_render",
-    "Census": "_census", "OracleComparison": "_census", "against_oracle": "_census", "census": "_census",
-    "PALETTE_2x2": "chambers", "chamber_colours": "chambers", "light_bit": "chambers", "lit_of": "chambers",
-    "surface_of": "chambers",
-    "Derivative": "derivatives", "derivative": "derivatives", "parameters": "derivatives",
-    "InvalidArgument": "errors", "SceneError": "errors", "Violation": "errors",
+    "methods": "_render", "render": "_render",
+    "Census": "audit.census", "census": "audit.census",
+    "Derivative": "derivatives.image", "derivative": "derivatives.image",
+    "InvalidArgument": "errors", "SceneError": "errors",
     "Frame": "frame",
-    "Effects": "scene", "Light": "scene", "Scene": "scene", "Shading": "scene", "Sphere": "scene",
+    "Light": "scene.model", "Scene": "scene.model", "Sphere": "scene.model",
 }
 
 
@@ -49,42 +57,12 @@ def __dir__() -> list[str]:
 
 
 if TYPE_CHECKING:
-    from ._cache import cache_problem, cache_root
-    from ._census import Census, OracleComparison, against_oracle, census
-    from ._render import DEFAULT_METHOD, method_options, methods, register_method, render
-    from .chambers import PALETTE_2x2, chamber_colours, light_bit, lit_of, surface_of
-    from .derivatives import Derivative, derivative, parameters
-    from .errors import InvalidArgument, SceneError, Violation
+    from ._render import methods, render
+    from .audit.census import Census, census
+    from .derivatives.image import Derivative, derivative
+    from .errors import InvalidArgument, SceneError
     from .frame import Frame
-    from .scene import Effects, Light, Scene, Shading, Sphere
+    from .scene.model import Light, Scene, Sphere
 
-__all__ = [
-    "DEFAULT_METHOD",
-    "Census",
-    "Derivative",
-    "Effects",
-    "Frame",
-    "InvalidArgument",
-    "Light",
-    "OracleComparison",
-    "PALETTE_2x2",
-    "Scene",
-    "SceneError",
-    "Shading",
-    "Sphere",
-    "Violation",
-    "against_oracle",
-    "cache_problem",
-    "cache_root",
-    "census",
-    "chamber_colours",
-    "derivative",
-    "light_bit",
-    "lit_of",
-    "method_options",
-    "methods",
-    "parameters",
-    "register_method",
-    "render",
-    "surface_of",
-]
+__all__ = ["Census", "Derivative", "Frame", "InvalidArgument", "Light", "Scene", "SceneError", "Sphere", "census",
+           "derivative", "methods", "render"]

@@ -7,19 +7,19 @@ from dataclasses import replace
 from importlib import import_module
 from typing import Any
 
-from ._memory import check_memory
-from .camera import check_size
 from .errors import InvalidArgument
 from .frame import Frame
-from .scene import Scene
+from .machine.memory import check_memory
+from .scene.camera import check_size
+from .scene.model import Scene
 
 #: the built-in methods: name -> (module, function, the options it takes).  A module is imported on the
 #: method's first render, so asking what the methods are costs no numba, sympy or mpmath.
 BUILTIN = {
-    "numeric-loop": ("numeric", "render_loop", ()),
-    "numeric": ("numeric", "render_vectorized", ("shadow",)),
-    "symbolic": ("symbolic", "render_symbolic", ("assembly", "shadow", "plan", "cull", "backend", "threads")),
-    "exact": ("exact", "render_exact", ("progress",)),
+    "numeric-loop": ("numeric.baseline", "render_loop", ()),
+    "numeric": ("numeric.baseline", "render_vectorized", ("shadow",)),
+    "symbolic": ("symbolic.renderer", "render_symbolic", ("assembly", "shadow", "plan", "cull", "backend", "threads")),
+    "exact": ("predicates.exact", "render_exact", ("progress",)),
 }
 #: the method ``render`` uses when none is named: the fused kernel where numba is present, certified shadows
 DEFAULT_METHOD = "symbolic"

@@ -14,8 +14,11 @@ from collections.abc import Callable, Iterator
 
 import numpy as np
 
-from . import derivatives, fused, shadow, symbolic
-from .scene import Scene
+from .derivatives import image as derivatives
+from .predicates import shadow
+from .scene.model import Scene
+from .symbolic import fused
+from .symbolic import renderer as symbolic
 
 
 def _tile_kernel() -> None:

@@ -8,15 +8,15 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from .scene import Scene
+from .scene.model import Scene
 
 if TYPE_CHECKING:  # only for the annotation: the effects analysis sits above the Frame
-    from .effects import EffectsReport
+    from .effects.analysis import EffectsReport
 
 
 @dataclass(frozen=True, eq=False)
 class Frame:
-    """``image`` is (H, W, 3) float64 in [0, 1]; ``chambers`` is (H, W) int64 (:mod:`renderers.chambers`).
+    """``image`` is (H, W, 3) float64 in [0, 1]; ``chambers`` is (H, W) int64 (:mod:`renderers.formulas.chambers`).
 
     ``options`` are the options the renderer ran with (for the symbolic
     renderer ``options["backend"]`` says which backend ran); ``stats`` holds

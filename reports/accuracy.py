@@ -35,7 +35,10 @@ from typing import Any
 import mpmath
 import numpy as np
 
-from renderers import Scene, against_oracle, algebra, render, shadow
+from renderers import Scene, render
+from renderers.audit.census import against_oracle
+from renderers.formulas import algebra
+from renderers.predicates import shadow
 from theorems.inputs import families as fam
 
 from . import timing

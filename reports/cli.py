@@ -19,9 +19,10 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import NoReturn
 
-from renderers import DEFAULT_METHOD, InvalidArgument, Scene, cache_problem, method_options, methods
-from renderers._cache import threads_problem
+from renderers import InvalidArgument, Scene, methods
+from renderers._render import DEFAULT_METHOD, method_options
 from renderers.errors import shown
+from renderers.machine.cache import cache_problem, threads_problem
 
 from ._files import OutputError, atomic_outputs, check_folder, png_bytes, to_uint8
 from ._signals import Interrupted, interrupted_message, interruptible, outputs_written, raised_signal, stop_raising
@@ -101,7 +102,7 @@ def _warm_kernels(steps: int | None = None) -> list[tuple[str, float]]:
 
 
 def cmd_warm(args: argparse.Namespace) -> int:
-    from renderers import cache_root
+    from renderers.machine.cache import cache_root
 
     t0 = time.perf_counter()
     for name, seconds in _warm_kernels():
@@ -111,9 +112,10 @@ def cmd_warm(args: argparse.Namespace) -> int:
 
 
 def cmd_render(args: argparse.Namespace) -> int:
-    from renderers import _warm, chamber_colours, render
-    from renderers._memory import check_memory
-    from renderers.effects import analyse
+    from renderers import _warm, render
+    from renderers.effects.analysis import analyse
+    from renderers.formulas.chambers import chamber_colours
+    from renderers.machine.memory import check_memory
 
     scene = toggled(load_scene(args.scene), args)
     width, height = _size(args, 256)
@@ -159,7 +161,7 @@ def cmd_render(args: argparse.Namespace) -> int:
 
 def cmd_derivative(args: argparse.Namespace) -> int:
     from renderers import derivative
-    from renderers.derivatives import validate
+    from renderers.derivatives.image import validate
 
     from . import figures
 

@@ -14,7 +14,7 @@ from __future__ import annotations
 import numpy as np
 
 from renderers import Scene, render
-from renderers import derivatives as dv
+from renderers.derivatives import image as dv
 from theorems import oracles
 from theorems.boundary_transport import AVERAGE_STEP, Case, fd_step, interior_pixels, transport_reference
 

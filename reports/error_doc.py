@@ -22,8 +22,8 @@ from collections.abc import Callable
 from dataclasses import dataclass, replace
 from pathlib import Path
 
-from renderers import Effects, Light, Scene, SceneError, Shading, Sphere
-from renderers.scene import MAX_SCENE_BYTES
+from renderers import Light, Scene, SceneError, Sphere
+from renderers.scene.model import MAX_SCENE_BYTES, Effects, Shading
 
 CHAPTER3 = Path(__file__).resolve().parents[1] / "scenes" / "chapter3.toml"
 
@@ -267,8 +267,8 @@ def document() -> str:
     parts = [HEADER, "## In a scene file\n\nEach edit is made to `scenes/chapter3.toml`.\n"]
     parts += [file_block(c, text) for c in FILE_CASES]
     parts += ["## Through the API\n\nEach expression is evaluated with `S = Scene.default()` (`from renderers import "
-              "Scene, Sphere, Light, Shading, Effects`, `from dataclasses import replace`); a call that is refused "
-              "is listed under `refused`.\n"]
+              "Scene, Sphere, Light`, `from renderers.scene.model import Shading, Effects`, `from dataclasses import "
+              "replace`); a call that is refused is listed under `refused`.\n"]
     parts += [api_block(c) for c in API_CASES]
     parts += ["## Reading the file\n\nA file refused as a whole, before or while it is read, and what the error says "
               "(`SceneError`'s text; on the command line, after `symrender: error: `). Each is `scene.toml` in the "

@@ -11,11 +11,13 @@ import matplotlib.pyplot as plt
 import numpy as np
 import sympy as sp
 
-from renderers import Frame, Scene, boundaries, chamber_colours, lit_of, surface_of
-from renderers import expressions as ex
-from renderers.camera import pixel_grid
+from renderers import Frame, Scene
+from renderers.audit import boundaries
+from renderers.formulas import expressions as ex
+from renderers.formulas.chambers import chamber_colours, lit_of, surface_of
+from renderers.scene.camera import pixel_grid
 
-#: one colour per kind of boundary curve (renderers.boundaries.KINDS)
+#: one colour per kind of boundary curve (renderers.audit.boundaries.KINDS)
 CURVE_COLOURS = {"silhouette": "#9ecae1", "order": "#fdae6b", "shadow": "#a1d99b"}
 
 
@@ -68,7 +70,7 @@ def difference(a: Frame, b: Frame) -> bytes:
     Where the chambers agree the renderers evaluate one expression two ways,
     so the difference is rounding: a few to a few hundred ulps, the dark end
     of the scale; a pixel whose chamber differs is painted white.  Identical
-    pixels are black.  The boundary curves (:mod:`renderers.boundaries`), the
+    pixels are black.  The boundary curves (:mod:`renderers.audit.boundaries`), the
     only places where flips can happen, are drawn as thin white lines: the
     chapter's "black interior, white curves", traced from the zero sets rather
     than found by an edge detector.
@@ -127,7 +129,7 @@ def penumbra(frame: Frame) -> bytes:
 
 
 def shadow_boundary(frame: Frame) -> bytes:
-    """Cell 5(c): the shadow boundary as the zero contour of g (renderers.boundaries), over the image."""
+    """Cell 5(c): the shadow boundary as the zero contour of g (renderers.audit.boundaries), over the image."""
 
     def overlay(ax):
         drawn = _draw_curves(ax, frame, kinds=("shadow",), lw=1.0)

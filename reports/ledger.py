@@ -70,7 +70,7 @@ def markdown(ledgers: Sequence[dict], command: str, when: str) -> str:
     if flips == 0:
         lines.append("* **No flips** on any of these scenes at any size: a flip needs a pixel centre within a few "
                      "ulps of a boundary curve, and both renderers share the pixel centres "
-                     "(`renderers/camera.py`). The seed's \"a few dozen flips\" is not reproduced here; flips do "
+                     "(`renderers/scene/camera.py`). The seed's \"a few dozen flips\" is not reproduced here; flips do "
                      "occur, and are arbitrated, on the property tests' scenes built so that a boundary passes "
                      "through a pixel centre (`theorems.inputs.scenes.silhouette_pixel_scenes`, "
                      "`shadow_pixel_scenes`).")
@@ -87,7 +87,7 @@ def markdown(ledgers: Sequence[dict], command: str, when: str) -> str:
              "pixel centres closer to a silhouette, where Δ is small and √Δ amplifies its rounding."
              if multi else "")
     lines.append(f"* **The interior max is {lo:.1e} to {hi:.1e}**, not the seed's ~1e-15.{trend} The tests hold "
-                 "each pixel to its rounding radius (`renderers/rounding.py`), not to a flat constant.")
+                 "each pixel to its rounding radius (`renderers/effects/rounding.py`), not to a flat constant.")
     raws = [(scene, r) for scene, r in rows if r.get("raw_assembly")]
     if raws:
         scene, r = max(raws, key=lambda sr: sr[1]["raw_assembly"]["nan_on_surface"])

@@ -27,8 +27,9 @@ import sympy
 import z3
 
 import theorems
-from renderers import Scene, boundaries, census, render
-from renderers.effects import analyse
+from renderers import Scene, census, render
+from renderers.audit import boundaries
+from renderers.effects.analysis import analyse
 
 from . import accuracy, derivatives, figures, live, peers, performance, summary, verify
 from ._files import replace_folder
@@ -192,7 +193,7 @@ def environment_section(plan: Settings, started: float, load_at_start: dict) -> 
 
 def cores() -> int:
     """The cores this process may run on (its CPU affinity, not the machine's count), within its CPU quota."""
-    from renderers._cores import usable_cores
+    from renderers.machine.cores import usable_cores
 
     return usable_cores()
 

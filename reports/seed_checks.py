@@ -15,7 +15,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from renderers import algebra, shadow
+from renderers.formulas import algebra
+from renderers.predicates import shadow
 
 
 def cell2_population(m: int = 200_000, seed: int = 7):

@@ -35,13 +35,15 @@ from typing import Any
 import numpy as np
 import sympy as sp
 
-from renderers import InvalidArgument, Scene, algebra, census, chamber_colours, lit_of, render, surface_of
-from renderers import expressions as ex
-from renderers import generated as gen
-from renderers import shadow as sh
-from renderers.effects import EffectRecord, EffectsReport, camera_order, describe_record
-from renderers.exact import Oracle
+from renderers import InvalidArgument, Scene, census, render
+from renderers.effects.analysis import EffectRecord, EffectsReport, camera_order, describe_record
+from renderers.formulas import algebra
+from renderers.formulas import expressions as ex
+from renderers.formulas import generated as gen
+from renderers.formulas.chambers import chamber_colours, lit_of, surface_of
 from renderers.frame import Frame
+from renderers.predicates import shadow as sh
+from renderers.predicates.exact import Oracle
 
 from ._files import png_bytes, to_uint8
 from .figures import ULPS_TOP, ulps

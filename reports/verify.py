@@ -9,8 +9,9 @@ from hypothesis import settings
 from hypothesis.configuration import set_hypothesis_home_dir
 
 import theorems
-from renderers import InvalidArgument, cache_root
-from theorems import profiles
+from renderers import InvalidArgument
+from renderers.machine.cache import cache_root
+from theorems import profiles, proof
 
 
 def verify_theorems(theorem_id: str | None, profile: str, *, progress: bool = True, slow: bool = False) -> dict:
@@ -81,10 +82,10 @@ def use_profile(profile: str) -> None:
 CONTROL_MESSAGE = 160
 
 
-def _control(control: theorems.Control) -> dict:
+def _control(control: proof.Control) -> dict:
     """A negative control run: the step, the false statement, and whether (and why) the step rejected it."""
     try:
-        message, rejected = theorems.run_control(control), True
+        message, rejected = proof.run_control(control), True
     except AssertionError as exc:
         message, rejected = str(exc), False
     if len(message) > CONTROL_MESSAGE:

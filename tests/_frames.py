@@ -4,13 +4,14 @@ from __future__ import annotations
 
 import numpy as np
 
-from renderers import Frame, lit_of, surface_of
-from renderers.camera import pixel_grid
-from renderers.rounding import shading_radius
+from renderers import Frame
+from renderers.effects.rounding import shading_radius
+from renderers.formulas.chambers import lit_of, surface_of
+from renderers.scene.camera import pixel_grid
 
 
 def interior_tolerance(frame: Frame) -> np.ndarray:
-    """Per-pixel bound on |I - I_exact| for ``frame``'s own chambers (renderers.rounding)."""
+    """Per-pixel bound on |I - I_exact| for ``frame``'s own chambers (renderers.effects.rounding)."""
     scene = frame.scene
     n, k = len(scene.spheres), len(scene.lights)
     x, y = pixel_grid(scene, frame.width, frame.height)

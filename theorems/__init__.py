@@ -13,24 +13,7 @@ import importlib
 from functools import cache
 from importlib.metadata import entry_points
 
-from ._core import (
-    Control,
-    Evidence,
-    Hypothesis,
-    Necessity,
-    NecessityCase,
-    ProofRecord,
-    ProofStep,
-    Rejection,
-    Theorem,
-    check,
-    rejection,
-    run_control,
-    run_property,
-    run_steps,
-    section,
-    step,
-)
+from .proof import Evidence, ProofRecord, Theorem
 
 #: theorem modules of this package, in the chapter's reading order (id: module)
 READING_ORDER = (
@@ -45,7 +28,7 @@ READING_ORDER = (
     "theorems.scale_invariance",    # 3.S1, the renderers' normalization of scale
 )
 #: modules of this package that are building blocks, not theorems
-SUPPORT = ("theorems.profiles", "theorems.oracles", "theorems.intervals", "theorems.inputs")
+SUPPORT = ("theorems.proof", "theorems.profiles", "theorems.oracles", "theorems.intervals", "theorems.inputs")
 #: the entry-point group through which other packages register theorem modules
 ENTRY_POINTS = "symrender.theorems"
 
@@ -84,6 +67,5 @@ def get(theorem_id: str) -> Theorem:
     raise KeyError(f"no theorem {theorem_id!r}; registered: {', '.join(t.id for t in registry())}")
 
 
-__all__ = ["ENTRY_POINTS", "READING_ORDER", "SUPPORT", "Control", "Evidence", "Hypothesis", "Necessity", "NecessityCase",
-           "ProofRecord", "ProofStep", "Rejection", "Theorem", "check", "get", "modules", "registry", "rejection",
-           "run_control", "run_property", "run_steps", "section", "step"]
+__all__ = ["ENTRY_POINTS", "READING_ORDER", "SUPPORT", "Evidence", "ProofRecord", "Theorem", "get", "modules",
+           "registry"]

@@ -20,10 +20,10 @@ Hypotheses
     standing assumptions admit: disjoint spheres, so the order curve t_A = t_B never enters (Theorem 3.3).
 
 Notation
-    :func:`renderers.derivatives.derivative` returns ``smooth``, ``boundary``,
+    :func:`renderers.derivatives.image.derivative` returns ``smooth``, ``boundary``,
     ``total`` and ``swept``; its derivatives are sympy's of
-    :func:`renderers.expressions.gradients`, printed into
-    ``renderers/generated.py`` beside the expressions the renderer runs.
+    :func:`renderers.formulas.expressions.gradients`, printed into
+    ``renderers/formulas/generated.py`` beside the expressions the renderer runs.
 
 Reference
     Chapter 3, §5 Cell 6; §1 ("shadows add jump discontinuities ... Dirac sheets living on curves"); §6, the
@@ -38,13 +38,16 @@ import numpy as np
 import sympy as sp
 from hypothesis import strategies as st
 
-from renderers import Light, Scene, Shading, Sphere, lit_of, render, surface_of
-from renderers import derivatives as dv
-from renderers.camera import pixel_centres, pixel_grid
-from renderers.rounding import shading_radius
+from renderers import Light, Scene, Sphere, render
+from renderers.derivatives import image as dv
+from renderers.effects.rounding import shading_radius
+from renderers.formulas.chambers import lit_of, surface_of
+from renderers.scene.camera import pixel_centres, pixel_grid
+from renderers.scene.model import Shading
 
 from . import oracles
-from ._core import (
+from .inputs.scenes import scenes
+from .proof import (
     Control,
     Evidence,
     Hypothesis,
@@ -59,7 +62,6 @@ from ._core import (
     section,
     step,
 )
-from .inputs.scenes import scenes
 
 # ---------------------------------------------------------------------------------------
 # Proof
@@ -106,7 +108,7 @@ def first_order_sweep_is_a_sign_change(rate: float = 1) -> ProofStep:
     check(claim == 0, "the first-order expansion is not G + h G_theta", claim)
     return step("to first order in h, G(theta + h) = G + h G_theta: a centre changes chamber where some decision "
                 "quantity's sign does", "sympy series", "exactly so where |G + h G_theta| exceeds the remainder "
-                "(renderers.derivatives.ambiguous)")
+                "(renderers.derivatives.image.ambiguous)")
 
 
 def negative_controls() -> list[Control]:
@@ -137,8 +139,8 @@ SIZE, STEP, SWEEP_STEP, AVERAGE_STEP = 24, 1e-5, 1e-3, 1e-4
 def evaluation_radius(deriv: dv.Derivative) -> np.ndarray:
     """(H, W, 3): a rigorous bound on the float64 evaluation's error in ``deriv.smooth``, the distance from the
     exact value of the same chamber expressions at the same pixel centres: the generated gradient text and
-    the terms summed over the lights, run in running-error arithmetic (:func:`renderers.derivatives.smooth_radius`,
-    :class:`renderers.rounding.Running`).  Derived, not measured: tests/property/test_derivative.py checks it
+    the terms summed over the lights, run in running-error arithmetic (:func:`renderers.derivatives.image.smooth_radius`,
+    :class:`renderers.effects.rounding.Running`).  Derived, not measured: tests/property/test_derivative.py checks it
     against the same expressions in 40-digit mpmath."""
     scene = deriv.scene
     norm = scene.normalized()
@@ -165,7 +167,7 @@ def fd_step(scene: Scene, parameter: str, relative: float = STEP) -> float:
 
 
 def _radius(frame) -> np.ndarray:
-    """The renderer's own per-pixel rounding bound on |I_float - I_exact| (renderers.rounding), (H, W, 1)."""
+    """The renderer's own per-pixel rounding bound on |I_float - I_exact| (renderers.effects.rounding), (H, W, 1)."""
     scene = frame.scene
     n, k = len(scene.spheres), len(scene.lights)
     gx, gy = pixel_grid(scene, frame.width, frame.height)
@@ -204,7 +206,7 @@ def _fd(scene: Scene, parameter: str, h: float, size: int):
 def check_smooth(case: Case, deriv: dv.Derivative) -> bool:
     """(a): smooth = central differences wherever the chamber holds over the step, within the Richardson
     estimate of the differences' truncation (|FD_h - FD_2h| is about 3 times FD_h's error), the frames'
-    rounding bound over the step (renderers.rounding) and the derivative's own evaluation."""
+    rounding bound over the step (renderers.effects.rounding) and the derivative's own evaluation."""
     h = fd_step(case.scene, case.parameter)
     fd1, fd2, rounding, same = _fd(case.scene, case.parameter, h, SIZE)
     tol = 4.0 * np.abs(fd1 - fd2) + 2.0 * rounding + evaluation_radius(deriv)
@@ -380,5 +382,5 @@ THEOREM = Theorem(
               "curve integral and checked against differences of the exactly filtered image.",
               "The smooth part is unbounded at a silhouette (dt/dtheta carries 1 / sqrt(Delta)); it is integrable, "
               "and its pixel average needs a quadrature that cancels the singularity and adapts to it "
-              "(renderers.quadrature)."),
+              "(renderers.derivatives.quadrature)."),
 )

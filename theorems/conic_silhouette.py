@@ -17,7 +17,7 @@ Hypotheses
 
 Notation
     Delta_B is the renderer's own expression,
-    :func:`renderers.expressions.camera_hit` for a sphere with every quantity a
+    :func:`renderers.formulas.expressions.camera_hit` for a sphere with every quantity a
     symbol (c_x, c_y, c_z, r, e); the seed's Cell 5(d) factors only the default
     scene's numbers.
 
@@ -38,13 +38,15 @@ import sympy as sp
 import z3
 from hypothesis import strategies as st
 
-from renderers import Scene, Sphere, algebra
-from renderers import expressions as ex
-from renderers import generated as gen
-from renderers.exact import Surd, to_mpf
-from renderers.rounding import SAFETY, camera_radii
+from renderers import Scene, Sphere
+from renderers.effects.rounding import SAFETY, camera_radii
+from renderers.formulas import algebra
+from renderers.formulas import expressions as ex
+from renderers.formulas import generated as gen
+from renderers.predicates.exact import Surd, to_mpf
 
-from ._core import (
+from .inputs.vectors import log_uniform
+from .proof import (
     Control,
     Evidence,
     Hypothesis,
@@ -58,7 +60,6 @@ from ._core import (
     section,
     step,
 )
-from .inputs.vectors import log_uniform
 
 # ---------------------------------------------------------------------------------------
 # Proof

@@ -17,9 +17,9 @@ Hypotheses
 
 Notation
     t_k = (-b_k - sqrt(Delta_k)) / A_q, the renderer's near root
-    (:func:`renderers.expressions.camera_hit`).  The symbolic renderer never
+    (:func:`renderers.formulas.expressions.camera_hit`).  The symbolic renderer never
     compares t's: it tries the spheres in the order of
-    :func:`renderers.effects.camera_order` and the first hit owns the pixel,
+    :func:`renderers.effects.analysis.camera_order` and the first hit owns the pixel,
     which is right exactly when this theorem holds.
 
 Reference
@@ -34,16 +34,19 @@ from fractions import Fraction
 import numpy as np
 from hypothesis import strategies as st
 
-from renderers import Scene, Sphere, algebra
-from renderers import expressions as ex
-from renderers import generated as gen
-from renderers.effects import camera_order
-from renderers.exact import Oracle, sign_u_plus_root_minus_root
-from renderers.rounding import SAFETY, camera_radii
-from renderers.scene import vec3
+from renderers import Scene, Sphere
+from renderers.effects.analysis import camera_order
+from renderers.effects.rounding import SAFETY, camera_radii
+from renderers.formulas import algebra
+from renderers.formulas import expressions as ex
+from renderers.formulas import generated as gen
+from renderers.predicates.exact import Oracle, sign_u_plus_root_minus_root
+from renderers.scene.model import vec3
 
 from . import oracles, power_order
-from ._core import (
+from .inputs.vectors import log_uniform
+from .intervals import Interval
+from .proof import (
     Control,
     Evidence,
     Hypothesis,
@@ -58,8 +61,6 @@ from ._core import (
     section,
     step,
 )
-from .inputs.vectors import log_uniform
-from .intervals import Interval
 
 # ---------------------------------------------------------------------------------------
 # Proof

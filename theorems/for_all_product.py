@@ -15,9 +15,9 @@ Hypotheses
     light-outside: |L - C_j| > r_j for every blocker.
 
 Notation
-    shadowed_j is :func:`renderers.expressions.shadow_predicate` of
-    :func:`renderers.algebra.segment_quadratic`; the renderers' lit mask is
-    :func:`renderers.shadow.lit`, the running AND over the blockers that the
+    shadowed_j is :func:`renderers.formulas.expressions.shadow_predicate` of
+    :func:`renderers.formulas.algebra.segment_quadratic`; the renderers' lit mask is
+    :func:`renderers.predicates.shadow.lit`, the running AND over the blockers that the
     symbolic renderer's backends evaluate (the reference backend calls it, the
     fused kernel runs the same product per pixel and equals it bit for bit).
 
@@ -31,11 +31,13 @@ import numpy as np
 import sympy as sp
 import z3
 
-from renderers import algebra, shadow
-from renderers import expressions as ex
+from renderers.formulas import algebra
+from renderers.formulas import expressions as ex
+from renderers.predicates import shadow
 
 from . import oracles, shadow_predicate
-from ._core import (
+from .inputs.segments import Configuration, receivers_with_blockers
+from .proof import (
     Control,
     Evidence,
     Hypothesis,
@@ -49,7 +51,6 @@ from ._core import (
     section,
     step,
 )
-from .inputs.segments import Configuration, receivers_with_blockers
 
 # ---------------------------------------------------------------------------------------
 # Proof

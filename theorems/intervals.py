@@ -20,7 +20,7 @@ It is the filter of a filtered predicate (Shewchuk's, CGAL's): a sign is
 certain where the interval excludes 0, and everything else goes to the exact
 stage.  An exact 0 is never certain here, so every tie reaches exact
 arithmetic.  The technique is independent of the certified predicate the
-renderers run (:mod:`renderers.shadow`, a static bound gamma(n) on one
+renderers run (:mod:`renderers.predicates.shadow`, a static bound gamma(n) on one
 formula), which the oracles built on this module check.
 ``tests/property/test_intervals.py`` checks each operation's enclosure against
 exact rationals, across the double range.

@@ -24,10 +24,10 @@ Hypotheses
     outside-B: P lies outside B (c_r > 0), which A and B being disjoint guarantees.
 
 Notation
-    :func:`renderers.algebra.mirror_direction`, :func:`renderers.algebra.ray_quadratic`
-    and :func:`renderers.algebra.ray_meets_ahead`, run in exact surds
-    (:class:`renderers.exact.Surd`), mpmath and float64; the hit point is
-    :func:`renderers.algebra.hit_point` at the near root.
+    :func:`renderers.formulas.algebra.mirror_direction`, :func:`renderers.formulas.algebra.ray_quadratic`
+    and :func:`renderers.formulas.algebra.ray_meets_ahead`, run in exact surds
+    (:class:`renderers.predicates.exact.Surd`), mpmath and float64; the hit point is
+    :func:`renderers.formulas.algebra.hit_point` at the near root.
 
 Reference
     Chapter 3, §5 Cell 8(b), "reflection is composition, and composition is swell"; the teaser for Chapter 4.
@@ -45,12 +45,14 @@ import mpmath
 import sympy as sp
 import z3
 
-from renderers import algebra, visibility
-from renderers.exact import Surd, near_root_surd, sign
-from renderers.scene import vec3
+from renderers.formulas import algebra
+from renderers.predicates import visibility
+from renderers.predicates.exact import Surd, near_root_surd, sign
+from renderers.scene.model import vec3
 
 from . import oracles
-from ._core import (
+from .inputs.mirrors import Mirror, mirrors
+from .proof import (
     Control,
     Evidence,
     Hypothesis,
@@ -64,7 +66,6 @@ from ._core import (
     section,
     step,
 )
-from .inputs.mirrors import Mirror, mirrors
 
 # ---------------------------------------------------------------------------------------
 # Proof
@@ -126,8 +127,8 @@ def the_composition_stays_in_q_sqrt_delta(quadratic=None) -> ProofStep:
         for v in (*q, algebra.discriminant(q)):
             check(isinstance(v, Surd), "a mirror quantity left Q(sqrt(Delta_A))", repr(v))
     return step("every mirror quantity (R, a_r, b_r, c_r, Delta_r) is a + b sqrt(Delta_A), a and b rational",
-                "closure of Q(sqrt(Delta_A)) under +, -, * and rational division, run in renderers.exact.Surd",
-                "so their signs are decided exactly by renderers.exact.sign_surd")
+                "closure of Q(sqrt(Delta_A)) under +, -, * and rational division, run in renderers.predicates.exact.Surd",
+                "so their signs are decided exactly by renderers.predicates.exact.sign_surd")
 
 
 def the_composed_discriminant_reduces_to_u_plus_v_root(quadratic=None) -> ProofStep:
@@ -378,7 +379,7 @@ def verify(max_examples: int = 1000) -> Evidence:
     tally = run_property(mirrors(), lambda c: check_case(c, stray), max_examples, explicit=EXAMPLES)
     return Evidence(examples=tally.examples, hard_examples=tally.hard, failures=tally.failures,
                     oracle="the mirror ray's explicit roots in mpmath intervals at rising precision, exactly in "
-                           "Q(sqrt(Delta_A)) past them; the two signs exactly in renderers.exact.Surd",
+                           "Q(sqrt(Delta_A)) past them; the two signs exactly in renderers.predicates.exact.Surd",
                     precision=">= 50 digits, then exact", failure_example=tally.first_failure,
                     notes={"composition": composition_sizes(), "float64": stray.as_dict()})
 

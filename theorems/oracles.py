@@ -5,19 +5,19 @@
   interval arithmetic at rising precision and exactly in Q(sqrt(Delta_s)) past
   it: an oracle independent of the sign logic it checks;
 * :func:`exact_segment`: the segment quadratic (a2, b2, c2) of float inputs
-  taken as exact rationals (the one formula, :func:`renderers.algebra.segment_quadratic`);
+  taken as exact rationals (the one formula, :func:`renderers.formulas.algebra.segment_quadratic`);
 * :func:`root_ahead`: does a ray's quadratic, with coefficients rational or in
-  Q(sqrt(d)) (:class:`renderers.exact.Surd`), have a root s > 0?  Decided from
+  Q(sqrt(d)) (:class:`renderers.predicates.exact.Surd`), have a root s > 0?  Decided from
   the explicit roots the same way (Cell 8(b)'s mirror ray);
 * :func:`pixel_averages`: the box-filtered image, integrated from the
   renderer's image function alone (Cell 6's check of the derivative);
 * :func:`chambers`: a whole frame's exact chambers, a filtered oracle: every
   pixel decided first in float64 interval arithmetic (:mod:`theorems.intervals`),
-  and in exact rationals (:class:`renderers.exact.Oracle`) only where an
+  and in exact rationals (:class:`renderers.predicates.exact.Oracle`) only where an
   interval holds 0.
 
 Each oracle reports how many decisions each of its stages made
-(:func:`theorems._core.count_decided`); the report shows the counts per theorem.
+(:func:`theorems.proof.count_decided`); the report shows the counts per theorem.
 """
 
 from __future__ import annotations
@@ -28,16 +28,18 @@ from fractions import Fraction
 import mpmath
 import numpy as np
 
-from renderers import Scene, algebra, quadrature
-from renderers.assumptions import normalizing_exponent
-from renderers.camera import pixel_centres
-from renderers.chambers import light_bit, lit_of, surface_of
-from renderers.exact import Oracle, Surd, sign, sign_surd
-from renderers.rounding import shading_radius
-from renderers.symbolic import shade_points
+from renderers import Scene
+from renderers.derivatives import quadrature
+from renderers.effects.rounding import shading_radius
+from renderers.formulas import algebra
+from renderers.formulas.chambers import light_bit, lit_of, surface_of
+from renderers.predicates.exact import Oracle, Surd, sign, sign_surd
+from renderers.scene.assumptions import normalizing_exponent
+from renderers.scene.camera import pixel_centres
+from renderers.symbolic.renderer import shade_points
 
-from ._core import count_decided
 from .intervals import Interval, enclose, where
+from .proof import count_decided
 
 #: digits of the first interval evaluation of the explicit roots; doubled until certain
 START_DIGITS = 50
@@ -170,7 +172,7 @@ def _clipped_rounding(scene) -> quadrature.Rounding:
     """How far each clipped value may be from the exact image's: where float64 intervals certify the point's
     chamber (or a whole segment's: the intervals then hold every point of it) and it is the one its float code
     names, the value is that chamber's formula rounded, within
-    :func:`renderers.rounding.shading_radius` (clipping moves no two values further apart); elsewhere it may be
+    :func:`renderers.effects.rounding.shading_radius` (clipping moves no two values further apart); elsewhere it may be
     another chamber's, and both lie in [0, 1] per channel."""
     n = len(scene.spheres)
 
@@ -192,9 +194,9 @@ def pixel_averages(scene, width: int, height: int, pixels: list[tuple[int, int]]
     """(len(pixels), 3): the average of the clipped image over each pixel (j, i), independently of the derivative
     (with ``errors``, also the integrator's own estimate of each one's error).
 
-    The image is the reference backend's values (:func:`renderers.symbolic.shade_points`, whose point kernel
+    The image is the reference backend's values (:func:`renderers.symbolic.renderer.shade_points`, whose point kernel
     gives them bit for bit, clipped as a frame is), its chambers give the breakpoints, and
-    :func:`renderers.quadrature.box_averages` integrates it to ``tol``: the image is continuous inside a chamber
+    :func:`renderers.derivatives.quadrature.box_averages` integrates it to ``tol``: the image is continuous inside a chamber
     and goes like sqrt(distance) at a silhouette.  The values' rounding is declared to it
     (:func:`_clipped_rounding`), so that it stops halving where only rounding is left.  The scene is the one
     the renderers evaluate (normalized); no curve function, gradient or derivative enters.
@@ -219,7 +221,7 @@ INTERVAL_STAGE, EXACT_STAGE = "float64 intervals", "exact rationals"
 
 @dataclass(frozen=True)
 class Chambers:
-    """A frame's exact chambers: ``codes`` and ``ties`` (H, W) as :meth:`renderers.exact.Oracle.decide` gives
+    """A frame's exact chambers: ``codes`` and ``ties`` (H, W) as :meth:`renderers.predicates.exact.Oracle.decide` gives
     them, and ``exact`` (H, W), the pixels the interval stage left to exact arithmetic."""
 
     codes: np.ndarray
@@ -228,13 +230,13 @@ class Chambers:
 
 
 def chambers(scene: Scene, width: int, height: int) -> Chambers:
-    """Every pixel's exact chamber: :meth:`renderers.exact.Oracle.decide` at the oracle's pixel centres, for a
+    """Every pixel's exact chamber: :meth:`renderers.predicates.exact.Oracle.decide` at the oracle's pixel centres, for a
     whole frame.
 
     The decision reads signs only: of each Delta, of t_k - t_owner between the spheres hit, and of
     (Delta_s, b2, a2 + b2) per light and blocker at the exact hit point.  Each is first evaluated in float64
     interval arithmetic on the exact inputs (the scene's floats and the oracle's pixel centres), through the
-    one formula of :mod:`renderers.algebra`, for every pixel at once.  A pixel is decided there when every sign
+    one formula of :mod:`renderers.formulas.algebra`, for every pixel at once.  A pixel is decided there when every sign
     it reads is certain, or, for a shadow, when the predicate comes out the same however its uncertain signs
     fall (it is monotone in each of them); such a pixel has no tie, since no sign it depends on is 0.  Every
     other pixel (a sign within rounding of 0, every exact tie among them) is decided by the exact oracle.
@@ -259,7 +261,7 @@ def chambers(scene: Scene, width: int, height: int) -> Chambers:
 
 def camera_intervals(scene: Scene, x: Interval, y: Interval):
     """The camera rays through the image-plane points (x, y) in intervals: the eye distance e, each sphere's
-    (centre, radius), its camera quadratic and its Delta (:func:`renderers.algebra.camera_quadratic`), all as
+    (centre, radius), its camera quadratic and its Delta (:func:`renderers.formulas.algebra.camera_quadratic`), all as
     :class:`theorems.intervals.Interval`; the scene's floats are exact inputs."""
     e = Interval.point(scene.e)
     spheres = [(tuple(Interval.point(v) for v in s.center), Interval.point(s.radius)) for s in scene.spheres]

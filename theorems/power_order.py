@@ -17,7 +17,7 @@ Hypotheses
 
 Notation
     For a ball, |u|^2 t^2 - 2 t u.(C - O) + pi = 0 (the renderer's
-    A_q t^2 + 2 b t + c with c = pi, from :func:`renderers.expressions.camera_hit`);
+    A_q t^2 + 2 b t + c with c = pi, from :func:`renderers.formulas.expressions.camera_hit`);
     chords [t_near, t_far].  Nearer: the smaller first forward hit.
 
 Reference
@@ -34,12 +34,13 @@ import sympy as sp
 import z3
 from hypothesis import strategies as st
 
-from renderers import algebra
-from renderers import expressions as ex
-from renderers.exact import sign_surd, sign_u_plus_root_minus_root
-from renderers.scene import vec3
+from renderers.formulas import algebra
+from renderers.formulas import expressions as ex
+from renderers.predicates.exact import sign_surd, sign_u_plus_root_minus_root
+from renderers.scene.model import vec3
 
-from ._core import (
+from .inputs.vectors import log_uniform, orthonormal, unit
+from .proof import (
     Control,
     Evidence,
     Hypothesis,
@@ -53,7 +54,6 @@ from ._core import (
     section,
     step,
 )
-from .inputs.vectors import log_uniform, orthonormal, unit
 
 # ---------------------------------------------------------------------------------------
 # Proof

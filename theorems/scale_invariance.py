@@ -17,10 +17,10 @@ Hypotheses
     positive: lambda > 0.
 
 Notation
-    The generated functions of renderers/generated.py, as sympy expressions
-    (:func:`renderers.expressions.generated`); lambda scales x, y, e, the sphere's
+    The generated functions of renderers/formulas/generated.py, as sympy expressions
+    (:func:`renderers.formulas.expressions.generated`); lambda scales x, y, e, the sphere's
     and blocker's centres and radii, the light and the point.
-    :meth:`renderers.scene.Scene.normalized` applies the power of two.
+    :meth:`renderers.scene.model.Scene.normalized` applies the power of two.
 
 Reference
     Chapter 3, §2 (the scene) and §3 (the quantities); a claim of this suite, behind the renderers'
@@ -34,9 +34,10 @@ import sympy as sp
 from hypothesis import strategies as st
 
 from renderers import InvalidArgument, Scene, render
-from renderers import expressions as ex
+from renderers.formulas import expressions as ex
 
-from ._core import (
+from .inputs.scenes import scenes
+from .proof import (
     Control,
     Evidence,
     Hypothesis,
@@ -50,7 +51,6 @@ from ._core import (
     section,
     step,
 )
-from .inputs.scenes import scenes
 
 lam = sp.Symbol("lambda", positive=True)
 

@@ -23,8 +23,8 @@ Hypotheses
 
 Notation
     With c2 = |P - C|^2 - r^2 = 0: f(s) = a2 s^2 + 2 b2 s, a2 = |L - P|^2,
-    b2 = (P - C).(L - P) (:func:`renderers.expressions.shadow_quadratic` with
-    the sphere as its own blocker); mu from :func:`renderers.expressions.light_terms`.
+    b2 = (P - C).(L - P) (:func:`renderers.formulas.expressions.shadow_quadratic` with
+    the sphere as its own blocker); mu from :func:`renderers.formulas.expressions.light_terms`.
 
 Reference
     Chapter 3, §3 Theorem 3.2; §7 pitfall 3; Cell 5(d).
@@ -40,13 +40,16 @@ import sympy as sp
 import z3
 from hypothesis import strategies as st
 
-from renderers import Scene, algebra
-from renderers import expressions as ex
-from renderers import generated as gen
-from renderers.camera import pixel_grid
-from renderers.floats import gamma
+from renderers import Scene
+from renderers.formulas import algebra
+from renderers.formulas import expressions as ex
+from renderers.formulas import generated as gen
+from renderers.formulas.floats import gamma
+from renderers.scene.camera import pixel_grid
 
-from ._core import (
+from .inputs.vectors import log_uniform, orthonormal, unit, unit_vectors
+from .oracles import exact_segment, root_in_open_interval
+from .proof import (
     Control,
     Evidence,
     Hypothesis,
@@ -60,8 +63,6 @@ from ._core import (
     section,
     step,
 )
-from .inputs.vectors import log_uniform, orthonormal, unit, unit_vectors
-from .oracles import exact_segment, root_in_open_interval
 
 s, a2, b2 = sp.symbols("s a_2 b_2", real=True)
 
@@ -95,7 +96,7 @@ def b2_is_r_times_length_times_mu(length=sp.sqrt) -> ProofStep:
     check(sp.simplify(q.b - sphere.radius * length(q.a) * mu) == 0, "b2 is not the claimed multiple of mu",
           f"b2 != r {length(sp.Symbol('a2'))} mu")
     return step("b2 = r |L - P| mu, so sign(b2) = sign(mu) (for the renderer's own mu)", "sympy identity",
-                "simplify(b2 - r sqrt(a2) mu) == 0 at the camera hit point of renderers.expressions")
+                "simplify(b2 - r sqrt(a2) mu) == 0 at the camera hit point of renderers.formulas.expressions")
 
 
 def _blocked_inside(A, B, S):

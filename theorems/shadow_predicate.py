@@ -26,10 +26,10 @@ Hypotheses
 
 Notation
     a2 = (L - P).(L - P),  b2 = (P - C).(L - P),  c2 = |P - C|^2 - r^2 (seed §3),
-    built by :func:`renderers.expressions.shadow_quadratic`; the predicate is
-    :func:`renderers.expressions.shadow_predicate`, the object the symbolic
+    built by :func:`renderers.formulas.expressions.shadow_quadratic`; the predicate is
+    :func:`renderers.formulas.expressions.shadow_predicate`, the object the symbolic
     renderer compiles, and the float formulations are
-    :func:`renderers.shadow.blocked`.
+    :func:`renderers.predicates.shadow.blocked`.
 
 Reference
     Chapter 3, §3 "The shadow quadratic" and Theorem 3.1; Cell 2.
@@ -47,12 +47,15 @@ import sympy as sp
 import z3
 from hypothesis import strategies as st
 
-from renderers import algebra, shadow
-from renderers import expressions as ex
-from renderers.scene import vec3
+from renderers.formulas import algebra
+from renderers.formulas import expressions as ex
+from renderers.predicates import shadow
+from renderers.scene.model import vec3
 
 from . import oracles
-from ._core import (
+from .inputs.vectors import log_uniform, orthonormal, unit_vectors
+from .inputs.vectors import unit as unit_vector
+from .proof import (
     Control,
     Evidence,
     Hypothesis,
@@ -66,8 +69,6 @@ from ._core import (
     section,
     step,
 )
-from .inputs.vectors import log_uniform, orthonormal, unit_vectors
-from .inputs.vectors import unit as unit_vector
 
 s, a2, b2, c2 = sp.symbols("s a_2 b_2 c_2", real=True)
 F_OF_S = a2 * s**2 + 2 * b2 * s + c2
@@ -195,14 +196,14 @@ def z3_decides_the_closed_ball_reading_under_the_seed_hypotheses(closed: bool = 
 
 
 def stable_forms_are_lagrange_identities(forms=algebra.stable_terms) -> ProofStep:
-    # the reformulation renderers.shadow uses: Delta_s = r^2 a2 - |f x d|^2 and a2 + b2 = g.d
+    # the reformulation renderers.predicates.shadow uses: Delta_s = r^2 a2 - |f x d|^2 and a2 + b2 = g.d
     p, lv, c, r = ex.POINT, ex.LIGHT.position, ex.BLOCKER.center, ex.BLOCKER.radius
     q = ex.shadow_quadratic(p, lv, c, r)
     stable = forms(p, lv, c, r)
     check(sp.expand(algebra.discriminant(q) - stable.delta_s) == 0, "Lagrange form of Delta_s fails")
     check(sp.expand(q.a + q.b - stable.ab) == 0, "a2 + b2 != (L - C).(L - P)")
     return step("Delta_s = r^2 a2 - |(P-C) x (L-P)|^2 and a2 + b2 = (L-C).(L-P)", "sympy identity",
-                "Lagrange's identity; the forms of renderers.shadow 'stable' and 'certified'")
+                "Lagrange's identity; the forms of renderers.predicates.shadow 'stable' and 'certified'")
 
 
 def negative_controls() -> list[Control]:

@@ -7,7 +7,8 @@ from functools import partial
 
 import pytest
 
-from renderers import Effects, Scene, render
+from renderers import Scene, render
+from renderers.scene.model import Effects
 from tests.bench._interleave import interleaved
 from tests.bench.conftest import rounds
 

@@ -2,7 +2,7 @@
 
 The bound: the frame itself (24 bytes a pixel of image, 8 of chamber code, 1 of
 flag) plus working memory, well under what the memory check reserves
-(renderers._memory.FRAME_BYTES_PER_PIXEL, WORKING_BYTES).
+(renderers.machine.memory.FRAME_BYTES_PER_PIXEL, WORKING_BYTES).
 """
 
 from __future__ import annotations
@@ -39,7 +39,7 @@ def test_peak_memory_of_a_large_fused_frame(benchmark):
 
     record = benchmark.pedantic(run, rounds=1, iterations=1)
     benchmark.extra_info.update(measure="memory", **record)
-    from renderers._memory import FRAME_BYTES_PER_PIXEL, WORKING_BYTES
+    from renderers.machine.memory import FRAME_BYTES_PER_PIXEL, WORKING_BYTES
 
     budget = (record["size"] ** 2 * FRAME_BYTES_PER_PIXEL + WORKING_BYTES) / 2**20
     assert record["peak_rss_mib"] < budget + record["before_mib"]

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 from functools import partial
 
-from renderers import shadow
+from renderers.predicates import shadow
 from tests.bench._interleave import interleaved
 from tests.bench.conftest import rounds
 

@@ -1,6 +1,6 @@
 """The integrator's breakpoint search on the chapter scene, interleaved (measure "quadrature-descent").
 
-What :data:`renderers.quadrature.DESCENT_POINTS` rests on: one call of the reference backend's chamber function on
+What :data:`renderers.derivatives.quadrature.DESCENT_POINTS` rests on: one call of the reference backend's chamber function on
 8 points against one on DESCENT_POINTS points (its fixed cost against its cost per point), and 20 halvings
 (``RECENTRE_BISECTIONS``, a tangency's) on 8 lines, one call per halving against the many-level descent that
 gives the same brackets bit for bit.  Timings are never asserted.
@@ -10,8 +10,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from renderers import Scene, quadrature
-from renderers.symbolic import shade_points
+from renderers import Scene
+from renderers.derivatives import quadrature
+from renderers.symbolic.renderer import shade_points
 from tests._bisection import halving_one_per_call
 from tests.bench._interleave import interleaved
 from tests.bench.conftest import rounds

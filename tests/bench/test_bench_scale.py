@@ -1,6 +1,6 @@
 """Cost against scene size: N spheres and K lights, the fused renderer, numpy numeric and Mitsuba 3 (measure "scale").
 
-* the fused renderer on the ring and the field layouts (renderers.layouts) for
+* the fused renderer on the ring and the field layouts (renderers.scene.layouts) for
   N in 2, 8, 32, 128, 512 and K in 1, 4, 16 at 256^2, interleaved across N so the
   fitted growth exponent in N is not a drift of the machine;
 * numpy numeric on the ring where it finishes in reasonable time (N <= 128, K <= 4);
@@ -14,7 +14,8 @@ from functools import partial
 
 import pytest
 
-from renderers import layouts, render
+from renderers import render
+from renderers.scene import layouts
 from reports import peers
 from tests.bench._interleave import interleaved
 from tests.bench.conftest import rounds
@@ -64,7 +65,7 @@ def test_mitsuba_on_the_same_rings(benchmark, k):
 
 @pytest.mark.parametrize("layout, n", [("grid", 128), ("grid", 512)])
 def test_one_thread_against_every_core_on_a_lattice_at_1024(benchmark, layout, n):
-    from renderers._cores import usable_cores
+    from renderers.machine.cores import usable_cores
 
     scene = getattr(layouts, layout)(n, 4)
     cores = usable_cores()

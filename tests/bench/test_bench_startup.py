@@ -23,7 +23,8 @@ ROOT = Path(__file__).resolve().parents[2]
 SCRIPT = """
 import json, time
 t0 = time.perf_counter()
-from renderers import Scene, layouts, render
+from renderers import Scene, render
+from renderers.scene import layouts
 t1 = time.perf_counter()
 scene = {scene}
 t2 = time.perf_counter()

@@ -12,15 +12,19 @@ from __future__ import annotations
 import numpy as np
 from hypothesis import given, settings
 
-from renderers import Scene, boundaries, lit_of, render, shadow, surface_of
-from renderers.camera import pixel_grid
+from renderers import Scene, render
+from renderers.audit import boundaries
+from renderers.formulas.chambers import lit_of, surface_of
+from renderers.predicates import shadow
+from renderers.scene.camera import pixel_grid
 from tests._budget import examples
 from theorems.inputs.scenes import scenes
 
 
 def _near_zero(scene, receiver, light, blocker, x, y):
     """Where the stable terms' bound does not decide a sign: the only pixels g may disagree at."""
-    from renderers import algebra, visibility
+    from renderers.formulas import algebra
+    from renderers.predicates import visibility
 
     s = scene.spheres[receiver]
     t = visibility.near_root(scene.e, x, y, np.asarray(s.center, dtype=float), s.radius)

@@ -8,8 +8,8 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from renderers.bounds import DISTANCE_MARGIN, separation
-from renderers.floats import gamma, gamma_exact
+from renderers.effects.bounds import DISTANCE_MARGIN, separation
+from renderers.formulas.floats import gamma, gamma_exact
 from tests._budget import examples
 
 #: the bound the module docstring derives: gamma(6) of the exact scale, which the computed scale undershoots by

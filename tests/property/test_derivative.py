@@ -17,13 +17,15 @@ import sympy as sp
 from hypothesis import assume, example, given, settings
 from hypothesis import strategies as st
 
-from renderers import InvalidArgument, Light, Scene, Shading, Sphere, derivative, parameters, render
-from renderers import derivatives as dv
-from renderers import expressions as ex
-from renderers import generated as gen
-from renderers.camera import pixel_centres
-from renderers.chambers import lit_of, surface_of
-from renderers.rounding import running
+from renderers import InvalidArgument, Light, Scene, Sphere, derivative, render
+from renderers.derivatives import image as dv
+from renderers.derivatives.image import parameters
+from renderers.effects.rounding import running
+from renderers.formulas import expressions as ex
+from renderers.formulas import generated as gen
+from renderers.formulas.chambers import lit_of, surface_of
+from renderers.scene.camera import pixel_centres
+from renderers.scene.model import Shading
 from theorems import boundary_transport as bt
 from theorems.inputs.scenes import scenes
 
@@ -82,7 +84,7 @@ def test_the_smooth_part_agrees_with_differences_of_the_numeric_render_to_a_mill
 
 def test_the_smooth_part_is_within_the_derived_bound_of_differences_at_every_interior_pixel_at_128(chapter_128):
     # check (a) of theorem 3.C6 at 128^2: within the differences' Richardson estimate (|FD_h - FD_2h| is 3 times
-    # FD_h's truncation), the symbolic frames' own rounding bound over the step (renderers.rounding) and the
+    # FD_h's truncation), the symbolic frames' own rounding bound over the step (renderers.effects.rounding) and the
     # derivative's evaluation (its running error bound, checked against mpmath below)
     fd1, fd2, rounding, same = bt._fd(CHAPTER, "B.center.x", bt.STEP, 128)
     inside = same & bt.interior_pixels([chapter_128.frame.chambers])
@@ -199,7 +201,7 @@ def test_the_running_error_bound_is_within_a_stated_factor_of_the_worst_true_err
                  lights=tuple(replace(li, color=(1.0, 1.0, 1.0)) for li in DEEP_TINY_SPHERE.lights)), "e", 0)
 def test_the_smooth_part_is_within_its_running_error_bound_of_the_same_terms_in_mpmath(mp_light_gradient, scene,
                                                                                        parameter, seed):
-    # the smooth part's terms, summed over the lights (renderers.derivatives._light_terms, the function
+    # the smooth part's terms, summed over the lights (renderers.derivatives.image._light_terms, the function
     # smooth_pieces runs) in 40-digit mpmath, against the float64 smooth part: within smooth_radius, the bound
     # check (a) of theorem 3.C6 adds to its tolerance
     assume(parameter in parameters(scene))

@@ -9,7 +9,7 @@
   culled from a tile has Delta < 0 at every pixel of it, and no blocker missing
   from a (tile, surface, light) list shadows any hit point the tile shows;
 * the fused backend equals the numpy reference bit for bit: both evaluate the
-  same generated text (renderers/generated.py) and the same exponentiation by
+  same generated text (renderers/formulas/generated.py) and the same exponentiation by
   squaring, so the bound derived for their difference is 0.  For a
   non-integral shininess both call ``**``, whose rounding numpy's SIMD loop and
   libm may do apart by an ulp; the image bound is then
@@ -28,15 +28,17 @@ import pytest
 from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
-from renderers import Effects, Light, Scene, Shading, Sphere, render, shadow
-from renderers import generated as gen
-from renderers.bounds import ANGLE_MARGIN, POINT_SLACK, angle_between, cones
-from renderers.camera import pixel_centres
-from renderers.effects import analyse, describe_record
-from renderers.exact import Oracle
-from renderers.symbolic import SHADOW_TESTS
-from renderers.tiles import TILE, build, silhouette_boxes
-from renderers.tiles import _filter as tile_filter
+from renderers import Light, Scene, Sphere, render
+from renderers.effects.analysis import analyse, describe_record
+from renderers.effects.bounds import ANGLE_MARGIN, POINT_SLACK, angle_between, cones
+from renderers.formulas import generated as gen
+from renderers.predicates import shadow
+from renderers.predicates.exact import Oracle
+from renderers.scene.camera import pixel_centres
+from renderers.scene.model import Effects, Shading
+from renderers.symbolic.renderer import SHADOW_TESTS
+from renderers.symbolic.tiles import TILE, build, silhouette_boxes
+from renderers.symbolic.tiles import _filter as tile_filter
 from tests._budget import examples
 from theorems.inputs.scenes import crowds, scenes
 
@@ -438,7 +440,7 @@ def test_every_shadow_triple_of_the_spheres_in_view_is_simulated_or_culled_once(
 
 
 def test_a_crowd_lists_a_few_effects_of_each_kind_and_counts_the_rest():
-    from renderers.effects import DETAIL
+    from renderers.effects.analysis import DETAIL
 
     eff = analyse(_forty())
     text = eff.describe()

@@ -16,7 +16,7 @@ from hypothesis import event, example, given, settings
 from hypothesis import strategies as st
 
 from renderers import Scene, SceneError, methods, render
-from renderers.exact import Oracle
+from renderers.predicates.exact import Oracle
 from tests._budget import examples
 
 SIZE = 6

@@ -1,7 +1,7 @@
 """The filtered chamber oracle gives the exact oracle's chambers and ties, pixel for pixel.
 
 :func:`theorems.oracles.chambers` decides a frame in float64 intervals and
-leaves to :class:`renderers.exact.Oracle` only the pixels where some sign it
+leaves to :class:`renderers.predicates.exact.Oracle` only the pixels where some sign it
 reads is within rounding of 0.  Its claim is that every pixel the intervals
 decided has the exact code and no tie; these tests compare every pixel with
 the exact oracle's own decision, on random scenes and on the hard families
@@ -15,13 +15,14 @@ import pytest
 from hypothesis import find, given, settings
 from hypothesis import strategies as st
 
-from renderers import Light, Scene, Sphere, surface_of
-from renderers.exact import Oracle
-from renderers.symbolic import shade_points
+from renderers import Light, Scene, Sphere
+from renderers.formulas.chambers import surface_of
+from renderers.predicates.exact import Oracle
+from renderers.symbolic.renderer import shade_points
 from tests._budget import examples
 from theorems import oracles
-from theorems._core import counting_decisions
 from theorems.inputs.scenes import BoundaryPixel, scenes, shadow_pixel_scenes, silhouette_pixel_scenes
+from theorems.proof import counting_decisions
 
 
 def exact_frame(scene: Scene, width: int, height: int) -> tuple[np.ndarray, np.ndarray]:

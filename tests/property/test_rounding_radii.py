@@ -1,4 +1,4 @@
-"""The rounding radii (renderers.rounding) against exact arithmetic: sound, and not vacuous.
+"""The rounding radii (renderers.effects.rounding) against exact arithmetic: sound, and not vacuous.
 
 A radius too small lets a renderer's honest rounding fail a test; a radius too large lets every test that uses
 it pass without testing anything.  So each radius is checked both ways: at least the true error (computed
@@ -20,11 +20,12 @@ import pytest
 from hypothesis import assume, example, given, settings
 from hypothesis import strategies as st
 
-from renderers import Scene, algebra, render
-from renderers import generated as gen
-from renderers.camera import pixel_grid
-from renderers.exact import oracle_pixels
-from renderers.rounding import Running, camera_radii
+from renderers import Scene, render
+from renderers.effects.rounding import Running, camera_radii
+from renderers.formulas import algebra
+from renderers.formulas import generated as gen
+from renderers.predicates.exact import oracle_pixels
+from renderers.scene.camera import pixel_grid
 from tests._frames import interior_tolerance
 from theorems.inputs.scenes import scenes
 
@@ -146,7 +147,7 @@ def _squarings(x: np.ndarray, times: int) -> np.ndarray:
 
 
 def test_a_whole_specular_exponent_below_two_to_the_sixteen_is_taken_by_squaring_and_one_at_it_by_pow():
-    # the contract of renderers.algebra.specular_power (its docstring): the chapter's 32 and every whole exponent
+    # the contract of renderers.formulas.algebra.specular_power (its docstring): the chapter's 32 and every whole exponent
     # below 2^16 as binary exponentiation, the same multiplications in numpy and numba; from 2^16 on, numpy's **.
     # A power of two is pure squarings, which differ from pow in the last bits for most cosines.
     x = np.random.default_rng(3).random(4096)

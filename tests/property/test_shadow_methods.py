@@ -19,8 +19,9 @@ import pytest
 from hypothesis import example, given, settings, target
 from hypothesis import strategies as st
 
-from renderers import algebra, floats, shadow, visibility
-from renderers.rounding import Running
+from renderers.effects.rounding import Running
+from renderers.formulas import algebra, floats
+from renderers.predicates import shadow, visibility
 from tests._budget import batch_size, examples
 from theorems.inputs import families
 from theorems.inputs.families import RTG_DISTANCES, SHADOW_FAMILIES, population, shadow_cases
@@ -132,7 +133,7 @@ def _running(batch) -> list[Running]:
 def first_stage_needs(batch) -> tuple[np.ndarray, np.ndarray]:
     """How much of stage 1's threshold e each case's rigorous error bound uses, for Delta_s and the dot products.
 
-    The running analysis (:class:`renderers.rounding.Running`) runs ``_stage1_terms``'
+    The running analysis (:class:`renderers.effects.rounding.Running`) runs ``_stage1_terms``'
     own operations and bounds each result's distance from its exact value.
     Stage 1 accepts Delta_s past e, and a dot product m where fl(m s) > e, so
     where m s (1 + u) > e: sound exactly when e >= bound(Delta_s) and e >= bound(m) s (1 + u).
@@ -461,7 +462,7 @@ def test_lit_is_the_product_over_every_blocker_for_each_of_several_points(method
 
 def test_rounded_up_is_the_least_float_at_or_above_its_rational():
     # mutant: rounded_up made to step past a float that is its rational exactly survived
-    from renderers.floats import gamma_exact, rounded_up
+    from renderers.formulas.floats import gamma_exact, rounded_up
 
     one_ulp = Fraction(2) ** -52
     assert rounded_up(Fraction(1)) == 1.0 and rounded_up(Fraction(3, 4)) == 0.75  # exact: themselves
@@ -487,7 +488,7 @@ def test_gamma_n_is_n_u_over_1_minus_n_u_correctly_rounded():
     # mutant: gamma(n) as n u (1 - n u) and as n u / (1 + n u) survived, each off by about 2 n u relative
     # (some ulps), below what the bounds' tests can see.  n u and 1 - n u are exact floats, so the one division
     # rounds gamma(n) to the float nearest the exact n u / (1 - n u)
-    from renderers.floats import gamma, gamma_exact
+    from renderers.formulas.floats import gamma, gamma_exact
 
     for n in range(1, 65):
         assert gamma(n) == float(gamma_exact(n)), (n, gamma(n), float(gamma_exact(n)))
@@ -554,8 +555,8 @@ def test_each_filter_constant_is_the_least_float_that_meets_the_inequalities_its
     # mutant: stage 1's constant with 1.5 gamma(6) (1 - gamma(11)) for 1.5 gamma(6) / (1 - gamma(11))
     # survived: a relative 2e-15 smaller, far below what sampled errors can show.  The derivation states what each
     # constant must satisfy (module docstring); each is rounded up, so one float less fails it
-    from renderers.floats import gamma_exact as g
-    from renderers.shadow import DOT_GAMMA, FILTER_GAMMA, STAGE1_K
+    from renderers.formulas.floats import gamma_exact as g
+    from renderers.predicates.shadow import DOT_GAMMA, FILTER_GAMMA, STAGE1_K
 
     def stage1(k: float) -> bool:  # e = K s^2 covers gamma(13) s^2 / 2 and e / s covers 1.5 gamma(6) s, as computed
         return (Fraction(k) * (1 - g(17)) >= g(13) / 2) and (Fraction(k) * (1 - g(11)) >= Fraction(3, 2) * g(6))

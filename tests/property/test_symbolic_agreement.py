@@ -1,6 +1,6 @@
 """Numeric and symbolic agree inside chambers; every flip is a boundary pixel.
 
-The interior tolerance is the rounding radius of renderers.rounding, per
+The interior tolerance is the rounding radius of renderers.effects.rounding, per
 pixel (about 4.5e-13 on a typical pixel of the chapter scene, larger where a
 camera ray grazes a silhouette).  A flip is legitimate only when the exact
 oracle puts a deciding quantity within its rounding radius of zero, or finds
@@ -14,7 +14,7 @@ from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from renderers import Scene, census, render
-from renderers._census import flip_is_within_rounding
+from renderers.audit.census import flip_is_within_rounding
 from tests._budget import examples
 from tests._frames import assert_interior_agreement
 from theorems.inputs.scenes import BoundaryPixel, crowds, scenes, shadow_pixel_scenes, silhouette_pixel_scenes
@@ -86,7 +86,7 @@ def _boundary_points(scene: Scene, lines: int = 6, scan: int = 48, halvings: int
     """Points on both sides of each chamber change along a few lines, to the last bit: every change the
     reference backend's codes show between scanned points, halved ``halvings`` times, all at once (there the
     first stage of the certified predicate cannot decide a shadow boundary)."""
-    from renderers.symbolic import shade_points
+    from renderers.symbolic.renderer import shade_points
 
     def codes(x, y):
         return shade_points(scene, x, y, backend="numpy")[1]
@@ -106,7 +106,7 @@ def _boundary_points(scene: Scene, lines: int = 6, scan: int = 48, halvings: int
 
 
 def _assert_points_agree(scene: Scene, x: np.ndarray, y: np.ndarray) -> None:
-    from renderers.symbolic import shade_points
+    from renderers.symbolic.renderer import shade_points
 
     fused, reference = shade_points(scene, x, y), shade_points(scene, x, y, backend="numpy")
     np.testing.assert_array_equal(fused[1], reference[1])
@@ -135,9 +135,9 @@ def test_the_fused_point_kernel_agrees_with_the_reference_on_shadow_boundaries_t
 def test_points_on_a_shadow_boundary_are_left_open_by_stage_one_and_decided_exactly():
     """Keeps the agreement honest: on the chapter scene's boundaries to the last bit, the kernel's first stage
     really leaves (point, light) pairs open, and the exact decisions change some of its guesses."""
-    from renderers import fused
-    from renderers.effects import analyse
-    from renderers.symbolic import SceneArrays, _tiles, shade_points
+    from renderers.effects.analysis import analyse
+    from renderers.symbolic import fused
+    from renderers.symbolic.renderer import SceneArrays, _tiles, shade_points
 
     norm = Scene.default().normalized()
     x, y = _boundary_points(norm)

@@ -7,7 +7,8 @@ import pytest
 from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
-from renderers import InvalidArgument, Scene, census, layouts, render
+from renderers import InvalidArgument, Scene, census, render
+from renderers.scene import layouts
 from tests._budget import examples
 from theorems.inputs.scenes import scenes
 

@@ -4,9 +4,10 @@ from __future__ import annotations
 
 import numpy as np
 
-import theorems
-from renderers import Light, Scene, Shading, Sphere, derivatives
-from theorems import boundary_transport, oracles
+from renderers import Light, Scene, Sphere
+from renderers.derivatives import image as derivatives
+from renderers.scene.model import Shading
+from theorems import boundary_transport, oracles, proof
 
 
 def test_interior_pixels_are_those_whose_chamber_every_map_and_neighbour_shares():
@@ -26,7 +27,7 @@ def test_the_first_order_control_rejects_with_the_half_rate_of_its_statement():
     control = next(c for c in boundary_transport.negative_controls()
                    if c.step is boundary_transport.first_order_sweep_is_a_sign_change)
     assert "G_theta / 2" in control.statement
-    assert theorems.run_control(control) == ("the first-order expansion is not G + h G_theta: "
+    assert proof.run_control(control) == ("the first-order expansion is not G + h G_theta: "
                                              "h*Derivative(G(theta), theta)/2")
 
 

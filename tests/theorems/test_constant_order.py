@@ -7,7 +7,7 @@ from hypothesis import HealthCheck, given, settings
 
 from tests._budget import examples
 from theorems import constant_order, oracles
-from theorems._core import counting_decisions
+from theorems.proof import counting_decisions
 
 #: the renderer's camera needs e > R of the first sphere (a field of view); Theorem 3.3 is about any camera outside
 #: both balls, so its cases may break that renderer assumption and no other
@@ -54,8 +54,8 @@ def test_the_frame_constant_step_names_the_first_sphere_whose_order_quantity_tur
     # mutant: the evidence of this step's check rewritten ("XXsphere 0XX") survived: the registry's
     # control test reads only the reason.  The negative control (b, which contains x and y, for the power c)
     # fails at the first sphere it looks at, and says so
-    import theorems
+    from theorems import proof
 
     (control,) = [c for c in constant_order.negative_controls()
                   if c.step is constant_order.the_order_is_a_constant_of_the_frame]
-    assert theorems.rejection(control).message == "a sphere's power depends on the pixel: sphere 0"
+    assert proof.rejection(control).message == "a sphere's power depends on the pixel: sphere 0"

@@ -34,17 +34,17 @@ def test_the_pinned_configurations_are_what_their_comments_say():
 
 
 def test_the_symbolic_product_control_names_the_assignment_it_breaks_on():
-    import theorems
+    from theorems import proof
 
     control = next(c for c in for_all_product.negative_controls()
                    if c.step is for_all_product.the_symbolic_product_is_the_and_for_a_few_blockers)
-    assert theorems.run_control(control) == "the product is not the AND: {s1: False, s2: False, s3: False, s4: False}"
+    assert proof.run_control(control) == "the product is not the AND: {s1: False, s2: False, s3: False, s4: False}"
 
 
 def test_the_swell_s_row_for_one_blocker_counts_that_blocker_s_predicate():
     import sympy as sp
 
-    from renderers import expressions as ex
+    from renderers.formulas import expressions as ex
 
     (row,) = for_all_product.swell(1)
     hit = ex.camera_hit(ex.sphere(0))

@@ -2,14 +2,13 @@
 
 from __future__ import annotations
 
-import theorems
-from theorems import mirror_composition
+from theorems import mirror_composition, proof
 
 
 def test_the_length_control_shows_the_residual_in_the_ray_s_and_the_sphere_s_symbols():
     control = next(c for c in mirror_composition.negative_controls()
                    if c.step is mirror_composition.the_mirror_keeps_the_ray_s_length_on_the_sphere)
-    message = theorems.run_control(control)
+    message = proof.run_control(control)
     assert message.startswith("|R|^2 - |D|^2 is not 4 (D.F)^2 (|F|^2 - r^2) / r^4: "), message
     residual = message.split(": ", 1)[1]
     for symbol in ("r**4", "d_x", "p_x", "c_x"):
@@ -21,7 +20,7 @@ def test_every_random_rational_case_is_a_front_hit_on_a():
     # against a sphere of radius 2 do, about 3 seeds in 10,000) would feed them a pixel with Delta_A < 0
     import random
 
-    from renderers import algebra
+    from renderers.formulas import algebra
 
     for seed in range(20_000):
         case = mirror_composition._random_rational_case(random.Random(seed))

@@ -21,7 +21,7 @@ from hypothesis import settings
 
 import theorems
 from reports import theorem_doc
-from theorems import profiles, registry
+from theorems import profiles, proof, registry
 
 THEOREMS = registry()
 IDS = [t.id for t in THEOREMS]
@@ -68,8 +68,8 @@ def test_every_proof_step_rejects_a_statement_known_to_be_false(theorem):
     steps = [s.name for s in theorem.prove().steps]
     controls = theorem.controls()
     uncovered = sorted(set(steps) - {c.step.__name__ for c in controls})
-    assert not uncovered, f"{theorem.id}: no negative control for the step(s) {uncovered} (theorems.Control)"
-    rejections = [theorems.rejection(control) for control in controls]
+    assert not uncovered, f"{theorem.id}: no negative control for the step(s) {uncovered} (proof.Control)"
+    rejections = [proof.rejection(control) for control in controls]
     for control, r in zip(controls, rejections, strict=True):
         assert r.message.strip(), f"{theorem.id}: {control.step.__name__} failed on a false statement without saying why"
     fired = {r.site for r in rejections}
@@ -82,7 +82,7 @@ def test_every_proof_step_rejects_a_statement_known_to_be_false(theorem):
 
 
 def check_sites(steps) -> set[tuple[str, int]]:
-    """(module, line) of each call of theorems.check written in the body of each step function."""
+    """(module, line) of each call of proof.check written in the body of each step function."""
     import ast
     import inspect
 
@@ -90,10 +90,10 @@ def check_sites(steps) -> set[tuple[str, int]]:
     for f in steps:
         lines, first = inspect.getsourcelines(f)
         for node in ast.walk(ast.parse(textwrap.dedent("".join(lines)))):
-            named = isinstance(node, ast.Call) and (  # check(...) or theorems.check(...), never solver.check()
+            named = isinstance(node, ast.Call) and (  # check(...) or proof.check(...), never solver.check()
                 (isinstance(node.func, ast.Name) and node.func.id == "check")
                 or (isinstance(node.func, ast.Attribute) and node.func.attr == "check"
-                    and isinstance(node.func.value, ast.Name) and node.func.value.id == "theorems"))
+                    and isinstance(node.func.value, ast.Name) and node.func.value.id == "proof"))
             if named:
                 sites.add((f.__module__, first + node.lineno - 1))
     return sites
@@ -186,7 +186,7 @@ def test_every_registered_module_is_complete(name):
 
 
 def test_ids_are_unique_and_each_statement_is_the_docstring_s():
-    from theorems._core import section
+    from theorems.proof import section
 
     assert len(set(IDS)) == len(IDS)
     for t in THEOREMS:
@@ -198,38 +198,38 @@ def test_ids_are_unique_and_each_statement_is_the_docstring_s():
 
 
 def _a_step_that_checks(ok: bool = True, evidence=None):
-    theorems.check(ok, "the step's reason", evidence)
-    return theorems.step("nothing", "a test")
+    proof.check(ok, "the step's reason", evidence)
+    return proof.step("nothing", "a test")
 
 
 def test_a_rejection_names_the_message_and_the_check_that_gave_it():
     import inspect
 
     line = inspect.getsourcelines(_a_step_that_checks)[1] + 1
-    control = theorems.Control(_a_step_that_checks, {"ok": False}, "a false statement")
-    assert theorems.rejection(control) == ("the step's reason", (__name__, line), "the step's reason")
+    control = proof.Control(_a_step_that_checks, {"ok": False}, "a false statement")
+    assert proof.rejection(control) == ("the step's reason", (__name__, line), "the step's reason")
     assert check_sites([_a_step_that_checks]) == {(__name__, line)}
-    shown = theorems.Control(_a_step_that_checks, {"ok": False, "evidence": [1, 2]}, "a false statement")
-    assert theorems.rejection(shown) == ("the step's reason: [1, 2]", (__name__, line), "the step's reason")
+    shown = proof.Control(_a_step_that_checks, {"ok": False, "evidence": [1, 2]}, "a false statement")
+    assert proof.rejection(shown) == ("the step's reason: [1, 2]", (__name__, line), "the step's reason")
     with pytest.raises(AssertionError, match="accepted a false statement: a true one"):
-        theorems.rejection(theorems.Control(_a_step_that_checks, {"ok": True}, "a true one"))
+        proof.rejection(proof.Control(_a_step_that_checks, {"ok": True}, "a true one"))
 
 
 def test_a_step_records_the_whole_question_it_asks_z3_bound_variables_and_fractions_included():
     import z3
 
-    from theorems._core import z3_text
+    from theorems.proof import z3_text
     x, y = z3.Reals("x y")
     n = z3.Int("n")
     first, second = z3.Solver(), z3.Solver()
     first.add(x > z3.RealVal("1/3"), z3.ForAll([y], z3.Exists([x], z3.And(x * y <= 2, y != x))), z3.BoolVal(True))
     second.add(n >= -2, z3.Not(z3.BoolVal(False)))
-    recorded = theorems.step("nothing", "a test", asked=(first, second))
+    recorded = proof.step("nothing", "a test", asked=(first, second))
     # x > RealVal(1/3) is built as 1/3 < x: Python tries the subclass's reflected comparison first
     assert recorded.asked == ("(< 1/3 x) and (forall (y) (exists (x) (and (<= (* x y) 2) (distinct y x)))) and true; "
                               "then (>= n -2) and (not false)")
-    assert theorems.step("nothing", "a test", asked=second).asked == "(>= n -2) and (not false)"
-    assert theorems.step("nothing", "a test").asked == "" and z3_text(x + 1) == "(+ x 1)"
+    assert proof.step("nothing", "a test", asked=second).asked == "(>= n -2) and (not false)"
+    assert proof.step("nothing", "a test").asked == "" and z3_text(x + 1) == "(+ x 1)"
 
 
 @pytest.mark.parametrize("theorem", THEOREMS, ids=IDS)

@@ -40,8 +40,7 @@ def test_the_highlight_count_names_the_sphere_it_counts_on():
 def test_the_mu_step_s_control_shows_the_multiple_it_was_fed():
     # mutant: this check's evidence rewritten survived (the registry test reads only the reason).  Fed
     # the length 2 sqrt, the step fails saying which multiple of mu it was given
-    import theorems
-    from theorems import self_shadow
+    from theorems import proof, self_shadow
 
     (control,) = [c for c in self_shadow.negative_controls() if c.step is self_shadow.b2_is_r_times_length_times_mu]
-    assert theorems.rejection(control).message == "b2 is not the claimed multiple of mu: b2 != r 2*sqrt(a2) mu"
+    assert proof.rejection(control).message == "b2 is not the claimed multiple of mu: b2 != r 2*sqrt(a2) mu"

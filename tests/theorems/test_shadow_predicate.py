@@ -6,9 +6,8 @@ from __future__ import annotations
 import pytest
 from hypothesis import HealthCheck, Phase, find, given, settings
 
-import theorems
 from tests._budget import examples
-from theorems import shadow_predicate
+from theorems import proof, shadow_predicate
 from theorems.shadow_predicate import EXAMPLES, QUADRUPLES, Segment
 
 #: found by hypothesis.find over segments(receiver="any-outside"): a grazing segment (the tangent tilted by a relative
@@ -64,7 +63,7 @@ def test_the_sign_count_control_names_the_sign_pattern_it_breaks_on():
     control = next(c for c in shadow_predicate.negative_controls()
                    if c.step is shadow_predicate.sign_variation_count_matches_predicate)
     # with a2 + b2 > 0 dropped, b2 < 0 and a2 + b2 < 0 (the roots lie past s = 1) is called shadowed
-    assert theorems.run_control(control) == ("Sturm's count and the predicate disagree: signs (-1, -1, 0): Sturm count 0, "
+    assert proof.run_control(control) == ("Sturm's count and the predicate disagree: signs (-1, -1, 0): Sturm count 0, "
                                              "predicate True")
 
 
@@ -85,7 +84,7 @@ def test_a_wrong_endpoint_value_is_rejected_showing_the_value_found_and_the_valu
     # records reasons only, so the evidence is pinned here
     import sympy as sp
 
-    from theorems._core import CheckFailed
+    from theorems.proof import CheckFailed
 
     with pytest.raises(CheckFailed) as failed:
         shadow_predicate.endpoint_values(claimed=tuple(sp.sympify(c, locals=vars(shadow_predicate)) for c in claimed))

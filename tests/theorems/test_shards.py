@@ -6,7 +6,7 @@ from __future__ import annotations
 import pytest
 from hypothesis import strategies as st
 
-from theorems._core import run_property, sharded
+from theorems.proof import run_property, sharded
 
 PINNED = (-1, -2)
 

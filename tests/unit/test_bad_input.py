@@ -14,9 +14,10 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from renderers import Effects, InvalidArgument, Light, Scene, SceneError, Sphere, census, render, shadow
-from renderers._census import against_oracle
-from renderers.scene import MAX_SCENE_BYTES
+from renderers import InvalidArgument, Light, Scene, SceneError, Sphere, census, render
+from renderers.audit.census import against_oracle
+from renderers.predicates import shadow
+from renderers.scene.model import MAX_SCENE_BYTES, Effects
 
 ROOT = Path(__file__).resolve().parents[2]
 A = Scene.default().spheres[0]
@@ -209,7 +210,7 @@ def test_what_float64_cannot_render_is_refused_naming_the_bound(scene, words):
 
 
 def test_the_scene_check_is_exact_and_fast_on_512_spheres():
-    from renderers import layouts
+    from renderers.scene import layouts
 
     scene = layouts.field(512, 16)
     assert scene.violations() == []
@@ -221,7 +222,7 @@ def test_the_scene_check_is_exact_and_fast_on_512_spheres():
 
 
 def test_the_memory_check_honours_a_cgroup_v2_limit(tmp_path):
-    from renderers._memory import cgroup_limit
+    from renderers.machine.memory import cgroup_limit
 
     (tmp_path / "cgroup").write_text("0::/job\n")
     job = tmp_path / "fs" / "job"
@@ -234,7 +235,7 @@ def test_the_memory_check_honours_a_cgroup_v2_limit(tmp_path):
 
 
 def test_the_memory_check_honours_a_cgroup_v1_limit(tmp_path):
-    from renderers._memory import cgroup_limit
+    from renderers.machine.memory import cgroup_limit
 
     (tmp_path / "cgroup").write_text("12:cpu,cpuacct:/x\n4:memory:/job\n")
     job = tmp_path / "fs" / "memory" / "job"
@@ -245,7 +246,7 @@ def test_the_memory_check_honours_a_cgroup_v1_limit(tmp_path):
 
 
 def test_a_frame_the_cgroup_cannot_hold_is_refused_before_any_work(monkeypatch):
-    import renderers._memory as r
+    import renderers.machine.memory as r
 
     monkeypatch.setattr(r, "cgroup_limit", lambda: 1 << 30)  # a 1 GiB container
     with pytest.raises(InvalidArgument, match="available to this process"):
@@ -256,7 +257,7 @@ def test_a_frame_one_pixel_high_is_tiled_by_area():
     """Working memory beyond the frame stays within the reserve the memory check counts on, whatever the width."""
     import tracemalloc
 
-    from renderers._memory import WORKING_BYTES
+    from renderers.machine.memory import WORKING_BYTES
 
     def working(width: int) -> int:
         tracemalloc.start()
@@ -299,7 +300,7 @@ def test_a_sphere_is_too_small_to_see_by_its_angle_from_the_camera_not_by_its_ra
 
 
 def test_a_camera_exactly_on_a_skin_is_not_outside_it_and_one_ulp_off_it_is():
-    from renderers.assumptions import camera_outside
+    from renderers.scene.assumptions import camera_outside
     e = Scene.default().e
     # a 3-4-5 triangle: |E - C| = 5 exactly, off the axis
     on = _with(spheres=(A, replace(A, name="B", center=(3.0, 0.0, e - 4.0), radius=5.0)))
@@ -311,7 +312,7 @@ def test_a_camera_exactly_on_a_skin_is_not_outside_it_and_one_ulp_off_it_is():
 
 @pytest.mark.parametrize("e", [2.0, 3.5, 1024.0])
 def test_the_normalizing_scale_is_refused_where_dividing_by_it_would_round_a_subnormal_radius(e):
-    from renderers.assumptions import normalizing_exponent
+    from renderers.scene.assumptions import normalizing_exponent
     k = math.frexp(e)[1] - 1
     assert normalizing_exponent(_with(e=e)) == k >= 1
     # 2^-1074 / 2^k rounds (to 0): the scene is left at its own scale
@@ -327,7 +328,7 @@ def test_the_sum_comparison_is_exact_even_where_the_float_sum_rounds_onto_c(a, b
     # c drawn at, and a few ulps from, fl(a + b) or a itself: the ties and near-ties the check must settle
     from fractions import Fraction
 
-    from renderers.assumptions import sum_less_than
+    from renderers.scene.assumptions import sum_less_than
     with np.errstate(over="ignore"):
         base = {"sum": a + b, "a": a, None: b}[at]
     if not math.isfinite(base):
@@ -350,14 +351,14 @@ def test_the_sum_comparison_is_exact_even_where_the_float_sum_rounds_onto_c(a, b
     (-1.7e308, -1.7e308, -1.7976931348623157e308, True),
 ])
 def test_the_sum_comparison_settles_the_cases_where_the_float_sum_equals_c_or_overflows(a, b, c, less):
-    from renderers.assumptions import sum_less_than
+    from renderers.scene.assumptions import sum_less_than
     assert sum_less_than(np.array([a]), np.array([b]), c)[0] == less
 
 
 def test_a_scene_file_that_grows_past_the_limit_while_it_is_read_is_refused_in_these_words(tmp_path, monkeypatch):
     import io
 
-    from renderers import scene as scene_module
+    from renderers.scene import model as scene_module
     monkeypatch.chdir(tmp_path)  # a short name: a long one is shown shortened
     small = Path("growing.toml")
     small.write_text("e = 4.0\n", encoding="utf-8")
@@ -372,7 +373,7 @@ def test_a_scene_path_that_cannot_be_looked_up_or_read_is_refused_with_the_syste
     import errno
     import io
 
-    from renderers import scene as scene_module
+    from renderers.scene import model as scene_module
     monkeypatch.chdir(tmp_path)
     Path("plain.toml").write_text("e = 4.0\n", encoding="utf-8")
     # a path through a regular file: the lookup itself fails, with an error other than "no such file"

@@ -119,7 +119,7 @@ def test_render_defaults_to_the_symbolic_method_on_the_fused_kernel(tmp_path, ca
 
 
 def test_warm_loads_or_compiles_every_kernel_and_says_where_they_are(capsys):
-    from renderers import cache_root
+    from renderers.machine.cache import cache_root
 
     code, out, _ = run(["warm"], capsys)
     lines = out.splitlines()
@@ -131,7 +131,11 @@ def test_warm_loads_or_compiles_every_kernel_and_says_where_they_are(capsys):
 def test_warm_leaves_no_kernel_of_the_runtime_to_compile_later():
     from numba.core.registry import CPUDispatcher
 
-    from renderers import _warm, derivatives, fused, shadow, symbolic
+    from renderers import _warm
+    from renderers.derivatives import image as derivatives
+    from renderers.predicates import shadow
+    from renderers.symbolic import fused
+    from renderers.symbolic import renderer as symbolic
 
     list(_warm.warm())
     kernels = {f"{m.__name__}.{name}": fn for m in (fused, shadow, derivatives, symbolic)
@@ -197,13 +201,13 @@ def test_verify_fails_a_theorem_whose_proof_step_accepts_its_false_statement(cap
     from dataclasses import replace
 
     import theorems
-    from theorems import conic_silhouette
+    from theorems import conic_silhouette, proof
 
     def delta_is_quadratic_in_the_pixel(degree=2):
-        theorems.check(True, "a no-op")
-        return theorems.step("Delta_B is of degree 2", "sympy Poly")
+        proof.check(True, "a no-op")
+        return proof.step("Delta_B is of degree 2", "sympy Poly")
 
-    controls = [theorems.Control(delta_is_quadratic_in_the_pixel, c.falsified, c.statement)
+    controls = [proof.Control(delta_is_quadratic_in_the_pixel, c.falsified, c.statement)
                 if c.step.__name__ == delta_is_quadratic_in_the_pixel.__name__ else c
                 for c in conic_silhouette.negative_controls()]
     planted = replace(conic_silhouette.THEOREM, controls=lambda: controls)
@@ -254,7 +258,8 @@ def test_try_1_from_the_cli_shadows_off_lifts_the_shadow_and_leaves_agreement_un
 def test_try_2_from_the_cli_light_2_off_removes_its_chambers(tmp_path, capsys):
     import numpy as np
 
-    from renderers import Scene, chamber_colours, lit_of, render
+    from renderers import Scene, render
+    from renderers.formulas.chambers import chamber_colours, lit_of
 
     cham = tmp_path / "c.png"
     code, _, _ = run(["render", "--size", "48", "--method", "symbolic", "--disable-light", "L2",

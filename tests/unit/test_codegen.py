@@ -1,4 +1,4 @@
-"""renderers/generated.py is the sympy expressions, printed so that numpy and numba round alike."""
+"""renderers/formulas/generated.py is the sympy expressions, printed so that numpy and numba round alike."""
 
 from __future__ import annotations
 
@@ -10,8 +10,8 @@ from fractions import Fraction
 import mpmath
 import sympy as sp
 
-from renderers import codegen, generated
-from renderers import expressions as ex
+from renderers.formulas import codegen, generated
+from renderers.formulas import expressions as ex
 
 
 def _namespace(sqrt, maximum, rational) -> dict:
@@ -133,7 +133,7 @@ def test_the_committed_file_is_what_the_generator_prints_with_this_sympy():
     text = codegen.source()
     # a different sympy may print a different (equally exact) order of operations; the semantic test above
     # holds for every version, this one pins the text wherever it can be compared
-    assert header != sp.__version__ or text == codegen.TARGET.read_text(), "run: python -m renderers.codegen"
+    assert header != sp.__version__ or text == codegen.TARGET.read_text(), "run: python -m renderers.formulas.codegen"
 
 
 def test_the_generated_text_has_no_power_operator():

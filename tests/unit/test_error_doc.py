@@ -23,7 +23,7 @@ def test_docs_scene_errors_md_is_what_the_scene_checks_say_now():
 
 def _keys_in_code() -> set[str]:
     """Every assumption key the scene checks can report, read from their source."""
-    text = (ROOT / "renderers" / "assumptions.py").read_text() + (ROOT / "renderers" / "scene.py").read_text()
+    text = (ROOT / "renderers" / "scene" / "assumptions.py").read_text() + (ROOT / "renderers" / "scene" / "model.py").read_text()
     keys = set(re.findall(r'Violation\(\s*"([a-z-]+)"', text))
     keys |= set(re.findall(r'self\.fail\(.*, "([a-z-]+)"\)$', text, flags=re.MULTILINE))
     return keys | {"format"}  # fail()'s default

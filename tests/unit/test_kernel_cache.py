@@ -16,7 +16,7 @@ ROOT = Path(__file__).resolve().parents[2]
 SCRIPT = """
 import hashlib
 import numpy as np
-from renderers import shadow
+from renderers.predicates import shadow
 rng = np.random.default_rng(7)
 p, l, c = (rng.normal(size=(64, 3)) for _ in range(3))
 r = rng.uniform(0.1, 1.0, size=64)

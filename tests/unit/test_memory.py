@@ -20,8 +20,10 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-import renderers._memory as memory
-from renderers import InvalidArgument, Scene, assumptions, effects, layouts, render
+import renderers.machine.memory as memory
+from renderers import InvalidArgument, Scene, render
+from renderers.effects import analysis as effects
+from renderers.scene import assumptions, layouts
 from tests._budget import examples
 from theorems.inputs.scenes import scenes
 
@@ -119,7 +121,7 @@ def test_the_memory_check_refuses_exactly_what_exceeds_and_names_a_square_that_f
                                                                                      lights, cull):
     from types import SimpleNamespace
 
-    from renderers._memory import check_memory, job_bytes
+    from renderers.machine.memory import check_memory, job_bytes
 
     scene = SimpleNamespace(spheres=[None] * spheres, lights=[None] * lights)
     need = sum(job_bytes(spheres, lights, width, height, cull=cull).values())
@@ -148,7 +150,7 @@ def test_the_memory_check_refuses_exactly_what_exceeds_and_names_a_square_that_f
 
 
 def test_the_cores_a_render_uses_honour_a_cgroup_v2_cpu_quota(tmp_path, monkeypatch):
-    import renderers._cores as cores
+    import renderers.machine.cores as cores
 
     (tmp_path / "cgroup").write_text("0::/job\n")
     job = tmp_path / "fs" / "job"
@@ -162,7 +164,7 @@ def test_the_cores_a_render_uses_honour_a_cgroup_v2_cpu_quota(tmp_path, monkeypa
 
 
 def test_the_cores_a_render_uses_honour_a_cgroup_v1_cpu_quota(tmp_path):
-    import renderers._cores as cores
+    import renderers.machine.cores as cores
 
     (tmp_path / "cgroup").write_text("5:cpu,cpuacct:/job\n")
     job = tmp_path / "fs" / "cpu,cpuacct" / "job"

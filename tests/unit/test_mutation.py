@@ -226,7 +226,7 @@ def test_a_theorem_module_s_core_is_its_proof_section_alone():
     assert [lines[i] for i in core if lines[i].strip()] == ["# ----", "def a_step():", "    return 1 + 1", "# ----"]
     assert not catalogue.in_core("theorems/self_shadow.py", lines.index("X = 2 + 2"), _MODULE)
     assert catalogue.in_core("theorems/self_shadow.py", lines.index("    return 1 + 1"), _MODULE)
-    assert catalogue.in_core("renderers/scene.py", lines.index("X = 2 + 2"), _MODULE)  # a renderer's whole module
+    assert catalogue.in_core("renderers/scene/model.py", lines.index("X = 2 + 2"), _MODULE)  # a renderer's whole module
     with pytest.raises(ValueError, match="one '# Proof' section, not 0"):
         catalogue.proof_lines(_MODULE.replace("# Proof", "# Steps"))
 
@@ -277,7 +277,7 @@ def test_a_record_of_a_strategy_line_judged_before_the_core_was_narrowed_is_repo
     data = {**_record("theorems/self_shadow.py", lines.index("X = 2 + 2") + 1, "survived"), "commit": commit}
     (tmp_path / "theorems" / "self_shadow.py").write_text("")  # the file now: the record is read at its commit
     assert catalogue.recorded_in_core(step, tmp_path) and not catalogue.recorded_in_core(data, tmp_path)
-    assert catalogue.recorded_in_core(_record("renderers/scene.py", 1, "killed"), tmp_path)
+    assert catalogue.recorded_in_core(_record("renderers/scene/model.py", 1, "killed"), tmp_path)
     assert not catalogue.recorded_in_core(_record("a.py", 1, "killed"), tmp_path)
     text = report.markdown([step], population=5, outside=[data])
     assert not (gap := _unsaid(text, "**Killed:** 1; **survived:** 0", "1 of them fall outside the core (below)",
@@ -300,13 +300,13 @@ def test_the_population_at_a_commit_is_read_from_that_commit_not_from_the_files_
     git("add", ".")
     git("commit", "-q", "-m", "core")
     then = len(catalogue.population(tmp_path))
-    with open(tmp_path / "renderers" / "algebra.py", "a") as f:
+    with open(tmp_path / "renderers" / "formulas" / "algebra.py", "a") as f:
         f.write("\n\nEXTRA = 1 + 2\n")  # two more mutants now, none at the commit
     assert len(catalogue.population(tmp_path)) > then
     assert len(catalogue.population_at("HEAD", tmp_path)) == then
     # a core module added after the commit had no mutants then: the population at the commit is the other files'
-    floats = [m for m in catalogue.population(tmp_path) if m.path == "renderers/floats.py"]
-    git("rm", "-q", "renderers/floats.py")
+    floats = [m for m in catalogue.population(tmp_path) if m.path == "renderers/formulas/floats.py"]
+    git("rm", "-q", "renderers/formulas/floats.py")
     git("commit", "-q", "-m", "before floats.py")
     assert floats and len(catalogue.population_at("HEAD", tmp_path)) == then - len(floats)
     with pytest.raises(subprocess.CalledProcessError):  # and a commit the repository does not hold is an error
@@ -320,7 +320,7 @@ def test_the_report_command_scores_the_core_and_lists_a_run_s_other_records_apar
                           text=True, check=True).stdout
     proof = catalogue.proof_lines(text)
     outside = next(i for i in range(proof.stop + 5, len(text.split("\n"))) if text.split("\n")[i].strip())
-    records = [{**_record("renderers/scene.py", 10, "killed"), "commit": "HEAD"},
+    records = [{**_record("renderers/scene/model.py", 10, "killed"), "commit": "HEAD"},
                {**_record("theorems/self_shadow.py", proof.start + 5, "killed"), "commit": "HEAD"},
                {**_record("theorems/self_shadow.py", outside + 1, "survived"), "commit": "HEAD"}]
     for k, r in enumerate(records):

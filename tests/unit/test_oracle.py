@@ -9,8 +9,9 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from renderers import Scene, against_oracle, census, render
-from renderers.exact import Oracle, Surd, sign_surd, sign_u_plus_root_minus_root
+from renderers import Scene, census, render
+from renderers.audit.census import against_oracle
+from renderers.predicates.exact import Oracle, Surd, sign_surd, sign_u_plus_root_minus_root
 
 rationals = st.fractions(min_value=-100, max_value=100, max_denominator=1000)
 squares = st.fractions(min_value=0, max_value=100, max_denominator=1000)
@@ -51,7 +52,7 @@ def test_the_oracle_agrees_with_both_renderers_on_a_small_default_frame_in_each_
     # mutant: the oracle's staged square root passed as None would survive without this test: only phong's terms read it
     from dataclasses import replace
 
-    from renderers.expressions import MODELS
+    from renderers.formulas.expressions import MODELS
 
     assert set(MODELS) == {"blinn", "phong"}
     scene = replace(Scene.default(), shading=replace(Scene.default().shading, model=model))
@@ -71,7 +72,7 @@ def test_the_oracle_agrees_with_both_renderers_on_a_small_default_frame_in_each_
 def test_the_oracle_lights_by_every_enabled_light_whichever_light_is_disabled(off):
     # mutant: the oracle's light loop ending at a disabled light (break for continue) left L2 unlit
     # whenever L1 was off; only scenes with the last light disabled were rendered exactly
-    from renderers.chambers import light_bit
+    from renderers.formulas.chambers import light_bit
 
     scene = Scene.default().toggled(disabled=[off])
     n = len(scene.spheres)
@@ -95,7 +96,7 @@ def test_a_pixel_exactly_on_a_silhouette_is_reported_as_a_tie():
 
 
 def test_census_labels_flips_by_the_boundary_they_lie_on():
-    from renderers._census import boundary_label
+    from renderers.audit.census import boundary_label
     s = Scene.default()
     assert boundary_label(s, 0, 13) == "silhouette A"
     assert boundary_label(s, 14, 13) == "order A|B"
@@ -160,7 +161,7 @@ def test_every_formulation_blocks_a_segment_exactly_tangent_to_the_blocker_as_ex
     # mutant: the naive kernel's Delta_s >= 0 made strict would survive every other test.  The segment y = 1 from
     # (-2, 1, 0) to (2, 1, 0) touches the unit sphere at (0, 1, 0): a2 = 16, b2 = -8, c2 = 4, Delta_s = 0 in every
     # arithmetic, and f(1/2) = 0 with 1/2 in (0, 1), so Theorem 3.1 calls it blocked
-    from renderers import shadow
+    from renderers.predicates import shadow
 
     p, l, c, r = np.array([-2.0, 1.0, 0.0]), np.array([2.0, 1.0, 0.0]), np.zeros(3), 1.0
     assert shadow.exact_blocked(p, l, c, r) is True
@@ -220,8 +221,8 @@ def _tangent_from_the_second_light() -> Scene:
 def test_a_flip_is_within_rounding_exactly_where_the_bit_it_changes_is_decided_near_zero():
     # mutant: the census's light loop made to stop at the first light whose bit does not differ ('continue'
     # -> 'break') survived, and so did a broken surface pair ('lo, hi = None'): here each path is taken once
-    from renderers._census import flip_is_within_rounding
-    from renderers.chambers import light_bit
+    from renderers.audit.census import flip_is_within_rounding
+    from renderers.formulas.chambers import light_bit
 
     scene = _tangent_from_the_second_light()
     frame = render(scene, 33, method="exact")
@@ -239,7 +240,7 @@ def test_a_flip_is_within_rounding_exactly_where_the_bit_it_changes_is_decided_n
 def test_census_and_oracle_comparisons_are_immutable_records_of_their_frames():
     import dataclasses
 
-    from renderers._census import against_oracle
+    from renderers.audit.census import against_oracle
 
     scene = Scene.default()
     numeric, exact = render(scene, 16, method="numeric"), render(scene, 16, method="exact")
@@ -270,13 +271,13 @@ def test_census_and_oracle_comparisons_are_immutable_records_of_their_frames():
     ((1, -1, 1), False),   # no zero: no tie
 ])
 def test_a_shadow_decision_is_a_tie_exactly_when_resolving_its_zero_signs_could_change_it(signs, tie):
-    from renderers.exact import _predicate_tie
+    from renderers.predicates.exact import _predicate_tie
 
     assert _predicate_tie(signs) is tie, f"signs (Delta_s, b2, a2 + b2) = {signs}"
 
 
 def test_the_near_root_is_minus_b_minus_root_delta_over_a_for_a_not_one():
-    from renderers.algebra import Quadratic, near_root
+    from renderers.formulas.algebra import Quadratic, near_root
 
     # a t^2 + 2 b t + c with a = 2, b = -3, c = 4: Delta = b^2 - a c = 1, roots (3 -+ 1) / 2 = 1 and 2
     q = Quadratic(2.0, -3.0, 4.0)
@@ -284,7 +285,7 @@ def test_the_near_root_is_minus_b_minus_root_delta_over_a_for_a_not_one():
 
 
 def test_the_oracle_shows_a_progress_bar_when_asked_hides_it_when_told_and_decides_by_the_terminal_otherwise(capsys):
-    from renderers.exact import _progress
+    from renderers.predicates.exact import _progress
 
     items = list(range(3000))
     assert _progress(items, False, "exact") is items and _progress(items[:1999], True, "exact") == items[:1999]
@@ -302,7 +303,7 @@ def test_the_oracle_s_bar_starts_at_2000_pixels_and_names_the_oracle(capsys):
     # mutant: the bar's label rewritten and its threshold moved to 2001 would survive without this test.  From 2000 items the
     # bar is drawn (tqdm), below it the items pass through; oracle_pixels labels its bar "exact oracle"
     from renderers import Sphere
-    from renderers.exact import _progress, oracle_pixels
+    from renderers.predicates.exact import _progress, oracle_pixels
 
     items = list(range(2000))
     assert _progress(items[:1999], True, "x") == items[:1999]
@@ -385,9 +386,9 @@ def test_a_flip_between_two_surfaces_is_within_rounding_where_their_depths_are_w
     # a share of the gap: within rounding exactly when the gap is at most SAFETY times their sum
     import importlib
 
-    from renderers.rounding import SAFETY, CameraRadii
+    from renderers.effects.rounding import SAFETY, CameraRadii
 
-    census = importlib.import_module("renderers._census")  # the module (the package's `census` is its function)
+    census = importlib.import_module("renderers.audit.census")  # the module (the package's `census` is its function)
     scene = _small_sphere_in_front()
     frame = render(scene, 33, method="exact")
     on_b = int(frame.chambers[16, 16])

@@ -21,8 +21,8 @@ from pathlib import Path
 
 import pytest
 
-from renderers import cache_root
-from renderers._jit import source_digest
+from renderers.machine.cache import cache_root
+from renderers.machine.jit import source_digest
 
 ROOT = Path(__file__).resolve().parents[2]
 DROP = ["setpriv", "--bounding-set=-all", "--inh-caps=-all", "--no-new-privs"]

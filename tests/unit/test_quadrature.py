@@ -1,4 +1,4 @@
-"""The adaptive box rule of renderers.quadrature against areas known exactly."""
+"""The adaptive box rule of renderers.derivatives.quadrature against areas known exactly."""
 
 from __future__ import annotations
 
@@ -9,7 +9,7 @@ import pytest
 from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
-from renderers import quadrature
+from renderers.derivatives import quadrature
 from tests._bisection import halving_one_per_call
 from tests._budget import examples
 

@@ -11,7 +11,8 @@ import pytest
 
 import renderers
 
-MODULES = sorted(m.name for m in pkgutil.iter_modules(renderers.__path__))  # the private modules too
+MODULES = sorted(m.name.removeprefix("renderers.") for m in pkgutil.walk_packages(renderers.__path__, "renderers.")
+                 if not m.ispkg)  # every stage's modules, the private ones too
 
 
 def _dataclasses(module_name: str):
@@ -23,8 +24,8 @@ def _dataclasses(module_name: str):
 def test_the_renderers_define_dataclasses_to_check():
     found = [c for m in MODULES for c in _dataclasses(m)]
     names = {f"{c.__module__}.{c.__qualname__}" for c in found}
-    assert {"renderers.scene.Scene", "renderers._census.Census", "renderers.expressions.CameraHit",
-            "renderers.effects.EffectRecord", "renderers.exact.Surd"} <= names, sorted(names)
+    assert {"renderers.scene.model.Scene", "renderers.audit.census.Census", "renderers.formulas.expressions.CameraHit",
+            "renderers.effects.analysis.EffectRecord", "renderers.predicates.exact.Surd"} <= names, sorted(names)
 
 
 @pytest.mark.parametrize("module_name", MODULES)

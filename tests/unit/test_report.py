@@ -119,7 +119,7 @@ def test_the_report_opens_with_a_summary_that_answers_the_three_questions_with_i
 
 @pytest.mark.slow
 def test_the_accuracy_table_compares_each_backend_with_every_shadow_test_on_it(built):
-    from renderers.shadow import METHODS
+    from renderers.predicates.shadow import METHODS
 
     renders = built[1]["accuracy"]["renders"]
     backends = {r["backend"] for r in renders}
@@ -152,7 +152,7 @@ def test_the_report_s_numbers_are_what_the_api_returns(built):
     assert row["raw_assembly"]["nan_pixels"] == render(scene, n, method="symbolic", assembly="raw", cull=False).stats["nan_pixels"]
     assert [t["id"] for t in doc["theorems"]["theorems"]] == [t.id for t in theorems.registry()]
     assert all(t["proof"]["status"] == "proved" for t in doc["theorems"]["theorems"])
-    from renderers import shadow
+    from renderers.predicates import shadow
     from theorems.inputs.families import population
 
     b = population("grazing", doc["accuracy"]["config"]["population"], seed=0)

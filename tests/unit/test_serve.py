@@ -15,8 +15,9 @@ from fractions import Fraction
 import numpy as np
 import pytest
 
-from renderers import Scene, algebra
-from renderers.exact import Oracle
+from renderers import Scene
+from renderers.formulas import algebra
+from renderers.predicates.exact import Oracle
 from reports import serve
 from reports import simulator as sim
 from reports.live import chromium as _chromium

@@ -8,9 +8,11 @@ import numpy as np
 import pytest
 import sympy as sp
 
-from renderers import Effects, InvalidArgument, Light, Scene, Sphere, fused, render
-from renderers import expressions as ex
-from renderers.effects import analyse
+from renderers import InvalidArgument, Light, Scene, Sphere, render
+from renderers.effects.analysis import analyse
+from renderers.formulas import expressions as ex
+from renderers.scene.model import Effects
+from renderers.symbolic import fused
 
 
 def test_raw_assembly_poisons_pixels_the_other_surface_owns():
@@ -119,7 +121,7 @@ def test_options_the_fused_backend_cannot_run_fall_back_to_numpy_under_auto():
     ({"shadow": "sturm"}, "unknown shadow test 'sturm'"),
     ({"backend": "gpu"}, "unknown backend 'gpu'"),
     ({"cull": "no"}, "cull must be True or False"),
-    ({"plan": "garbage"}, "plan must be a renderers.plan.Plan"),
+    ({"plan": "garbage"}, "plan must be a renderers.effects.plan.Plan"),
 ])
 def test_a_bad_option_is_the_project_s_error_naming_it(options, words):
     with pytest.raises(InvalidArgument, match=words):

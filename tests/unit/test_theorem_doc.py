@@ -58,7 +58,7 @@ def test_a_control_is_shown_fed_its_own_source_text_whichever_lambda_of_a_line_i
     import sympy as sp
     import z3
 
-    from theorems import Control
+    from theorems.proof import Control
     pair = {"f": lambda a, b: a + b, "g": lambda a, b: a - b}  # two lambdas on one line, told apart
 
     def local(x):

@@ -22,7 +22,7 @@ from dataclasses import dataclass
 from hypothesis import assume
 from hypothesis import strategies as st
 
-from renderers import algebra
+from renderers.formulas import algebra
 
 from .vectors import around, log_uniform, unit
 

@@ -24,8 +24,10 @@ from dataclasses import dataclass
 
 from hypothesis import strategies as st
 
-from renderers import Effects, Light, Scene, Shading, Sphere, algebra
-from renderers.camera import pixel_x, pixel_y
+from renderers import Light, Scene, Sphere
+from renderers.formulas import algebra
+from renderers.scene.camera import pixel_x, pixel_y
+from renderers.scene.model import Effects, Shading
 
 from .vectors import log_uniform, orthonormal, unit
 

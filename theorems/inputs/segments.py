@@ -17,7 +17,7 @@ from dataclasses import dataclass
 
 from hypothesis import strategies as st
 
-from renderers.scene import vec3
+from renderers.scene.model import vec3
 
 from .vectors import log_uniform, orthonormal, unit_vectors
 

@@ -6,7 +6,7 @@ import math
 
 from hypothesis import strategies as st
 
-from renderers import algebra
+from renderers.formulas import algebra
 
 
 def log_uniform(lo: float, hi: float) -> st.SearchStrategy[float]:
