@@ -45,23 +45,8 @@ from renderers.formulas.chambers import lit_of, surface_of
 from renderers.scene.camera import pixel_centres, pixel_grid
 from renderers.scene.model import Shading
 
-from . import oracles
+from . import oracles, proof
 from .inputs.scenes import scenes
-from .proof import (
-    Control,
-    Evidence,
-    Hypothesis,
-    NecessityCase,
-    ProofRecord,
-    ProofStep,
-    Theorem,
-    check,
-    costly_examples,
-    run_property,
-    run_steps,
-    section,
-    step,
-)
 
 # ---------------------------------------------------------------------------------------
 # Proof
@@ -70,7 +55,7 @@ from .proof import (
 x, y, theta, c, d = sp.symbols("x y theta c d", real=True)
 
 
-def leibniz_moves_a_graph_boundary(jump=lambda f_plus, f_minus: f_plus - f_minus) -> ProofStep:
+def leibniz_moves_a_graph_boundary(jump=lambda f_plus, f_minus: f_plus - f_minus) -> proof.ProofStep:
     # sympy, with f_+, f_- and the boundary y = phi(x, theta) arbitrary functions: the column of the pixel at x
     f_p, f_m, phi = sp.Function("f_p"), sp.Function("f_m"), sp.Function("phi")
     column = sp.Integral(f_p(x, y, theta), (y, c, phi(x, theta))) + sp.Integral(f_m(x, y, theta), (y, phi(x, theta), d))
@@ -78,13 +63,14 @@ def leibniz_moves_a_graph_boundary(jump=lambda f_plus, f_minus: f_plus - f_minus
                + sp.Integral(sp.diff(f_m(x, y, theta), theta), (y, phi(x, theta), d))
                + jump(f_p(x, phi(x, theta), theta), f_m(x, phi(x, theta), theta)) * sp.diff(phi(x, theta), theta))
     gap = sp.simplify(sp.diff(column, theta) - claimed)
-    check(gap == 0, "Leibniz's rule for the column does not give the jump term", gap)
-    return step("for a boundary y = phi(x, theta) inside a pixel's column: d/dtheta of the column's integral is the "
-                "integral of the derivative plus (f_+ - f_-) phi_theta at the boundary",
-                "sympy, arbitrary functions f_+, f_-, phi (Leibniz's rule)", "integrate over x for the pixel")
+    proof.check(gap == 0, "Leibniz's rule for the column does not give the jump term", gap)
+    return proof.step(
+        "for a boundary y = phi(x, theta) inside a pixel's column: d/dtheta of the column's integral is the "
+        "integral of the derivative plus (f_+ - f_-) phi_theta at the boundary",
+        "sympy, arbitrary functions f_+, f_-, phi (Leibniz's rule)", "integrate over x for the pixel")
 
 
-def the_graph_term_is_the_curve_term(plus_below: bool = True) -> ProofStep:
+def the_graph_term_is_the_curve_term(plus_below: bool = True) -> proof.ProofStep:
     # where G_y != 0 the curve G = 0 is a graph y = phi(x, theta) (implicit function theorem), with
     # phi_theta = -G_theta / G_y and phi_x = -G_x / G_y; take G > 0 below it (G_y < 0, the f_+ side)
     gx, gt = sp.symbols("G_x G_theta", real=True)
@@ -93,38 +79,39 @@ def the_graph_term_is_the_curve_term(plus_below: bool = True) -> ProofStep:
     phi_theta, phi_x = -gt / gy, -gx / gy
     ds_dx = sp.sqrt(1 + phi_x**2)
     gap = sp.simplify(phi_theta - gt / sp.sqrt(gx**2 + gy**2) * ds_dx)
-    check(gap == 0, "phi_theta dx is not G_theta / |grad G| ds", gap)
-    return step("phi_theta dx = G_theta / |grad G| ds on the curve, with G > 0 on the f_+ side",
-                "sympy, implicit differentiation (G_y < 0)", "the other orientation (G_y > 0) swaps f_+ and f_- and the "
-                "sign of phi_theta together; where G_y = 0 but G_x != 0 exchange x and y (hypothesis 'regular')")
+    proof.check(gap == 0, "phi_theta dx is not G_theta / |grad G| ds", gap)
+    return proof.step(
+        "phi_theta dx = G_theta / |grad G| ds on the curve, with G > 0 on the f_+ side",
+        "sympy, implicit differentiation (G_y < 0)", "the other orientation (G_y > 0) swaps f_+ and f_- and the "
+        "sign of phi_theta together; where G_y = 0 but G_x != 0 exchange x and y (hypothesis 'regular')")
 
 
-def first_order_sweep_is_a_sign_change(rate: float = 1) -> ProofStep:
+def first_order_sweep_is_a_sign_change(rate: float = 1) -> proof.ProofStep:
     # the chamber is a function of the decision quantities' signs; to first order G(theta + h) = G + h G_theta
     h = sp.Symbol("h", real=True)
     g = sp.Function("G")
     series = sp.series(g(theta + h), h, 0, 2).removeO()
     claim = sp.simplify(series - g(theta) - rate * h * sp.diff(g(theta), theta))
-    check(claim == 0, "the first-order expansion is not G + h G_theta", claim)
-    return step("to first order in h, G(theta + h) = G + h G_theta: a centre changes chamber where some decision "
-                "quantity's sign does", "sympy series", "exactly so where |G + h G_theta| exceeds the remainder "
-                "(renderers.derivatives.image.ambiguous)")
+    proof.check(claim == 0, "the first-order expansion is not G + h G_theta", claim)
+    return proof.step("to first order in h, G(theta + h) = G + h G_theta: a centre changes chamber where some decision "
+                      "quantity's sign does", "sympy series", "exactly so where |G + h G_theta| exceeds the remainder "
+                      "(renderers.derivatives.image.ambiguous)")
 
 
-def negative_controls() -> list[Control]:
+def negative_controls() -> list[proof.Control]:
     return [
-        Control(leibniz_moves_a_graph_boundary, {"jump": lambda f_plus, f_minus: f_minus - f_plus},
-                "the column's boundary term is (f_- - f_+) phi_theta, the jump taken the wrong way"),
-        Control(the_graph_term_is_the_curve_term, {"plus_below": False},
-                "phi_theta dx = G_theta / |grad G| ds with G > 0 above the curve, the orientation not swapped"),
-        Control(first_order_sweep_is_a_sign_change, {"rate": sp.Rational(1, 2)},
-                "to first order G(theta + h) = G + h G_theta / 2"),
+        proof.Control(leibniz_moves_a_graph_boundary, {"jump": lambda f_plus, f_minus: f_minus - f_plus},
+                      "the column's boundary term is (f_- - f_+) phi_theta, the jump taken the wrong way"),
+        proof.Control(the_graph_term_is_the_curve_term, {"plus_below": False},
+                      "phi_theta dx = G_theta / |grad G| ds with G > 0 above the curve, the orientation not swapped"),
+        proof.Control(first_order_sweep_is_a_sign_change, {"rate": sp.Rational(1, 2)},
+                      "to first order G(theta + h) = G + h G_theta / 2"),
     ]
 
 
-def prove() -> ProofRecord:
-    return run_steps([leibniz_moves_a_graph_boundary, the_graph_term_is_the_curve_term,
-                      first_order_sweep_is_a_sign_change])
+def prove() -> proof.ProofRecord:
+    return proof.run_steps([leibniz_moves_a_graph_boundary, the_graph_term_is_the_curve_term,
+                            first_order_sweep_is_a_sign_change])
 
 
 # ---------------------------------------------------------------------------------------
@@ -311,17 +298,18 @@ EXAMPLES = tuple(Case(Scene.default(), p) for p in ("B.center.x", "L1.position.y
     MIDPOINT_ALONG_A_CURVE, SHADOW_LEAVING_BY_A_SIDE)
 
 
-def verify(max_examples: int = 1000) -> Evidence:
+def verify(max_examples: int = 1000) -> proof.Evidence:
     # each example differentiates a whole frame twice and integrates boundary pixels independently (about 12 s):
     # costly_examples of the profile's count (ci: 11, deep: 105), after the chapter scene's four parameters
-    tally = run_property(cases(), check_case, max(1, costly_examples(max_examples) - len(EXAMPLES)),
-                         explicit=EXAMPLES)
-    return Evidence(examples=tally.examples, hard_examples=tally.hard, failures=tally.failures,
-                    oracle="central differences of the symbolic renders (a); the exact chambers at theta and "
-                           "theta + h, filtered: float64 intervals, exact rationals where they cannot decide (b); the box-filtered image integrated independently by scanlines "
-                           "and Gauss-Legendre, differenced (c)",
-                    precision="Richardson and refinement estimates per pixel", failure_example=tally.first_failure,
-                    notes={"frame": SIZE, "relative steps (a, b, c)": [STEP, SWEEP_STEP, AVERAGE_STEP]})
+    tally = proof.run_property(cases(), check_case, max(1, proof.costly_examples(max_examples) - len(EXAMPLES)),
+                               explicit=EXAMPLES)
+    return proof.Evidence(
+        examples=tally.examples, hard_examples=tally.hard, failures=tally.failures,
+        oracle="central differences of the symbolic renders (a); the exact chambers at theta and "
+         "theta + h, filtered: float64 intervals, exact rationals where they cannot decide (b); the box-filtered image integrated independently by scanlines "
+         "and Gauss-Legendre, differenced (c)",
+        precision="Richardson and refinement estimates per pixel", failure_example=tally.first_failure,
+        notes={"frame": SIZE, "relative steps (a, b, c)": [STEP, SWEEP_STEP, AVERAGE_STEP]})
 
 
 # ---------------------------------------------------------------------------------------
@@ -355,32 +343,25 @@ def _transport_holds(disc: Disc) -> bool:
     return bool(sp.simplify(curve - sp.pi) == 0)
 
 
-def necessity_cases() -> list[NecessityCase]:
+def necessity_cases() -> list[proof.NecessityCase]:
     points = st.builds(Disc, st.floats(0.2, 0.8), st.floats(0.2, 0.8), st.just(0.0))
     return [
-        NecessityCase("regular", points, _transport_holds,
-                      # a disc being born at the pixel's centre: its area grows at pi, the curve term sees no curve
-                      pinned=Disc(0.5, 0.5, 0.0), describe=lambda d: f"G = theta - (x - {d.a})^2 - (y - {d.b})^2 "
-                                                                     f"at theta = {d.theta}: area rate pi, curve term 0"),
+        proof.NecessityCase(
+            "regular", points, _transport_holds,
+            # a disc being born at the pixel's centre: its area grows at pi, the curve term sees no curve
+            pinned=Disc(0.5, 0.5, 0.0), describe=lambda d: f"G = theta - (x - {d.a})^2 - (y - {d.b})^2 "
+                                                     f"at theta = {d.theta}: area rate pi, curve term 0"),
     ]
 
 
-THEOREM = Theorem(
-    id="3.C6",
-    title="Derivatives in the presence of visibility (Cell 6)",
-    statement=section(__doc__, "Statement"),
-    hypotheses=(Hypothesis("regular", "grad G != 0 on each curve inside the pixel"),),
-    reference=section(__doc__, "Reference"),
-    prove=prove,
-    controls=negative_controls,
-    verify=verify,
-    necessity_cases=necessity_cases,
-    examples_for=costly_examples,
+THEOREM = proof.theorem(
+    __name__, id="3.C6", title="Derivatives in the presence of visibility (Cell 6)",
+    hypotheses=(proof.Hypothesis("regular", "grad G != 0 on each curve inside the pixel"),),
+    examples_for=proof.costly_examples,
     findings=("The seed's Cell 6 shows finite differences of point samples, whose 'fringes' along the shadow "
               "boundary are the Dirac part seen through a step: a point-sampled difference is 0 or [I] / (2 h) at a "
               "boundary pixel, never the derivative of the filtered image; here the Dirac part is computed as a "
               "curve integral and checked against differences of the exactly filtered image.",
               "The smooth part is unbounded at a silhouette (dt/dtheta carries 1 / sqrt(Delta)); it is integrable, "
               "and its pixel average needs a quadrature that cancels the singularity and adapts to it "
-              "(renderers.derivatives.quadrature)."),
-)
+              "(renderers.derivatives.quadrature)."))

@@ -45,21 +45,8 @@ from renderers.formulas import expressions as ex
 from renderers.formulas import generated as gen
 from renderers.predicates.exact import Surd, to_mpf
 
+from . import proof
 from .inputs.vectors import log_uniform
-from .proof import (
-    Control,
-    Evidence,
-    Hypothesis,
-    NecessityCase,
-    ProofRecord,
-    ProofStep,
-    Theorem,
-    check,
-    run_property,
-    run_steps,
-    section,
-    step,
-)
 
 # ---------------------------------------------------------------------------------------
 # Proof
@@ -90,36 +77,36 @@ def _scene_symbols():
     return cx, cy, cz, s.radius
 
 
-def delta_is_quadratic_in_the_pixel(degree: int = 2) -> ProofStep:
-    check(conic()["degree"] == degree, "Delta's degree in (x, y) is not the claimed one",
-          f"{conic()['degree']}, not {degree}")
-    return step("Delta_B(x, y) is a polynomial of degree 2 in the pixel: the silhouette is a conic",
-                "sympy Poly", "total_degree == 2 with every scene quantity a symbol")
+def delta_is_quadratic_in_the_pixel(degree: int = 2) -> proof.ProofStep:
+    proof.check(conic()["degree"] == degree, "Delta's degree in (x, y) is not the claimed one",
+                f"{conic()['degree']}, not {degree}")
+    return proof.step("Delta_B(x, y) is a polynomial of degree 2 in the pixel: the silhouette is a conic",
+                      "sympy Poly", "total_degree == 2 with every scene quantity a symbol")
 
 
-def discriminant_factors(plane_factor=lambda e, cz, r: (e - cz) ** 2 - r**2) -> ProofStep:
+def discriminant_factors(plane_factor=lambda e, cz, r: (e - cz) ** 2 - r**2) -> proof.ProofStep:
     q = conic()
     cx, cy, cz, r = _scene_symbols()
     e = ex.e
     det = sp.expand(q["qxx"] * q["qyy"] - q["qxy"] ** 2)
     power = cx**2 + cy**2 + (e - cz) ** 2 - r**2
     target = power * plane_factor(e, cz, r)
-    check(sp.expand(det - target) == 0, "the determinant does not factor as claimed", f"det = {sp.factor(det)}")
-    return step("Q_xx Q_yy - Q_xy^2 = (|E - C_B|^2 - R^2)((e - b_z)^2 - R^2)", "sympy factorization",
-                f"factor(det) = {sp.factor(det)}")
+    proof.check(sp.expand(det - target) == 0, "the determinant does not factor as claimed", f"det = {sp.factor(det)}")
+    return proof.step("Q_xx Q_yy - Q_xy^2 = (|E - C_B|^2 - R^2)((e - b_z)^2 - R^2)", "sympy factorization",
+                      f"factor(det) = {sp.factor(det)}")
 
 
 def _qxx(cy, e, cz, r):
     return -(cy * cy + (e - cz) * (e - cz) - r * r)
 
 
-def quadratic_part_is_negative_definite(in_front: bool = True, qxx_form=_qxx) -> ProofStep:
+def quadratic_part_is_negative_definite(in_front: bool = True, qxx_form=_qxx) -> proof.ProofStep:
     # Q_xx as a formula of the scene (``qxx_form``, in sympy and in z3 alike): the renderer's, then decided
     q = conic()
     cx, cy, cz, r = _scene_symbols()
     e = ex.e
-    check(sp.expand(q["qxx"] - qxx_form(cy, e, cz, r)) == 0, "the renderer's Q_xx is not the claimed form",
-          qxx_form(cy, e, cz, r))
+    proof.check(sp.expand(q["qxx"] - qxx_form(cy, e, cz, r)) == 0, "the renderer's Q_xx is not the claimed form",
+                qxx_form(cy, e, cz, r))
     # decide: the hypotheses imply Q_xx < 0 and det > 0
     X, Y, Z, R, E = z3.Reals("cx cy cz r e")
     qxx = qxx_form(Y, E, Z, R)
@@ -127,26 +114,29 @@ def quadratic_part_is_negative_definite(in_front: bool = True, qxx_form=_qxx) ->
     solver = z3.Solver()
     solver.add(R > 0, X * X + Y * Y + (E - Z) * (E - Z) > R * R,
                (E - Z) * (E - Z) > R * R if in_front else z3.BoolVal(True), z3.Not(z3.And(qxx < 0, det > 0)))
-    check(solver.check() == z3.unsat, "z3 did not decide definiteness")
-    return step("under camera-outside and in-front, Q_xx < 0 and the determinant > 0: negative definite, an ellipse",
-                "sympy identity + decision procedure (z3)", "Q_xx = -(c_y^2 + (e - c_z)^2 - r^2); Sylvester", asked=solver)
+    proof.check(solver.check() == z3.unsat, "z3 did not decide definiteness")
+    return proof.step(
+        "under camera-outside and in-front, Q_xx < 0 and the determinant > 0: negative definite, an ellipse",
+        "sympy identity + decision procedure (z3)", "Q_xx = -(c_y^2 + (e - c_z)^2 - r^2); Sylvester", asked=solver)
 
 
-def negative_controls() -> list[Control]:
+def negative_controls() -> list[proof.Control]:
     return [
-        Control(delta_is_quadratic_in_the_pixel, {"degree": 1}, "Delta_B is linear in the pixel: silhouettes are lines"),
-        Control(discriminant_factors, {"plane_factor": lambda e, cz, r: (e - cz) ** 2 + r**2},
-                "the determinant's second factor is (e - b_z)^2 + R^2, a sign slipped"),
-        Control(quadratic_part_is_negative_definite, {"in_front": False},
-                "the quadratic part is negative definite without 'in front' (a sphere the camera plane cuts)"),
-        Control(quadratic_part_is_negative_definite, {"qxx_form": lambda cy, e, cz, r: -(cy * cy + (e - cz) * (e - cz)
-                                                                                        + r * r)},
-                "Q_xx = -(c_y^2 + (e - c_z)^2 + r^2), the radius's sign slipped"),
+        proof.Control(delta_is_quadratic_in_the_pixel, {"degree": 1},
+                      "Delta_B is linear in the pixel: silhouettes are lines"),
+        proof.Control(discriminant_factors, {"plane_factor": lambda e, cz, r: (e - cz) ** 2 + r**2},
+                      "the determinant's second factor is (e - b_z)^2 + R^2, a sign slipped"),
+        proof.Control(quadratic_part_is_negative_definite, {"in_front": False},
+                      "the quadratic part is negative definite without 'in front' (a sphere the camera plane cuts)"),
+        proof.Control(
+            quadratic_part_is_negative_definite, {"qxx_form": lambda cy, e, cz, r: -(cy * cy + (e - cz) * (e - cz)
+                                                                                     + r * r)},
+            "Q_xx = -(c_y^2 + (e - c_z)^2 + r^2), the radius's sign slipped"),
     ]
 
 
-def prove() -> ProofRecord:
-    return run_steps([delta_is_quadratic_in_the_pixel, discriminant_factors, quadratic_part_is_negative_definite])
+def prove() -> proof.ProofRecord:
+    return proof.run_steps([delta_is_quadratic_in_the_pixel, discriminant_factors, quadratic_part_is_negative_definite])
 
 
 # ---------------------------------------------------------------------------------------
@@ -277,13 +267,13 @@ def check_blocker(b: Blocker) -> tuple[bool, bool]:
     return ok, bool(elongated)
 
 
-def verify(max_examples: int = 1000) -> Evidence:
-    tally = run_property(blockers(), check_blocker, max_examples)
-    return Evidence(examples=tally.examples, hard_examples=tally.hard, failures=tally.failures,
-                    oracle=f"{N_POINTS} points per conic, exact in Q(sqrt(d)): on the renderer's Delta = 0 and "
+def verify(max_examples: int = 1000) -> proof.Evidence:
+    tally = proof.run_property(blockers(), check_blocker, max_examples)
+    return proof.Evidence(examples=tally.examples, hard_examples=tally.hard, failures=tally.failures,
+                          oracle=f"{N_POINTS} points per conic, exact in Q(sqrt(d)): on the renderer's Delta = 0 and "
                            "tangent by an independent ray-sphere test (Lagrange's |f x D|^2 = r^2 |D|^2); "
                            "definiteness exactly in rationals",
-                    precision="exact", failure_example=tally.first_failure)
+                          precision="exact", failure_example=tally.first_failure)
 
 
 # ---------------------------------------------------------------------------------------
@@ -291,24 +281,17 @@ def verify(max_examples: int = 1000) -> Evidence:
 # ---------------------------------------------------------------------------------------
 
 
-def necessity_cases() -> list[NecessityCase]:
+def necessity_cases() -> list[proof.NecessityCase]:
     return [
-        NecessityCase("camera-outside", blockers(camera_inside=True), is_ellipse,
-                      pinned=Blocker(4.0, (0.0, 0.0, 4.0), 1.0)),          # camera at the centre
-        NecessityCase("in-front", blockers(straddle=True), is_ellipse,
-                      pinned=Blocker(4.0, (2.0, 0.0, 4.0), 1.0)),          # centre on the camera plane: a hyperbola
+        proof.NecessityCase("camera-outside", blockers(camera_inside=True), is_ellipse,
+                            pinned=Blocker(4.0, (0.0, 0.0, 4.0), 1.0)),          # camera at the centre
+        proof.NecessityCase(
+            "in-front", blockers(straddle=True), is_ellipse,
+            pinned=Blocker(4.0, (2.0, 0.0, 4.0), 1.0)),          # centre on the camera plane: a hyperbola
     ]
 
 
-THEOREM = Theorem(
-    id="3.4",
-    title="The off-axis silhouette is a conic",
-    statement=section(__doc__, "Statement"),
-    hypotheses=(Hypothesis("camera-outside", "|E - C_B| > R_2"),
-                Hypothesis("in-front", "|e - b_z| > R_2")),
-    reference=section(__doc__, "Reference"),
-    prove=prove,
-    controls=negative_controls,
-    verify=verify,
-    necessity_cases=necessity_cases,
-)
+THEOREM = proof.theorem(
+    __name__, id="3.4", title="The off-axis silhouette is a conic",
+    hypotheses=(proof.Hypothesis("camera-outside", "|E - C_B| > R_2"),
+                proof.Hypothesis("in-front", "|e - b_z| > R_2")))

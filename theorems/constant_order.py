@@ -43,52 +43,35 @@ from renderers.formulas import generated as gen
 from renderers.predicates.exact import Oracle, sign_u_plus_root_minus_root
 from renderers.scene.model import vec3
 
-from . import oracles, power_order
+from . import oracles, power_order, proof
 from .inputs.vectors import log_uniform
 from .intervals import Interval
-from .proof import (
-    Control,
-    Evidence,
-    Hypothesis,
-    NecessityCase,
-    ProofRecord,
-    ProofStep,
-    Theorem,
-    check,
-    count_decided,
-    run_property,
-    run_steps,
-    section,
-    step,
-)
 
 # ---------------------------------------------------------------------------------------
 # Proof
 # ---------------------------------------------------------------------------------------
 
 
-def the_order_is_a_constant_of_the_frame(quantity=lambda hit: hit.c) -> ProofStep:
+def the_order_is_a_constant_of_the_frame(quantity=lambda hit: hit.c) -> proof.ProofStep:
     # the power of the camera, c = |E - C|^2 - r^2, contains no pixel coordinate
     for k in (0, 1):
         c = quantity(ex.camera_hit(ex.sphere(k)))
-        check(not (c.has(ex.x) or c.has(ex.y)), "a sphere's power depends on the pixel", f"sphere {k}")
-    return step("the camera's power |E - C|^2 - r^2 is independent of the pixel (x, y)", "sympy free symbols",
-                "so by Theorem 3.3c the order on every ray of the overlap is the same comparison")
+        proof.check(not (c.has(ex.x) or c.has(ex.y)), "a sphere's power depends on the pixel", f"sphere {k}")
+    return proof.step("the camera's power |E - C|^2 - r^2 is independent of the pixel (x, y)", "sympy free symbols",
+                      "so by Theorem 3.3c the order on every ray of the overlap is the same comparison")
 
 
-def negative_controls() -> list[Control]:
+def negative_controls() -> list[proof.Control]:
     return [*power_order.negative_controls(),
-            Control(the_order_is_a_constant_of_the_frame, {"quantity": lambda hit: hit.b},
-                    "the camera quadratic's b = D.(E - C), which turns with the ray, is a constant of the frame")]
+            proof.Control(the_order_is_a_constant_of_the_frame, {"quantity": lambda hit: hit.b},
+                          "the camera quadratic's b = D.(E - C), which turns with the ray, is a constant of the frame")]
 
 
-def prove() -> ProofRecord:
-    return run_steps([
-        power_order.near_and_far_roots_multiply_to_the_power,
-        power_order.disjoint_balls_share_no_point,
-        power_order.disjoint_positive_chords_order_their_products,
-        the_order_is_a_constant_of_the_frame,
-    ])
+def prove() -> proof.ProofRecord:
+    return proof.run_steps([power_order.near_and_far_roots_multiply_to_the_power,
+                            power_order.disjoint_balls_share_no_point,
+                            power_order.disjoint_positive_chords_order_their_products,
+                            the_order_is_a_constant_of_the_frame])
 
 
 # ---------------------------------------------------------------------------------------
@@ -209,7 +192,7 @@ def order_signs(case: OverlapCase) -> tuple[set[int], int, list[int]]:
         da_, db_ = algebra.discriminant(qa_), algebra.discriminant(qb_)
         per_pixel.append(2 if da_ < 0 or db_ < 0 else sign_u_plus_root_minus_root(qb_.b - qa_.b, db_, da_))
     left = int((decided == 0).sum())
-    count_decided({oracles.INTERVAL_STAGE: len(per_pixel) - left, oracles.EXACT_STAGE: left})
+    proof.count_decided({oracles.INTERVAL_STAGE: len(per_pixel) - left, oracles.EXACT_STAGE: left})
     signs = {s for s in per_pixel if s != 2}
     eye = algebra.eye(Fraction(case.scene.e))
     powers = [algebra.power(eye, tuple(map(Fraction, s.center)), Fraction(s.radius)) for s in case.scene.spheres]
@@ -247,12 +230,12 @@ def check_overlap(case: OverlapCase) -> tuple[bool, bool]:
     return ok, hard
 
 
-def verify(max_examples: int = 1000) -> Evidence:
-    tally = run_property(overlapping_scenes(), check_overlap, max_examples)
-    return Evidence(examples=tally.examples, hard_examples=tally.hard, failures=tally.failures,
-                    oracle="sign(t_A - t_B) exactly in Q(sqrt(Delta_A), sqrt(Delta_B)) on 16 pixels per scene; "
+def verify(max_examples: int = 1000) -> proof.Evidence:
+    tally = proof.run_property(overlapping_scenes(), check_overlap, max_examples)
+    return proof.Evidence(examples=tally.examples, hard_examples=tally.hard, failures=tally.failures,
+                          oracle="sign(t_A - t_B) exactly in Q(sqrt(Delta_A), sqrt(Delta_B)) on 16 pixels per scene; "
                            "the symbolic renderer's compiled order on the same pixels",
-                    precision="exact", failure_example=tally.first_failure)
+                          precision="exact", failure_example=tally.first_failure)
 
 
 # ---------------------------------------------------------------------------------------
@@ -285,19 +268,11 @@ def _pinned() -> OverlapCase:
     return OverlapCase(s, ((-0.3, 0.0), (0.3, 0.0)))
 
 
-def necessity_cases() -> list[NecessityCase]:
-    return [NecessityCase("disjoint", interpenetrating_scenes(), _constant, pinned=_pinned(),
-                          describe=describe)]
+def necessity_cases() -> list[proof.NecessityCase]:
+    return [proof.NecessityCase("disjoint", interpenetrating_scenes(), _constant, pinned=_pinned(),
+                                describe=describe)]
 
 
-THEOREM = Theorem(
-    id="3.3",
-    title="The constant order theorem",
-    statement=section(__doc__, "Statement"),
-    hypotheses=(Hypothesis("disjoint", "|C_A - C_B| > r_A + r_B"),),
-    reference=section(__doc__, "Reference"),
-    prove=prove,
-    controls=negative_controls,
-    verify=verify,
-    necessity_cases=necessity_cases,
-)
+THEOREM = proof.theorem(
+    __name__, id="3.3", title="The constant order theorem",
+    hypotheses=(proof.Hypothesis("disjoint", "|C_A - C_B| > r_A + r_B"),))

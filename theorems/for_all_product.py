@@ -35,29 +35,15 @@ from renderers.formulas import algebra
 from renderers.formulas import expressions as ex
 from renderers.predicates import shadow
 
-from . import oracles, shadow_predicate
+from . import oracles, proof, shadow_predicate
 from .inputs.segments import Configuration, receivers_with_blockers
-from .proof import (
-    Control,
-    Evidence,
-    Hypothesis,
-    NecessityCase,
-    ProofRecord,
-    ProofStep,
-    Theorem,
-    check,
-    run_property,
-    run_steps,
-    section,
-    step,
-)
 
 # ---------------------------------------------------------------------------------------
 # Proof
 # ---------------------------------------------------------------------------------------
 
 
-def missing_the_union_is_missing_every_ball(combine=z3.Or) -> ProofStep:
+def missing_the_union_is_missing_every_ball(combine=z3.Or) -> proof.ProofStep:
     # the logical step: an s in (0, 1) on blocker 1's or blocker 2's sphere exists iff one exists for blocker 1
     # or one for blocker 2.  It needs no arithmetic, so 'the point s of the segment is on blocker j' is an
     # uninterpreted predicate on the reals, and the induction step from k to k + 1 is the same statement
@@ -68,74 +54,76 @@ def missing_the_union_is_missing_every_ball(combine=z3.Or) -> ProofStep:
     solver = z3.Solver()
     solver.add(z3.Not(meets_union == meets_each))
     res = solver.check()
-    check(res == z3.unsat, "z3 finds the union and the blockers disagree", res)
-    return step("the segment meets the union of the blockers iff it meets one of them", "decision procedure (z3)",
-                "exists s distributes over or, for any predicates; with k blockers by induction on k", asked=solver)
+    proof.check(res == z3.unsat, "z3 finds the union and the blockers disagree", res)
+    return proof.step(
+        "the segment meets the union of the blockers iff it meets one of them", "decision procedure (z3)",
+        "exists s distributes over or, for any predicates; with k blockers by induction on k", asked=solver)
 
 
-def each_factor_is_the_shadow_predicate(strict_light: bool = True) -> ProofStep:
+def each_factor_is_the_shadow_predicate(strict_light: bool = True) -> proof.ProofStep:
     # Theorem 3.1, decided again here: each 'meets blocker j' is the three signs under the per-blocker hypotheses
     rec = shadow_predicate.z3_decides_the_corrected_statement(strict_light=strict_light)
-    return step("under receiver-outside and light-outside for blocker j, 'meets blocker j' is Theorem 3.1's "
-                "three signs", rec.method, "Theorem 3.1's decision, rerun")
+    return proof.step("under receiver-outside and light-outside for blocker j, 'meets blocker j' is Theorem 3.1's "
+                      "three signs", rec.method, "Theorem 3.1's decision, rerun")
 
 
-def a_product_of_zero_one_masks_is_their_and(values: tuple[int, int] = (0, 1)) -> ProofStep:
+def a_product_of_zero_one_masks_is_their_and(values: tuple[int, int] = (0, 1)) -> proof.ProofStep:
     # the integer step, by induction: the empty product is 1, and for P, lambda in {0, 1}, P lambda = 1 iff both are 1
     p, lam = z3.Ints("P lam")
     lo, hi = values
     solver = z3.Solver()
     solver.add(z3.Or(p == lo, p == hi), z3.Or(lam == lo, lam == hi),
                z3.Not((p * lam == 1) == z3.And(p == 1, lam == 1)))
-    check(solver.check() == z3.unsat, "the product of 0/1 masks is not their AND")
+    proof.check(solver.check() == z3.unsat, "the product of 0/1 masks is not their AND")
     closure = z3.Solver()
     closure.add(z3.Or(p == lo, p == hi), z3.Or(lam == lo, lam == hi), z3.Not(z3.Or(p * lam == 0, p * lam == 1)))
-    check(closure.check() == z3.unsat, "a product of 0/1 masks left {0, 1}")
-    return step("for lambda_j in {0, 1}: prod_j lambda_j = 1 iff every lambda_j = 1, and the product stays in {0, 1}",
-                "decision procedure (z3, integers) and induction on k", "the proof's last step", asked=(solver, closure))
+    proof.check(closure.check() == z3.unsat, "a product of 0/1 masks left {0, 1}")
+    return proof.step(
+        "for lambda_j in {0, 1}: prod_j lambda_j = 1 iff every lambda_j = 1, and the product stays in {0, 1}",
+        "decision procedure (z3, integers) and induction on k", "the proof's last step", asked=(solver, closure))
 
 
 def _unshadowed(flag):
     return 1 - sp.Piecewise((1, flag), (0, True))
 
 
-def the_symbolic_product_is_the_and_for_a_few_blockers(factor=_unshadowed) -> ProofStep:
+def the_symbolic_product_is_the_and_for_a_few_blockers(factor=_unshadowed) -> proof.ProofStep:
     # a cross-check in sympy: the product of (1 - [shadowed_j]) as Piecewise is the 0/1 AND of "not shadowed_j":
     # 1 when no shadowed_j holds, 0 otherwise (a product that is 1 exactly then but 2 elsewhere is no mask)
     flags = sp.symbols("s1:5")
     product = sp.Mul(*[factor(f) for f in flags])
     for values in np.ndindex(*(2,) * len(flags)):
         sub = {f: bool(v) for f, v in zip(flags, values, strict=True)}
-        check(product.subs(sub) == (0 if any(sub.values()) else 1), "the product is not the AND", sub)
-    return step("for 4 blockers, prod (1 - [shadowed_j]) is 1 when no shadowed_j holds and 0 otherwise (all 16 cases)",
-                "sympy substitution", "a cross-check of the induction")
+        proof.check(product.subs(sub) == (0 if any(sub.values()) else 1), "the product is not the AND", sub)
+    return proof.step(
+        "for 4 blockers, prod (1 - [shadowed_j]) is 1 when no shadowed_j holds and 0 otherwise (all 16 cases)",
+        "sympy substitution", "a cross-check of the induction")
 
 
-def negative_controls() -> list[Control]:
+def negative_controls() -> list[proof.Control]:
     return [
-        Control(missing_the_union_is_missing_every_ball, {"combine": z3.And},
-                "the segment meets the union of the blockers iff it meets every one of them"),
-        Control(each_factor_is_the_shadow_predicate, {"strict_light": False},
-                "each factor is the three signs under the chapter's printed hypotheses (f(1) >= 0)"),
-        Control(a_product_of_zero_one_masks_is_their_and, {"values": (-1, 1)},
-                "a product of +-1 masks is their AND ((-1)(-1) = 1)"),
-        Control(a_product_of_zero_one_masks_is_their_and, {"values": (1, 2)},
-                "a product of masks valued 1 and 2 stays in {0, 1} (it is their AND, but 2 * 2 = 4)"),
-        Control(the_symbolic_product_is_the_and_for_a_few_blockers, {"factor": lambda f: sp.Piecewise((1, f), (0, True))},
-                "prod [shadowed_j] is 1 exactly when no blocker shadows (the factors not complemented)"),
-        Control(the_symbolic_product_is_the_and_for_a_few_blockers,
-                {"factor": lambda f: 1 + sp.Piecewise((1, f), (0, True))},
-                "prod (1 + [shadowed_j]) is the AND (it is 1 exactly when no blocker shadows, but 2 where one does)"),
+        proof.Control(missing_the_union_is_missing_every_ball, {"combine": z3.And},
+                      "the segment meets the union of the blockers iff it meets every one of them"),
+        proof.Control(each_factor_is_the_shadow_predicate, {"strict_light": False},
+                      "each factor is the three signs under the chapter's printed hypotheses (f(1) >= 0)"),
+        proof.Control(a_product_of_zero_one_masks_is_their_and, {"values": (-1, 1)},
+                      "a product of +-1 masks is their AND ((-1)(-1) = 1)"),
+        proof.Control(a_product_of_zero_one_masks_is_their_and, {"values": (1, 2)},
+                      "a product of masks valued 1 and 2 stays in {0, 1} (it is their AND, but 2 * 2 = 4)"),
+        proof.Control(
+            the_symbolic_product_is_the_and_for_a_few_blockers, {"factor": lambda f: sp.Piecewise((1, f), (0, True))},
+            "prod [shadowed_j] is 1 exactly when no blocker shadows (the factors not complemented)"),
+        proof.Control(
+            the_symbolic_product_is_the_and_for_a_few_blockers,
+            {"factor": lambda f: 1 + sp.Piecewise((1, f), (0, True))},
+            "prod (1 + [shadowed_j]) is the AND (it is 1 exactly when no blocker shadows, but 2 where one does)"),
     ]
 
 
-def prove() -> ProofRecord:
-    return run_steps([
-        missing_the_union_is_missing_every_ball,
-        each_factor_is_the_shadow_predicate,
-        a_product_of_zero_one_masks_is_their_and,
-        the_symbolic_product_is_the_and_for_a_few_blockers,
-    ])
+def prove() -> proof.ProofRecord:
+    return proof.run_steps([missing_the_union_is_missing_every_ball, each_factor_is_the_shadow_predicate,
+                            a_product_of_zero_one_masks_is_their_and,
+                            the_symbolic_product_is_the_and_for_a_few_blockers])
 
 
 # ---------------------------------------------------------------------------------------
@@ -216,13 +204,13 @@ EXAMPLES = (
 )
 
 
-def verify(max_examples: int = 1000) -> Evidence:
-    tally = run_property(receivers_with_blockers(), check_case, max_examples, explicit=EXAMPLES)
-    return Evidence(examples=tally.examples, hard_examples=tally.hard, failures=tally.failures,
-                    oracle="each blocker's explicit roots, in mpmath intervals at rising precision and exactly "
+def verify(max_examples: int = 1000) -> proof.Evidence:
+    tally = proof.run_property(receivers_with_blockers(), check_case, max_examples, explicit=EXAMPLES)
+    return proof.Evidence(examples=tally.examples, hard_examples=tally.hard, failures=tally.failures,
+                          oracle="each blocker's explicit roots, in mpmath intervals at rising precision and exactly "
                            "past them; the product exactly in rationals; the renderers' shadow.lit",
-                    precision=">= 50 digits, then exact", failure_example=tally.first_failure,
-                    notes={"swell": swell()})
+                          precision=">= 50 digits, then exact", failure_example=tally.first_failure,
+                          notes={"swell": swell()})
 
 
 # ---------------------------------------------------------------------------------------
@@ -234,31 +222,23 @@ def _claim(case: Configuration) -> bool:
     return (exact_product(case) == 1) == truth(case)[0]
 
 
-def necessity_cases() -> list[NecessityCase]:
+def necessity_cases() -> list[proof.NecessityCase]:
     return [
-        NecessityCase("receiver-outside", receivers_with_blockers(receiver="inside", max_blockers=2), _claim,
-                      # P at a blocker's centre, L outside: the segment leaves the ball at s = 0.2, but b2 = 0, so
-                      # the signs say lit
-                      pinned=Configuration((0.0, 0.0, 0.0), (5.0, 0.0, 0.0), (((0.0, 0.0, 0.0), 1.0),), ("inside",))),
-        NecessityCase("light-outside", receivers_with_blockers(light="inside", max_blockers=2), _claim,
-                      pinned=Configuration((5.0, 0.0, 0.0), (-5.0, 0.0, 0.0), (((0.0, 0.0, 0.0), 5.0),),
-                                           ("light on the skin",))),
+        proof.NecessityCase("receiver-outside", receivers_with_blockers(receiver="inside", max_blockers=2), _claim,
+                            # P at a blocker's centre, L outside: the segment leaves the ball at s = 0.2, but b2 = 0, so
+                            # the signs say lit
+                            pinned=Configuration((0.0, 0.0, 0.0), (5.0, 0.0, 0.0), (((0.0, 0.0, 0.0), 1.0),), ("inside",))),
+        proof.NecessityCase("light-outside", receivers_with_blockers(light="inside", max_blockers=2), _claim,
+                            pinned=Configuration((5.0, 0.0, 0.0), (-5.0, 0.0, 0.0), (((0.0, 0.0, 0.0), 5.0),),
+                                                 ("light on the skin",))),
     ]
 
 
-THEOREM = Theorem(
-    id="3.C8a",
-    title="The for-all is a product (Cell 8a)",
-    statement=section(__doc__, "Statement"),
-    hypotheses=(Hypothesis("receiver-outside", "|P - C_j| >= r_j for every blocker j"),
-                Hypothesis("light-outside", "|L - C_j| > r_j for every blocker j")),
-    reference=section(__doc__, "Reference"),
-    prove=prove,
-    controls=negative_controls,
-    verify=verify,
-    necessity_cases=necessity_cases,
+THEOREM = proof.theorem(
+    __name__, id="3.C8a", title="The for-all is a product (Cell 8a)",
+    hypotheses=(proof.Hypothesis("receiver-outside", "|P - C_j| >= r_j for every blocker j"),
+                proof.Hypothesis("light-outside", "|L - C_j| > r_j for every blocker j")),
     findings=("The chapter's 'linear growth in k', measured (evidence notes, 'swell'): every form grows linearly; "
               "written as one expression in the pixel each blocker repeats the hit point's square root and costs "
               "several times what the staged form's does, and common-subexpression elimination takes the monolith "
-              "back to the staged size: compiling the stages is CSE by hand.",),
-)
+              "back to the staged size: compiling the stages is CSE by hand.",))

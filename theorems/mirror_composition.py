@@ -50,22 +50,8 @@ from renderers.predicates import visibility
 from renderers.predicates.exact import Surd, near_root_surd, sign
 from renderers.scene.model import vec3
 
-from . import oracles
+from . import oracles, proof
 from .inputs.mirrors import Mirror, mirrors
-from .proof import (
-    Control,
-    Evidence,
-    Hypothesis,
-    NecessityCase,
-    ProofRecord,
-    ProofStep,
-    Theorem,
-    check,
-    run_property,
-    run_steps,
-    section,
-    step,
-)
 
 # ---------------------------------------------------------------------------------------
 # Proof
@@ -76,7 +62,7 @@ def _length_change(d, f, r):
     return 4 * algebra.dot(d, f) ** 2 * (algebra.dot(f, f) - r**2) / r**4
 
 
-def the_mirror_keeps_the_ray_s_length_on_the_sphere(claimed=_length_change) -> ProofStep:
+def the_mirror_keeps_the_ray_s_length_on_the_sphere(claimed=_length_change) -> proof.ProofStep:
     # sympy in full generality: R.R - D.D = 4 (D.F)^2 (F.F - r^2) / r^4, which vanishes on the sphere
     d = sp.symbols("d_x d_y d_z", real=True)
     p = sp.symbols("p_x p_y p_z", real=True)
@@ -85,12 +71,13 @@ def the_mirror_keeps_the_ray_s_length_on_the_sphere(claimed=_length_change) -> P
     m = algebra.mirror_direction(d, p, c, r)
     f = algebra.sub(p, c)
     gap = sp.simplify(algebra.dot(m, m) - algebra.dot(d, d) - claimed(d, f, r))
-    check(gap == 0, "|R|^2 - |D|^2 is not 4 (D.F)^2 (|F|^2 - r^2) / r^4", gap)
-    return step("|R|^2 = |D|^2 + 4 (D.F)^2 (|F|^2 - r_A^2) / r_A^4: on A the mirror keeps the ray's length",
-                "sympy identity, general symbols", "so R is D reflected in the plane normal to F exactly when on-A holds")
+    proof.check(gap == 0, "|R|^2 - |D|^2 is not 4 (D.F)^2 (|F|^2 - r^2) / r^4", gap)
+    return proof.step(
+        "|R|^2 = |D|^2 + 4 (D.F)^2 (|F|^2 - r_A^2) / r_A^4: on A the mirror keeps the ray's length",
+        "sympy identity, general symbols", "so R is D reflected in the plane normal to F exactly when on-A holds")
 
 
-def a_ray_from_outside_meets_a_sphere_ahead_iff_two_signs(outside: bool = True) -> ProofStep:
+def a_ray_from_outside_meets_a_sphere_ahead_iff_two_signs(outside: bool = True) -> proof.ProofStep:
     # z3, a decision procedure for real arithmetic: the quantifier over s > 0 eliminated, for a > 0 and c > 0
     a, b, c, s = z3.Reals("a b c s")
     meets = z3.Exists([s], z3.And(s > 0, a * s * s + 2 * b * s + c == 0))
@@ -98,12 +85,13 @@ def a_ray_from_outside_meets_a_sphere_ahead_iff_two_signs(outside: bool = True) 
     solver = z3.Solver()
     solver.add(a > 0, c > 0 if outside else z3.BoolVal(True), z3.Not(meets == signs))
     res = solver.check()
-    check(res == z3.unsat, "z3 finds a ray on which meeting B ahead and the two signs disagree", res)
-    return step("for a > 0 and c > 0: (exists s > 0 with a s^2 + 2 b s + c = 0) iff b^2 - a c >= 0 and b < 0",
-                "decision procedure (z3, nonlinear real arithmetic)", "the mirror ray's Shadow Predicate", asked=solver)
+    proof.check(res == z3.unsat, "z3 finds a ray on which meeting B ahead and the two signs disagree", res)
+    return proof.step(
+        "for a > 0 and c > 0: (exists s > 0 with a s^2 + 2 b s + c = 0) iff b^2 - a c >= 0 and b < 0",
+        "decision procedure (z3, nonlinear real arithmetic)", "the mirror ray's Shadow Predicate", asked=solver)
 
 
-def a_point_of_a_lies_outside_a_disjoint_b(apart=lambda d, ra, rb: d > ra + rb) -> ProofStep:
+def a_point_of_a_lies_outside_a_disjoint_b(apart=lambda d, ra, rb: d > ra + rb) -> proof.ProofStep:
     # z3 on the reals, with C_A at the origin and C_B on the x axis (a rotation and a translation of the scene):
     # |P| = r_A and |C_B| > r_A + r_B force |P - C_B| > r_B
     px, py, pz, dist, ra, rb = z3.Reals("p_x p_y p_z d r_A r_B")
@@ -111,12 +99,13 @@ def a_point_of_a_lies_outside_a_disjoint_b(apart=lambda d, ra, rb: d > ra + rb) 
     solver.add(ra > 0, rb > 0, apart(dist, ra, rb), px * px + py * py + pz * pz == ra * ra,
                z3.Not((px - dist) ** 2 + py * py + pz * pz - rb * rb > 0))
     res = solver.check()
-    check(res == z3.unsat, "z3 finds a point of A that a disjoint B holds", res)
-    return step("a point of A lies outside any sphere B disjoint from A: c_r > 0", "decision procedure (z3)",
-                "coordinates with C_A = 0 and C_B on the x axis; the statement is invariant under rigid motions", asked=solver)
+    proof.check(res == z3.unsat, "z3 finds a point of A that a disjoint B holds", res)
+    return proof.step(
+        "a point of A lies outside any sphere B disjoint from A: c_r > 0", "decision procedure (z3)",
+        "coordinates with C_A = 0 and C_B on the x axis; the statement is invariant under rigid motions", asked=solver)
 
 
-def the_composition_stays_in_q_sqrt_delta(quadratic=None) -> ProofStep:
+def the_composition_stays_in_q_sqrt_delta(quadratic=None) -> proof.ProofStep:
     # the closure argument, run: every quantity is built from the rationals and t_A in Q(sqrt(Delta_A)) by +, -, *
     # and division by the rational r_A^2 only; the exact surd type would raise on anything else.  Run on random
     # rational inputs (a, b rational; d the pixel's Delta_A), each quantity comes back as a + b sqrt(d)
@@ -125,48 +114,46 @@ def the_composition_stays_in_q_sqrt_delta(quadratic=None) -> ProofStep:
         case = _random_rational_case(rng)
         q = (quadratic or exact_mirror_quadratic)(case)
         for v in (*q, algebra.discriminant(q)):
-            check(isinstance(v, Surd), "a mirror quantity left Q(sqrt(Delta_A))", repr(v))
-    return step("every mirror quantity (R, a_r, b_r, c_r, Delta_r) is a + b sqrt(Delta_A), a and b rational",
-                "closure of Q(sqrt(Delta_A)) under +, -, * and rational division, run in renderers.predicates.exact.Surd",
-                "so their signs are decided exactly by renderers.predicates.exact.sign_surd")
+            proof.check(isinstance(v, Surd), "a mirror quantity left Q(sqrt(Delta_A))", repr(v))
+    return proof.step(
+        "every mirror quantity (R, a_r, b_r, c_r, Delta_r) is a + b sqrt(Delta_A), a and b rational",
+        "closure of Q(sqrt(Delta_A)) under +, -, * and rational division, run in renderers.predicates.exact.Surd",
+        "so their signs are decided exactly by renderers.predicates.exact.sign_surd")
 
 
-def the_composed_discriminant_reduces_to_u_plus_v_root(quadratic=None) -> ProofStep:
+def the_composed_discriminant_reduces_to_u_plus_v_root(quadratic=None) -> proof.ProofStep:
     sizes = composition_sizes()
     reduced_form_matches_the_staged_surds(quadratic=quadratic)
-    return step(f"with A at the origin, Delta_r = (U + V sqrt(Delta_A)) / (r_A^4 A_q^6), U of degree "
-                f"{sizes['u_degree']} and V of degree {sizes['v_degree']} in (x, y)",
-                "sympy: the numerator as a polynomial in w = sqrt(Delta_A), reduced modulo w^2 - Delta_A; "
-                "checked equal to the staged surds exactly at random rational points",
-                f"{sizes['u_ops']} + {sizes['v_ops']} operations (count_ops), against the staged form's "
-                f"{sizes['staged_ops']} after CSE")
+    return proof.step(f"with A at the origin, Delta_r = (U + V sqrt(Delta_A)) / (r_A^4 A_q^6), U of degree "
+                      f"{sizes['u_degree']} and V of degree {sizes['v_degree']} in (x, y)",
+                      "sympy: the numerator as a polynomial in w = sqrt(Delta_A), reduced modulo w^2 - Delta_A; "
+                      "checked equal to the staged surds exactly at random rational points",
+                      f"{sizes['u_ops']} + {sizes['v_ops']} operations (count_ops), against the staged form's "
+                      f"{sizes['staged_ops']} after CSE")
 
 
-def negative_controls() -> list[Control]:
+def negative_controls() -> list[proof.Control]:
     return [
-        Control(the_mirror_keeps_the_ray_s_length_on_the_sphere,
-                {"claimed": lambda d, f, r: 2 * algebra.dot(d, f) ** 2 * (algebra.dot(f, f) - r**2) / r**4},
-                "|R|^2 - |D|^2 = 2 (D.F)^2 (|F|^2 - r^2) / r^4, half the true change"),
-        Control(a_ray_from_outside_meets_a_sphere_ahead_iff_two_signs, {"outside": False},
-                "from any origin, even inside the sphere, the ray meets it ahead iff the two signs hold"),
-        Control(a_point_of_a_lies_outside_a_disjoint_b, {"apart": lambda d, ra, rb: d >= ra + rb},
-                "a point of A lies strictly outside a B that touches A"),
-        Control(the_composition_stays_in_q_sqrt_delta, {"quadratic": float_mirror_quadratic},
-                "the mirror quadratic as float64 computes it is in Q(sqrt(Delta_A))"),
-        Control(the_composed_discriminant_reduces_to_u_plus_v_root,
-                {"quadratic": lambda case: exact_mirror_quadratic(replace(case, r_b=2 * case.r_b))},
-                "U + V sqrt(Delta_A) is the discriminant of the mirror ray against a B of twice the radius"),
+        proof.Control(the_mirror_keeps_the_ray_s_length_on_the_sphere,
+                      {"claimed": lambda d, f, r: 2 * algebra.dot(d, f) ** 2 * (algebra.dot(f, f) - r**2) / r**4},
+                      "|R|^2 - |D|^2 = 2 (D.F)^2 (|F|^2 - r^2) / r^4, half the true change"),
+        proof.Control(a_ray_from_outside_meets_a_sphere_ahead_iff_two_signs, {"outside": False},
+                      "from any origin, even inside the sphere, the ray meets it ahead iff the two signs hold"),
+        proof.Control(a_point_of_a_lies_outside_a_disjoint_b, {"apart": lambda d, ra, rb: d >= ra + rb},
+                      "a point of A lies strictly outside a B that touches A"),
+        proof.Control(the_composition_stays_in_q_sqrt_delta, {"quadratic": float_mirror_quadratic},
+                      "the mirror quadratic as float64 computes it is in Q(sqrt(Delta_A))"),
+        proof.Control(the_composed_discriminant_reduces_to_u_plus_v_root,
+                      {"quadratic": lambda case: exact_mirror_quadratic(replace(case, r_b=2 * case.r_b))},
+                      "U + V sqrt(Delta_A) is the discriminant of the mirror ray against a B of twice the radius"),
     ]
 
 
-def prove() -> ProofRecord:
-    return run_steps([
-        the_mirror_keeps_the_ray_s_length_on_the_sphere,
-        a_ray_from_outside_meets_a_sphere_ahead_iff_two_signs,
-        a_point_of_a_lies_outside_a_disjoint_b,
-        the_composition_stays_in_q_sqrt_delta,
-        the_composed_discriminant_reduces_to_u_plus_v_root,
-    ])
+def prove() -> proof.ProofRecord:
+    return proof.run_steps([the_mirror_keeps_the_ray_s_length_on_the_sphere,
+                            a_ray_from_outside_meets_a_sphere_ahead_iff_two_signs,
+                            a_point_of_a_lies_outside_a_disjoint_b, the_composition_stays_in_q_sqrt_delta,
+                            the_composed_discriminant_reduces_to_u_plus_v_root])
 
 
 # ---------------------------------------------------------------------------------------
@@ -236,8 +223,8 @@ def reduced_form_matches_the_staged_surds(cases: int = 3, quadratic=None) -> Non
         got_u, got_v = u.xreplace(values), v.xreplace(values)
         want_u = sp.Rational(dr.a.numerator, dr.a.denominator) * den
         want_v = sp.Rational(dr.b.numerator, dr.b.denominator) * den
-        check(got_u == want_u and got_v == want_v, "U + V w disagrees with the staged surd",
-              f"at {case}: {got_u} vs {want_u}, {got_v} vs {want_v}")
+        proof.check(got_u == want_u and got_v == want_v, "U + V w disagrees with the staged surd",
+                    f"at {case}: {got_u} vs {want_u}, {got_v} vs {want_v}")
 
 
 def _staged_ops() -> int:
@@ -374,14 +361,14 @@ EXAMPLES = (
 )
 
 
-def verify(max_examples: int = 1000) -> Evidence:
+def verify(max_examples: int = 1000) -> proof.Evidence:
     stray = FloatStray()
-    tally = run_property(mirrors(), lambda c: check_case(c, stray), max_examples, explicit=EXAMPLES)
-    return Evidence(examples=tally.examples, hard_examples=tally.hard, failures=tally.failures,
-                    oracle="the mirror ray's explicit roots in mpmath intervals at rising precision, exactly in "
+    tally = proof.run_property(mirrors(), lambda c: check_case(c, stray), max_examples, explicit=EXAMPLES)
+    return proof.Evidence(examples=tally.examples, hard_examples=tally.hard, failures=tally.failures,
+                          oracle="the mirror ray's explicit roots in mpmath intervals at rising precision, exactly in "
                            "Q(sqrt(Delta_A)) past them; the two signs exactly in renderers.predicates.exact.Surd",
-                    precision=">= 50 digits, then exact", failure_example=tally.first_failure,
-                    notes={"composition": composition_sizes(), "float64": stray.as_dict()})
+                          precision=">= 50 digits, then exact", failure_example=tally.first_failure,
+                          notes={"composition": composition_sizes(), "float64": stray.as_dict()})
 
 
 # ---------------------------------------------------------------------------------------
@@ -405,34 +392,27 @@ def _off_sphere(case: Mirror) -> bool:
     return bool(algebra.ray_meets_ahead(formula)) == oracles.root_ahead(true_mirror)[0]
 
 
-def necessity_cases() -> list[NecessityCase]:
+def necessity_cases() -> list[proof.NecessityCase]:
     return [
-        NecessityCase("on-A", mirrors(), _off_sphere,
-                      # on the axis the normal is parallel to D: with the wrong scale the 'mirror' keeps going down
-                      # (R = D - D / 2) and misses the B that the true mirror ray crosses
-                      pinned=Mirror(4.0, 0.0, 0.0, (0.0, 0.0, 0.0), 1.0, (0.0, 0.0, 2.5), 0.5, "crossing ahead")),
-        NecessityCase("outside-B", mirrors(inside=True), _claim,
-                      # P = (0, 0, 1) inside B: the mirror ray leaves B ahead, yet b_r >= 0
-                      pinned=Mirror(4.0, 0.0, 0.0, (0.0, 0.0, 0.0), 1.0, (0.0, 0.0, 0.9), 0.5, "P inside B")),
+        proof.NecessityCase(
+            "on-A", mirrors(), _off_sphere,
+            # on the axis the normal is parallel to D: with the wrong scale the 'mirror' keeps going down
+            # (R = D - D / 2) and misses the B that the true mirror ray crosses
+            pinned=Mirror(4.0, 0.0, 0.0, (0.0, 0.0, 0.0), 1.0, (0.0, 0.0, 2.5), 0.5, "crossing ahead")),
+        proof.NecessityCase("outside-B", mirrors(inside=True), _claim,
+                            # P = (0, 0, 1) inside B: the mirror ray leaves B ahead, yet b_r >= 0
+                            pinned=Mirror(4.0, 0.0, 0.0, (0.0, 0.0, 0.0), 1.0, (0.0, 0.0, 0.9), 0.5, "P inside B")),
     ]
 
 
-THEOREM = Theorem(
-    id="3.C8b",
-    title="Reflection is composition (Cell 8b)",
-    statement=section(__doc__, "Statement"),
-    hypotheses=(Hypothesis("on-A", "P lies on sphere A, so F / r_A is the unit normal"),
-                Hypothesis("outside-B", "P lies outside sphere B (c_r > 0), as when A and B are disjoint")),
-    reference=section(__doc__, "Reference"),
-    prove=prove,
-    controls=negative_controls,
-    verify=verify,
-    necessity_cases=necessity_cases,
+THEOREM = proof.theorem(
+    __name__, id="3.C8b", title="Reflection is composition (Cell 8b)",
+    hypotheses=(proof.Hypothesis("on-A", "P lies on sphere A, so F / r_A is the unit normal"),
+                proof.Hypothesis("outside-B", "P lies outside sphere B (c_r > 0), as when A and B are disjoint")),
     slow_measurements=lambda: {"seed_expanded_ops": seed_count()},
     findings=("The seed's normal N = P / R holds only for A at the origin (as in SC3); the normal is "
               "(P - C_A) / r_A in general, and written as D - 2 (D.F) F / r_A^2 no square root enters.",
               "The seed's 'monster' (the expanded discriminant, count in the report and the notebook) is an "
               "artefact of expanding: the same Delta_r is U + V sqrt(Delta_A) over r_A^4 A_q^6 (sizes in the "
               "evidence), the staged form costs a few hundred operations after CSE, and its sign is decided "
-              "exactly in Q(sqrt(Delta_A)), the field the oracle already uses."),
-)
+              "exactly in Q(sqrt(Delta_A)), the field the oracle already uses."))

@@ -39,21 +39,8 @@ from renderers.formulas import expressions as ex
 from renderers.predicates.exact import sign_surd, sign_u_plus_root_minus_root
 from renderers.scene.model import vec3
 
+from . import proof
 from .inputs.vectors import log_uniform, orthonormal, unit
-from .proof import (
-    Control,
-    Evidence,
-    Hypothesis,
-    NecessityCase,
-    ProofRecord,
-    ProofStep,
-    Theorem,
-    check,
-    run_property,
-    run_steps,
-    section,
-    step,
-)
 
 # ---------------------------------------------------------------------------------------
 # Proof
@@ -64,70 +51,69 @@ def _vieta(hit, aq):
     return hit.c / aq, -2 * hit.b / aq
 
 
-def near_and_far_roots_multiply_to_the_power(claimed=_vieta) -> ProofStep:
+def near_and_far_roots_multiply_to_the_power(claimed=_vieta) -> proof.ProofStep:
     hit = ex.camera_hit(ex.sphere(0))
     aq = ex.a_q()
     t_far = (-hit.b + sp.sqrt(hit.delta)) / aq
     product, total = claimed(hit, aq)
-    check(sp.simplify(hit.t * t_far - product) == 0, "t_near t_far is not the claimed product", product)
-    check(sp.simplify(hit.t + t_far - total) == 0, "t_near + t_far is not the claimed sum", total)
-    return step("t_near * t_far = pi / A_q and t_near + t_far = -2 b / A_q (Vieta, on the renderer's camera ray)",
-                "sympy identity", "c = |E - C|^2 - r^2 is the power of the camera")
+    proof.check(sp.simplify(hit.t * t_far - product) == 0, "t_near t_far is not the claimed product", product)
+    proof.check(sp.simplify(hit.t + t_far - total) == 0, "t_near + t_far is not the claimed sum", total)
+    return proof.step("t_near * t_far = pi / A_q and t_near + t_far = -2 b / A_q (Vieta, on the renderer's camera ray)",
+                      "sympy identity", "c = |E - C|^2 - r^2 is the power of the camera")
 
 
-def disjoint_balls_share_no_point(apart=lambda d, r1, r2: d > r1 + r2) -> ProofStep:
+def disjoint_balls_share_no_point(apart=lambda d, r1, r2: d > r1 + r2) -> proof.ProofStep:
     # without loss of generality C_1 = 0 and C_2 = (d, 0, 0): rotations and translations keep both sides
     x, y, z, d, r1, r2 = z3.Reals("x y z d r1 r2")
     solver = z3.Solver()
     solver.add(r1 > 0, r2 > 0, apart(d, r1, r2),
                x * x + y * y + z * z <= r1 * r1, (x - d) * (x - d) + y * y + z * z <= r2 * r2)
     res = solver.check()
-    check(res == z3.unsat, "z3 finds a point in both balls", res)
-    return step("disjoint balls share no point, so their chords on any line are disjoint intervals",
-                "decision procedure (z3 nonlinear real arithmetic)", "after placing C_1 = 0, C_2 = (d, 0, 0)", asked=solver)
+    proof.check(res == z3.unsat, "z3 finds a point in both balls", res)
+    return proof.step(
+        "disjoint balls share no point, so their chords on any line are disjoint intervals",
+        "decision procedure (z3 nonlinear real arithmetic)", "after placing C_1 = 0, C_2 = (d, 0, 0)", asked=solver)
 
 
-def disjoint_positive_chords_order_their_products(ahead: bool = True) -> ProofStep:
+def disjoint_positive_chords_order_their_products(ahead: bool = True) -> proof.ProofStep:
     a, b, c, d = z3.Reals("a b c d")
     solver = z3.Solver()
     solver.add(a > 0 if ahead else z3.BoolVal(True), a <= b, b < c, c <= d, z3.Not(a * b < c * d))
-    check(solver.check() == z3.unsat, "chord products not ordered")
-    return step("0 < t1n <= t1f < t2n <= t2f implies t1n t1f < t2n t2f: the first chord has the smaller power",
-                "decision procedure (z3)", asked=solver)
+    proof.check(solver.check() == z3.unsat, "chord products not ordered")
+    return proof.step("0 < t1n <= t1f < t2n <= t2f implies t1n t1f < t2n t2f: the first chord has the smaller power",
+                      "decision procedure (z3)", asked=solver)
 
 
-def a_ball_containing_the_origin_of_the_ray_is_met_first(forward: bool = True) -> ProofStep:
+def a_ball_containing_the_origin_of_the_ray_is_met_first(forward: bool = True) -> proof.ProofStep:
     # O inside ball 1 (pi_1 < 0): its chord contains 0; ball 2 met forward with a disjoint chord lies beyond
     a, b, c, d = z3.Reals("t1n t1f t2n t2f")
     solver = z3.Solver()
     solver.add(a < 0, b > 0, c <= d, d > 0 if forward else z3.BoolVal(True), z3.Or(b < c, d < a), z3.Not(b < c))
-    check(solver.check() == z3.unsat, "inside case not decided")
-    return step("if O is inside ball 1 (negative power), ball 2's forward chord lies beyond ball 1's exit",
-                "decision procedure (z3)", "so the conclusion holds for O inside one ball as well", asked=solver)
+    proof.check(solver.check() == z3.unsat, "inside case not decided")
+    return proof.step("if O is inside ball 1 (negative power), ball 2's forward chord lies beyond ball 1's exit",
+                      "decision procedure (z3)", "so the conclusion holds for O inside one ball as well", asked=solver)
 
 
-def negative_controls() -> list[Control]:
+def negative_controls() -> list[proof.Control]:
     return [
-        Control(near_and_far_roots_multiply_to_the_power, {"claimed": lambda hit, aq: (hit.c, -2 * hit.b / aq)},
-                "t_near t_far = c, the power without the 1 / A_q"),
-        Control(near_and_far_roots_multiply_to_the_power, {"claimed": lambda hit, aq: (hit.c / aq, 2 * hit.b / aq)},
-                "t_near + t_far = 2 b / A_q, Vieta's sum with its sign slipped"),
-        Control(disjoint_balls_share_no_point, {"apart": lambda d, r1, r2: d >= r1 + r2},
-                "tangent balls (|C_1 - C_2| = r_1 + r_2) share no point"),
-        Control(disjoint_positive_chords_order_their_products, {"ahead": False},
-                "chords that may start behind the origin are ordered by their products"),
-        Control(a_ball_containing_the_origin_of_the_ray_is_met_first, {"forward": False},
-                "a ball containing O is met before a ball the ray meets only backwards"),
+        proof.Control(near_and_far_roots_multiply_to_the_power, {"claimed": lambda hit, aq: (hit.c, -2 * hit.b / aq)},
+                      "t_near t_far = c, the power without the 1 / A_q"),
+        proof.Control(
+            near_and_far_roots_multiply_to_the_power, {"claimed": lambda hit, aq: (hit.c / aq, 2 * hit.b / aq)},
+            "t_near + t_far = 2 b / A_q, Vieta's sum with its sign slipped"),
+        proof.Control(disjoint_balls_share_no_point, {"apart": lambda d, r1, r2: d >= r1 + r2},
+                      "tangent balls (|C_1 - C_2| = r_1 + r_2) share no point"),
+        proof.Control(disjoint_positive_chords_order_their_products, {"ahead": False},
+                      "chords that may start behind the origin are ordered by their products"),
+        proof.Control(a_ball_containing_the_origin_of_the_ray_is_met_first, {"forward": False},
+                      "a ball containing O is met before a ball the ray meets only backwards"),
     ]
 
 
-def prove() -> ProofRecord:
-    return run_steps([
-        near_and_far_roots_multiply_to_the_power,
-        disjoint_balls_share_no_point,
-        disjoint_positive_chords_order_their_products,
-        a_ball_containing_the_origin_of_the_ray_is_met_first,
-    ])
+def prove() -> proof.ProofRecord:
+    return proof.run_steps([near_and_far_roots_multiply_to_the_power, disjoint_balls_share_no_point,
+                            disjoint_positive_chords_order_their_products,
+                            a_ball_containing_the_origin_of_the_ray_is_met_first])
 
 
 # ---------------------------------------------------------------------------------------
@@ -253,15 +239,15 @@ def _sign_sum_of_roots(u: Fraction, p: Fraction, q: Fraction) -> int:
     return sign_surd(p + q - w * w, Fraction(2), p * q)
 
 
-def verify(max_examples: int = 1000) -> Evidence:
-    tally = run_property(ray_pairs(), nearer_is_smaller_power, max_examples)
-    inside = run_property(ray_pairs(inside=True), nearer_is_smaller_power, max(100, max_examples // 10))
-    return Evidence(examples=tally.examples + inside.examples, hard_examples=tally.hard + inside.hard,
-                    failures=tally.failures + inside.failures,
-                    oracle="first forward hits compared exactly in Q(sqrt(disc_1), sqrt(disc_2)); powers in "
+def verify(max_examples: int = 1000) -> proof.Evidence:
+    tally = proof.run_property(ray_pairs(), nearer_is_smaller_power, max_examples)
+    inside = proof.run_property(ray_pairs(inside=True), nearer_is_smaller_power, max(100, max_examples // 10))
+    return proof.Evidence(examples=tally.examples + inside.examples, hard_examples=tally.hard + inside.hard,
+                          failures=tally.failures + inside.failures,
+                          oracle="first forward hits compared exactly in Q(sqrt(disc_1), sqrt(disc_2)); powers in "
                            "rationals",
-                    precision="exact", failure_example=tally.first_failure or inside.first_failure,
-                    notes={"rays_from_inside_one_ball": inside.examples})
+                          precision="exact", failure_example=tally.first_failure or inside.first_failure,
+                          notes={"rays_from_inside_one_ball": inside.examples})
 
 
 # ---------------------------------------------------------------------------------------
@@ -273,28 +259,21 @@ def _claim(case: RayPair) -> bool:
     return nearer_is_smaller_power(case)[0]
 
 
-def necessity_cases() -> list[NecessityCase]:
+def necessity_cases() -> list[proof.NecessityCase]:
     return [
-        NecessityCase("disjoint", ray_pairs(overlap=True), _claim,
-                      # two balls about the same line, the big one's centre farther: it is met first yet has
-                      # the larger power
-                      pinned=RayPair((0.0, 0.0, 0.0), (0.0, 0.0, 1.0), (0.0, 0.0, 3.0), 1.0, (0.0, 0.0, 5.0), 4.0)),
+        proof.NecessityCase(
+            "disjoint", ray_pairs(overlap=True), _claim,
+            # two balls about the same line, the big one's centre farther: it is met first yet has
+            # the larger power
+            pinned=RayPair((0.0, 0.0, 0.0), (0.0, 0.0, 1.0), (0.0, 0.0, 3.0), 1.0, (0.0, 0.0, 5.0), 4.0)),
     ]
 
 
-THEOREM = Theorem(
-    id="3.3c",
-    title="The constant order, constructive: the smaller power is met first",
-    statement=section(__doc__, "Statement"),
-    hypotheses=(Hypothesis("disjoint", "|C_1 - C_2| > r_1 + r_2"),),
-    reference=section(__doc__, "Reference"),
-    prove=prove,
-    controls=negative_controls,
-    verify=verify,
-    necessity_cases=necessity_cases,
+THEOREM = proof.theorem(
+    __name__, id="3.3c", title="The constant order, constructive: the smaller power is met first",
+    hypotheses=(proof.Hypothesis("disjoint", "|C_1 - C_2| > r_1 + r_2"),),
     findings=(
         "O outside both balls, which the proof route via t_near t_far = power needs, is not needed for the "
         "conclusion: a ball containing O has negative power and is met first (z3 step; checked on rays from "
         "inside one ball).",
-    ),
-)
+    ))

@@ -184,6 +184,20 @@ class Theorem:
         return replace(evidence, decided_by=dict(sorted(decided.items())))
 
 
+def theorem(module: str, *, id: str, title: str, hypotheses: tuple[Hypothesis, ...], **more: Any) -> Theorem:
+    """The :class:`Theorem` a module written to the outline of ``docs/extending.md`` states.
+
+    Called as ``THEOREM = proof.theorem(__name__, id=..., title=..., hypotheses=...)`` on the module's last lines,
+    it reads what the outline names: the docstring's ``Statement`` and ``Reference``, and the module's ``prove``,
+    ``negative_controls``, ``verify`` and ``necessity_cases``.  ``more`` are the other fields of
+    :class:`Theorem` (``findings``, ``examples_for``, ``slow_measurements``).
+    """
+    m = sys.modules[module]
+    return Theorem(id=id, title=title, statement=section(m.__doc__ or "", "Statement"), hypotheses=hypotheses,
+                   reference=section(m.__doc__ or "", "Reference"), prove=m.prove, controls=m.negative_controls,
+                   verify=m.verify, necessity_cases=m.necessity_cases, **more)
+
+
 # ---------------------------------------------------------------------------------------
 # Shards of a property check
 # ---------------------------------------------------------------------------------------

@@ -36,21 +36,8 @@ from hypothesis import strategies as st
 from renderers import InvalidArgument, Scene, render
 from renderers.formulas import expressions as ex
 
+from . import proof
 from .inputs.scenes import scenes
-from .proof import (
-    Control,
-    Evidence,
-    Hypothesis,
-    NecessityCase,
-    ProofRecord,
-    ProofStep,
-    Theorem,
-    check,
-    run_property,
-    run_steps,
-    section,
-    step,
-)
 
 lam = sp.Symbol("lambda", positive=True)
 
@@ -71,7 +58,7 @@ def _scaled(expr, lengths=LENGTHS):
     return expr.xreplace({**{s: lam * s for s in lengths}, **STAGED})
 
 
-def every_generated_quantity_is_homogeneous(degrees_of=DEGREES) -> ProofStep:
+def every_generated_quantity_is_homogeneous(degrees_of=DEGREES) -> proof.ProofStep:
     gens = {g.name: g for g in ex.generated()}
     checked = 0
     for name, degrees in degrees_of.items():
@@ -79,14 +66,15 @@ def every_generated_quantity_is_homogeneous(degrees_of=DEGREES) -> ProofStep:
             # max(v, 0) is v wherever the regularized root is read (Delta >= 0: a hit); where Delta < 0 its t
             # belongs to no pixel.  And max(lambda^4 v, 0) = lambda^4 max(v, 0) for lambda > 0 in any case.
             out = out.replace(sp.Max, lambda *args: args[0] if args[1] == 0 else args[1])
-            check(sp.simplify(_scaled(out) - lam**d * out) == 0, "an output is not homogeneous of its degree",
-                  f"{name}, degree {d}")
+            proof.check(sp.simplify(_scaled(out) - lam**d * out) == 0, "an output is not homogeneous of its degree",
+                        f"{name}, degree {d}")
             checked += 1
-    return step(f"each of the {checked} numeric outputs the renderers evaluate is homogeneous of its degree in lambda",
-                "sympy identity", "simplify(f(lambda v) - lambda^d f(v)) == 0; the proof's first half")
+    return proof.step(
+        f"each of the {checked} numeric outputs the renderers evaluate is homogeneous of its degree in lambda",
+        "sympy identity", "simplify(f(lambda v) - lambda^d f(v)) == 0; the proof's first half")
 
 
-def every_sign_condition_is_invariant(lengths=LENGTHS, hit_degree: int = 4) -> ProofStep:
+def every_sign_condition_is_invariant(lengths=LENGTHS, hit_degree: int = 4) -> proof.ProofStep:
     gens = {g.name: g for g in ex.generated()}
     checked = 0
     for name in ("shadowed_naive", "shadowed_stable"):
@@ -94,30 +82,30 @@ def every_sign_condition_is_invariant(lengths=LENGTHS, hit_degree: int = 4) -> P
         for rel in pred.atoms(sp.Rel):
             diff = rel.lhs - rel.rhs
             d = sp.degree(sp.Poly(sp.expand(_scaled(diff, lengths)), lam))
-            check(sp.expand(_scaled(diff, lengths) - lam**d * diff) == 0, "a sign condition is not homogeneous",
-                  f"{name}: {rel}")
+            proof.check(sp.expand(_scaled(diff, lengths) - lam**d * diff) == 0, "a sign condition is not homogeneous",
+                        f"{name}: {rel}")
             checked += 1
     delta = gens["camera_hit"].outputs[0]
-    check(sp.expand(_scaled(delta, lengths) - lam**hit_degree * delta) == 0,
-          "the hit test Delta >= 0 is not homogeneous of the claimed degree", hit_degree)
-    return step(f"each of the {checked + 1} sign conditions (the hit test, Theorem 3.1's signs) compares a "
-                "homogeneous polynomial with 0: with lambda > 0 its sign is unchanged", "sympy identity",
-                "lambda^d > 0 multiplies each side; the proof's second half")
+    proof.check(sp.expand(_scaled(delta, lengths) - lam**hit_degree * delta) == 0,
+                "the hit test Delta >= 0 is not homogeneous of the claimed degree", hit_degree)
+    return proof.step(f"each of the {checked + 1} sign conditions (the hit test, Theorem 3.1's signs) compares a "
+                      "homogeneous polynomial with 0: with lambda > 0 its sign is unchanged", "sympy identity",
+                      "lambda^d > 0 multiplies each side; the proof's second half")
 
 
-def negative_controls() -> list[Control]:
+def negative_controls() -> list[proof.Control]:
     return [
-        Control(every_generated_quantity_is_homogeneous, {"degrees_of": {**DEGREES, "hit_point": (0, 0, 0)}},
-                "the hit point is of degree 0, a direction rather than a point"),
-        Control(every_sign_condition_is_invariant, {"lengths": LENGTHS - {ex.BLOCKER.radius}},
-                "the signs are invariant under a scaling that leaves the blocker's radius fixed"),
-        Control(every_sign_condition_is_invariant, {"hit_degree": 2},
-                "the hit test's Delta is homogeneous of degree 2, as a squared length is"),
+        proof.Control(every_generated_quantity_is_homogeneous, {"degrees_of": {**DEGREES, "hit_point": (0, 0, 0)}},
+                      "the hit point is of degree 0, a direction rather than a point"),
+        proof.Control(every_sign_condition_is_invariant, {"lengths": LENGTHS - {ex.BLOCKER.radius}},
+                      "the signs are invariant under a scaling that leaves the blocker's radius fixed"),
+        proof.Control(every_sign_condition_is_invariant, {"hit_degree": 2},
+                      "the hit test's Delta is homogeneous of degree 2, as a squared length is"),
     ]
 
 
-def prove() -> ProofRecord:
-    return run_steps([every_generated_quantity_is_homogeneous, every_sign_condition_is_invariant])
+def prove() -> proof.ProofRecord:
+    return proof.run_steps([every_generated_quantity_is_homogeneous, every_sign_condition_is_invariant])
 
 
 # ---------------------------------------------------------------------------------------
@@ -149,12 +137,13 @@ def scalings():
     return st.tuples(scenes(max_spheres=3, max_lights=2), st.integers(-500, 500))
 
 
-def verify(max_examples: int = 1000) -> Evidence:
-    tally = run_property(scalings(), check_scaling, max_examples, explicit=((Scene.default(), 300), (Scene.default(), -300),
-                                                                  (Scene.default(), 600), (Scene.default(), -540)))
-    return Evidence(examples=tally.examples, hard_examples=tally.hard, failures=tally.failures,
-                    oracle="the unscaled scene's own frames, symbolic and numeric, compared bit for bit",
-                    precision="exact (bit for bit)", failure_example=tally.first_failure)
+def verify(max_examples: int = 1000) -> proof.Evidence:
+    tally = proof.run_property(
+        scalings(), check_scaling, max_examples, explicit=((Scene.default(), 300), (Scene.default(), -300),
+                                           (Scene.default(), 600), (Scene.default(), -540)))
+    return proof.Evidence(examples=tally.examples, hard_examples=tally.hard, failures=tally.failures,
+                          oracle="the unscaled scene's own frames, symbolic and numeric, compared bit for bit",
+                          precision="exact (bit for bit)", failure_example=tally.first_failure)
 
 
 # ---------------------------------------------------------------------------------------
@@ -188,23 +177,19 @@ def _negative(draw):
     return _point(), {"all": -draw(st.sampled_from([sp.Integer(1), sp.Integer(2), sp.Rational(1, 2)]))}
 
 
-def necessity_cases() -> list[NecessityCase]:
+def necessity_cases() -> list[proof.NecessityCase]:
     return [
-        NecessityCase("uniform", _non_uniform(), _mu_invariant, pinned=(_point(), {"all": 1, ex.SPHERE.params[3]: 2})),
-        NecessityCase("positive", _negative(), _mu_invariant, pinned=(_point(), {"all": -1}),
-                      describe=lambda c: f"lambda = {c[1]['all']}: w = (L - P)/|L - P| flips, so mu changes sign"),
+        proof.NecessityCase("uniform", _non_uniform(), _mu_invariant,
+                            pinned=(_point(), {"all": 1, ex.SPHERE.params[3]: 2})),
+        proof.NecessityCase(
+            "positive", _negative(), _mu_invariant, pinned=(_point(), {"all": -1}),
+            describe=lambda c: f"lambda = {c[1]['all']}: w = (L - P)/|L - P| flips, so mu changes sign"),
     ]
 
 
-THEOREM = Theorem(
-    id="3.S1",
+THEOREM = proof.theorem(
+    __name__, id="3.S1",
     title="The image is invariant under a uniform scaling (the renderers' normalization)",
-    statement=section(__doc__, "Statement"),
-    hypotheses=(Hypothesis("uniform", "one factor lambda for every length"), Hypothesis("positive", "lambda > 0")),
-    reference=section(__doc__, "Reference"),
-    prove=prove,
-    controls=negative_controls,
-    verify=verify,
-    necessity_cases=necessity_cases,
-)
+    hypotheses=(proof.Hypothesis("uniform", "one factor lambda for every length"),
+                proof.Hypothesis("positive", "lambda > 0")))
 

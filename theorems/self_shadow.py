@@ -32,7 +32,6 @@ Reference
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from fractions import Fraction
 
 import numpy as np
@@ -47,22 +46,10 @@ from renderers.formulas import generated as gen
 from renderers.formulas.floats import gamma
 from renderers.scene.camera import pixel_grid
 
+from . import proof
+from .inputs.segments import Segment
 from .inputs.vectors import log_uniform, orthonormal, unit, unit_vectors
 from .oracles import exact_segment, root_in_open_interval
-from .proof import (
-    Control,
-    Evidence,
-    Hypothesis,
-    NecessityCase,
-    ProofRecord,
-    ProofStep,
-    Theorem,
-    check,
-    run_property,
-    run_steps,
-    section,
-    step,
-)
 
 s, a2, b2 = sp.symbols("s a_2 b_2", real=True)
 
@@ -71,32 +58,32 @@ s, a2, b2 = sp.symbols("s a_2 b_2", real=True)
 # ---------------------------------------------------------------------------------------
 
 
-def roots_are_zero_and_minus_two_b_over_a(claimed=(0, -2 * b2 / a2)) -> ProofStep:
+def roots_are_zero_and_minus_two_b_over_a(claimed=(0, -2 * b2 / a2)) -> proof.ProofStep:
     roots = sp.solve(sp.Eq(a2 * s**2 + 2 * b2 * s, 0), s)
-    check(set(roots) == set(claimed), "the roots are not the claimed ones", roots)
-    return step("with c2 = 0 the roots of f are s = 0 and s = -2 b2 / a2", "sympy solve")
+    proof.check(set(roots) == set(claimed), "the roots are not the claimed ones", roots)
+    return proof.step("with c2 = 0 the roots of f are s = 0 and s = -2 b2 / a2", "sympy solve")
 
 
-def far_end_value_is_the_light_power(end: int = 1) -> ProofStep:
+def far_end_value_is_the_light_power(end: int = 1) -> proof.ProofStep:
     p, lv, c, r = ex.POINT, ex.LIGHT.position, ex.BLOCKER.center, ex.BLOCKER.radius
     q = ex.shadow_quadratic(p, lv, c, r)
-    check(sp.expand(algebra.value(q, end) - algebra.power(lv, c, r)) == 0,
-          "f at that end is not the light's power |L - C|^2 - r^2", f"f({end})")
-    return step("f(1) = a2 + 2 b2 + c2 = |L - C|^2 - r^2, so a2 + 2 b2 > 0 when c2 = 0 and L is outside",
-                "sympy identity")
+    proof.check(sp.expand(algebra.value(q, end) - algebra.power(lv, c, r)) == 0,
+                "f at that end is not the light's power |L - C|^2 - r^2", f"f({end})")
+    return proof.step("f(1) = a2 + 2 b2 + c2 = |L - C|^2 - r^2, so a2 + 2 b2 > 0 when c2 = 0 and L is outside",
+                      "sympy identity")
 
 
-def b2_is_r_times_length_times_mu(length=sp.sqrt) -> ProofStep:
+def b2_is_r_times_length_times_mu(length=sp.sqrt) -> proof.ProofStep:
     # the renderer's mu at its own hit point, against the self-quadratic's b2
     sphere = ex.SPHERE
     hit = ex.camera_hit(sphere)
     lv = ex.LIGHT.position
     mu = ex.light_terms(hit, lv, "blinn").mu
     q = ex.shadow_quadratic(hit.point, lv, sphere.center, sphere.radius)
-    check(sp.simplify(q.b - sphere.radius * length(q.a) * mu) == 0, "b2 is not the claimed multiple of mu",
-          f"b2 != r {length(sp.Symbol('a2'))} mu")
-    return step("b2 = r |L - P| mu, so sign(b2) = sign(mu) (for the renderer's own mu)", "sympy identity",
-                "simplify(b2 - r sqrt(a2) mu) == 0 at the camera hit point of renderers.formulas.expressions")
+    proof.check(sp.simplify(q.b - sphere.radius * length(q.a) * mu) == 0, "b2 is not the claimed multiple of mu",
+                f"b2 != r {length(sp.Symbol('a2'))} mu")
+    return proof.step("b2 = r |L - P| mu, so sign(b2) = sign(mu) (for the renderer's own mu)", "sympy identity",
+                      "simplify(b2 - r sqrt(a2) mu) == 0 at the camera hit point of renderers.formulas.expressions")
 
 
 def _blocked_inside(A, B, S):
@@ -104,53 +91,50 @@ def _blocked_inside(A, B, S):
     return z3.Exists([S], z3.And(S > 0, S < 1, algebra.value(algebra.Quadratic(A, B, 0), S) == 0))
 
 
-def z3_decides_the_reduced_statement(light_outside: bool = True) -> ProofStep:
+def z3_decides_the_reduced_statement(light_outside: bool = True) -> proof.ProofStep:
     A, B, S = z3.Reals("a2 b2 s")
     solver = z3.Solver()
     exists = _blocked_inside(A, B, S)
     solver.add(A > 0, A + 2 * B > 0 if light_outside else z3.BoolVal(True), z3.Not(exists == (B < 0)))
     res = solver.check()
-    check(res == z3.unsat, "z3 finds the reduced statement false", res)
-    return step("for all a2 > 0, b2 with a2 + 2 b2 > 0: (exists s in (0,1), a2 s^2 + 2 b2 s = 0) <=> b2 < 0",
-                "decision procedure (z3 nonlinear real arithmetic)", "negation unsat", asked=solver)
+    proof.check(res == z3.unsat, "z3 finds the reduced statement false", res)
+    return proof.step("for all a2 > 0, b2 with a2 + 2 b2 > 0: (exists s in (0,1), a2 s^2 + 2 b2 s = 0) <=> b2 < 0",
+                      "decision procedure (z3 nonlinear real arithmetic)", "negation unsat", asked=solver)
 
 
-def z3_finds_the_terminator_gap(reading=lambda b: b <= 0) -> ProofStep:
+def z3_finds_the_terminator_gap(reading=lambda b: b <= 0) -> proof.ProofStep:
     A, B, S = z3.Reals("a2 b2 s")
     solver = z3.Solver()
     exists = _blocked_inside(A, B, S)
     # "self-shadowed <=> max(0, mu) = 0", i.e. <=> b2 <= 0
     solver.add(A > 0, A + 2 * B > 0, z3.Not(exists == reading(B)))
-    check(solver.check() == z3.sat, "expected the terminator counterexample")
+    proof.check(solver.check() == z3.sat, "expected the terminator counterexample")
     m = solver.model()
-    check(m[B] is not None and m.eval(B).as_fraction() == 0, "the counterexample is not on the terminator", m)
-    return step("'self-shadowed <=> max(0, mu) = 0' fails exactly on the terminator b2 = 0 (mu = 0)",
-                "decision procedure (z3)", f"model {m}", asked=solver)
+    proof.check(m[B] is not None and m.eval(B).as_fraction() == 0, "the counterexample is not on the terminator", m)
+    return proof.step("'self-shadowed <=> max(0, mu) = 0' fails exactly on the terminator b2 = 0 (mu = 0)",
+                      "decision procedure (z3)", f"model {m}", asked=solver)
 
 
-def negative_controls() -> list[Control]:
+def negative_controls() -> list[proof.Control]:
     return [
-        Control(roots_are_zero_and_minus_two_b_over_a, {"claimed": (0, -b2 / a2)}, "the roots are 0 and -b2 / a2"),
-        Control(far_end_value_is_the_light_power, {"end": 0},
-                "f(0), the receiver's own power |P - C|^2 - r^2, is the light's"),
-        Control(b2_is_r_times_length_times_mu, {"length": lambda a: 2 * sp.sqrt(a)}, "b2 = 2 r |L - P| mu"),
-        Control(z3_decides_the_reduced_statement, {"light_outside": False},
-                "self-shadowed <=> b2 < 0 with the light anywhere, inside the sphere too"),
-        Control(z3_finds_the_terminator_gap, {"reading": lambda b: b < -1},
-                "'self-shadowed <=> b2 < -1' fails only on the terminator b2 = 0, as max(0, mu) = 0 does"),
-        Control(z3_finds_the_terminator_gap, {"reading": lambda b: b < 0},
-                "'self-shadowed <=> mu < 0' also fails somewhere (it does not: it is the theorem)"),
+        proof.Control(roots_are_zero_and_minus_two_b_over_a, {"claimed": (0, -b2 / a2)},
+                      "the roots are 0 and -b2 / a2"),
+        proof.Control(far_end_value_is_the_light_power, {"end": 0},
+                      "f(0), the receiver's own power |P - C|^2 - r^2, is the light's"),
+        proof.Control(b2_is_r_times_length_times_mu, {"length": lambda a: 2 * sp.sqrt(a)}, "b2 = 2 r |L - P| mu"),
+        proof.Control(z3_decides_the_reduced_statement, {"light_outside": False},
+                      "self-shadowed <=> b2 < 0 with the light anywhere, inside the sphere too"),
+        proof.Control(z3_finds_the_terminator_gap, {"reading": lambda b: b < -1},
+                      "'self-shadowed <=> b2 < -1' fails only on the terminator b2 = 0, as max(0, mu) = 0 does"),
+        proof.Control(z3_finds_the_terminator_gap, {"reading": lambda b: b < 0},
+                      "'self-shadowed <=> mu < 0' also fails somewhere (it does not: it is the theorem)"),
     ]
 
 
-def prove() -> ProofRecord:
-    return run_steps([
-        roots_are_zero_and_minus_two_b_over_a,
-        far_end_value_is_the_light_power,
-        b2_is_r_times_length_times_mu,
-        z3_decides_the_reduced_statement,
-        z3_finds_the_terminator_gap,
-    ])
+def prove() -> proof.ProofRecord:
+    return proof.run_steps([roots_are_zero_and_minus_two_b_over_a, far_end_value_is_the_light_power,
+                            b2_is_r_times_length_times_mu, z3_decides_the_reduced_statement,
+                            z3_finds_the_terminator_gap])
 
 
 # ---------------------------------------------------------------------------------------
@@ -158,22 +142,11 @@ def prove() -> ProofRecord:
 # ---------------------------------------------------------------------------------------
 
 
-@dataclass(frozen=True)
-class SurfaceLight:
-    """A point on a sphere and a light."""
-
-    p: tuple[float, float, float]
-    l: tuple[float, float, float]
-    c: tuple[float, float, float]
-    r: float
-    kind: str = "generic"
-
-
 _DIRECTIONS = unit_vectors()
 
 
 @st.composite
-def surface_lights(draw, *, min_scale: float = 1e-6, max_scale: float = 1e6, light: str = "outside") -> SurfaceLight:
+def surface_lights(draw, *, min_scale: float = 1e-6, max_scale: float = 1e6, light: str = "outside") -> Segment:
     """A point on a sphere (as float, see :func:`check_surface_light`) and a light.
 
     ``light``: "outside" (|L - C| > r, with a branch of terminator cases, mu
@@ -189,7 +162,7 @@ def surface_lights(draw, *, min_scale: float = 1e-6, max_scale: float = 1e6, lig
     if light == "inside":
         v = draw(_DIRECTIONS)
         rho = r * draw(st.floats(0.0, 0.999))
-        return SurfaceLight(p, tuple(c[k] + rho * v[k] for k in range(3)), c, r, "light inside")
+        return Segment(p, tuple(c[k] + rho * v[k] for k in range(3)), c, r, "light inside")
     if draw(st.booleans()):
         # terminator: L in the tangent plane at P, tilted by eta above or below it
         t, _ = orthonormal(n)
@@ -198,10 +171,10 @@ def surface_lights(draw, *, min_scale: float = 1e-6, max_scale: float = 1e6, lig
         lam = r * (2.0 * abs(eta) + draw(log_uniform(1e-2, 1e4)))
         dirn = unit(tuple(t[k] + eta * n[k] for k in range(3)))
         l = tuple(p[k] + lam * dirn[k] for k in range(3))
-        return SurfaceLight(p, l, c, r, "terminator")
+        return Segment(p, l, c, r, "terminator")
     v = draw(_DIRECTIONS)
     rho = r * (1.0 + draw(log_uniform(1e-6, 1e4)))
-    return SurfaceLight(p, tuple(c[k] + rho * v[k] for k in range(3)), c, r)
+    return Segment(p, tuple(c[k] + rho * v[k] for k in range(3)), c, r)
 
 
 # ---------------------------------------------------------------------------------------
@@ -209,7 +182,7 @@ def surface_lights(draw, *, min_scale: float = 1e-6, max_scale: float = 1e6, lig
 # ---------------------------------------------------------------------------------------
 
 
-def check_surface_light(case: SurfaceLight) -> tuple[bool, bool, dict]:
+def check_surface_light(case: Segment) -> tuple[bool, bool, dict]:
     """mu < 0 (exactly) against the explicit roots of the self-quadratic.
 
     A float point is not exactly on the float sphere.  The check takes P as
@@ -239,7 +212,7 @@ def check_surface_light(case: SurfaceLight) -> tuple[bool, bool, dict]:
     return (mu_negative == truth) and float_ok, hard, {"light_outside": light_outside}
 
 
-def _check(case: SurfaceLight) -> tuple[bool, bool]:
+def _check(case: Segment) -> tuple[bool, bool]:
     ok, hard, info = check_surface_light(case)
     # a light the strategy failed to keep outside counts as a failure: nothing is skipped
     return ok and info["light_outside"], hard
@@ -261,12 +234,13 @@ def highlights_on_self_shadowed_points(size: int = 128) -> dict:
     return {"size": size, "sphere": a.name, "pixels_mu_negative_with_highlight": out}
 
 
-def verify(max_examples: int = 1000) -> Evidence:
-    tally = run_property(surface_lights(), _check, max_examples)
-    return Evidence(examples=tally.examples, hard_examples=tally.hard, failures=tally.failures,
-                    oracle="explicit roots of a2 s^2 + 2 b2 s (0 and -2 b2/a2) in exact rationals; sign(mu) exactly",
-                    precision="exact", failure_example=tally.first_failure,
-                    notes={"specular_on_self_shadow": highlights_on_self_shadowed_points()})
+def verify(max_examples: int = 1000) -> proof.Evidence:
+    tally = proof.run_property(surface_lights(), _check, max_examples)
+    return proof.Evidence(
+        examples=tally.examples, hard_examples=tally.hard, failures=tally.failures,
+        oracle="explicit roots of a2 s^2 + 2 b2 s (0 and -2 b2/a2) in exact rationals; sign(mu) exactly",
+        precision="exact", failure_example=tally.first_failure,
+        notes={"specular_on_self_shadow": highlights_on_self_shadowed_points()})
 
 
 # ---------------------------------------------------------------------------------------
@@ -274,31 +248,24 @@ def verify(max_examples: int = 1000) -> Evidence:
 # ---------------------------------------------------------------------------------------
 
 
-def _claim(case: SurfaceLight) -> bool:
+def _claim(case: Segment) -> bool:
     return check_surface_light(case)[0]
 
 
-def necessity_cases() -> list[NecessityCase]:
+def necessity_cases() -> list[proof.NecessityCase]:
     return [
-        NecessityCase("light-outside", surface_lights(light="inside"), _claim,
-                      pinned=SurfaceLight((0.0, 0.0, 1.0), (0.0, 0.0, 0.0), (0.0, 0.0, 0.0), 1.0, "light inside")),
+        proof.NecessityCase(
+            "light-outside", surface_lights(light="inside"), _claim,
+            pinned=Segment((0.0, 0.0, 1.0), (0.0, 0.0, 0.0), (0.0, 0.0, 0.0), 1.0, "light inside")),
     ]
 
 
-THEOREM = Theorem(
-    id="3.2",
-    title="The self-shadow was already there (the diffuse clamp)",
-    statement=section(__doc__, "Statement"),
-    hypotheses=(Hypothesis("light-outside", "|L - C| > r"),),
-    reference=section(__doc__, "Reference"),
-    prove=prove,
-    controls=negative_controls,
-    verify=verify,
-    necessity_cases=necessity_cases,
+THEOREM = proof.theorem(
+    __name__, id="3.2", title="The self-shadow was already there (the diffuse clamp)",
+    hypotheses=(proof.Hypothesis("light-outside", "|L - C| > r"),),
     findings=(
         "'mu < 0 <=> max(0, mu) = 0' fails on the terminator (mu = 0): not self-shadowed, yet the clamp is 0; "
         "the rendered diffuse term is 0 either way.",
         "The clamp gates only the diffuse term: the chapter's specular term is not gated by mu, so self-shadowed "
         "points can carry a highlight (counted on the chapter scene in the evidence notes).",
-    ),
-)
+    ))

@@ -38,7 +38,6 @@ Reference
 from __future__ import annotations
 
 import itertools
-from dataclasses import dataclass
 from fractions import Fraction
 from functools import cache
 
@@ -52,23 +51,10 @@ from renderers.formulas import expressions as ex
 from renderers.predicates import shadow
 from renderers.scene.model import vec3
 
-from . import oracles
+from . import oracles, proof
+from .inputs.segments import Segment
 from .inputs.vectors import log_uniform, orthonormal, unit_vectors
 from .inputs.vectors import unit as unit_vector
-from .proof import (
-    Control,
-    Evidence,
-    Hypothesis,
-    NecessityCase,
-    ProofRecord,
-    ProofStep,
-    Theorem,
-    check,
-    run_property,
-    run_steps,
-    section,
-    step,
-)
 
 s, a2, b2, c2 = sp.symbols("s a_2 b_2 c_2", real=True)
 F_OF_S = a2 * s**2 + 2 * b2 * s + c2
@@ -79,39 +65,40 @@ DELTA = b2**2 - a2 * c2
 # ---------------------------------------------------------------------------------------
 
 
-def segment_gives_the_shadow_quadratic(quadratic=ex.shadow_quadratic) -> ProofStep:
+def segment_gives_the_shadow_quadratic(quadratic=ex.shadow_quadratic) -> proof.ProofStep:
     # |P + s(L - P) - C|^2 - r^2 expands to a2 s^2 + 2 b2 s + c2 with the renderer's a2, b2, c2
     p, lv, c, r = ex.POINT, ex.LIGHT.position, ex.BLOCKER.center, ex.BLOCKER.radius
     q = quadratic(p, lv, c, r)
     point = p + s * (lv - p) - c
-    check(sp.expand(point.dot(point) - r**2 - algebra.value(q, s)) == 0, "segment substitution differs from f(s)")
-    return step("the segment P + s(L - P) meets the sphere where f(s) = a2 s^2 + 2 b2 s + c2 = 0",
-                "sympy identity", "expand(|P + s(L-P) - C|^2 - r^2 - f(s)) == 0, every quantity a symbol")
+    proof.check(sp.expand(point.dot(point) - r**2 - algebra.value(q, s)) == 0, "segment substitution differs from f(s)")
+    return proof.step("the segment P + s(L - P) meets the sphere where f(s) = a2 s^2 + 2 b2 s + c2 = 0",
+                      "sympy identity", "expand(|P + s(L-P) - C|^2 - r^2 - f(s)) == 0, every quantity a symbol")
 
 
-def vertex_value_is_minus_delta_over_a(delta=DELTA) -> ProofStep:
+def vertex_value_is_minus_delta_over_a(delta=DELTA) -> proof.ProofStep:
     s_v = -b2 / a2
-    check(sp.simplify(F_OF_S.subs(s, s_v) + delta / a2) == 0, "f(s_v) != -Delta_s/a2")
-    return step("f(s_v) = -Delta_s / a2 at the vertex s_v = -b2/a2", "sympy identity",
-                "simplify(f(-b2/a2) + (b2^2 - a2 c2)/a2) == 0")
+    proof.check(sp.simplify(F_OF_S.subs(s, s_v) + delta / a2) == 0, "f(s_v) != -Delta_s/a2")
+    return proof.step("f(s_v) = -Delta_s / a2 at the vertex s_v = -b2/a2", "sympy identity",
+                      "simplify(f(-b2/a2) + (b2^2 - a2 c2)/a2) == 0")
 
 
-def endpoint_values(claimed=(c2, a2 + 2 * b2 + c2)) -> ProofStep:
-    check(F_OF_S.subs(s, 0) == claimed[0], "f(0) is not the claimed value", f"{F_OF_S.subs(s, 0)} != {claimed[0]}")
-    check(sp.expand(F_OF_S.subs(s, 1) - claimed[1]) == 0, "f(1) is not the claimed value",
-          f"{sp.expand(F_OF_S.subs(s, 1))} != {claimed[1]}")
-    return step("f(0) = c2 and f(1) = a2 + 2 b2 + c2", "sympy identity")
+def endpoint_values(claimed=(c2, a2 + 2 * b2 + c2)) -> proof.ProofStep:
+    proof.check(F_OF_S.subs(s, 0) == claimed[0], "f(0) is not the claimed value",
+                f"{F_OF_S.subs(s, 0)} != {claimed[0]}")
+    proof.check(sp.expand(F_OF_S.subs(s, 1) - claimed[1]) == 0, "f(1) is not the claimed value",
+                f"{sp.expand(F_OF_S.subs(s, 1))} != {claimed[1]}")
+    return proof.step("f(0) = c2 and f(1) = a2 + 2 b2 + c2", "sympy identity")
 
 
-def sturm_sequence_is_f_fprime_delta(delta=DELTA, f=F_OF_S) -> ProofStep:
+def sturm_sequence_is_f_fprime_delta(delta=DELTA, f=F_OF_S) -> proof.ProofStep:
     seq = sp.sturm(sp.Poly(f, s))
-    check(len(seq) == 3, "the Sturm sequence does not have three terms", len(seq))
+    proof.check(len(seq) == 3, "the Sturm sequence does not have three terms", len(seq))
     # sympy returns multiples by the positive factors 1/a2 and 1/a2^2 (a2 > 0)
     expected = [f / a2, sp.diff(f, s) / a2, delta / a2**2]
     for got, want in zip(seq, expected, strict=True):
-        check(sp.simplify(got.as_expr() - want) == 0, "a Sturm term is not the claimed one", f"{got} != {want}")
-    return step("the Sturm sequence of f is (f, f', Delta_s / a2) up to positive factors", "sympy sturm",
-                "sturm(f) == [f/a2, f'/a2, Delta_s/a2^2]")
+        proof.check(sp.simplify(got.as_expr() - want) == 0, "a Sturm term is not the claimed one", f"{got} != {want}")
+    return proof.step("the Sturm sequence of f is (f, f', Delta_s / a2) up to positive factors", "sympy sturm",
+                      "sturm(f) == [f/a2, f'/a2, Delta_s/a2^2]")
 
 
 def _variations(values: list[int]) -> int:
@@ -123,7 +110,7 @@ def _predicate(sb: int, sab: int, sd: int) -> bool:
     return sd >= 0 and sb < 0 and sab > 0
 
 
-def sign_variation_count_matches_predicate(predicate_of=_predicate) -> ProofStep:
+def sign_variation_count_matches_predicate(predicate_of=_predicate) -> proof.ProofStep:
     # With c2 > 0 and f(1) > 0, V(0) - V(1) counts the distinct roots in (0, 1].
     # Enumerate every sign pattern of (b2, a2 + b2, Delta_s) that real a2 > 0 admits.
     checked = 0
@@ -142,18 +129,18 @@ def sign_variation_count_matches_predicate(predicate_of=_predicate) -> ProofStep
         seq1 = [1, sab] + ([sd] if sd != 0 else [])
         count = _variations(seq0) - _variations(seq1)
         predicate = predicate_of(sb, sab, sd)
-        check((count > 0) == predicate, "Sturm's count and the predicate disagree",
-              f"signs {(sb, sab, sd)}: Sturm count {count}, predicate {predicate}")
-    return step("Sturm's count of roots in (0, 1) is positive exactly when Delta_s >= 0, b2 < 0, a2 + b2 > 0",
-                "Sturm sign count", f"{checked} realizable sign patterns of (b2, a2+b2, Delta_s), each checked",
-                asked=given)
+        proof.check((count > 0) == predicate, "Sturm's count and the predicate disagree",
+                    f"signs {(sb, sab, sd)}: Sturm count {count}, predicate {predicate}")
+    return proof.step("Sturm's count of roots in (0, 1) is positive exactly when Delta_s >= 0, b2 < 0, a2 + b2 > 0",
+                      "Sturm sign count", f"{checked} realizable sign patterns of (b2, a2+b2, Delta_s), each checked",
+                      asked=given)
 
 
-def receiver_on_the_skin_roots_are_zero_and_minus_two_b_over_a(claimed=(0, -2 * b2 / a2)) -> ProofStep:
+def receiver_on_the_skin_roots_are_zero_and_minus_two_b_over_a(claimed=(0, -2 * b2 / a2)) -> proof.ProofStep:
     roots = sp.solve(sp.Eq(F_OF_S.subs(c2, 0), 0), s)
-    check(set(roots) == set(claimed), "the roots are not the claimed ones", roots)
-    return step("with c2 = 0 the roots are 0 and -2 b2 / a2 (the boundary case Sturm's count excludes)",
-                "sympy solve")
+    proof.check(set(roots) == set(claimed), "the roots are not the claimed ones", roots)
+    return proof.step("with c2 = 0 the roots are 0 and -2 b2 / a2 (the boundary case Sturm's count excludes)",
+                      "sympy solve")
 
 
 def _z3_statement(strict_light: bool, closed: bool):
@@ -167,46 +154,46 @@ def _z3_statement(strict_light: bool, closed: bool):
     return solver, (A, B, C)
 
 
-def z3_decides_the_corrected_statement(strict_light: bool = True) -> ProofStep:
+def z3_decides_the_corrected_statement(strict_light: bool = True) -> proof.ProofStep:
     solver, _ = _z3_statement(strict_light=strict_light, closed=False)
     res = solver.check()
-    check(res == z3.unsat, "z3 finds the statement false", f"{res}: {solver.model() if res == z3.sat else ''}")
-    return step("for all real a2 > 0, b2, c2 >= 0 with f(1) > 0: (exists s in (0,1), f(s) = 0) <=> predicate",
-                "decision procedure (z3 nonlinear real arithmetic)", "negation unsat", asked=solver)
+    proof.check(res == z3.unsat, "z3 finds the statement false", f"{res}: {solver.model() if res == z3.sat else ''}")
+    return proof.step("for all real a2 > 0, b2, c2 >= 0 with f(1) > 0: (exists s in (0,1), f(s) = 0) <=> predicate",
+                      "decision procedure (z3 nonlinear real arithmetic)", "negation unsat", asked=solver)
 
 
-def z3_decides_the_degenerate_segment(light_outside=lambda c: c > 0) -> ProofStep:
+def z3_decides_the_degenerate_segment(light_outside=lambda c: c > 0) -> proof.ProofStep:
     # a2 = 0 only when P = L, and then b2 = 0 and f is the constant c2 = f(1) > 0
     A, B, C, S = z3.Reals("a2 b2 c2 s")
     solver = z3.Solver()
     f = algebra.value(algebra.Quadratic(A, B, C), S)
     solver.add(A == 0, B == 0, light_outside(C),
                z3.Not(z3.Exists([S], z3.And(S > 0, S < 1, f == 0)) == z3.And(B * B - A * C >= 0, B < 0, A + B > 0)))
-    check(solver.check() == z3.unsat, "degenerate segment not decided")
-    return step("P = L (a2 = b2 = 0) with the light strictly outside: both sides are false",
-                "decision procedure (z3)", "so a2 > 0 is not a hypothesis", asked=solver)
+    proof.check(solver.check() == z3.unsat, "degenerate segment not decided")
+    return proof.step("P = L (a2 = b2 = 0) with the light strictly outside: both sides are false",
+                      "decision procedure (z3)", "so a2 > 0 is not a hypothesis", asked=solver)
 
 
-def z3_decides_the_closed_ball_reading_under_the_seed_hypotheses(closed: bool = True) -> ProofStep:
+def z3_decides_the_closed_ball_reading_under_the_seed_hypotheses(closed: bool = True) -> proof.ProofStep:
     solver, _ = _z3_statement(strict_light=False, closed=closed)
-    check(solver.check() == z3.unsat, "closed-ball reading not proved")
-    return step("under the seed's own hypotheses (f(1) >= 0) the predicate decides "
-                "exists s in (0,1) with f(s) <= 0: the open segment meets the closed ball",
-                "decision procedure (z3)", "negation unsat", asked=solver)
+    proof.check(solver.check() == z3.unsat, "closed-ball reading not proved")
+    return proof.step("under the seed's own hypotheses (f(1) >= 0) the predicate decides "
+                      "exists s in (0,1) with f(s) <= 0: the open segment meets the closed ball",
+                      "decision procedure (z3)", "negation unsat", asked=solver)
 
 
-def stable_forms_are_lagrange_identities(forms=algebra.stable_terms) -> ProofStep:
+def stable_forms_are_lagrange_identities(forms=algebra.stable_terms) -> proof.ProofStep:
     # the reformulation renderers.predicates.shadow uses: Delta_s = r^2 a2 - |f x d|^2 and a2 + b2 = g.d
     p, lv, c, r = ex.POINT, ex.LIGHT.position, ex.BLOCKER.center, ex.BLOCKER.radius
     q = ex.shadow_quadratic(p, lv, c, r)
     stable = forms(p, lv, c, r)
-    check(sp.expand(algebra.discriminant(q) - stable.delta_s) == 0, "Lagrange form of Delta_s fails")
-    check(sp.expand(q.a + q.b - stable.ab) == 0, "a2 + b2 != (L - C).(L - P)")
-    return step("Delta_s = r^2 a2 - |(P-C) x (L-P)|^2 and a2 + b2 = (L-C).(L-P)", "sympy identity",
-                "Lagrange's identity; the forms of renderers.predicates.shadow 'stable' and 'certified'")
+    proof.check(sp.expand(algebra.discriminant(q) - stable.delta_s) == 0, "Lagrange form of Delta_s fails")
+    proof.check(sp.expand(q.a + q.b - stable.ab) == 0, "a2 + b2 != (L - C).(L - P)")
+    return proof.step("Delta_s = r^2 a2 - |(P-C) x (L-P)|^2 and a2 + b2 = (L-C).(L-P)", "sympy identity",
+                      "Lagrange's identity; the forms of renderers.predicates.shadow 'stable' and 'certified'")
 
 
-def negative_controls() -> list[Control]:
+def negative_controls() -> list[proof.Control]:
     def b2_reversed(p, lv, c, r):
         q = ex.shadow_quadratic(p, lv, c, r)
         return q._replace(b=-q.b)
@@ -220,61 +207,45 @@ def negative_controls() -> list[Control]:
         return t._replace(ab=-t.ab)
 
     return [
-        Control(segment_gives_the_shadow_quadratic, {"quadratic": b2_reversed},
-                "the segment meets the sphere where a2 s^2 - 2 b2 s + c2 = 0 (b2 = (P - C).(P - L))"),
-        Control(vertex_value_is_minus_delta_over_a, {"delta": b2**2 + a2 * c2}, "f(s_v) = -(b2^2 + a2 c2) / a2"),
-        Control(endpoint_values, {"claimed": (-c2, a2 + 2 * b2 + c2)}, "f(0) = -c2"),
-        Control(endpoint_values, {"claimed": (c2, a2 + b2 + c2)}, "f(1) = a2 + b2 + c2"),
-        Control(sturm_sequence_is_f_fprime_delta, {"delta": b2**2 + a2 * c2},
-                "the Sturm sequence ends in (b2^2 + a2 c2) / a2"),
-        Control(sturm_sequence_is_f_fprime_delta, {"f": F_OF_S * (s - 2)},
-                "the Sturm sequence of the cubic (s - 2) f(s) has three terms, as f's does"),
-        Control(sign_variation_count_matches_predicate, {"predicate_of": lambda sb, sab, sd: sd >= 0 and sb < 0},
-                "Sturm's count is positive exactly when Delta_s >= 0 and b2 < 0 (a2 + b2 > 0 dropped)"),
-        Control(receiver_on_the_skin_roots_are_zero_and_minus_two_b_over_a, {"claimed": (0, -b2 / a2)},
-                "with c2 = 0 the roots are 0 and -b2 / a2"),
-        Control(z3_decides_the_corrected_statement, {"strict_light": False},
-                "the chapter's printed Theorem 3.1 (f(1) >= 0: a light on the blocker's skin)"),
-        Control(z3_decides_the_degenerate_segment, {"light_outside": lambda c: c >= 0},
-                "P = L decides the same way when P = L lies on the blocker's skin"),
-        Control(z3_decides_the_closed_ball_reading_under_the_seed_hypotheses, {"closed": False},
-                "under the seed's hypotheses the predicate decides the open reading f(s) = 0 (the printed 3.1)"),
-        Control(stable_forms_are_lagrange_identities, {"forms": lagrange_reversed},
-                "Delta_s = |(P-C) x (L-P)|^2 - r^2 a2, Lagrange's form with its sign reversed"),
-        Control(stable_forms_are_lagrange_identities, {"forms": dot_reversed},
-                "a2 + b2 = -(L - C).(L - P), the dot product with its sign reversed"),
+        proof.Control(segment_gives_the_shadow_quadratic, {"quadratic": b2_reversed},
+                      "the segment meets the sphere where a2 s^2 - 2 b2 s + c2 = 0 (b2 = (P - C).(P - L))"),
+        proof.Control(vertex_value_is_minus_delta_over_a, {"delta": b2**2 + a2 * c2}, "f(s_v) = -(b2^2 + a2 c2) / a2"),
+        proof.Control(endpoint_values, {"claimed": (-c2, a2 + 2 * b2 + c2)}, "f(0) = -c2"),
+        proof.Control(endpoint_values, {"claimed": (c2, a2 + b2 + c2)}, "f(1) = a2 + b2 + c2"),
+        proof.Control(sturm_sequence_is_f_fprime_delta, {"delta": b2**2 + a2 * c2},
+                      "the Sturm sequence ends in (b2^2 + a2 c2) / a2"),
+        proof.Control(sturm_sequence_is_f_fprime_delta, {"f": F_OF_S * (s - 2)},
+                      "the Sturm sequence of the cubic (s - 2) f(s) has three terms, as f's does"),
+        proof.Control(sign_variation_count_matches_predicate, {"predicate_of": lambda sb, sab, sd: sd >= 0 and sb < 0},
+                      "Sturm's count is positive exactly when Delta_s >= 0 and b2 < 0 (a2 + b2 > 0 dropped)"),
+        proof.Control(receiver_on_the_skin_roots_are_zero_and_minus_two_b_over_a, {"claimed": (0, -b2 / a2)},
+                      "with c2 = 0 the roots are 0 and -b2 / a2"),
+        proof.Control(z3_decides_the_corrected_statement, {"strict_light": False},
+                      "the chapter's printed Theorem 3.1 (f(1) >= 0: a light on the blocker's skin)"),
+        proof.Control(z3_decides_the_degenerate_segment, {"light_outside": lambda c: c >= 0},
+                      "P = L decides the same way when P = L lies on the blocker's skin"),
+        proof.Control(z3_decides_the_closed_ball_reading_under_the_seed_hypotheses, {"closed": False},
+                      "under the seed's hypotheses the predicate decides the open reading f(s) = 0 (the printed 3.1)"),
+        proof.Control(stable_forms_are_lagrange_identities, {"forms": lagrange_reversed},
+                      "Delta_s = |(P-C) x (L-P)|^2 - r^2 a2, Lagrange's form with its sign reversed"),
+        proof.Control(stable_forms_are_lagrange_identities, {"forms": dot_reversed},
+                      "a2 + b2 = -(L - C).(L - P), the dot product with its sign reversed"),
     ]
 
 
-def prove() -> ProofRecord:
-    return run_steps([
-        segment_gives_the_shadow_quadratic,
-        vertex_value_is_minus_delta_over_a,
-        endpoint_values,
-        sturm_sequence_is_f_fprime_delta,
-        sign_variation_count_matches_predicate,
-        receiver_on_the_skin_roots_are_zero_and_minus_two_b_over_a,
-        z3_decides_the_corrected_statement,
-        z3_decides_the_degenerate_segment,
-        z3_decides_the_closed_ball_reading_under_the_seed_hypotheses,
-        stable_forms_are_lagrange_identities,
-    ])
+def prove() -> proof.ProofRecord:
+    return proof.run_steps([segment_gives_the_shadow_quadratic, vertex_value_is_minus_delta_over_a, endpoint_values,
+                            sturm_sequence_is_f_fprime_delta, sign_variation_count_matches_predicate,
+                            receiver_on_the_skin_roots_are_zero_and_minus_two_b_over_a,
+                            z3_decides_the_corrected_statement, z3_decides_the_degenerate_segment,
+                            z3_decides_the_closed_ball_reading_under_the_seed_hypotheses,
+                            stable_forms_are_lagrange_identities])
 
 
 # ---------------------------------------------------------------------------------------
 # Strategies
 # ---------------------------------------------------------------------------------------
 
-
-@dataclass(frozen=True)
-class Segment:
-    """A receiver point, a light and a blocker sphere."""
-
-    p: tuple[float, float, float]
-    l: tuple[float, float, float]
-    c: tuple[float, float, float]
-    r: float
-    kind: str = "generic"
 
 _DIRECTIONS = unit_vectors()
 _SIGNS = st.tuples(*[st.sampled_from((1, -1))] * 3)
@@ -411,16 +382,16 @@ EXAMPLES = (
 )
 
 
-def verify(max_examples: int = 1000) -> Evidence:
+def verify(max_examples: int = 1000) -> proof.Evidence:
     misses: dict[str, int] = {}
     explicit = tuple(e for e in EXAMPLES if e.kind != "both on skin")
-    tally = run_property(segments(receiver="any-outside"), lambda g: check_segment(g, misses), max_examples,
-                         explicit=explicit)
-    return Evidence(examples=tally.examples, hard_examples=tally.hard, failures=tally.failures,
-                    oracle="explicit roots in mpmath interval arithmetic, doubled from 50 digits until certain, "
+    tally = proof.run_property(segments(receiver="any-outside"), lambda g: check_segment(g, misses), max_examples,
+                               explicit=explicit)
+    return proof.Evidence(examples=tally.examples, hard_examples=tally.hard, failures=tally.failures,
+                          oracle="explicit roots in mpmath interval arithmetic, doubled from 50 digits until certain, "
                            "exact in Q(sqrt(Delta_s)) past 1600",
-                    precision=f">= {oracles.START_DIGITS} digits", failure_example=tally.first_failure,
-                    notes={"float_wrong_answers": misses})
+                          precision=f">= {oracles.START_DIGITS} digits", failure_example=tally.first_failure,
+                          notes={"float_wrong_answers": misses})
 
 
 # ---------------------------------------------------------------------------------------
@@ -432,28 +403,21 @@ def _claim(seg: Segment) -> bool:
     return sympy_predicate(seg) == root_in_open_interval(seg)[0]
 
 
-def necessity_cases() -> list[NecessityCase]:
+def necessity_cases() -> list[proof.NecessityCase]:
     return [
-        NecessityCase("receiver-outside", segments(receiver="inside"), _claim,
-                      pinned=Segment((0.0, 0.0, 0.0), (0.0, 0.0, 2.0), (0.0, 0.0, 0.0), 1.0, "receiver inside")),
-        NecessityCase("light-outside", segments(receiver="any-outside", light="on-or-inside"), _claim,
-                      pinned=EXAMPLES[2]),
+        proof.NecessityCase("receiver-outside", segments(receiver="inside"), _claim,
+                            pinned=Segment((0.0, 0.0, 0.0), (0.0, 0.0, 2.0), (0.0, 0.0, 0.0), 1.0, "receiver inside")),
+        proof.NecessityCase("light-outside", segments(receiver="any-outside", light="on-or-inside"), _claim,
+                            pinned=EXAMPLES[2]),
     ]
 
 
-THEOREM = Theorem(
-    id="3.1",
-    title="The Shadow Predicate (Sturm for a segment)",
-    statement=section(__doc__, "Statement"),
+THEOREM = proof.theorem(
+    __name__, id="3.1", title="The Shadow Predicate (Sturm for a segment)",
     hypotheses=(
-        Hypothesis("receiver-outside", "c2 = |P - C|^2 - r^2 >= 0"),
-        Hypothesis("light-outside", "f(1) = |L - C|^2 - r^2 > 0"),
+        proof.Hypothesis("receiver-outside", "c2 = |P - C|^2 - r^2 >= 0"),
+        proof.Hypothesis("light-outside", "f(1) = |L - C|^2 - r^2 > 0"),
     ),
-    reference=section(__doc__, "Reference"),
-    prove=prove,
-    controls=negative_controls,
-    verify=verify,
-    necessity_cases=necessity_cases,
     findings=(
         "As printed (f(1) >= 0, a2 > 0) the statement is false: z3 gives "
         "a2 = 2, b2 = -1, c2 = 0, e.g. P = (5, 0, 0), L = (-5, 0, 0) on the sphere of radius 5 about the "
@@ -464,5 +428,4 @@ THEOREM = Theorem(
         "description (report: Pitfalls, computed each run), the skipped cases are receivers or lights inside the "
         "blocker, outside the hypotheses; its degenerate/marginal filter removes none. Here no case is skipped: "
         "every one is decided (intervals at rising precision, then exact arithmetic) and the hard ones are counted.",
-    ),
-)
+    ))

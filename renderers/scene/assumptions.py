@@ -149,6 +149,19 @@ def vector(where: str, v: Any, out: list[Violation]) -> None:
         real(f"{where}[{k}]", c, out)
 
 
+def _vector_violations(owner: str, place: tuple[str, Any], colour: tuple[str, Any]) -> list[Violation]:
+    """A sphere's or a light's two vectors: both finite, and its colour within [0, 2^64] (a larger one would
+    overflow the shading)."""
+    out = [Violation("finite", f"{owner} {label} {list(vec)} is not finite")
+           for label, vec in (place, colour) if not all(math.isfinite(c) for c in vec)]
+    label, vec = colour
+    if any(c < 0 for c in vec):
+        out.append(Violation("colour", f"{owner} {label} {list(vec)} has a negative component"))
+    elif any(c > COLOUR_MAX for c in vec):
+        out.append(Violation("colour", f"{owner} {label} {list(vec)} has a component above 2^64, "
+                                       "where the shading would overflow"))
+    return out
+
 def numbers(scene: SceneLike) -> list[Violation]:
     """Finite numbers, positive radii, non-negative colours, known model, unique names, at least one sphere."""
     out: list[Violation] = []
@@ -173,28 +186,13 @@ def numbers(scene: SceneLike) -> list[Violation]:
                                           "visible text"))
     for s in scene.spheres:
         nm = shown(s.name)
-        for label, vec in (("center", s.center), ("material", s.material)):
-            if not all(math.isfinite(c) for c in vec):
-                out.append(Violation("finite", f"sphere {nm} {label} {list(vec)} is not finite"))
+        out += _vector_violations(f"sphere {nm}", ("center", s.center), ("material", s.material))
         if not math.isfinite(s.radius):
             out.append(Violation("finite", f"sphere {nm} radius {s.radius} is not finite"))
         elif s.radius <= 0:
             out.append(Violation("radius", f"sphere {nm} radius {s.radius:g} is not > 0"))
-        if any(c < 0 for c in s.material):
-            out.append(Violation("colour", f"sphere {nm} material {list(s.material)} has a negative component"))
-        elif any(c > COLOUR_MAX for c in s.material):
-            out.append(Violation("colour", f"sphere {nm} material {list(s.material)} has a component above "
-                                           f"2^64, where the shading would overflow"))
     for i, li in enumerate(scene.lights):
-        nm = _light_label(i, li)
-        for label, vec in (("position", li.position), ("color", li.color)):
-            if not all(math.isfinite(c) for c in vec):
-                out.append(Violation("finite", f"light {nm} {label} {list(vec)} is not finite"))
-        if any(c < 0 for c in li.color):
-            out.append(Violation("colour", f"light {nm} color {list(li.color)} has a negative component"))
-        elif any(c > COLOUR_MAX for c in li.color):
-            out.append(Violation("colour", f"light {nm} color {list(li.color)} has a component above 2^64, "
-                                           f"where the shading would overflow"))
+        out += _vector_violations(f"light {_light_label(i, li)}", ("position", li.position), ("color", li.color))
     sh = scene.shading
     if not all(math.isfinite(c) and 0 <= c <= COLOUR_MAX for c in sh.ambient):
         out.append(Violation("colour", f"shading ambient {list(sh.ambient)} must be finite, >= 0 and <= 2^64"))

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import copy
 import tomllib
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -107,19 +108,27 @@ def _with_camera(e: float) -> dict:
     return doc
 
 
+def loaded_or_refused(load: Callable[[], Scene]) -> Scene | None:
+    """The scene ``load`` gives, or None where it refuses with the project's error, which must name what is wrong."""
+    try:
+        scene = load()
+    except InvalidArgument as exc:
+        event("refused")
+        assert str(exc), "a refusal names what is wrong"
+        return None
+    event("accepted")
+    assert isinstance(scene, Scene)
+    return scene
+
+
 @settings(max_examples=examples(0.2))
 @given(mutated_documents())
 @example(_with_camera(3.9999999999999996e-308))  # deep found it: the limits check scaled 10 by 2^1021 and overflowed
 @example(_with_camera(5e-324))
 def test_any_document_loads_as_a_scene_or_the_project_s_error(doc):
-    try:
-        scene = Scene.from_dict(doc)
-    except InvalidArgument as exc:
-        event("refused")
-        assert str(exc), "a refusal names what is wrong"
-    else:
-        event("accepted")
-        assert isinstance(scene, Scene) and scene.violations() == []
+    scene = loaded_or_refused(lambda: Scene.from_dict(doc))
+    if scene is not None:
+        assert scene.violations() == []
         assert_renders_right_or_refused(scene)
 
 
@@ -128,14 +137,8 @@ def test_any_document_loads_as_a_scene_or_the_project_s_error(doc):
 def test_any_scene_file_loads_as_a_scene_or_the_project_s_error(tmp_path_factory, data):
     path = tmp_path_factory.mktemp("fuzz") / "scene.toml"
     path.write_bytes(data)
-    try:
-        scene = Scene.from_toml(path)
-    except InvalidArgument as exc:
-        event("refused")
-        assert str(exc), "a refusal names what is wrong"
-    else:
-        event("accepted")
-        assert isinstance(scene, Scene)
+    scene = loaded_or_refused(lambda: Scene.from_toml(path))
+    if scene is not None:
         assert_renders_right_or_refused(scene)
 
 

@@ -30,11 +30,16 @@ def assert_every_flip_is_a_boundary_pixel(a, b) -> int:
     return c.flips
 
 
-def test_symbolic_and_numeric_agree_off_boundaries_on_the_default_scene():
-    a = render(Scene.default(), 128, method="numeric")
-    b = render(Scene.default(), 128, method="symbolic")
+def assert_numeric_and_symbolic_agree_off_boundaries(scene, width: int, height: int) -> float:
+    """Both renders of ``scene``: every flip a boundary pixel, the interior within rounding; the worst interior gap."""
+    a = render(scene, width, height, method="numeric")
+    b = render(scene, width, height, method="symbolic")
     assert_every_flip_is_a_boundary_pixel(a, b)
-    worst = assert_interior_agreement(a, b)
+    return assert_interior_agreement(a, b)
+
+
+def test_symbolic_and_numeric_agree_off_boundaries_on_the_default_scene():
+    worst = assert_numeric_and_symbolic_agree_off_boundaries(Scene.default(), 128, 128)
     assert 0.0 < worst < 1.0  # within the rounding radius, and not vacuously: the renderers do differ
 
 
@@ -42,28 +47,19 @@ def test_symbolic_and_numeric_agree_off_boundaries_on_the_default_scene():
 @given(scenes(max_spheres=3, max_lights=2))
 @example(Scene.default())
 def test_symbolic_and_numeric_agree_off_boundaries_on_random_valid_scenes(scene):
-    a = render(scene, 12, 10, method="numeric")
-    b = render(scene, 12, 10, method="symbolic")
-    assert_every_flip_is_a_boundary_pixel(a, b)
-    assert_interior_agreement(a, b)
+    assert_numeric_and_symbolic_agree_off_boundaries(scene, 12, 10)
 
 
 @settings(max_examples=examples(0.02))
 @given(crowds(max_spheres=40, max_lights=8))
 def test_symbolic_and_numeric_agree_off_boundaries_on_crowds_of_up_to_40_spheres(scene):
-    a = render(scene, 20, 18, method="numeric")
-    b = render(scene, 20, 18, method="symbolic")
-    assert_every_flip_is_a_boundary_pixel(a, b)
-    assert_interior_agreement(a, b)
+    assert_numeric_and_symbolic_agree_off_boundaries(scene, 20, 18)
 
 
 @settings(max_examples=examples(0.1))
 @given(st.one_of(silhouette_pixel_scenes(), shadow_pixel_scenes()))
 def test_flips_on_pixels_a_boundary_passes_through_are_within_rounding(bp: BoundaryPixel):
-    a = render(bp.scene, bp.width, bp.height, method="numeric")
-    b = render(bp.scene, bp.width, bp.height, method="symbolic")
-    assert_every_flip_is_a_boundary_pixel(a, b)
-    assert_interior_agreement(a, b)
+    assert_numeric_and_symbolic_agree_off_boundaries(bp.scene, bp.width, bp.height)
 
 
 def test_the_boundary_families_really_produce_flips():

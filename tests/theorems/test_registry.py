@@ -81,6 +81,19 @@ def test_every_proof_step_rejects_a_statement_known_to_be_false(theorem):
     assert_documented(theorem, theorem_doc.controls_block(theorem, rejections))
 
 
+def calls(node, name: str) -> bool:
+    """Whether ``node`` calls the proof vocabulary's ``name``: ``name(...)`` or ``proof.name(...)``, never
+    ``solver.check()``."""
+    import ast
+
+    if not isinstance(node, ast.Call):
+        return False
+    f = node.func
+    return ((isinstance(f, ast.Name) and f.id == name)
+            or (isinstance(f, ast.Attribute) and f.attr == name and isinstance(f.value, ast.Name)
+                and f.value.id == "proof"))
+
+
 def check_sites(steps) -> set[tuple[str, int]]:
     """(module, line) of each call of proof.check written in the body of each step function."""
     import ast
@@ -90,11 +103,7 @@ def check_sites(steps) -> set[tuple[str, int]]:
     for f in steps:
         lines, first = inspect.getsourcelines(f)
         for node in ast.walk(ast.parse(textwrap.dedent("".join(lines)))):
-            named = isinstance(node, ast.Call) and (  # check(...) or proof.check(...), never solver.check()
-                (isinstance(node.func, ast.Name) and node.func.id == "check")
-                or (isinstance(node.func, ast.Attribute) and node.func.attr == "check"
-                    and isinstance(node.func.value, ast.Name) and node.func.value.id == "proof"))
-            if named:
+            if calls(node, "check"):
                 sites.add((f.__module__, first + node.lineno - 1))
     return sites
 
@@ -243,8 +252,7 @@ def test_every_step_that_checks_a_z3_verdict_records_the_question_it_asked(theor
         tree = ast.parse(textwrap.dedent(inspect.getsource(f)))
         decides = any(isinstance(n, ast.Attribute) and n.attr in ("sat", "unsat")
                       and isinstance(n.value, ast.Name) and n.value.id == "z3" for n in ast.walk(tree))
-        asks = any(isinstance(n, ast.Call) and isinstance(n.func, ast.Name) and n.func.id == "step"
-                   and any(k.arg == "asked" for k in n.keywords) for n in ast.walk(tree))
+        asks = any(calls(n, "step") and any(k.arg == "asked" for k in n.keywords) for n in ast.walk(tree))
         if decides and not asks:
             missing.append(f.__name__)
     assert not missing, f"{theorem.id}: these steps check a z3 verdict but record no question (step(..., asked=solver)): {missing}"

@@ -8,7 +8,8 @@ from hypothesis import HealthCheck, Phase, find, given, settings
 
 from tests._budget import examples
 from theorems import proof, shadow_predicate
-from theorems.shadow_predicate import EXAMPLES, QUADRUPLES, Segment
+from theorems.inputs.segments import Segment
+from theorems.shadow_predicate import EXAMPLES, QUADRUPLES
 
 #: found by hypothesis.find over segments(receiver="any-outside"): a grazing segment (the tangent tilted by a relative
 #: 1e-16 or so) that the naive and the roots formulations decide wrong, and the stable and certified ones right

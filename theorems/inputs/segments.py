@@ -1,4 +1,5 @@
-"""A receiver point, a light and k blocker spheres: the setting of the lit mask (Cell 8(a)).
+"""A receiver point, a light and blocker spheres: one (:class:`Segment`, Theorems 3.1 and 3.2) or k, the setting of
+the lit mask (Cell 8(a), :class:`Configuration`).
 
 Built directly, never filtered.  The segment P -> L is drawn first; each
 blocker sits at a fraction s_j of the way along it, offset sideways by o_j,
@@ -20,6 +21,18 @@ from hypothesis import strategies as st
 from renderers.scene.model import vec3
 
 from .vectors import log_uniform, orthonormal, unit_vectors
+
+
+@dataclass(frozen=True)
+class Segment:
+    """A point P, a light L and a sphere (C, r): the segment P -> L against the sphere. ``kind`` names the family
+    the case was drawn from (``generic`` unless it is a hard one)."""
+
+    p: tuple[float, float, float]
+    l: tuple[float, float, float]
+    c: tuple[float, float, float]
+    r: float
+    kind: str = "generic"
 
 
 @dataclass(frozen=True)
