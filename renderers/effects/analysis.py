@@ -46,6 +46,7 @@ from .bounds import (
     DOT_SLACK,
     POINT_SLACK,
     POWER_MARGIN,
+    RELATIVE_SLACK,
     angle_between,
     cones,
     powers,
@@ -205,7 +206,7 @@ def shadow_triples(scene: Scene, lights: tuple[int, ...], receivers: np.ndarray,
 def silhouette_in_view(scene: Scene) -> np.ndarray:
     """Whether each sphere's widened silhouette box (renderers.symbolic.tiles) meets the image square [-h, h]^2."""
     box = silhouette_boxes(scene)
-    h = scene.half_width * (1.0 + 1e-9)
+    h = scene.half_width * (1.0 + RELATIVE_SLACK)
     return (box[:, 0] <= h) & (box[:, 1] >= -h) & (box[:, 2] <= h) & (box[:, 3] >= -h)
 
 

@@ -17,6 +17,8 @@ Margins, each applied once:
   keep a pair when u . w >= cos(a + b + ANGLE_MARGIN) - ``DOT_SLACK``, where
   ``DOT_SLACK`` = 1e-15 exceeds the rounding of the computed unit vectors and
   their dot product (a few u), so rounding can only keep more;
+* a computed angle is widened by ``ANGLE_SLACK`` = 1e-12 rad (its rounding is 16 u) and a computed angle or
+  length by ``RELATIVE_SLACK`` = 1e-9 of itself (its rounding is gamma(20) at most);
 * powers are float sums of three squares minus a square, each within
   gamma(5) of |O - C|^2 + r^2: one power must exceed the other by
   ``POWER_MARGIN`` = 1e-9 times the sum of both scales;
@@ -47,6 +49,15 @@ POINT_SLACK = 1e-6
 DOT_SLACK = 1e-15
 #: a cone of half-angle asin(r / d) with r / d above this is treated as a half-space (never culled)
 WIDE_CONE = 1.0 - 1e-6
+#: the absolute widening of an angle computed by :func:`angle_between` from two computed unit directions: it is
+#: within 16 u (1.8e-15 rad) of the angle between the exact directions (each direction carries 3 u, the cross and
+#: dot products gamma(3), atan2 one rounding); tests/property/test_bounds.py checks it in 50-digit mpmath
+ANGLE_SLACK = 1e-12
+#: the relative widening of a computed angle or length that has passed at most 20 roundings (gamma(20) < 2.3e-15 of
+#: it): a tile's ray-bundle half-angle and bounding-ball radius (:mod:`renderers.symbolic.tiles`), the image
+#: square of the in-view test (:mod:`renderers.effects.analysis`); tests/property/test_bounds.py checks the balls
+#: hold the exact hit points
+RELATIVE_SLACK = 1e-9
 
 
 def cones(origin: np.ndarray, centers: np.ndarray, radii: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

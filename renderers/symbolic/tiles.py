@@ -50,8 +50,11 @@ import numpy as np
 
 from ..effects.bounds import (
     ANGLE_MARGIN,
+    ANGLE_SLACK,
     DOT_SLACK,
     POINT_SLACK,
+    RELATIVE_SLACK,
+    WIDE_CONE,
     angle_between,
     cones,
     max_over_rectangles,
@@ -131,7 +134,7 @@ def _rect_balls(scene: Scene, rects, surface):
         u = np.stack([cx, cy, np.full_like(cx, -e)], axis=-1)
         u /= np.linalg.norm(u, axis=-1, keepdims=True)
         beta = np.maximum(beta, angle_between(uc, u))
-    beta = beta * (1.0 + 1e-9) + 1e-12
+    beta = beta * (1.0 + RELATIVE_SLACK) + ANGLE_SLACK
     ck, rk = c[surface], r[surface]
     eye = np.array([0.0, 0.0, e])
     to_c = ck - eye
@@ -142,8 +145,9 @@ def _rect_balls(scene: Scene, rects, surface):
     # half-angle alpha: the region's rays, within beta of u_c, see only theta in [theta_c - beta, theta_c + beta]
     alpha = np.arcsin(np.minimum(rk / dist, 1.0))
     theta_c = angle_between(uc, to_c / dist[:, None])
-    lo = np.clip(theta_c - beta - 1e-9, 0.0, alpha)
-    hi = np.clip(theta_c + beta + 1e-9, 0.0, alpha)
+    # theta_c is an angle_between too: ANGLE_MARGIN covers its rounding a thousand times over
+    lo = np.clip(theta_c - beta - ANGLE_MARGIN, 0.0, alpha)
+    hi = np.clip(theta_c + beta + ANGLE_MARGIN, 0.0, alpha)
 
     def near(theta):
         return dist * np.cos(theta) - np.sqrt(np.maximum(rk * rk - (dist * np.sin(theta)) ** 2, 0.0))
@@ -153,11 +157,11 @@ def _rect_balls(scene: Scene, rects, surface):
     cb = np.cos(beta)
     rho_m = 0.5 * (rho0 + rho1) * cb
     rad = np.sqrt(np.maximum(rho0 * rho0 + rho_m * rho_m - 2 * rho0 * rho_m * cb,
-                             rho1 * rho1 + rho_m * rho_m - 2 * rho1 * rho_m * cb)) * (1.0 + 1e-9)
+                             rho1 * rho1 + rho_m * rho_m - 2 * rho1 * rho_m * cb)) * (1.0 + RELATIVE_SLACK)
     centre = eye + rho_m[:, None] * uc
     own = rk + slack < rad  # the sphere itself is the smaller ball
     centre = np.where(own[:, None], ck, centre)
-    rad = np.where(own, (rk + slack) * (1.0 + 1e-9), rad)
+    rad = np.where(own, (rk + slack) * (1.0 + RELATIVE_SLACK), rad)
     return centre, rad
 
 
@@ -197,7 +201,7 @@ def _filter(scene: Scene, plan: Plan, centre, rad, pair, blocker):
         d = np.linalg.norm(v, axis=-1)
         with np.errstate(invalid="ignore", divide="ignore"):
             ratio = rad[uniq] / d
-            half_s = np.where(ratio <= 1.0 - 1e-6, np.arcsin(np.minimum(ratio, 1.0)), np.pi)[inv]
+            half_s = np.where(ratio <= WIDE_CONE, np.arcsin(np.minimum(ratio, 1.0)), np.pi)[inv]
             axis_s = np.nan_to_num(v / d[:, None])[inv]
         b = blocker[sel]
         gamma = half_s + half_b[b] + ANGLE_MARGIN

@@ -25,7 +25,7 @@ from dataclasses import replace
 import mpmath
 import numpy as np
 import pytest
-from hypothesis import example, given, settings
+from hypothesis import event, example, given, settings
 from hypothesis import strategies as st
 
 from renderers import Light, Scene, Sphere, render
@@ -37,7 +37,7 @@ from renderers.predicates.exact import Oracle
 from renderers.scene.camera import pixel_centres
 from renderers.scene.model import Effects, Shading
 from renderers.symbolic.renderer import SHADOW_TESTS
-from renderers.symbolic.tiles import TILE, build, silhouette_boxes
+from renderers.symbolic.tiles import TILE, _rect_balls, build, silhouette_boxes
 from renderers.symbolic.tiles import _filter as tile_filter
 from tests._budget import examples
 from theorems.inputs.scenes import crowds, scenes
@@ -226,6 +226,45 @@ def test_the_culled_render_equals_the_full_one_at_the_cone_thresholds(scene):
 @example(Scene.default())
 def test_every_cull_holds_on_the_points_the_renderer_evaluates(scene):
     assert_every_cull_holds(scene)
+
+
+def _exact_near_hit(scene, x: float, y: float, sphere):
+    """The exact near hit point of the camera ray through (x, y) on ``sphere``, in 50-digit mpmath (None: a miss)."""
+    e = mpmath.mpf(float(scene.e))
+    d = (mpmath.mpf(x), mpmath.mpf(y), -e)
+    f = tuple(mpmath.mpf(v) for v in (-sphere.center[0], -sphere.center[1], float(scene.e) - sphere.center[2]))
+    a, b = sum(v * v for v in d), sum(p * q for p, q in zip(d, f, strict=True))
+    delta = b * b - a * (sum(v * v for v in f) - mpmath.mpf(sphere.radius) ** 2)
+    if delta < 0:
+        return None
+    t = (-b - mpmath.sqrt(delta)) / a
+    return (t * d[0], t * d[1], e + t * d[2])
+
+
+@settings(max_examples=examples(0.1), deadline=None)
+@given(scenes(max_spheres=3, max_lights=1), st.lists(st.floats(0.0, 1.0), min_size=4, max_size=4))
+@example(Scene.default(), [0.30, 0.45, 0.40, 0.62])
+def test_a_tile_s_bounding_ball_holds_the_exact_hit_point_of_every_ray_through_its_rectangle(scene, corners):
+    # the ball that the blocker cull of renderers.symbolic.tiles tests (its margins: RELATIVE_SLACK, ANGLE_SLACK,
+    # ANGLE_MARGIN, POINT_SLACK), against the exact hit points of rays through the corners and inside the rectangle
+    scene = scene.normalized()
+    h = scene.half_width
+    (x0, x1), (y0, y1) = sorted(h * (2 * v - 1) for v in corners[:2]), sorted(h * (2 * v - 1) for v in corners[2:])
+    n = len(scene.spheres)
+    rects = tuple(np.full(n, v) for v in (x0, x1, y0, y1))
+    centre, rad = _rect_balls(scene, rects, np.arange(n))
+    checked = 0
+    with mpmath.workdps(50):
+        for k, s in enumerate(scene.spheres):
+            for x in np.linspace(x0, x1, 5):
+                for y in np.linspace(y0, y1, 5):
+                    p = _exact_near_hit(scene, float(x), float(y), s)
+                    if p is None:
+                        continue
+                    checked += 1
+                    gap = mpmath.sqrt(sum((a - mpmath.mpf(float(c))) ** 2 for a, c in zip(p, centre[k], strict=True)))
+                    assert gap <= mpmath.mpf(float(rad[k])), (s.name, x, y, float(gap), float(rad[k]))
+    event("rays that hit: " + ("none" if not checked else "some"))
 
 
 def test_the_chapter_scene_culls_exactly_the_two_shadows_a_never_casts_on_b():
