@@ -4,7 +4,7 @@ Each case is one change to the chapter's scene, either to its file (``scenes/cha
 text) or to ``Scene.default()`` through the API (a Python expression, shown as it is run).  The document
 gives, for each, every violation the scene checks report: its assumption key (``Violation.assumption``,
 the field a program can match on) and its message.  Last, the files refused as a whole (missing, a folder,
-too large, not UTF-8) and the error's text as a user reads it.  ``tests/unit/test_error_doc.py`` checks
+too large, not UTF-8) and the error's text as a user reads it.  ``tests/unit/scene/test_error_doc.py`` checks
 that the committed document is what the checks say now, so a changed message or a changed verdict fails
 until the document is regenerated and the change is read:
 

@@ -5,7 +5,7 @@ HTTP API, timed per request on the server and around the request; its
 self-test runs; and Debian's Chromium, when installed, takes a screenshot of
 the page headless.  Without Chromium the section says so and has no picture.
 The browser's own slider-to-image time is measured by
-``tests/unit/test_serve.py`` (a real Chromium driven by playwright).
+``tests/unit/commands/test_serve.py`` (a real Chromium driven by playwright).
 """
 
 from __future__ import annotations

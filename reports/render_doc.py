@@ -280,7 +280,7 @@ def _simulator_text(d: dict) -> list[str]:
         f"its HTTP API: the server's work per step (both renders, the census, the pictures) took median "
         f"{_fmt(d['server_ms']['median'])} ms (range {_fmt(d['server_ms']['min'])}-{_fmt(d['server_ms']['max'])}), "
         f"the whole request median {_fmt(d['round_trip_ms']['median'])} ms. The browser's own slider-to-image "
-        "time is measured by tests/unit/test_serve.py in a real Chromium.",
+        "time is measured by tests/unit/commands/test_serve.py in a real Chromium.",
         f"Self-test at load: Theorem 3.1 on {st['cases']} random segments, the certified predicate agreeing with "
         f"exact arithmetic on {st['certified_agree']} ({'passed' if st['passed'] else 'FAILED'}), the chapter's "
         f"float formula on {st['naive_agree']}.",

@@ -1,5 +1,5 @@
 """The bisection the integrator's many-level descent must reproduce: one halving, one call of the chamber function
-(``tests/unit/test_quadrature.py`` checks the descent against it bit for bit; ``tests/bench`` times the two)."""
+(``tests/unit/derivatives/test_quadrature.py`` checks the descent against it bit for bit; ``tests/bench`` times the two)."""
 
 from __future__ import annotations
 

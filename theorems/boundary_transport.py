@@ -127,7 +127,7 @@ def evaluation_radius(deriv: dv.Derivative) -> np.ndarray:
     """(H, W, 3): a rigorous bound on the float64 evaluation's error in ``deriv.smooth``, the distance from the
     exact value of the same chamber expressions at the same pixel centres: the generated gradient text and
     the terms summed over the lights, run in running-error arithmetic (:func:`renderers.derivatives.image.smooth_radius`,
-    :class:`renderers.effects.rounding.Running`).  Derived, not measured: tests/property/test_derivative.py checks it
+    :class:`renderers.effects.rounding.Running`).  Derived, not measured: tests/property/derivatives/test_derivative.py checks it
     against the same expressions in 40-digit mpmath."""
     scene = deriv.scene
     norm = scene.normalized()

@@ -22,7 +22,7 @@ stage.  An exact 0 is never certain here, so every tie reaches exact
 arithmetic.  The technique is independent of the certified predicate the
 renderers run (:mod:`renderers.predicates.shadow`, a static bound gamma(n) on one
 formula), which the oracles built on this module check.
-``tests/property/test_intervals.py`` checks each operation's enclosure against
+``tests/property/oracles/test_intervals.py`` checks each operation's enclosure against
 exact rationals, across the double range.
 """
 

@@ -29,7 +29,7 @@ Margins, each applied once:
   gamma(5) of |C_i|^2 + |C_j|^2, the square gamma(2) of reach and the final
   subtraction one u, so |error| <= gamma(6) (|C_i|^2 + |C_j|^2 + reach), with the
   scale itself computed within gamma(3) (tested against exact rationals in
-  ``tests/property/test_bounds.py``); ``DISTANCE_MARGIN`` = 1e-12 is a
+  ``tests/property/effects/test_bounds.py``); ``DISTANCE_MARGIN`` = 1e-12 is a
   thousand times gamma(6), and a larger margin only calls fewer pairs apart.
 """
 
@@ -51,11 +51,11 @@ DOT_SLACK = 1e-15
 WIDE_CONE = 1.0 - 1e-6
 #: the absolute widening of an angle computed by :func:`angle_between` from two computed unit directions: it is
 #: within 16 u (1.8e-15 rad) of the angle between the exact directions (each direction carries 3 u, the cross and
-#: dot products gamma(3), atan2 one rounding); tests/property/test_bounds.py checks it in 50-digit mpmath
+#: dot products gamma(3), atan2 one rounding); tests/property/effects/test_bounds.py checks it in 50-digit mpmath
 ANGLE_SLACK = 1e-12
 #: the relative widening of a computed angle or length that has passed at most 20 roundings (gamma(20) < 2.3e-15 of
 #: it): a tile's ray-bundle half-angle and bounding-ball radius (:mod:`renderers.symbolic.tiles`), the image
-#: square of the in-view test (:mod:`renderers.effects.analysis`); tests/property/test_bounds.py checks the balls
+#: square of the in-view test (:mod:`renderers.effects.analysis`); tests/property/effects/test_bounds.py checks the balls
 #: hold the exact hit points
 RELATIVE_SLACK = 1e-9
 

@@ -17,7 +17,7 @@ order:
 
 The only operation whose rounding may differ between the backends is the
 specular ``x ** n_s`` (numpy's SIMD ``pow`` against libm's); the tests bound
-that difference (``tests/property/test_effects.py``).
+that difference (``tests/property/effects/test_effects.py``).
 """
 
 from __future__ import annotations

@@ -12,7 +12,7 @@ culled list, whose length depends on the geometry, is counted as it grows
 The pairwise analyses (the disjointness check, the shadow cull) run in blocks
 of rows of at most ``PAIRS_PER_BLOCK`` pairs, so their arrays stay within
 ``PAIRS_PER_BLOCK * BYTES_PER_PAIR`` whatever the number of spheres (the bound
-is measured in ``tests/unit/test_memory.py``).
+is measured in ``tests/unit/machine/test_memory.py``).
 """
 
 from __future__ import annotations

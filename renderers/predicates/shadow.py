@@ -85,11 +85,11 @@ Stage 2, the stable forms:
   sum |f_i d_i| by gamma(5), so ``DOT_GAMMA`` = gamma(6) / (1 - gamma(7))
   (exact, rounded up) covers the dot products.  Both are tested against a
   running error analysis of the same operations
-  (``tests/property/test_shadow_methods.py``): the analysis needs more than
+  (``tests/property/predicates/test_shadow_methods.py``): the analysis needs more than
   half of each, so neither has room to be halved.
 
 Tests check both stages' bounds against exact arithmetic on every hard
-family (``tests/property/test_shadow_methods.py``).  Stage 2's derivation
+family (``tests/property/predicates/test_shadow_methods.py``).  Stage 2's derivation
 assumes no overflow, and underflow only as an absolute error: each product
 off by at most 2^-1075, amplified by factors below 2^503 while |f|^2, a2 and
 r^2 stay below 2^500 (``TINY_DELTA``, ``TINY_DOT``).  Past 2^250 in any

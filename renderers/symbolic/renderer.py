@@ -272,7 +272,7 @@ def shade_points(scene: Scene, x: np.ndarray, y: np.ndarray, *, backend: str = "
     certified lit masks, only the points its first stage leaves open, and
     assembles their colour (and every colour, where the specular exponent is
     not a whole number) with the reference's own functions: the same values
-    bit for bit (tests/property/test_symbolic_agreement.py), at a fraction of
+    bit for bit (tests/property/symbolic/test_symbolic_agreement.py), at a fraction of
     the reference's cost per call.
 
     With ``cosines``, a third array (n, L, 2): per plan light, the shading model's specular cosine and mu

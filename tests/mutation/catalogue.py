@@ -39,30 +39,30 @@ EQUIVALENTS = Path(__file__).with_name("equivalent.toml")
 #: each core module and the tests that judge its mutants: the tests written for it
 CORE: dict[str, tuple[str, ...]] = {
     # shadow.lit is Cell 8(a)'s product, whose property (3.C8a) is its test
-    "renderers/predicates/shadow.py": ("tests/property/test_shadow_methods.py", "tests/unit/test_oracle.py",
-                            "tests/theorems/test_registry.py::test_property[3.C8a]", "tests/unit/test_bad_input.py"),
+    "renderers/predicates/shadow.py": ("tests/property/predicates/test_shadow_methods.py", "tests/unit/predicates/test_oracle.py",
+                            "tests/theorems/test_registry.py::test_property[3.C8a]", "tests/unit/scene/test_bad_input.py"),
     # half_width is the camera's, tested with the scene
     # and the proofs that run its formulas symbolically (Theorems 3.1, 3.2, 3.3c, 3.4, 3.C8b)
-    "renderers/formulas/algebra.py": ("tests/property/test_shadow_methods.py", "tests/property/test_rounding_radii.py",
-                             "tests/unit/test_oracle.py", "tests/unit/test_scene.py",
+    "renderers/formulas/algebra.py": ("tests/property/predicates/test_shadow_methods.py", "tests/property/effects/test_rounding_radii.py",
+                             "tests/unit/predicates/test_oracle.py", "tests/unit/scene/test_scene.py",
                              *(f"tests/theorems/test_registry.py::test_proof[{t}]" for t in ("3.1", "3.2", "3.3c",
                                                                                               "3.4", "3.C8b")),
                              # its Vector alias is read only by the type checker
-                             "tests/unit/test_style.py::test_mypy_finds_no_type_error_in_the_package"),
+                             "tests/unit/suite/test_style.py::test_mypy_finds_no_type_error_in_the_package"),
     # the standard model's u and gamma(n), which the shadow filter's and the scene checks' bounds are built from
-    "renderers/formulas/floats.py": ("tests/property/test_shadow_methods.py", "tests/unit/test_bad_input.py"),
-    "renderers/predicates/exact.py": ("tests/unit/test_oracle.py", "tests/property/test_symbolic_agreement.py",
-                           "tests/unit/test_records.py"),
-    "renderers/audit/census.py": ("tests/unit/test_oracle.py", "tests/property/test_symbolic_agreement.py",
-                            "tests/property/test_boundaries.py", "tests/unit/test_bad_input.py", "tests/unit/test_records.py"),
-    "renderers/effects/analysis.py": ("tests/property/test_effects.py", "tests/unit/test_scene.py", "tests/unit/test_records.py",
-                             "tests/unit/test_memory.py"),
+    "renderers/formulas/floats.py": ("tests/property/predicates/test_shadow_methods.py", "tests/unit/scene/test_bad_input.py"),
+    "renderers/predicates/exact.py": ("tests/unit/predicates/test_oracle.py", "tests/property/symbolic/test_symbolic_agreement.py",
+                           "tests/unit/suite/test_records.py"),
+    "renderers/audit/census.py": ("tests/unit/predicates/test_oracle.py", "tests/property/symbolic/test_symbolic_agreement.py",
+                            "tests/property/audit/test_boundaries.py", "tests/unit/scene/test_bad_input.py", "tests/unit/suite/test_records.py"),
+    "renderers/effects/analysis.py": ("tests/property/effects/test_effects.py", "tests/unit/scene/test_scene.py", "tests/unit/suite/test_records.py",
+                             "tests/unit/machine/test_memory.py"),
     # docs/scene-errors.md states every message of the checks
-    "renderers/scene/assumptions.py": ("tests/unit/test_scene.py", "tests/unit/test_bad_input.py",
-                                 "tests/unit/test_error_doc.py"),
-    "renderers/scene/model.py": ("tests/unit/test_scene.py", "tests/unit/test_bad_input.py", "tests/unit/test_error_doc.py",
-                           "tests/unit/test_records.py"),
-    "renderers/formulas/expressions.py": ("tests/unit/test_codegen.py", "tests/unit/test_symbolic.py", "tests/unit/test_records.py"),
+    "renderers/scene/assumptions.py": ("tests/unit/scene/test_scene.py", "tests/unit/scene/test_bad_input.py",
+                                 "tests/unit/scene/test_error_doc.py"),
+    "renderers/scene/model.py": ("tests/unit/scene/test_scene.py", "tests/unit/scene/test_bad_input.py", "tests/unit/scene/test_error_doc.py",
+                           "tests/unit/suite/test_records.py"),
+    "renderers/formulas/expressions.py": ("tests/unit/formulas/test_codegen.py", "tests/unit/symbolic/test_symbolic.py", "tests/unit/suite/test_records.py"),
 }
 #: the theorem modules of this repository, read from the registry's reading order (a new theorem is mutated with
 #: no edit here): each judged by the registry's tests of its own theorem (:func:`tests_for`)

@@ -27,7 +27,7 @@ from renderers.scene import assumptions, layouts
 from tests._budget import examples
 from theorems.inputs.scenes import scenes
 
-ROOT = Path(__file__).resolve().parents[2]
+ROOT = Path(__file__).resolve().parents[3]
 
 
 def _peak(fn) -> int:

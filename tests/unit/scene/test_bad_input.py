@@ -19,7 +19,7 @@ from renderers.audit.census import against_oracle
 from renderers.predicates import shadow
 from renderers.scene.model import MAX_SCENE_BYTES, Effects
 
-ROOT = Path(__file__).resolve().parents[2]
+ROOT = Path(__file__).resolve().parents[3]
 A = Scene.default().spheres[0]
 
 
@@ -94,12 +94,12 @@ def test_a_device_or_an_oversized_file_is_refused_before_it_is_read(tmp_path):
 def test_a_scene_file_of_exactly_the_limit_is_read():
     import tempfile
 
-    text = (Path(__file__).resolve().parents[2] / "scenes" / "chapter3.toml").read_bytes()
+    text = (Path(__file__).resolve().parents[3] / "scenes" / "chapter3.toml").read_bytes()
     with tempfile.TemporaryDirectory() as folder:
         edge = Path(folder) / "edge.toml"
         edge.write_bytes(text + b"#" + b" " * (MAX_SCENE_BYTES - len(text) - 2) + b"\n")
         assert edge.stat().st_size == MAX_SCENE_BYTES
-        assert Scene.from_toml(edge) == Scene.from_toml(Path(__file__).resolve().parents[2] / "scenes" / "chapter3.toml")
+        assert Scene.from_toml(edge) == Scene.from_toml(Path(__file__).resolve().parents[3] / "scenes" / "chapter3.toml")
 
 
 @given(st.text(min_size=1, max_size=40).filter(lambda t: not any(0xD800 <= ord(c) <= 0xDFFF for c in t)))

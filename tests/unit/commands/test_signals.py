@@ -28,7 +28,7 @@ from reports._files import atomic_outputs
 from reports._signals import Interrupted, interruptible
 from tests._processes import HAS_PROC, SESSION, processes
 
-ROOT = Path(__file__).resolve().parents[2]
+ROOT = Path(__file__).resolve().parents[3]
 PNG = b"\x89PNG\r\n\x1a\n"
 #: runs per signal: each lands at its own seeded delay across one run's length
 RUNS = 8

@@ -26,12 +26,11 @@ from renderers.formulas import algebra
 from renderers.formulas import generated as gen
 from renderers.predicates.exact import oracle_pixels
 from renderers.scene.camera import pixel_grid
+from tests._budget import examples
 from tests._frames import interior_tolerance
 from theorems.inputs.scenes import scenes
 
-from .._budget import examples
-
-ROOT = Path(__file__).resolve().parents[2]
+ROOT = Path(__file__).resolve().parents[3]
 HARD = ("chapter3", "chapter3_scaled_1e6", "far_tiny_blocker", "grazing_shadow", "nearly_touching")
 #: the worst true error over a hard scene reaches at least 1 / FACTOR of its radius (measured: the camera
 #: discriminant's worst error is 0.06-0.18 of rho(Delta), so the radius is 6-17 times the error; the shading's

@@ -26,10 +26,9 @@ from renderers.formulas import generated as gen
 from renderers.formulas.chambers import lit_of, surface_of
 from renderers.scene.camera import pixel_centres
 from renderers.scene.model import Shading
+from tests._budget import examples
 from theorems import boundary_transport as bt
 from theorems.inputs.scenes import scenes
-
-from .._budget import examples
 
 #: under -n, this module's tests share one worker, so its module-scoped fixtures are built once
 pytestmark = pytest.mark.xdist_group("test_derivative")

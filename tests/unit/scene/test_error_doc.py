@@ -10,7 +10,7 @@ import pytest
 
 from reports import error_doc
 
-ROOT = Path(__file__).resolve().parents[2]
+ROOT = Path(__file__).resolve().parents[3]
 DOC = ROOT / "docs" / "scene-errors.md"
 
 

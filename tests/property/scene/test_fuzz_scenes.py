@@ -23,7 +23,7 @@ from hypothesis import strategies as st
 from renderers import InvalidArgument, Scene, render
 from tests._budget import examples
 
-ROOT = Path(__file__).resolve().parents[2]
+ROOT = Path(__file__).resolve().parents[3]
 TEXT = (ROOT / "scenes" / "chapter3.toml").read_text()
 BASE = tomllib.loads(TEXT)
 

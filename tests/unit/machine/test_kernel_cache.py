@@ -11,7 +11,7 @@ from pathlib import Path
 
 import pytest
 
-ROOT = Path(__file__).resolve().parents[2]
+ROOT = Path(__file__).resolve().parents[3]
 #: one small kernel, so that each case compiles in about a second: the naive shadow test on a few segments
 SCRIPT = """
 import hashlib

@@ -13,7 +13,7 @@ import pytest
 from renderers import Scene
 from reports.cli import main
 
-ROOT = Path(__file__).resolve().parents[2]
+ROOT = Path(__file__).resolve().parents[3]
 CHAPTER3 = (ROOT / "scenes" / "chapter3.toml").read_text()
 
 

@@ -25,7 +25,7 @@ pytestmark = pytest.mark.xdist_group("test_report")
 SCHEMA = json.loads((Path(report.__file__).parent / "schema.json").read_text())
 
 
-ROOT = Path(__file__).resolve().parents[2]
+ROOT = Path(__file__).resolve().parents[3]
 #: what the wheel is built from: the project file, the README it names, and the three packages
 WHEEL_SOURCES = ("pyproject.toml", "README.md", "renderers", "theorems", "reports")
 

@@ -21,7 +21,7 @@ from renderers import Scene, methods, render
 from tests._budget import examples
 from theorems.inputs.scenes import scenes
 
-ROOT = Path(__file__).resolve().parents[2]
+ROOT = Path(__file__).resolve().parents[3]
 PINNED = ROOT / "scenes" / "light_near_skin.toml"
 SIZE = 10
 

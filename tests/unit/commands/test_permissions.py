@@ -24,7 +24,7 @@ import pytest
 from renderers.machine.cache import cache_root
 from renderers.machine.jit import source_digest
 
-ROOT = Path(__file__).resolve().parents[2]
+ROOT = Path(__file__).resolve().parents[3]
 DROP = ["setpriv", "--bounding-set=-all", "--inh-caps=-all", "--no-new-privs"]
 READ_ONLY = stat.S_IRUSR | stat.S_IXUSR | stat.S_IRGRP | stat.S_IXGRP | stat.S_IROTH | stat.S_IXOTH
 

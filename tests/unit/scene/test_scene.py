@@ -11,7 +11,7 @@ import pytest
 
 from renderers import InvalidArgument, Scene, SceneError, render
 
-ROOT = Path(__file__).resolve().parents[2]
+ROOT = Path(__file__).resolve().parents[3]
 CHAPTER3 = (ROOT / "scenes" / "chapter3.toml").read_text()
 
 
@@ -459,7 +459,7 @@ def test_a_scene_built_without_lights_has_none_and_is_rendered():
 
 
 def test_a_scene_file_with_a_byte_order_mark_reads_as_the_same_file_without_it(tmp_path):
-    text = (Path(__file__).resolve().parents[2] / "scenes" / "chapter3.toml").read_bytes()
+    text = (Path(__file__).resolve().parents[3] / "scenes" / "chapter3.toml").read_bytes()
     marked = tmp_path / "marked.toml"
     marked.write_bytes(b"\xef\xbb\xbf" + text)
     assert Scene.from_toml(marked) == Scene.default()

@@ -18,7 +18,7 @@ pytestmark = pytest.mark.xdist_group("test_notebook")
 nbformat = pytest.importorskip("nbformat", reason="the notebook test needs the test extras (nbformat)")
 nbclient = pytest.importorskip("nbclient", reason="the notebook test needs the test extras (nbclient)")
 
-LAB = Path(__file__).resolve().parents[2] / "notebooks" / "lab.ipynb"
+LAB = Path(__file__).resolve().parents[3] / "notebooks" / "lab.ipynb"
 
 
 def test_the_lab_notebook_is_committed_without_outputs():
@@ -26,7 +26,7 @@ def test_the_lab_notebook_is_committed_without_outputs():
     nbformat.validate(nb)
     code = [c for c in nb.cells if c.cell_type == "code"]
     assert code and all(not c.outputs and c.execution_count is None for c in code), \
-        "strip the outputs before committing: python3 tests/unit/test_notebook.py --strip"
+        "strip the outputs before committing: python3 tests/unit/commands/test_notebook.py --strip"
 
 
 @pytest.fixture(scope="module")
@@ -90,5 +90,5 @@ if __name__ == "__main__":
     import sys
 
     if sys.argv[1:] != ["--strip"]:
-        sys.exit("usage: python3 tests/unit/test_notebook.py --strip")
+        sys.exit("usage: python3 tests/unit/commands/test_notebook.py --strip")
     strip()

@@ -17,7 +17,7 @@ from reports._files import MANIFEST, OutputError, replace_folder
 from reports.cli import main
 from tests._processes import HAS_PROC, PARENT, processes
 
-ROOT = Path(__file__).resolve().parents[2]
+ROOT = Path(__file__).resolve().parents[3]
 
 
 def run(args, capsys):

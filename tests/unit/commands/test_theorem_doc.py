@@ -70,7 +70,7 @@ def test_a_control_is_shown_fed_its_own_source_text_whichever_lambda_of_a_line_i
                                 "n": _negated, "o": {"x": 1.5}}, "a false statement")
     assert theorem_doc.fed(control) == (
         "f=lambda a, b: a + b, g=lambda a, b: a - b, h=def local(x): return x * 2, k={'a', 'b'}, m=(s + 1,), "
-        "z=z3.z3.And, n=tests.unit.test_theorem_doc._negated, o={'x': 1.5}")
+        "z=z3.z3.And, n=tests.unit.commands.test_theorem_doc._negated, o={'x': 1.5}")
 
 
 def _a_step(**_):

@@ -14,13 +14,13 @@ from pathlib import Path
 
 import pytest
 
-ROOT = Path(__file__).resolve().parents[2]
+ROOT = Path(__file__).resolve().parents[3]
 PACKAGE = ROOT / "renderers"
 ARCHITECTURE = ROOT / "docs" / "architecture.md"
 #: the packages whose ``__all__`` is the face a user touches
 FACES = ("renderers", "theorems")
 #: this file, whose patterns name what they look for
-SELF = "tests/unit/test_architecture.py"
+SELF = "tests/unit/suite/test_architecture.py"
 
 
 def stages() -> list[str]:
@@ -116,6 +116,19 @@ def test_each_package_shows_at_most_twelve_names_and_each_one_loads(package):
     assert len(set(names)) == len(names), names
     for name in names:
         assert getattr(module, name) is not None, name
+
+
+#: test folders of a kind that are not a stage: the command line, the suite's own rules, the theorems' oracles
+NOT_STAGES = {"commands", "suite", "oracles"}
+
+
+@pytest.mark.parametrize("kind", ["unit", "property"])
+def test_the_tests_of_each_kind_sit_in_a_folder_per_stage(kind):
+    folders = {p.name for p in (ROOT / "tests" / kind).iterdir() if p.is_dir() and p.name != "__pycache__"}
+    loose = sorted(p.name for p in (ROOT / "tests" / kind).glob("test_*.py"))
+    assert not loose, f"tests/{kind}: {loose} belong in the folder of their stage"
+    assert folders - NOT_STAGES <= set(stages()), sorted(folders - NOT_STAGES - set(stages()))
+    assert len(folders - NOT_STAGES) >= 4, sorted(folders)
 
 
 def test_no_line_of_code_tests_or_docs_names_a_ticket_or_tells_history():
