@@ -118,6 +118,7 @@ _VALUES = st.floats(-1e3, 1e3, allow_nan=False).filter(lambda v: v == 0 or abs(v
 @example("sqrt", 1e-20, 1.0, 1, 0, -0.5, 0.0)     # and past 0, where the exact operand is 0
 @example("div", 1.0, 1e-3, 0, -9, 0.0, 1.0)       # a divisor with 1e-12 of room
 @example("pow", 0.9, 0.0, -20, 0, -1.0, 0.0)
+@example("pow", 158.02883784913115, 0.0, 0, 0, -1.0, -1.0)  # deep found it: array and scalar pow differ in a bit
 def test_each_running_operation_rounds_as_float64_does_and_bounds_the_exact_result(name, a, b, ka, kb, ta, tb):
     # operands a, b carrying bounds 2^ka |a|, 2^kb |b|; the exact operands anywhere in those intervals (both
     # ends included); the result's bound covers the exact operation on them, and its value is float64's
@@ -125,7 +126,10 @@ def test_each_running_operation_rounds_as_float64_does_and_bounds_the_exact_resu
     ra, rb = Running(a, abs(a) * 2.0**ka), Running(b, abs(b) * 2.0**kb)
     with np.errstate(all="ignore"):
         got = run(ra, rb)
-        want_float = plain(np.float64(a), np.float64(b))
+        # the same numpy operation on arrays, as Running and the reference backend run it: numpy's array pow is a
+        # SIMD loop and its scalar pow the C library's, which may differ in the last bit (both are within the 1 ulp
+        # the bound allows)
+        want_float = plain(np.array([a]), np.array([b]))[0]
     assert np.array_equal(got.value, want_float, equal_nan=True)
     with mpmath.workdps(60):
         xa = mpmath.mpf(a) + mpmath.mpf(ta) * mpmath.mpf(float(ra.bound))

@@ -320,7 +320,8 @@ def test_the_normalizing_scale_is_refused_where_dividing_by_it_would_round_a_sub
     assert normalizing_exponent(tiny) == 0
 
 
-_near = st.builds(lambda m, k: math.ldexp(m, k), st.integers(-2**53, 2**53), st.integers(-1074, 971))
+#: m 2^k for |m| <= 2^53: k up to 970 keeps it within float64 (2^53 2^971 = 2^1024 overflows, as deep found)
+_near = st.builds(lambda m, k: math.ldexp(m, k), st.integers(-2**53, 2**53), st.integers(-1074, 970))
 
 
 @given(_near, _near, st.integers(-3, 3), st.sampled_from([None, "sum", "a"]))
