@@ -30,7 +30,7 @@ from hypothesis import strategies as st
 
 from renderers import Light, Scene, Sphere, render
 from renderers.effects.analysis import analyse, describe_record
-from renderers.effects.bounds import ANGLE_MARGIN, POINT_SLACK, angle_between, cones
+from renderers.effects.bounds import ANGLE_MARGIN, POINT_SLACK, RELATIVE_SLACK, angle_between, cones
 from renderers.formulas import generated as gen
 from renderers.predicates import shadow
 from renderers.predicates.exact import Oracle
@@ -438,6 +438,23 @@ def test_a_sphere_whose_silhouette_box_touches_the_image_square_is_in_view_and_o
     assert in_view == (over <= 0.0), (
         f"a silhouette box whose edge is at {edge / h - 1:+.2e} h past the image's edge was "
         f"{'in' if in_view else 'out of'} view (the square's margin is a relative 1e-9)")
+
+
+@pytest.mark.parametrize("side", range(4))
+def test_a_silhouette_box_whose_edge_lies_exactly_on_the_widened_image_square_is_in_view(monkeypatch, side):
+    # the square is closed on all four sides: a box edge at exactly h (1 + RELATIVE_SLACK) still meets it, and one
+    # float past it does not
+    from renderers.effects import analysis
+
+    scene = Scene.default()
+    h = scene.half_width * (1.0 + RELATIVE_SLACK)
+    inside = np.array([-0.5 * h, 0.5 * h, -0.5 * h, 0.5 * h])
+    for edge, want in ((h, True), (math.nextafter(h, math.inf), False)):
+        box = inside.copy()
+        box[side] = edge if side in (0, 2) else -edge  # xmin, xmax, ymin, ymax: the box beyond one side
+        box[side ^ 1] = box[side] + (h if side in (0, 2) else -h)
+        monkeypatch.setattr(analysis, "silhouette_boxes", lambda _scene, box=box: np.array([box]))
+        assert bool(analysis.silhouette_in_view(scene)[0]) is want, (side, box, h)
 
 
 @pytest.mark.parametrize("n", [1, 2, 3])

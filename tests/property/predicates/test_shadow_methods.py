@@ -96,6 +96,7 @@ def test_the_exact_fallback_in_scaled_integers_answers_as_fraction_arithmetic_on
 @example([5e-324, 0.0, 0.0, 0.0, 0.0, 1e308, 0.0, 0.0, 1e300], 1e300)    # the two ends of the double range
 @example([1.0, 0.0, 0.0, -1.0, 0.0, 0.0, 0.0, 1.0, 0.0], 1.0)           # a segment tangent to the sphere: Delta_s = 0
 @example([3.0, 0.0, 0.0, -3.0, 0.0, 0.0, 0.0, 0.0, 0.0], 1.0)           # through the centre
+@example([2.0, 0.0, 0.0, 3.0, 0.0, 0.0, 0.0, 0.0, 0.0], 1.0)            # Delta_s = 1 exactly, in integers
 def test_the_exact_fallback_in_scaled_integers_answers_as_fraction_arithmetic_across_the_double_range(v, r):
     p, l, c = np.array(v[0:3]), np.array(v[3:6]), np.array(v[6:9])
     assert (shadow.exact_blocked(p, l, c, r), shadow.exact_delta_sign(p, l, c, r)) == exact_answers(p, l, c, r)
