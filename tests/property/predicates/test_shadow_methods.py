@@ -376,6 +376,19 @@ def test_every_method_broadcasts_its_arguments_as_numpy_does(method):
     assert (got == one).all() and 0 < (got > 0).sum() < got.size, (got, one)  # both answers occur
 
 
+@pytest.mark.parametrize("k", [300, 400, 537])
+def test_where_every_quantity_of_stage_one_underflows_to_zero_it_decides_nothing(k):
+    # at a scale of 2^-k, Delta_s, -b2 s and (a2 + b2) s all round to 0 and so does K s^2: only stage 1's absolute
+    # term STAGE1_TINY keeps it from deciding, and the exact stages then give each answer
+    scale = 2.0**-k
+    ends = np.array([-2.0, 0.0, 0.0]) * scale, np.array([2.0, 0.0, 0.0]) * scale
+    for centre, blocked in (((0.0, 2.0, 0.0), False), ((0.0, 0.5, 0.0), True)):
+        c, r = np.array(centre) * scale, scale
+        decided, _ = shadow.stage1(*ends[0], *ends[1], *c, r)
+        assert not decided, (k, centre)
+        assert bool(shadow.blocked(*ends, c, r, method="certified")) is blocked is shadow.exact_blocked(*ends, c, r)
+
+
 def test_stage_two_s_underflow_terms_cover_dot_products_that_fall_into_the_subnormals():
     """TINY_DOT and TINY_DELTA are the absolute errors of gradual underflow: with |P - C| and |L - P| near 2^-537
     each product f_i d_i lies among the subnormals, where rounding is absolute and the relative bounds (DOT_GAMMA
