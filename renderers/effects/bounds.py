@@ -55,8 +55,8 @@ WIDE_CONE = 1.0 - 1e-6
 ANGLE_SLACK = 1e-12
 #: the relative widening of a computed angle or length that has passed at most 20 roundings (gamma(20) < 2.3e-15 of
 #: it): a tile's ray-bundle half-angle and bounding-ball radius (:mod:`renderers.symbolic.tiles`), the image
-#: square of the in-view test (:mod:`renderers.effects.analysis`); tests/property/effects/test_bounds.py checks the balls
-#: hold the exact hit points
+#: square of the in-view test (:mod:`renderers.effects.analysis`); tests/property/effects/test_effects.py checks
+#: that the balls hold the exact hit points
 RELATIVE_SLACK = 1e-9
 
 
