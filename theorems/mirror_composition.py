@@ -174,26 +174,34 @@ def _reduced():
     """U, V and Delta_A (sympy) of the composed mirror discriminant, A at the origin; and w's degree before."""
     x, y, e, ra, rb, cb = _seed_setting()
     w = sp.Symbol("w", positive=True)
-    zero = (sp.Integer(0),) * 3
-    cam = algebra.camera_quadratic(e, x, y, zero, ra)
-    delta_a = sp.expand(algebra.discriminant(cam))
-    d = algebra.sub(algebra.image_point(e, x, y), algebra.eye(e))
-    eye = algebra.eye(e)
+    # the formulas run in sympy's ring of polynomials over Q, w first: the same polynomials as sympy's expressions
+    # expanded, in a fortieth of the time; w first in the lex order, so the remainder below is of degree < 2 in w
+    _, w_, x_, y_, e_, ra_, rb_, *cb_ = sp.ring([w, x, y, e, ra, rb, *cb], sp.QQ)
+    zero = (0 * w_,) * 3
+    cam = algebra.camera_quadratic(e_, x_, y_, zero, ra_)
+    delta_a = algebra.discriminant(cam)
+    d = algebra.sub(algebra.image_point(e_, x_, y_), algebra.eye(e_))
+    eye = algebra.eye(e_)
     # scaled so that every quantity is a polynomial: t = (-b - w) / A_q, so F = P - 0 scaled by A_q is
     # A_q E + (-b - w) D, and R scaled by r_A^2 A_q^2 is r_A^2 A_q^2 D - 2 (D.F_s) F_s
-    f = tuple(cam.a * eye[i] + (-cam.b - w) * d[i] for i in range(3))
+    f = tuple(cam.a * eye[i] + (-cam.b - w_) * d[i] for i in range(3))
     k = 2 * algebra.dot(d, f)
-    r_scaled = tuple(ra**2 * cam.a**2 * d[i] - k * f[i] for i in range(3))
-    g = algebra.sub(f, tuple(cam.a * v for v in cb))     # A_q (P - C_B)
-    num = algebra.dot(g, r_scaled) ** 2 - algebra.dot(r_scaled, r_scaled) * (algebra.dot(g, g) - rb**2 * cam.a**2)
-    poly = sp.Poly(sp.expand(num), w)
-    reduced = poly.rem(sp.Poly(w**2 - delta_a, w))
-    u, v = sp.expand(reduced.coeff_monomial(1)), sp.expand(reduced.coeff_monomial(w))
-    return u, v, delta_a, int(poly.degree()), int(reduced.degree())
+    r_scaled = tuple(ra_**2 * cam.a**2 * d[i] - k * f[i] for i in range(3))
+    g = algebra.sub(f, tuple(cam.a * v for v in cb_))     # A_q (P - C_B)
+    num = algebra.dot(g, r_scaled) ** 2 - algebra.dot(r_scaled, r_scaled) * (algebra.dot(g, g) - rb_**2 * cam.a**2)
+    reduced = num.rem(w_**2 - delta_a)
+    u, v = reduced.coeff_wrt(w_, 0).as_expr(), reduced.coeff_wrt(w_, 1).as_expr()
+    return u, v, delta_a.as_expr(), int(num.degree(w_)), int(reduced.degree(w_))
 
 
 def composition_sizes() -> dict:
-    """Degree and size of the composed mirror discriminant, with A at the origin (the seed's placement).
+    """Degree and size of the composed mirror discriminant, with A at the origin (the seed's placement)."""
+    return dict(_sizes())
+
+
+@cache
+def _sizes() -> tuple[tuple[str, int], ...]:
+    """:func:`composition_sizes`'s items, counted once (count_ops and the staged form's CSE take seconds).
 
     The hit point is written with t = -(b + w) / A_q, w standing for
     sqrt(Delta_A); scaled by A_q (F) and r_A^2 A_q^2 (R), every quantity is a
@@ -201,9 +209,9 @@ def composition_sizes() -> dict:
     """
     x, y = _seed_setting()[:2]
     u, v, _delta_a, before, after = _reduced()
-    return {"w_degree_before": before, "w_degree_after": after,
-            "u_degree": int(sp.Poly(u, x, y).total_degree()), "v_degree": int(sp.Poly(v, x, y).total_degree()),
-            "u_ops": int(sp.count_ops(u)), "v_ops": int(sp.count_ops(v)), "staged_ops": _staged_ops()}
+    return (("w_degree_before", before), ("w_degree_after", after),
+            ("u_degree", int(sp.Poly(u, x, y).total_degree())), ("v_degree", int(sp.Poly(v, x, y).total_degree())),
+            ("u_ops", int(sp.count_ops(u))), ("v_ops", int(sp.count_ops(v))), ("staged_ops", _staged_ops()))
 
 
 def reduced_form_matches_the_staged_surds(cases: int = 3, quadratic=None) -> None:

@@ -18,7 +18,7 @@ Hypotheses
 
 Notation
     The generated functions of renderers/formulas/generated.py, as sympy expressions
-    (:func:`renderers.formulas.expressions.generated`); lambda scales x, y, e, the sphere's
+    (:func:`renderers.formulas.expressions.frame_functions`); lambda scales x, y, e, the sphere's
     and blocker's centres and radii, the light and the point.
     :meth:`renderers.scene.model.Scene.normalized` applies the power of two.
 
@@ -59,7 +59,7 @@ def _scaled(expr, lengths=LENGTHS):
 
 
 def every_generated_quantity_is_homogeneous(degrees_of=DEGREES) -> proof.ProofStep:
-    gens = {g.name: g for g in ex.generated()}
+    gens = {g.name: g for g in ex.frame_functions()}
     checked = 0
     for name, degrees in degrees_of.items():
         for out, d in zip(gens[name].outputs, degrees, strict=True):
@@ -75,7 +75,7 @@ def every_generated_quantity_is_homogeneous(degrees_of=DEGREES) -> proof.ProofSt
 
 
 def every_sign_condition_is_invariant(lengths=LENGTHS, hit_degree: int = 4) -> proof.ProofStep:
-    gens = {g.name: g for g in ex.generated()}
+    gens = {g.name: g for g in ex.frame_functions()}
     checked = 0
     for name in ("shadowed_naive", "shadowed_stable"):
         (pred,) = gens[name].outputs
@@ -154,7 +154,7 @@ def verify(max_examples: int = 1000) -> proof.Evidence:
 def _mu_invariant(case: tuple[dict, dict]) -> bool:
     """mu at a point, with the given scalings of the sphere's and the light's lengths, equals mu unscaled."""
     values, factors = case
-    mu = next(g for g in ex.generated() if g.name == "light_mu").outputs[0]
+    mu = next(g for g in ex.frame_functions() if g.name == "light_mu").outputs[0]
     base = mu.subs(values)
     scaled = mu.subs({s: v * factors.get(s, factors["all"]) for s, v in values.items()})
     return bool(abs(sp.N(scaled - base, 30)) < 1e-20)

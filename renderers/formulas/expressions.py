@@ -217,8 +217,10 @@ def light_terms_function(model: str) -> Generated:
                      "is renderers.formulas.algebra.specular_power of the cosine")
 
 
-def generated() -> tuple[Generated, ...]:
-    """The generic functions both backends of the symbolic renderer evaluate."""
+@cache
+def frame_functions() -> tuple[Generated, ...]:
+    """The generic functions both backends of the symbolic renderer evaluate per pixel: the camera hit, the hit
+    point, the light terms and the shadow signs (built once: sympy's expressions are immutable)."""
     pix = (x, y, e)
     out = []
     for name, root in (("camera_hit", raw_root), ("camera_hit_regularized", regularized_root)):
@@ -231,7 +233,6 @@ def generated() -> tuple[Generated, ...]:
     out.append(Generated("light_mu", (*pix, t_staged, *SPHERE.params, *LIGHT.params), (mu,),
                          "mu = N.w of a light at the staged hit point (no specular term)"))
     out += [light_terms_function(model) for model in MODELS]
-    out += gradients()
     seg = (*POINT, *LIGHT.params, *BLOCKER.params)
     out.append(Generated("shadowed_naive", seg,
                          (shadow_predicate(shadow_quadratic(POINT, LIGHT.position, BLOCKER.center, BLOCKER.radius)),),
@@ -240,6 +241,11 @@ def generated() -> tuple[Generated, ...]:
                          (shadow_predicate_stable(POINT, LIGHT.position, BLOCKER.center, BLOCKER.radius),),
                          "Theorem 3.1's three signs from Lagrange's forms"))
     return tuple(out)
+
+
+def generated() -> tuple[Generated, ...]:
+    """Every function of ``renderers/formulas/generated.py``: the frame's, then Cell 6's derivatives of them."""
+    return frame_functions() + gradients()
 
 
 # ---------------------------------------------------------------------------------------
@@ -252,7 +258,8 @@ SILHOUETTE_GRADIENT_ARGS = (x, y, e, *SPHERE.params)
 SHADOW_GRADIENT_ARGS = (x, y, e, *SPHERE.params, *LIGHT.params, *BLOCKER.params)
 
 
-def gradients() -> list[Generated]:
+@cache
+def gradients() -> tuple[Generated, ...]:
     """The chamber expressions' derivatives, differentiated by sympy with the near root written out.
 
     * ``light_gradient_<model>``: mu and the specular cosine of a light at the
@@ -280,4 +287,4 @@ def gradients() -> list[Generated]:
                          (*terms, *(sp.diff(tm, a) for tm in terms for a in SHADOW_GRADIENT_ARGS)),
                          "Delta_s, b2 and a2 + b2 at the receiver's hit point, then the derivatives of each by x, y, "
                          "e, the receiver, the light and the blocker"))
-    return out
+    return tuple(out)

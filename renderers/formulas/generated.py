@@ -7,7 +7,7 @@ sympy 1.14.0
 
 import numpy as np
 
-JITABLE = ('camera_hit', 'camera_hit_regularized', 'hit_point', 'light_mu', 'light_terms_blinn', 'light_terms_phong', 'light_gradient_blinn', 'light_gradient_phong', 'silhouette_gradient', 'shadow_gradient', 'shadowed_naive', 'shadowed_stable',)
+JITABLE = ('camera_hit', 'camera_hit_regularized', 'hit_point', 'light_mu', 'light_terms_blinn', 'light_terms_phong', 'shadowed_naive', 'shadowed_stable', 'light_gradient_blinn', 'light_gradient_phong', 'silhouette_gradient', 'shadow_gradient',)
 
 
 def camera_hit(x, y, e, c_x, c_y, c_z, r):
@@ -85,6 +85,36 @@ def light_terms_phong(x, y, e, t, q, c_x, c_y, c_z, r, l_x, l_y, l_z):
     _x12 = (1.0/(np.sqrt((e*e) + (x*x) + (y*y))))
     _x13 = _x12*_x7
     return (_x10 + _x11 + _x9, _x1*_x13*x + _x12*_x2*q*(2.0*_x10 + 2.0*_x11 + 2.0*_x9) + _x13*_x4*y - _x13*_x6*e)
+
+
+def shadowed_naive(p_x, p_y, p_z, l_x, l_y, l_z, b_x, b_y, b_z, b_r):
+    """Theorem 3.1's three signs as the seed prints them."""
+    _x0 = -p_x
+    _x1 = -_x0 - b_x
+    _x2 = _x0 + l_x
+    _x3 = -p_y
+    _x4 = -_x3 - b_y
+    _x5 = _x3 + l_y
+    _x6 = -p_z
+    _x7 = -_x6 - b_z
+    _x8 = _x6 + l_z
+    _x9 = _x1*_x2 + _x4*_x5 + _x7*_x8
+    _x10 = (_x2*_x2) + (_x5*_x5) + (_x8*_x8)
+    return ((_x9 < 0.0) & (_x10 + _x9 > 0.0) & (-_x10*((_x1*_x1) + (_x4*_x4) + (_x7*_x7) - (b_r*b_r)) + (_x9*_x9) >= 0.0))
+
+
+def shadowed_stable(p_x, p_y, p_z, l_x, l_y, l_z, b_x, b_y, b_z, b_r):
+    """Theorem 3.1's three signs from Lagrange's forms."""
+    _x0 = -p_x
+    _x1 = _x0 + l_x
+    _x2 = -p_y
+    _x3 = _x2 + l_y
+    _x4 = -p_z
+    _x5 = _x4 + l_z
+    _x6 = -_x0 - b_x
+    _x7 = -_x2 - b_y
+    _x8 = -_x4 - b_z
+    return ((_x1*_x6 + _x3*_x7 + _x5*_x8 < 0.0) & (_x1*(-b_x + l_x) + _x3*(-b_y + l_y) + _x5*(-b_z + l_z) > 0.0) & ((b_r*b_r)*((_x1*_x1) + (_x3*_x3) + (_x5*_x5)) - ((-_x1*_x7 + _x3*_x6)*(-_x1*_x7 + _x3*_x6)) - ((_x1*_x8 - _x5*_x6)*(_x1*_x8 - _x5*_x6)) - ((-_x3*_x8 + _x5*_x7)*(-_x3*_x8 + _x5*_x7)) >= 0.0))
 
 
 def light_gradient_blinn(x, y, e, c_x, c_y, c_z, r, l_x, l_y, l_z):
@@ -707,33 +737,3 @@ def shadow_gradient(x, y, e, c_x, c_y, c_z, r, l_x, l_y, l_z, b_x, b_y, b_z, b_r
     _x170 = -_x19
     _x171 = -_x23
     return ((_x25*_x25) - _x26*_x27, _x25, _x25 + _x26, _x25*(2.0*_x47 + 2.0*_x48 + 2.0*_x51 + 2.0*_x52 + 2.0*_x54 + 2.0*_x55) - _x26*(_x16*_x43 - _x20*_x34 + _x24*_x39) - _x27*_x44, _x25*(2.0*_x67 + 2.0*_x68 + 2.0*_x71 + 2.0*_x72 + 2.0*_x74 + 2.0*_x75) - _x26*(-_x16*_x57 + _x20*_x64 + _x24*_x61) - _x27*_x65, _x25*(2.0*_x88 + 2.0*_x90 + 2.0*_x91 + 2.0*_x92 + 2.0*_x94 + 2.0*_x95) - _x26*(-_x16*_x81 - _x20*_x82 + _x24*_x85) - _x27*_x86, _x109*_x27 + _x25*(-_x100 - _x103 + _x105 + _x109) - _x26*(_x100 + _x103 - _x105), _x121*_x27 + _x25*(-_x113 - _x116 + _x118 + _x121) - _x26*(_x113 + _x116 - _x118), _x133*_x27 + _x25*(-_x125 - _x128 + _x130 + _x133) - _x26*(_x125 + _x128 - _x130), -_x144*_x27 + _x25*(_x136 + _x139 - _x141 - _x144) - _x26*(-_x136 - _x139 + _x141), -_x147*_x27 - _x148*_x25, -_x151*_x27 - _x152*_x25, -_x155*_x27 - _x156*_x25, -_x147*_x25 - _x148*_x26, -_x151*_x25 - _x152*_x26, -_x155*_x25 - _x156*_x26, 2.0*_x26*b_r, _x157, _x158, _x159, -_x102 + _x160*_x24 + _x161 - _x99, -_x112 - _x115 + _x162*_x24 + _x163, -_x124 - _x127 + _x164*_x24 + _x165, _x16*_x32*r*x - _x167 - _x168 + _x20*_x32*r*y, _x16, _x20, _x24, _x169, _x170, _x171, 0.0, _x157 + _x44, _x158 + _x65, _x159 + _x86, -_x102 - _x161 + _x24*_x4*_x96*e - _x99, _x110*_x24*_x4*e - _x112 - _x115 - _x163, _x122*_x24*_x4*e - _x124 - _x127 - _x165, _x135 + _x138 - _x167 + _x168, -_x13 + _x145 - b_x, _x149 - _x17 - b_y, _x153 + _x21 - b_z - e, _x169, _x170, _x171, 0.0)
-
-
-def shadowed_naive(p_x, p_y, p_z, l_x, l_y, l_z, b_x, b_y, b_z, b_r):
-    """Theorem 3.1's three signs as the seed prints them."""
-    _x0 = -p_x
-    _x1 = -_x0 - b_x
-    _x2 = _x0 + l_x
-    _x3 = -p_y
-    _x4 = -_x3 - b_y
-    _x5 = _x3 + l_y
-    _x6 = -p_z
-    _x7 = -_x6 - b_z
-    _x8 = _x6 + l_z
-    _x9 = _x1*_x2 + _x4*_x5 + _x7*_x8
-    _x10 = (_x2*_x2) + (_x5*_x5) + (_x8*_x8)
-    return ((_x9 < 0.0) & (_x10 + _x9 > 0.0) & (-_x10*((_x1*_x1) + (_x4*_x4) + (_x7*_x7) - (b_r*b_r)) + (_x9*_x9) >= 0.0))
-
-
-def shadowed_stable(p_x, p_y, p_z, l_x, l_y, l_z, b_x, b_y, b_z, b_r):
-    """Theorem 3.1's three signs from Lagrange's forms."""
-    _x0 = -p_x
-    _x1 = _x0 + l_x
-    _x2 = -p_y
-    _x3 = _x2 + l_y
-    _x4 = -p_z
-    _x5 = _x4 + l_z
-    _x6 = -_x0 - b_x
-    _x7 = -_x2 - b_y
-    _x8 = -_x4 - b_z
-    return ((_x1*_x6 + _x3*_x7 + _x5*_x8 < 0.0) & (_x1*(-b_x + l_x) + _x3*(-b_y + l_y) + _x5*(-b_z + l_z) > 0.0) & ((b_r*b_r)*((_x1*_x1) + (_x3*_x3) + (_x5*_x5)) - ((-_x1*_x7 + _x3*_x6)*(-_x1*_x7 + _x3*_x6)) - ((_x1*_x8 - _x5*_x6)*(_x1*_x8 - _x5*_x6)) - ((-_x3*_x8 + _x5*_x7)*(-_x3*_x8 + _x5*_x7)) >= 0.0))

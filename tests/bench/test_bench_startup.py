@@ -3,7 +3,7 @@
 Each round is a fresh ``python`` process that imports the package and draws
 one frame of a scene; the process reports its own import, first-frame and
 render seconds (``extra_info``).  The cold rounds give each process an empty
-``SYMRENDER_CACHE``; the warm ones share one filled by a first run.
+``SYMRENDER_CACHE``; the warm ones share the one the first cold round filled.
 """
 
 from __future__ import annotations
@@ -48,15 +48,17 @@ def _run(scene: str, cache: str, size: int = 256) -> dict:
 @pytest.mark.parametrize("scene", sorted(SCENES))
 def test_a_new_process_draws_its_first_frame(benchmark, scene, tmp_path):
     records: dict[str, list[dict]] = {"cold": [], "warm": []}
-    warm = str(tmp_path / "warm")
-    _run(scene, warm)  # fill the warm cache
+    warm = tmp_path / "warm"  # the cache the first cold process fills, and every warm one loads
 
     def cold():
+        if not warm.exists():
+            records["cold"].append(_run(scene, str(warm)))
+            return
         with tempfile.TemporaryDirectory(dir=tmp_path) as fresh:
             records["cold"].append(_run(scene, fresh))
 
     def warm_run():
-        records["warm"].append(_run(scene, warm))
+        records["warm"].append(_run(scene, str(warm)))
 
     if benchmark.disabled:  # one of each, through the fixture, as a smoke test
         benchmark.pedantic(lambda: (cold(), warm_run()))
