@@ -333,7 +333,7 @@ def render(arr, plan: Plan, tiles: Tiles, xs: np.ndarray, ys: np.ndarray, shadow
 
     With ``threads`` above 1 the tiles are shared out, in chunks, over that many threads.  Each tile writes only
     its own pixels and each chunk its own counts, so the image, the codes and the stats are the same bit for bit
-    whatever the number of threads; ``threads=1`` runs every tile in the calling thread, in order."""
+    whatever the number of threads; ``threads=1``, or a frame of one chunk, runs in the calling thread, in order."""
     predicate = np.int64(PREDICATES[shadow])
     height, width = ys.shape[0], xs.shape[0]
     image = np.empty((height, width, 3))
@@ -356,7 +356,7 @@ def render(arr, plan: Plan, tiles: Tiles, xs: np.ndarray, ys: np.ndarray, shadow
         i, (a, b) = job
         _kernel(a, b, predicate, *args, image, code, flag, counts[i])
 
-    if threads <= 1:
+    if threads <= 1 or len(jobs) <= 1:  # one chunk: no thread to hand it to
         for job in enumerate(jobs):
             run(job)
     else:
