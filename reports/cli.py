@@ -410,7 +410,7 @@ def build_parser() -> argparse.ArgumentParser:
     rp.add_argument("--scene", metavar="FILE", action="append", help="scene file (repeatable; default: the chapter "
                     "scene and the hard scenes in scenes/)")
     rp.add_argument("--out", default="reports/latest", metavar="DIR", help="output folder (default reports/latest)")
-    rp.add_argument("--quick", action="store_true", help="small sizes, ci profile: about 10 minutes on 2 cores")
+    rp.add_argument("--quick", action="store_true", help="small sizes, ci profile: about 2 minutes on 2 cores")
     rp.set_defaults(run=cmd_report)
     return p
 
