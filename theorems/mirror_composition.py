@@ -174,8 +174,8 @@ def _reduced():
     """U, V and Delta_A (sympy) of the composed mirror discriminant, A at the origin; and w's degree before."""
     x, y, e, ra, rb, cb = _seed_setting()
     w = sp.Symbol("w", positive=True)
-    # the formulas run in sympy's ring of polynomials over Q, w first: the same polynomials as sympy's expressions
-    # expanded, in a fortieth of the time; w first in the lex order, so the remainder below is of degree < 2 in w
+    # the formulas run in sympy's ring of polynomials over Q: the same polynomials as sympy's expressions expanded
+    # (0.16 s here, 4.3 s expanded); w first in the lex order, so the remainder below is of degree < 2 in w
     _, w_, x_, y_, e_, ra_, rb_, *cb_ = sp.ring([w, x, y, e, ra, rb, *cb], sp.QQ)
     zero = (0 * w_,) * 3
     cam = algebra.camera_quadratic(e_, x_, y_, zero, ra_)
