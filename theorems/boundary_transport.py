@@ -145,12 +145,28 @@ class Case:
     parameter: str
 
 
+#: the most halvings :func:`fd_step` makes to keep the moved scenes admissible
+ADMISSIBLE_HALVINGS = 60
+
+
 def fd_step(scene: Scene, parameter: str, relative: float = STEP) -> float:
     """A finite-difference step for the parameter: ``relative`` of its value, or of the first sphere's radius
-    (which fixes the field of view) where that is larger.  Every parameter is a length, so the step scales with
-    the scene (a floor of 1 moved a sphere of radius 5e-5 right out of its frame, and made every pixel of check
-    (b) ambiguous: the deep profile found it)."""
-    return relative * max(abs(dv.value_of(scene, parameter)), scene.spheres[0].radius)
+    (which fixes the field of view) where that is larger, halved until the scene moved by two steps either way
+    (the furthest any check moves it) is one the standing assumptions admit.
+
+    Every parameter is a length, so the step scales with the scene (a floor of 1 moved a sphere of radius 5e-5
+    right out of its frame, and made every pixel of check (b) ambiguous: the deep profile found it).  The
+    statement is about admissible scenes: a step that leaves them breaks its hypotheses, not the claim (the
+    deep profile drew a sphere B of radius 629 a gap of 0.32 from a small A: 1e-3 of its radius made B swallow
+    A, whose pixels then changed chamber by no first-order law)."""
+    h = relative * max(abs(dv.value_of(scene, parameter)), scene.spheres[0].radius)
+    v = dv.value_of(scene, parameter)
+    for _ in range(ADMISSIBLE_HALVINGS):
+        if not any(dv.moved(scene, parameter, v + k * h).violations() for k in (-2, 2)):
+            return h
+        h /= 2
+    raise ValueError(f"no step of {parameter} within 2^-{ADMISSIBLE_HALVINGS} of {relative} of its scale keeps the "
+                     "scene admissible")
 
 
 def _radius(frame) -> np.ndarray:
@@ -246,18 +262,21 @@ def check_total(case: Case, deriv: dv.Derivative, pixels: list[tuple[int, int]])
     return bool((np.abs(got - reference) <= tol).all())
 
 
-def boundary_pixels(deriv: dv.Derivative, most: int = 3) -> list[tuple[int, int]]:
-    """A few pixels with the largest boundary part (the checks' window)."""
-    size = np.abs(deriv.boundary).max(axis=-1)
+def boundary_pixels(boundary: np.ndarray, most: int = 3) -> list[tuple[int, int]]:
+    """A few pixels with the largest boundary part, (H, W, 3) (the checks' window)."""
+    size = np.abs(boundary).max(axis=-1)
     order = np.argsort(size.ravel())[::-1][:most]
     return [(int(k // size.shape[1]), int(k % size.shape[1])) for k in order if size.ravel()[k] > 0]
 
 
 def check_case(case: Case) -> tuple[bool, bool]:
-    deriv = dv.derivative(case.scene, case.parameter, SIZE)
+    # check (c) reads the total at the window's pixels only: the derivative integrates its pixel averages there
+    # (the same values as without a window: tests/property/derivatives/test_derivative.py)
+    window = boundary_pixels(dv.boundary_part(case.scene, case.parameter, SIZE))
+    deriv = dv.derivative(case.scene, case.parameter, SIZE, pixels=window)
     ok_a = check_smooth(case, deriv)
     ok_b, unsure = check_swept(case, deriv, fd_step(case.scene, case.parameter, SWEEP_STEP))
-    ok_c = check_total(case, deriv, boundary_pixels(deriv))
+    ok_c = check_total(case, deriv, window)
     return ok_a and ok_b and ok_c, unsure > 0
 
 
@@ -294,13 +313,27 @@ SHADOW_LEAVING_BY_A_SIDE = Case(Scene(
                   (0.37915170210098437, 1e-09, 6.103515625e-05), "L2")),
     shading=Shading((3.9098222005662864e-70, 0.8266844153359341, 0.5), 0.6670636238471569, 0.09841885606981096,
                     0.5051603363197809, 32.0, "phong")), "L2.position.z")
+#: the deep profile's scene where 1e-3 of B's radius (629) is more than the gap of 0.32 between B and a small A:
+#: the sweep's moved scene had B swallow A, and check (b) failed there until the steps kept the scene admissible
+#: (:func:`fd_step`): pinned, so that the check cannot leave its hypotheses again
+SWALLOWED_BY_A_GROWING_SPHERE = Case(Scene(
+    e=0.6349469793363357,
+    spheres=(Sphere("A", (0.002673422390171744, -3.78324816096e-313, -0.3420412089880706), 0.01700279811616059,
+                    (0.25565387706095805, 0.9639876511870524, 0.014174223239408871)),
+             Sphere("B", (-23.771107418979234, -1.0192017367662544e-134, -629.0962312313418), 628.867505536102,
+                    (0.25565387706095805, 0.9639876511870524, 0.014174223239408871))),
+    lights=(Light((520.9530121529623, 814.8759192038485, 1078.1802447668574),
+                  (0.25565387706095805, 0.9639876511870524, 0.014174223239408871), "L1"),),
+    shading=Shading((0.9762869408267758, 1.5729400784900752e-65, 0.41958841000294156), 2.0933029664916027e-261,
+                    2.5080803867389528e-113, 0.7086667407930122, 1.0, "blinn")), "B.radius")
 EXAMPLES = tuple(Case(Scene.default(), p) for p in ("B.center.x", "L1.position.y", "A.radius", "e")) + (
-    MIDPOINT_ALONG_A_CURVE, SHADOW_LEAVING_BY_A_SIDE)
+    MIDPOINT_ALONG_A_CURVE, SHADOW_LEAVING_BY_A_SIDE, SWALLOWED_BY_A_GROWING_SPHERE)
 
 
 def verify(max_examples: int = 1000) -> proof.Evidence:
-    # each example differentiates a whole frame twice and integrates boundary pixels independently (about 12 s):
-    # costly_examples of the profile's count (ci: 11, deep: 105), after the chapter scene's four parameters
+    # each example differentiates a whole frame and integrates its boundary pixels twice, the derivative's and
+    # the reference's (0.1 to 2 s): costly_examples of the profile's count (ci: 105, deep: 1,054), after the
+    # chapter scene's four parameters and the pinned cases
     tally = proof.run_property(cases(), check_case, max(1, proof.costly_examples(max_examples) - len(EXAMPLES)),
                                explicit=EXAMPLES)
     return proof.Evidence(
@@ -357,7 +390,7 @@ def necessity_cases() -> list[proof.NecessityCase]:
 THEOREM = proof.theorem(
     __name__, id="3.C6", title="Derivatives in the presence of visibility (Cell 6)",
     hypotheses=(proof.Hypothesis("regular", "grad G != 0 on each curve inside the pixel"),),
-    examples_for=proof.costly_examples,
+    examples_for=proof.costly_examples, shards=12,
     findings=("The seed's Cell 6 shows finite differences of point samples, whose 'fringes' along the shadow "
               "boundary are the Dirac part seen through a step: a point-sampled difference is 0 or [I] / (2 h) at a "
               "boundary pixel, never the derivative of the filtered image; here the Dirac part is computed as a "

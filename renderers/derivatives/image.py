@@ -648,6 +648,8 @@ class Derivative:
     ``quadrature_error`` the adaptive rule's estimate of the error in the
     smooth part's pixel averages near curves (0 elsewhere, where the midpoint
     rule of AVERAGE_SAMPLES^2 points averages a bounded smooth function).
+    Differentiated with a window (``derivative(..., pixels=...)``), ``total``
+    and ``quadrature_error`` are NaN at the pixels near curves outside it.
     """
 
     parameter: str
@@ -685,16 +687,43 @@ def validate(scene: Scene, parameter: str, width: int, height: int | None = None
     return p, w, h
 
 
+def _window(pixels, width: int, height: int) -> np.ndarray | None:
+    """(H, W) bool: the pixels (j, i) a window names, or None for the whole frame; InvalidArgument naming what
+    is wrong with them."""
+    if pixels is None:
+        return None
+    rows = np.asarray(pixels)
+    if rows.size == 0:
+        return np.zeros((height, width), dtype=bool)
+    if rows.ndim != 2 or rows.shape[1] != 2 or rows.dtype.kind not in "iu":
+        raise InvalidArgument(f"pixels must be (row, column) pairs of whole numbers, not an array of shape "
+                              f"{rows.shape} and type {rows.dtype}")
+    outside = (rows[:, 0] < 0) | (rows[:, 0] >= height) | (rows[:, 1] < 0) | (rows[:, 1] >= width)
+    if outside.any():
+        raise InvalidArgument(f"pixel {tuple(int(v) for v in rows[np.argmax(outside)])} is outside the "
+                              f"{width}x{height} frame (pixels are (row, column) from (0, 0))")
+    out = np.zeros((height, width), dtype=bool)
+    out[rows[:, 0], rows[:, 1]] = True
+    return out
+
+
 def derivative(scene: Scene, parameter: str, width: int, height: int | None = None, *,
-               oversample: int = OVERSAMPLE) -> Derivative:
+               oversample: int = OVERSAMPLE, pixels=None) -> Derivative:
     """dI/dtheta of ``render(scene, width, height, method="symbolic")``: smooth, boundary and total parts.
 
     ``parameter`` is one of :func:`parameters`; unknown names raise
-    :class:`InvalidArgument` listing the valid ones.
+    :class:`InvalidArgument` listing the valid ones.  ``pixels``, (row,
+    column) pairs, is a window: the smooth part's adaptive pixel averages near
+    curves, most of the cost, are integrated only there, and ``total`` and
+    ``quadrature_error`` are NaN at the pixels near curves outside it.  A
+    pixel's average is the same with any window as without one (each box is
+    integrated on its own), unless the integrator's piece budget is reached,
+    which its ``quadrature_error`` then shows.
     """
     from .._render import render
 
     p, w, h = validate(scene, parameter, width, height, oversample)
+    window = _window(pixels, w, h)
     frame = render(scene, w, h, method="symbolic")
     norm = scene.normalized()
     scale = scene.e / norm.e  # every parameter is a length: d/dtheta = (d/dtheta_normalized) / scale
@@ -720,10 +749,13 @@ def derivative(scene: Scene, parameter: str, width: int, height: int | None = No
         average[j0:j1] = sub.reshape(j1 - j0, n_sub, w, n_sub, 3).mean(axis=(1, 3)) / scale
     curves, boundary = _boundary(norm, p, w, h, oversample, scale)
     near = _near_curves(list(curves), w, h)
+    if window is not None:  # the pixels near curves outside the window are not integrated
+        average[near & ~window] = np.nan
+        error[near & ~window] = np.nan
+        near &= window
     if near.any():  # where a curve is near, the smooth part may be singular (1/sqrt at a silhouette)
-        pixels = np.argwhere(near)
         atol = AVERAGE_TOL * max(1.0, float(np.abs(smooth).max()) * scale)
-        near_average, near_error = smooth_average(norm, p, xs, ys, hx, hy, pixels, atol)
+        near_average, near_error = smooth_average(norm, p, xs, ys, hx, hy, np.argwhere(near), atol)
         average[near] = near_average / scale
         error[near] = near_error / scale
     return Derivative(parameter, scene, frame, smooth, boundary, average + boundary, curves, oversample, error)

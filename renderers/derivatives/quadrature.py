@@ -317,16 +317,24 @@ def _line_breakpoints(chambers: Chambers, x0: np.ndarray, x1: np.ndarray, y0: np
     return np.concatenate(a), np.concatenate(b), np.concatenate(out), sites
 
 
-def _rules_rounding(bound: Callable[[np.ndarray, np.ndarray, np.ndarray], np.ndarray],
-                    nodes: dict[int, tuple[np.ndarray, np.ndarray, np.ndarray]], pieces: np.ndarray,
-                    share: np.ndarray) -> np.ndarray:
-    """(len(pieces),): how far the values' rounding alone can move the two rules' values on those pieces: the
-    sum over both orders of the weighted ``bound`` at their nodes (the weights are positive)."""
-    total = np.zeros(pieces.size)
+def _at_nodes(bound: Callable[[np.ndarray, np.ndarray, np.ndarray], np.ndarray],
+              nodes: dict[int, tuple[np.ndarray, np.ndarray, np.ndarray]], pieces: np.ndarray) -> dict[int, np.ndarray]:
+    """``bound`` at the nodes of both orders on those pieces: per order n, (len(pieces), n)."""
+    out = {}
     for n, (px, py, codes) in nodes.items():
         at = (pieces[:, None] * n + np.arange(n)[None, :]).ravel()
-        total += (bound(px[at], py[at], codes[at]).reshape(pieces.size, n) * _cosine_rule(n)[1][None, :]).sum(axis=1)
-    return total * share[pieces]
+        out[n] = bound(px[at], py[at], codes[at]).reshape(pieces.size, n)
+    return out
+
+
+def _rules_rounding(at_nodes: dict[int, np.ndarray], share: np.ndarray) -> np.ndarray:
+    """(len(share),): how far the values' rounding alone can move the two rules' values on pieces of those
+    shares, given a bound at their nodes (:func:`_at_nodes`): the sum over both orders of the weighted bounds
+    (the weights are positive).  Each piece's sum is its own, whichever pieces share the call."""
+    total = np.zeros(share.size)
+    for n, values in at_nodes.items():
+        total += (values * _cosine_rule(n)[1][None, :]).sum(axis=1)
+    return total * share
 
 
 def _explained(rounding: Rounding, nodes: dict[int, tuple[np.ndarray, np.ndarray, np.ndarray]],
@@ -340,23 +348,25 @@ def _explained(rounding: Rounding, nodes: dict[int, tuple[np.ndarray, np.ndarray
     explain, and those whose nodes (of both orders) do not share one code (a chamber change within rounding,
     which no radius explains), are then bounded properly: a piece certified whole in its nodes' one chamber
     keeps the radius at every node; in the others each node is certified on its own, the span standing in at
-    each node that is not."""
+    each node that is not.  The radius is evaluated once per node."""
     def radius(x, y, code):
         return np.minimum(rounding.radius(x, y, code), rounding.span)
 
-    def pointwise(x, y, code):
-        return np.where(rounding.certain(x, x, y, code), radius(x, y, code), rounding.span)
-
     codes = np.concatenate([nodes[n][2].reshape(-1, n)[failed] for n in (LOW, HIGH)], axis=1)
     mixed = (codes != codes[:, :1]).any(axis=1)
-    hopeful = mixed | (gap <= _rules_rounding(radius, nodes, failed, share))  # a NaN is not hopeful
+    radii = _at_nodes(radius, nodes, failed)
+    bound = _rules_rounding(radii, share[failed])
+    hopeful = mixed | (gap <= bound)  # a NaN is not hopeful
     floor = np.zeros(failed.size)
     a, b, y = (v[failed] for v in pieces)
     whole = hopeful & ~mixed
     whole[whole] = rounding.certain(a[whole], b[whole], y[whole], codes[whole, 0])
-    floor[whole] = _rules_rounding(radius, nodes, failed[whole], share)
-    apart = hopeful & ~whole
-    floor[apart] = _rules_rounding(pointwise, nodes, failed[apart], share)
+    floor[whole] = bound[whole]
+    apart = np.flatnonzero(hopeful & ~whole)
+    if apart.size:
+        sure = _at_nodes(lambda x, y, code: rounding.certain(x, x, y, code), nodes, failed[apart])
+        floor[apart] = _rules_rounding({n: np.where(sure[n], radii[n][apart], rounding.span) for n in radii},
+                                       share[failed[apart]])
     explained = hopeful & np.isfinite(floor) & (gap <= floor)
     return explained, np.where(explained, floor, 0.0)
 

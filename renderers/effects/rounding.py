@@ -55,8 +55,14 @@ SAFETY = 4.0
 G = gamma(OPS)
 
 
+def _dot(u: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """u . v over the last axis (length 3), summed left to right: the values of np.sum(u * v, axis=-1), whose
+    reduction over so short an axis is the same sequence of additions, at several times its cost."""
+    return u[..., 0] * v[..., 0] + u[..., 1] * v[..., 1] + u[..., 2] * v[..., 2]
+
+
 def _norm(v: np.ndarray) -> np.ndarray:
-    return np.sqrt(np.sum(v * v, axis=-1))
+    return np.sqrt(_dot(v, v))
 
 
 @dataclass(frozen=True)
@@ -104,7 +110,7 @@ def delta_radius_over_image(scene: Scene) -> np.ndarray:
     f = np.stack([-c[:, 0], -c[:, 1], e - c[:, 2]], axis=-1)
     b_abs = np.abs(f[:, 2]) * e + (np.abs(f[:, 0]) + np.abs(f[:, 1])) * h
     aq = 2.0 * h * h + e * e
-    return G * (b_abs * b_abs + aq * (np.sum(f * f, axis=-1) + r * r))
+    return G * (b_abs * b_abs + aq * (_dot(f, f) + r * r))
 
 
 @dataclass(frozen=True)
@@ -190,15 +196,15 @@ def shading_radius(scene: Scene, x: np.ndarray, y: np.ndarray, owner: np.ndarray
             wh = w / wn[:, None]
             dw = (rho_p + G * (_norm(lp) + _norm(p))) / wn + G
             dmu = dn_ + dw + G
-            mu = np.sum(nrm * wh, axis=-1)
+            mu = _dot(nrm, wh)
             if sh.model == "phong":
-                cos = np.sum((2.0 * mu[:, None] * nrm - wh) * vh, axis=-1)
+                cos = _dot(2.0 * mu[:, None] * nrm - wh, vh)
                 dcos = 2.0 * dmu + 2.0 * dn_ + dw + dv + G
             else:
                 hv = wh + vh
                 hn = _norm(hv)
                 with np.errstate(divide="ignore"):
-                    cos = np.sum(nrm * hv, axis=-1) / hn
+                    cos = _dot(nrm, hv) / hn
                     dcos = dn_ + 2.0 * (dw + dv) / hn + G
             n = sh.shininess
             with np.errstate(invalid="ignore", over="ignore"):

@@ -49,7 +49,7 @@ def test_the_reference_pixel_averages_stop_halving_where_only_rounding_is_left(m
     # a minute), and the check still holds within its bound
     case = GRAZING_SLIVER
     deriv = derivatives.derivative(case.scene, case.parameter, boundary_transport.SIZE)
-    pixels = boundary_transport.boundary_pixels(deriv)
+    pixels = boundary_transport.boundary_pixels(deriv.boundary)
     evaluated = [0]
     shade = oracles.shade_points
 
@@ -72,3 +72,20 @@ def test_a_scene_without_lights_has_its_pixel_averages_bounded_too():
         shading=Shading((0.0001, 0.0, 0.0), 0.01804820144197783, 0.19583194818815763, 0.0, 32.0, "blinn")),
         "A.center.z")
     assert boundary_transport.check_case(case)[0]
+
+
+def test_the_steps_keep_the_moved_scene_admissible_where_a_tenth_of_a_percent_of_b_s_radius_would_not():
+    case = boundary_transport.SWALLOWED_BY_A_GROWING_SPHERE
+    scene, parameter = case.scene, case.parameter
+    v = derivatives.value_of(scene, parameter)
+    unhalved = boundary_transport.SWEEP_STEP * v  # B's radius is the scale
+    assert any("B contains sphere A" in str(f) for f in derivatives.moved(scene, parameter, v + unhalved).violations())
+    for relative in (boundary_transport.STEP, boundary_transport.SWEEP_STEP, boundary_transport.AVERAGE_STEP):
+        h = boundary_transport.fd_step(scene, parameter, relative)
+        assert 0 < h <= relative * v
+        assert not any(derivatives.moved(scene, parameter, v + k * h).violations() for k in (-2, 2)), relative
+    h = boundary_transport.fd_step(scene, parameter, boundary_transport.SWEEP_STEP)
+    assert h < unhalved and derivatives.moved(scene, parameter, v + 4 * h).violations()  # halved only as needed
+    ok, _unsure = boundary_transport.check_swept(case, derivatives.derivative(scene, parameter, boundary_transport.SIZE),
+                                                 h)
+    assert ok

@@ -95,7 +95,7 @@ def test_the_smooth_part_is_within_the_derived_bound_of_differences_at_every_int
 def test_point_sampled_differences_miss_the_boundary_part_that_total_carries():
     case = bt.Case(CHAPTER, "B.center.x")
     d = derivative(CHAPTER, "B.center.x", bt.SIZE)
-    pixels = bt.boundary_pixels(d, most=4)
+    pixels = bt.boundary_pixels(d.boundary, most=4)
     reference, tol = bt.transport_reference(case, d, pixels)
     total = np.array([d.total[j, i] for j, i in pixels])
     off = np.abs(total - reference) > tol
@@ -120,6 +120,52 @@ def test_the_boundary_part_is_finite_and_nonzero_only_in_pixels_a_traced_curve_c
         on_curves[c.pixel[:, 1], c.pixel[:, 0]] = True
     assert not np.abs(d.boundary[~on_curves]).any()
     assert {c.kind for c in d.curves} == {"silhouette", "shadow"}
+
+
+def _windowed_agrees(scene: Scene, parameter: str, size: int, full, window: list[tuple[int, int]]) -> None:
+    windowed = derivative(scene, parameter, size, pixels=window)
+    rows, cols = (np.array([p[k] for p in window], dtype=np.int64) for k in (0, 1))
+    np.testing.assert_array_equal(windowed.total[rows, cols], full.total[rows, cols])
+    np.testing.assert_array_equal(windowed.quadrature_error[rows, cols], full.quadrature_error[rows, cols])
+    np.testing.assert_array_equal(windowed.smooth, full.smooth)
+    np.testing.assert_array_equal(windowed.boundary, full.boundary)
+    # elsewhere: the same where no curve is near (the midpoint rule), NaN where the adaptive rule was not run
+    inside = np.zeros(full.total.shape[:2], dtype=bool)
+    inside[rows, cols] = True
+    near = dv._near_curves(list(full.curves), size, size)
+    skipped = np.isnan(windowed.total)
+    np.testing.assert_array_equal(skipped, np.repeat((near & ~inside)[..., None], 3, axis=-1))
+    np.testing.assert_array_equal(np.isnan(windowed.quadrature_error), skipped)
+    np.testing.assert_array_equal(windowed.total[~skipped], full.total[~skipped])
+
+
+def test_a_windowed_derivative_is_the_whole_frame_s_at_every_pixel_of_the_window_at_128(chapter_128):
+    # Cell 6's check (c) differentiates with a window of its boundary pixels: what it checks is derivative()'s
+    window = bt.boundary_pixels(chapter_128.boundary, most=12)
+    assert len(window) == 12
+    _windowed_agrees(CHAPTER, "B.center.x", 128, chapter_128, window)
+
+
+@settings(max_examples=examples(0.002, minimum=4))
+@given(bt.cases(), st.integers(1, 6))
+@example(bt.MIDPOINT_ALONG_A_CURVE, 3)
+@example(bt.SHADOW_LEAVING_BY_A_SIDE, 3)
+def test_a_windowed_derivative_is_the_whole_frame_s_in_its_window_bit_for_bit(case, most):
+    full = derivative(case.scene, case.parameter, bt.SIZE)
+    window = bt.boundary_pixels(full.boundary, most=most)
+    assume(window)
+    _windowed_agrees(case.scene, case.parameter, bt.SIZE, full, window)
+
+
+@pytest.mark.parametrize("pixels, words", [
+    ([(0, 8)], r"pixel \(0, 8\) is outside the 8x8 frame"),
+    ([(-1, 0)], r"pixel \(-1, 0\) is outside"),
+    ([(0.5, 1.0)], "pairs of whole numbers"),
+    ([1, 2, 3], "pairs of whole numbers"),
+])
+def test_a_window_outside_the_frame_or_not_of_pixel_pairs_is_refused(pixels, words):
+    with pytest.raises(InvalidArgument, match=words):
+        derivative(CHAPTER, "e", 8, pixels=pixels)
 
 
 @pytest.fixture(scope="module")

@@ -4,6 +4,9 @@ from __future__ import annotations
 
 import difflib
 import json
+import os
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
@@ -94,6 +97,19 @@ def test_every_core_module_and_its_judging_tests_exist():
             assert (root / node.split("::")[0]).is_file(), (path, node)
     ids = {t for p in catalogue.core_paths() if p.startswith("theorems/") for t in catalogue.tests_for(p)}
     assert "tests/theorems/test_registry.py::test_proof[3.1]" in ids and len(ids) >= 9 * 6
+
+
+def test_every_registry_test_that_judges_a_theorem_module_is_one_pytest_collects_under_ci():
+    # a node id pytest does not collect fails the unmutated baseline, so no mutant of that module could be judged
+    proc = subprocess.run([sys.executable, "-m", "pytest", "--collect-only", "-q", "-p", "no:cacheprovider",
+                           "tests/theorems/test_registry.py"], cwd=catalogue.ROOT, capture_output=True, text=True,
+                          env={**os.environ, "CI": "true"}, check=False)
+    assert proc.returncode == 0, proc.stdout[-2000:] + proc.stderr[-2000:]
+    collected = set(proc.stdout.split())
+    named = {t for p in catalogue.core_paths() if p.startswith("theorems/") for t in catalogue.tests_for(p)
+             if t.startswith("tests/theorems/test_registry.py::")}
+    assert named and not named - collected, sorted(named - collected)
+    assert any("-part" in t for t in named), "no theorem's check is in parts: the case this test is for is gone"
 
 
 def test_a_mutant_argued_equivalent_twice_is_refused_by_name(tmp_path):
