@@ -9,8 +9,6 @@ from __future__ import annotations
 
 from hypothesis import settings
 
-from theorems import profiles
-
 
 def examples(fraction: float, minimum: int = 10) -> int:
     return max(minimum, int(settings.default.max_examples * fraction))
@@ -24,14 +22,3 @@ def batch_size(n: int) -> int:
     Hypothesis draws.
     """
     return n * max(1, settings.default.max_examples // 1000)
-
-
-def property_parts(theorem, profile: str) -> int:
-    """How many tests a theorem's property check is split into under the profile (tests/theorems/test_registry.py):
-    the profile's shards (``deep``: 8), or the theorem's own ``shards`` where that is more."""
-    return max(profiles.SHARDS.get(profile, 1), theorem.shards)
-
-
-def property_id(theorem, part: int, parts: int) -> str:
-    """The pytest id of part ``part`` of ``parts`` of a theorem's property check: its id alone for the whole."""
-    return theorem.id if parts == 1 else f"{theorem.id}-part{part + 1}of{parts}"

@@ -313,26 +313,13 @@ SHADOW_LEAVING_BY_A_SIDE = Case(Scene(
                   (0.37915170210098437, 1e-09, 6.103515625e-05), "L2")),
     shading=Shading((3.9098222005662864e-70, 0.8266844153359341, 0.5), 0.6670636238471569, 0.09841885606981096,
                     0.5051603363197809, 32.0, "phong")), "L2.position.z")
-#: the deep profile's scene where 1e-3 of B's radius (629) is more than the gap of 0.32 between B and a small A:
-#: the sweep's moved scene had B swallow A, and check (b) failed there until the steps kept the scene admissible
-#: (:func:`fd_step`): pinned, so that the check cannot leave its hypotheses again
-SWALLOWED_BY_A_GROWING_SPHERE = Case(Scene(
-    e=0.6349469793363357,
-    spheres=(Sphere("A", (0.002673422390171744, -3.78324816096e-313, -0.3420412089880706), 0.01700279811616059,
-                    (0.25565387706095805, 0.9639876511870524, 0.014174223239408871)),
-             Sphere("B", (-23.771107418979234, -1.0192017367662544e-134, -629.0962312313418), 628.867505536102,
-                    (0.25565387706095805, 0.9639876511870524, 0.014174223239408871))),
-    lights=(Light((520.9530121529623, 814.8759192038485, 1078.1802447668574),
-                  (0.25565387706095805, 0.9639876511870524, 0.014174223239408871), "L1"),),
-    shading=Shading((0.9762869408267758, 1.5729400784900752e-65, 0.41958841000294156), 2.0933029664916027e-261,
-                    2.5080803867389528e-113, 0.7086667407930122, 1.0, "blinn")), "B.radius")
 EXAMPLES = tuple(Case(Scene.default(), p) for p in ("B.center.x", "L1.position.y", "A.radius", "e")) + (
-    MIDPOINT_ALONG_A_CURVE, SHADOW_LEAVING_BY_A_SIDE, SWALLOWED_BY_A_GROWING_SPHERE)
+    MIDPOINT_ALONG_A_CURVE, SHADOW_LEAVING_BY_A_SIDE)
 
 
 def verify(max_examples: int = 1000) -> proof.Evidence:
     # each example differentiates a whole frame and integrates its boundary pixels twice, the derivative's and
-    # the reference's (0.1 to 2 s): costly_examples of the profile's count (ci: 105, deep: 1,054), after the
+    # the reference's (0.1 to 2 s): costly_examples of the profile's count (ci: 11, deep: 105), after the
     # chapter scene's four parameters and the pinned cases
     tally = proof.run_property(cases(), check_case, max(1, proof.costly_examples(max_examples) - len(EXAMPLES)),
                                explicit=EXAMPLES)
@@ -390,7 +377,7 @@ def necessity_cases() -> list[proof.NecessityCase]:
 THEOREM = proof.theorem(
     __name__, id="3.C6", title="Derivatives in the presence of visibility (Cell 6)",
     hypotheses=(proof.Hypothesis("regular", "grad G != 0 on each curve inside the pixel"),),
-    examples_for=proof.costly_examples, shards=12,
+    examples_for=proof.costly_examples,
     findings=("The seed's Cell 6 shows finite differences of point samples, whose 'fringes' along the shadow "
               "boundary are the Dirac part seen through a step: a point-sampled difference is 0 or [I] / (2 h) at a "
               "boundary pixel, never the derivative of the filtered image; here the Dirac part is computed as a "

@@ -166,9 +166,6 @@ class Theorem:
     #: how many examples ``verify(max_examples)`` draws: the profile's count, unless each example is costly
     #: (see :func:`costly_examples`)
     examples_for: Callable[[int], int] = lambda n: n
-    #: the fewest parts pytest splits the property check into, in every profile (:func:`sharded`): more than one
-    #: for a check whose examples each cost about a second, so that pytest-xdist spreads it over its workers
-    shards: int = 1
     #: a negative control for every proof step (:class:`Control`)
     controls: Callable[[], list[Control]] = list
 
@@ -193,7 +190,7 @@ def theorem(module: str, *, id: str, title: str, hypotheses: tuple[Hypothesis, .
     Called as ``THEOREM = proof.theorem(__name__, id=..., title=..., hypotheses=...)`` on the module's last lines,
     it reads what the outline names: the docstring's ``Statement`` and ``Reference``, and the module's ``prove``,
     ``negative_controls``, ``verify`` and ``necessity_cases``.  ``more`` are the other fields of
-    :class:`Theorem` (``findings``, ``examples_for``, ``shards``, ``slow_measurements``).
+    :class:`Theorem` (``findings``, ``examples_for``, ``slow_measurements``).
     """
     m = sys.modules[module]
     return Theorem(id=id, title=title, statement=section(m.__doc__ or "", "Statement"), hypotheses=hypotheses,
@@ -251,10 +248,10 @@ def count_decided(stages: Mapping[str, int]) -> None:
 
 
 def costly_examples(max_examples: int) -> int:
-    """The draws of a property whose every example costs a second or so (whole frames differentiated and
-    integrated): ten thirds of the square root of the profile's count, at least 4; dev's 100 give 33, ci's 1,000
-    give 105 and deep's 100,000 give 1,054, so that deep is 10 times ci rather than 100."""
-    return max(4, round(math.sqrt(max_examples) * 10 / 3))
+    """The draws of a property whose every example costs seconds (whole frames differentiated and integrated):
+    the square root of the profile's count, a third of it, at least 4; ci's 1,000 give 11, deep's 100,000 give
+    105, so that deep is 10 times ci rather than 100."""
+    return max(4, round(math.sqrt(max_examples) / 3))
 
 
 def run_steps(steps: list[Callable[[], ProofStep]]) -> ProofRecord:

@@ -30,7 +30,6 @@ import tomllib
 from dataclasses import dataclass, replace
 from pathlib import Path
 
-from tests._budget import property_id, property_parts
 from theorems import READING_ORDER
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -121,11 +120,8 @@ def tests_for(path: str, root: Path = ROOT) -> tuple[str, ...]:
     if path in CORE:
         return CORE[path]
     name = Path(path).stem
-    theorem = importlib.import_module(f"theorems.{name}").THEOREM
-    theorem_id = theorem.id
-    parts = property_parts(theorem, "ci")  # the mutation run's profile
-    ids = [f"tests/theorems/test_registry.py::{t}[{part}]" for t in REGISTRY_TESTS
-           for part in ([property_id(theorem, k, parts) for k in range(parts)] if t == "test_property" else [theorem_id])]
+    theorem_id = importlib.import_module(f"theorems.{name}").THEOREM.id
+    ids = [f"tests/theorems/test_registry.py::{t}[{theorem_id}]" for t in REGISTRY_TESTS]
     ids.append(f"tests/theorems/test_registry.py::test_every_registered_module_is_complete[theorems.{name}]")
     own = root / "tests" / "theorems" / f"test_{name}.py"
     return (*ids, *([f"tests/theorems/{own.name}"] if own.exists() else []))

@@ -74,8 +74,22 @@ def test_a_scene_without_lights_has_its_pixel_averages_bounded_too():
     assert boundary_transport.check_case(case)[0]
 
 
+#: the deep profile's scene where 1e-3 of B's radius (629) is more than the gap of 0.32 between B and a small A:
+#: the sweep's moved scene had B swallow A, and check (b) failed there until the steps kept the scene admissible
+#: (boundary_transport.fd_step): pinned, so that the check cannot leave its hypotheses again
+SWALLOWED_BY_A_GROWING_SPHERE = boundary_transport.Case(Scene(
+    e=0.6349469793363357,
+    spheres=(Sphere("A", (0.002673422390171744, -3.78324816096e-313, -0.3420412089880706), 0.01700279811616059,
+                    (0.25565387706095805, 0.9639876511870524, 0.014174223239408871)),
+             Sphere("B", (-23.771107418979234, -1.0192017367662544e-134, -629.0962312313418), 628.867505536102,
+                    (0.25565387706095805, 0.9639876511870524, 0.014174223239408871))),
+    lights=(Light((520.9530121529623, 814.8759192038485, 1078.1802447668574),
+                  (0.25565387706095805, 0.9639876511870524, 0.014174223239408871), "L1"),),
+    shading=Shading((0.9762869408267758, 1.5729400784900752e-65, 0.41958841000294156), 2.0933029664916027e-261,
+                    2.5080803867389528e-113, 0.7086667407930122, 1.0, "blinn")), "B.radius")
+
 def test_the_steps_keep_the_moved_scene_admissible_where_a_tenth_of_a_percent_of_b_s_radius_would_not():
-    case = boundary_transport.SWALLOWED_BY_A_GROWING_SPHERE
+    case = SWALLOWED_BY_A_GROWING_SPHERE
     scene, parameter = case.scene, case.parameter
     v = derivatives.value_of(scene, parameter)
     unhalved = boundary_transport.SWEEP_STEP * v  # B's radius is the scale

@@ -109,7 +109,6 @@ def test_every_registry_test_that_judges_a_theorem_module_is_one_pytest_collects
     named = {t for p in catalogue.core_paths() if p.startswith("theorems/") for t in catalogue.tests_for(p)
              if t.startswith("tests/theorems/test_registry.py::")}
     assert named and not named - collected, sorted(named - collected)
-    assert any("-part" in t for t in named), "no theorem's check is in parts: the case this test is for is gone"
 
 
 def test_a_mutant_argued_equivalent_twice_is_refused_by_name(tmp_path):
