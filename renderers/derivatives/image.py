@@ -692,7 +692,10 @@ def _window(pixels, width: int, height: int) -> np.ndarray | None:
     is wrong with them."""
     if pixels is None:
         return None
-    rows = np.asarray(pixels)
+    try:
+        rows = np.asarray(pixels)
+    except (TypeError, ValueError) as why:  # ragged rows
+        raise InvalidArgument(f"pixels must be (row, column) pairs of whole numbers ({why})") from None
     if rows.size == 0:
         return np.zeros((height, width), dtype=bool)
     if rows.ndim != 2 or rows.shape[1] != 2 or rows.dtype.kind not in "iu":

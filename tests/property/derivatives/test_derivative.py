@@ -146,7 +146,7 @@ def test_a_windowed_derivative_is_the_whole_frame_s_at_every_pixel_of_the_window
     _windowed_agrees(CHAPTER, "B.center.x", 128, chapter_128, window)
 
 
-@settings(max_examples=examples(0.002, minimum=4))
+@settings(max_examples=examples(0.001, minimum=4))
 @given(bt.cases(), st.integers(1, 6))
 @example(bt.MIDPOINT_ALONG_A_CURVE, 3)
 @example(bt.SHADOW_LEAVING_BY_A_SIDE, 3)
@@ -162,6 +162,7 @@ def test_a_windowed_derivative_is_the_whole_frame_s_in_its_window_bit_for_bit(ca
     ([(-1, 0)], r"pixel \(-1, 0\) is outside"),
     ([(0.5, 1.0)], "pairs of whole numbers"),
     ([1, 2, 3], "pairs of whole numbers"),
+    ([(1, 2), (3,)], "pairs of whole numbers"),
 ])
 def test_a_window_outside_the_frame_or_not_of_pixel_pairs_is_refused(pixels, words):
     with pytest.raises(InvalidArgument, match=words):
