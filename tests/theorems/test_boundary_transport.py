@@ -75,8 +75,8 @@ def test_a_scene_without_lights_has_its_pixel_averages_bounded_too():
 
 
 #: the deep profile's scene where 1e-3 of B's radius (629) is more than the gap of 0.32 between B and a small A:
-#: the sweep's moved scene had B swallow A, and check (b) failed there until the steps kept the scene admissible
-#: (boundary_transport.fd_step): pinned, so that the check cannot leave its hypotheses again
+#: a sweep by that much has B swallow A, a scene outside the check's hypotheses, where check (b) fails; the
+#: steps are halved to keep the scene admissible (boundary_transport.fd_step): pinned, so that they stay so
 SWALLOWED_BY_A_GROWING_SPHERE = boundary_transport.Case(Scene(
     e=0.6349469793363357,
     spheres=(Sphere("A", (0.002673422390171744, -3.78324816096e-313, -0.3420412089880706), 0.01700279811616059,
@@ -87,6 +87,7 @@ SWALLOWED_BY_A_GROWING_SPHERE = boundary_transport.Case(Scene(
                   (0.25565387706095805, 0.9639876511870524, 0.014174223239408871), "L1"),),
     shading=Shading((0.9762869408267758, 1.5729400784900752e-65, 0.41958841000294156), 2.0933029664916027e-261,
                     2.5080803867389528e-113, 0.7086667407930122, 1.0, "blinn")), "B.radius")
+
 
 def test_the_steps_keep_the_moved_scene_admissible_where_a_tenth_of_a_percent_of_b_s_radius_would_not():
     case = SWALLOWED_BY_A_GROWING_SPHERE
@@ -100,6 +101,5 @@ def test_the_steps_keep_the_moved_scene_admissible_where_a_tenth_of_a_percent_of
         assert not any(derivatives.moved(scene, parameter, v + k * h).violations() for k in (-2, 2)), relative
     h = boundary_transport.fd_step(scene, parameter, boundary_transport.SWEEP_STEP)
     assert h < unhalved and derivatives.moved(scene, parameter, v + 4 * h).violations()  # halved only as needed
-    ok, _unsure = boundary_transport.check_swept(case, derivatives.derivative(scene, parameter, boundary_transport.SIZE),
-                                                 h)
-    assert ok
+    deriv = derivatives.derivative(scene, parameter, boundary_transport.SIZE)
+    assert boundary_transport.check_swept(case, deriv, h)[0]
