@@ -159,8 +159,8 @@ def fd_step(scene: Scene, parameter: str, relative: float = STEP) -> float:
     statement is about admissible scenes: a step that leaves them breaks its hypotheses, not the claim (the
     deep profile drew a sphere B of radius 629 a gap of 0.32 from a small A: 1e-3 of its radius made B swallow
     A, whose pixels then changed chamber by no first-order law)."""
-    h = relative * max(abs(dv.value_of(scene, parameter)), scene.spheres[0].radius)
     v = dv.value_of(scene, parameter)
+    h = relative * max(abs(v), scene.spheres[0].radius)
     for _ in range(ADMISSIBLE_HALVINGS):
         if not any(dv.moved(scene, parameter, v + k * h).violations() for k in (-2, 2)):
             return h

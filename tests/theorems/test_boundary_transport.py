@@ -98,7 +98,8 @@ def test_the_steps_keep_the_moved_scene_admissible_where_a_tenth_of_a_percent_of
     for relative in (boundary_transport.STEP, boundary_transport.SWEEP_STEP, boundary_transport.AVERAGE_STEP):
         h = boundary_transport.fd_step(scene, parameter, relative)
         assert 0 < h <= relative * v
-        assert not any(derivatives.moved(scene, parameter, v + k * h).violations() for k in (-2, 2)), relative
+        assert not any(derivatives.moved(scene, parameter, v + k * h).violations() for k in (-2, 2)), (
+            f"fd_step at {relative} of the scale gives {h}: the scene moved two steps either way is not admissible")
     h = boundary_transport.fd_step(scene, parameter, boundary_transport.SWEEP_STEP)
     assert h < unhalved and derivatives.moved(scene, parameter, v + 4 * h).violations()  # halved only as needed
     deriv = derivatives.derivative(scene, parameter, boundary_transport.SIZE)
