@@ -225,13 +225,13 @@ def check_swept(case: Case, deriv: dv.Derivative, step_h: float) -> tuple[bool, 
     return bool(not (wrong & ~unsure).any()), int(unsure.sum())
 
 
-def transport_reference(case: Case, deriv: dv.Derivative,
-                        pixels: list[tuple[int, int]]) -> tuple[np.ndarray, np.ndarray]:
+def transport_reference(case: Case, deriv: dv.Derivative, pixels: list[tuple[int, int]],
+                        both_ways: bool = True) -> tuple[np.ndarray, np.ndarray]:
     """(c)'s reference and tolerance at the pixels (j, i), (len(pixels), 3) each: central differences of the
-    independently integrated pixel averages, and the a posteriori bound on |total - reference|: FD at h and 2h
-    (Richardson), the derivative's own tracing at two oversamplings (its boundary part, the one part the
-    oversampling changes), its quadrature's own error estimate, and the integrator's tolerance divided by the
-    step."""
+    independently integrated pixel averages, and the a posteriori bound on |total - reference|: FD at h and 2h,
+    and at h / 2 (``both_ways``; Richardson each way), the derivative's own tracing at two oversamplings (its
+    boundary part, the one part the oversampling changes), its quadrature's own error estimate, and the
+    integrator's tolerance divided by the step.  Without ``both_ways`` the bound is never larger."""
     h = fd_step(case.scene, case.parameter, AVERAGE_STEP)
     v = dv.value_of(case.scene, case.parameter)
     w, hh = deriv.frame.width, deriv.frame.height
@@ -244,22 +244,35 @@ def transport_reference(case: Case, deriv: dv.Derivative,
         return (plus - minus) / (2 * step_h), (e_plus + e_minus) / (2 * step_h)
 
     (f_h, e_h), (f_2h, e_2h) = fd(h), fd(2 * h)
+    richardson, integrated = np.abs(f_h - f_2h), e_h + e_2h
+    if both_ways:
+        # for a smooth average, f_h's error is |f_h - f_2h| / 3 and also 4 |f_h/2 - f_h| / 3: the larger is kept.
+        # Where a curve enters the pixel within a few steps the average is not smooth over them, and the two
+        # disagree (a drawn case: f_h was 6.8e-6 off, where |f_h - f_2h| was 1.5e-6)
+        f_half, e_half = fd(h / 2)
+        richardson, integrated = np.maximum(richardson, 4.0 * np.abs(f_half - f_h)), integrated + 4.0 * e_half
     finer = dv.boundary_part(case.scene, case.parameter, w, hh, oversample=2 * deriv.oversample)
     tracing = np.array([np.abs(deriv.boundary[j, i] - finer[j, i]) for j, i in pixels])
     # the integrator's tolerance is 1e-10 of a pixel average (2e-6 after the difference quotient's 1 / (2 h) at
     # the chapter's scale); where it could not reach it (its depth or piece budget), its own estimate says so
     quad = np.array([deriv.quadrature_error[j, i] for j, i in pixels])
-    return f_h, 4.0 * (np.abs(f_h - f_2h) + tracing + quad + e_h + e_2h) + 2e-10 / h
+    return f_h, 4.0 * (richardson + tracing + quad + integrated) + 2e-10 / h
 
 
 def check_total(case: Case, deriv: dv.Derivative, pixels: list[tuple[int, int]]) -> bool:
     """(c): total = central differences of the independently integrated pixel averages on boundary pixels,
-    within :func:`transport_reference`'s a posteriori bound."""
+    within :func:`transport_reference`'s a posteriori bound.  The bound from h and 2h alone is never larger than
+    the one from both ways, so a total within it is within both; the differences at h / 2 are taken only for the
+    pixels it leaves (a filter: the same decisions, at two thirds of the reference's cost)."""
     if not pixels:
         return True
-    reference, tol = transport_reference(case, deriv, pixels)
     got = np.array([deriv.total[j, i] for j, i in pixels])
-    return bool((np.abs(got - reference) <= tol).all())
+    reference, tol = transport_reference(case, deriv, pixels, both_ways=False)
+    left = [p for p, ok in zip(pixels, (np.abs(got - reference) <= tol).all(axis=1), strict=True) if not ok]
+    if not left:
+        return True
+    reference, tol = transport_reference(case, deriv, left)
+    return bool((np.abs(np.array([deriv.total[j, i] for j, i in left]) - reference) <= tol).all())
 
 
 def boundary_pixels(boundary: np.ndarray, most: int = 3) -> list[tuple[int, int]]:
@@ -319,7 +332,7 @@ EXAMPLES = tuple(Case(Scene.default(), p) for p in ("B.center.x", "L1.position.y
 
 def verify(max_examples: int = 1000) -> proof.Evidence:
     # each example differentiates a whole frame and integrates its boundary pixels twice, the derivative's and
-    # the reference's (0.1 to 2 s): costly_examples of the profile's count (ci: 11, deep: 105), after the
+    # the reference's (0.1 to 2 s): costly_examples of the profile's count (ci: 105, deep: 1,054), after the
     # chapter scene's four parameters and the pinned cases
     tally = proof.run_property(cases(), check_case, max(1, proof.costly_examples(max_examples) - len(EXAMPLES)),
                                explicit=EXAMPLES)
@@ -378,6 +391,9 @@ THEOREM = proof.theorem(
     __name__, id="3.C6", title="Derivatives in the presence of visibility (Cell 6)",
     hypotheses=(proof.Hypothesis("regular", "grad G != 0 on each curve inside the pixel"),),
     examples_for=proof.costly_examples,
+    # in 15 tests under every profile: the first holds the six pinned cases (about 8 s under ci), the others
+    # 7 drawn examples each under ci
+    parts=15,
     findings=("The seed's Cell 6 shows finite differences of point samples, whose 'fringes' along the shadow "
               "boundary are the Dirac part seen through a step: a point-sampled difference is 0 or [I] / (2 h) at a "
               "boundary pixel, never the derivative of the filtered image; here the Dirac part is computed as a "

@@ -19,6 +19,20 @@ EXAMPLES = {"dev": 100, "ci": 1_000, "deep": 100_000}
 #: the parts each theorem's property check is split into (tests/theorems/test_registry.py), each a test of its
 #: own with its own seed, so that pytest-xdist spreads one check over every worker (and machine) it has
 SHARDS = {"dev": 1, "ci": 1, "deep": 8}
+
+
+def parts(theorem: Any, profile: str) -> int:
+    """The tests a theorem's property check is split into under a profile: the profile's SHARDS, or more where the
+    theorem asks for more (``Theorem.parts``: a check of costly examples)."""
+    return max(SHARDS.get(profile, 1), getattr(theorem, "parts", 1))
+
+
+def part_ids(theorem: Any, profile: str) -> list[str]:
+    """The test ids of those parts: the theorem's id alone for a whole check, else ``<id>-part<k>of<m>``."""
+    m = parts(theorem, profile)
+    return [theorem.id] if m == 1 else [f"{theorem.id}-part{k + 1}of{m}" for k in range(m)]
+
+
 _COMMON: dict[str, Any] = dict(deadline=None, suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
 
 

@@ -168,6 +168,9 @@ class Theorem:
     examples_for: Callable[[int], int] = lambda n: n
     #: a negative control for every proof step (:class:`Control`)
     controls: Callable[[], list[Control]] = list
+    #: the tests its property check is split into under every profile, at least (:func:`theorems.profiles.parts`):
+    #: a check of costly examples, so that pytest-xdist spreads it and no one test runs for minutes
+    parts: int = 1
 
     def necessity(self) -> list[Necessity]:
         """For each hypothesis, the counterexample Hypothesis finds once it is dropped."""
@@ -248,10 +251,10 @@ def count_decided(stages: Mapping[str, int]) -> None:
 
 
 def costly_examples(max_examples: int) -> int:
-    """The draws of a property whose every example costs seconds (whole frames differentiated and integrated):
-    the square root of the profile's count, a third of it, at least 4; ci's 1,000 give 11, deep's 100,000 give
-    105, so that deep is 10 times ci rather than 100."""
-    return max(4, round(math.sqrt(max_examples) / 3))
+    """The draws of a property whose every example costs a second or so (whole frames differentiated and
+    integrated): ten thirds of the square root of the profile's count, at least 4; ci's 1,000 give 105, deep's
+    100,000 give 1,054, so that deep is 10 times ci rather than 100."""
+    return max(4, round(math.sqrt(max_examples) * 10 / 3))
 
 
 def run_steps(steps: list[Callable[[], ProofStep]]) -> ProofRecord:

@@ -345,10 +345,12 @@ class Curve:
 
 
 class _CurveFunction:
-    """A curve function G on the image plane with its gradient and theta-derivative (at fixed (u, v))."""
+    """A curve function G on the image plane with its gradient and theta-derivative (at fixed (u, v));
+    ``receiver``, for a shadow curve, is the sphere it lies on (traced only where that sphere is seen)."""
 
-    def __init__(self, kind, label, values, gradient):
+    def __init__(self, kind, label, values, gradient, receiver: int | None = None):
         self.kind, self.label, self.values, self.gradient = kind, label, values, gradient
+        self.receiver = receiver
 
 
 def _curve_functions(scene: Scene, p: Parameter, grid: float, visible) -> list[_CurveFunction]:
@@ -415,7 +417,7 @@ def _shadow_function(scene, p, grid, k, l, j, visible) -> _CurveFunction:
         return sign * value, sign * pick[0], sign * pick[1], sign * g_theta
 
     return _CurveFunction("shadow", f"{scene.light_name(l)}: {scene.spheres[j].name} on {scene.spheres[k].name}",
-                          values, gradient)
+                          values, gradient, receiver=k)
 
 
 #: the largest frame :func:`derivative` takes (512 x 512: the curves are traced on OVERSAMPLE^2 sub-samples per
@@ -467,10 +469,79 @@ def trace_curves(scene: Scene, p: Parameter, width: int, height: int, oversample
     for fn in _curve_functions(scene, p, grid, visible):
         with np.errstate(invalid="ignore"):
             sampled = fn.values(gx, gy)
-        for line in _trace(sampled):
-            pixel_line = (line - 1.0 + 0.5) / oversample - 0.5  # contourpy's (column, row) from the grid's corner
-            curves.append(_weigh(scene, fn, pixel_line, xs[0], ys[0], hx, hy, width, height, oversample))
+        lines = [(line - 1.0 + 0.5) / oversample - 0.5 for line in _trace(sampled)]  # contourpy's (column, row)
+        # from the grid's corner, in pixels
+        ends = [(False, False)] * len(lines)
+        if fn.receiver is not None:
+            lines, ends = _to_the_edge(scene, fn, fn.receiver, lines, xs[0], ys[0], hx, hy, width, height, oversample)
+        for line, end in zip(lines, ends, strict=True):
+            curves.append(_weigh(scene, fn, line, xs[0], ys[0], hx, hy, width, height, oversample, end))
     return [c for c in curves if c.points.size]
+
+
+#: A shadow curve is traced on the sub-samples where its receiver is seen, and its contour stops up to about a
+#: sub-sample short of where the receiver stops being seen (an occluding sphere's silhouette, or the receiver's
+#: own limb): that much of its length, and of the boundary part, would be lost at any oversampling (2e-2 of a
+#: pixel's total, where a small sphere's shadow on B meets its silhouette).  Each such end is carried along the
+#: curve onto that edge: the edge is searched EDGE_REACH sub-samples ahead, EDGE_SPLIT points a round for
+#: EDGE_ROUNDS rounds (to 16^-6 of the reach, 2.3e-8 of a pixel at 8 sub-samples).  The jump and the rate at a
+#: carried end are read EDGE_NUDGE of a pixel back along the curve, where the readings on either side of it
+#: (JUMP_OFFSET, 16 times over) no longer straddle the edge.
+EDGE_REACH, EDGE_SPLIT, EDGE_ROUNDS, EDGE_NUDGE = 3.0, 16, 6, 1e-4
+
+
+def _seen(scene: Scene, fn: _CurveFunction, receiver: int, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """Whether points are on a shadow curve's domain: its receiver is the surface seen there, and G is defined."""
+    with np.errstate(invalid="ignore", divide="ignore"):
+        g = fn.gradient(x, y)[0]
+    return np.isfinite(g) & (surface_of(shade(scene, x, y)[1], len(scene.spheres)) == receiver + 1)
+
+
+def _to_the_edge(scene: Scene, fn: _CurveFunction, receiver: int, lines: list[np.ndarray], x0, y0, hx, hy, width,
+                 height, oversample) -> tuple[list[np.ndarray], list[tuple[bool, bool]]]:
+    """The polylines (pixel coordinates) with each open end inside the frame carried along the curve onto the
+    edge of its domain (see EDGE_REACH), and for each line whether its first and last vertex were."""
+    starts = []  # (line, side, end, direction away from the line)
+    for n, line in enumerate(lines):
+        if len(line) < 2 or np.array_equal(line[0], line[-1]):  # a closed curve has no end
+            continue
+        for side, (p, q) in enumerate(((line[0], line[1]), (line[-1], line[-2]))):
+            inside = -0.5 <= p[0] <= width - 0.5 and -0.5 <= p[1] <= height - 0.5  # outside: cut at the frame
+            if inside and np.hypot(*(p - q)) > 0:
+                starts.append((n, side, p, (p - q) / np.hypot(*(p - q))))
+    flags = [[False, False] for _ in lines]
+    if not starts:
+        return lines, [(f[0], f[1]) for f in flags]
+    ends = np.array([s[2] for s in starts])
+    away = np.array([s[3] for s in starts])
+    reach = hx / oversample
+
+    def on_curve(s):  # the points s pixels ahead of each end, moved onto the curve: (x, y) in the image plane
+        pts = ends[:, None, :] + s[..., None] * away[:, None, :]
+        flat = pts.reshape(-1, 2)
+        return _onto(fn, x0 + flat[:, 0] * hx, y0 - flat[:, 1] * hy, np.full(len(flat), -1), reach)
+
+    lo = np.zeros(len(starts))
+    found = np.zeros(len(starts), dtype=bool)
+    step = EDGE_REACH / oversample
+    k = np.arange(1, EDGE_SPLIT + 1)
+    for r in range(EDGE_ROUNDS):
+        s = lo[:, None] + step * k / EDGE_SPLIT
+        seen = _seen(scene, fn, receiver, *on_curve(s)).reshape(s.shape)
+        first_out = np.where(seen.all(axis=1), EDGE_SPLIT, np.argmin(seen, axis=1))
+        if r == 0:  # the edge within reach: the contour stopped at it (elsewhere it stopped for its own reasons)
+            found = first_out < EDGE_SPLIT
+        lo = lo + step * first_out / EDGE_SPLIT
+        step /= EDGE_SPLIT
+    ex, ey = on_curve(lo[:, None])
+    out = list(lines)
+    for m, (n, side, _p, _d) in enumerate(starts):
+        if not (found[m] and lo[m] > 0):
+            continue
+        vertex = np.array([[(ex[m] - x0) / hx, (y0 - ey[m]) / hy]])
+        out[n] = np.concatenate([vertex, out[n]]) if side == 0 else np.concatenate([out[n], vertex])
+        flags[n][side] = True
+    return out, [(f[0], f[1]) for f in flags]
 
 
 #: Newton steps onto G = 0 (quadratic convergence: from 1e-3 of a pixel to below 1e-12 in 3)
@@ -494,20 +565,26 @@ def _onto(fn: _CurveFunction, x: np.ndarray, y: np.ndarray, fixed: np.ndarray,
     constant x (``fixed`` 0) or constant y (1) otherwise, so that a vertex on a pixel's edge stays on it.
     Where that fails (G's derivative along the edge vanishes: the curve is tangent to it) or moves the point
     farther than ``reach``, the point is moved along grad G instead."""
+    free = np.full(x.shape, -1)
+    gx_, gy_ = _newton(fn, x, y, free)
+    if np.array_equal(fixed, free):  # every point moves along grad G already
+        return gx_, gy_
     ex, ey = _newton(fn, x, y, fixed)
-    gx_, gy_ = _newton(fn, x, y, np.full(x.shape, -1))
     bad = ~(np.hypot(ex - x, ey - y) <= reach)
     return np.where(bad, gx_, ex), np.where(bad, gy_, ey)
 
 
 def _weigh(scene: Scene, fn: _CurveFunction, pix: np.ndarray, x0, y0, hx, hy, width, height,
-          oversample) -> Curve:
-    """The curve cut into pieces between consecutive vertices on it (pixel edges included): each piece's
-    length in pixels, its pixel, the jump and the rate at its midpoint, and its integral.
+          oversample, edges: tuple[bool, bool] = (False, False)) -> Curve:
+    """The curve cut into pieces between consecutive vertices on it (pixel edges and junctions included): each
+    piece's length in pixels, its pixel, the jump and the rate at its midpoint, and its integral.  ``edges``:
+    whether the first and the last vertex lie on the edge of the curve's domain (:func:`_to_the_edge`).
 
     Every vertex of contourpy's polyline is moved onto the curve, those where
     it crosses a pixel's edge along that edge (so a pixel receives exactly its
-    own stretch of the curve); each piece's length is the Richardson
+    own stretch of the curve); the curve is also cut where the chambers on its
+    two sides change along it (:func:`_split_at_junctions`), so that the jump
+    is smooth along every piece; each piece's length is the Richardson
     extrapolation of its chord and its two half-chords through the midpoint
     (also on the curve), which leaves O(kappa^4 L^5) of an arc of curvature
     kappa and length L.
@@ -516,13 +593,18 @@ def _weigh(scene: Scene, fn: _CurveFunction, pix: np.ndarray, x0, y0, hx, hy, wi
     keep = (pts[:, 0] >= -0.5) & (pts[:, 0] <= width - 0.5) & (pts[:, 1] >= -0.5) & (pts[:, 1] <= height - 0.5)
     reach = hx / oversample  # a vertex is within a fraction of a sub-sample of the curve
     vx, vy = _onto(fn, x0 + pts[:, 0] * hx, y0 - pts[:, 1] * hy, fixed, reach)
+    toward = np.zeros(len(vx), dtype=np.int64)  # where the integrand is read at a vertex: 0 there; -1 or 1 a
+    if len(vx) > 1:  # little way towards the previous or the next vertex (a vertex on an edge of its domain)
+        toward[0], toward[-1] = (1 if edges[0] else 0), (-1 if edges[1] else 0)
+    pts, keep, vx, vy, toward = _split_at_junctions(scene, fn, pts, keep, vx, vy, toward, x0, y0, hx, hy, reach)
     centre = 0.5 * (pts[1:] + pts[:-1])  # on the polyline, inside the piece's pixel
     # the midpoint of the arc between the vertices on the curve: their chord's midpoint moved along the normal
     mx, my = _onto(fn, 0.5 * (vx[1:] + vx[:-1]), 0.5 * (vy[1:] + vy[:-1]), np.full(len(centre), -1), reach)
     chord = np.hypot((vx[1:] - vx[:-1]) / hx, (vy[1:] - vy[:-1]) / hy)
     halves = np.hypot((mx - vx[:-1]) / hx, (my - vy[:-1]) / hy) + np.hypot((vx[1:] - mx) / hx, (vy[1:] - my) / hy)
     length = halves + (halves - chord) / 3.0
-    jump, rate = _integrand(scene, fn, np.concatenate([mx, vx]), np.concatenate([my, vy]), hx)
+    ax, ay = _read_at(fn, vx, vy, toward, chord, reach)
+    jump, rate = _integrand(scene, fn, np.concatenate([mx, ax]), np.concatenate([my, ay]), hx)
     n = len(mx)
     w = jump * rate[:, None]  # (I_+ - I_-) G_theta / |grad G| at the midpoints, then at the vertices
     # Simpson's rule along each piece (its error O(L^5), where the midpoint rule's O(L^3) summed to 1e-4 of a
@@ -530,12 +612,83 @@ def _weigh(scene: Scene, fn: _CurveFunction, pix: np.ndarray, x0, y0, hx, hy, wi
     integral = (w[n:-1] + 4.0 * w[:n] + w[n + 1:]) / 6.0 * length[:, None]
     jump, rate = jump[:n], rate[:n]
     col, row = (mx - x0) / hx, (y0 - my) / hy
-    # a piece inside the frame (both its ends are), whose points all reached the curve
-    ok = keep[1:] & keep[:-1] & np.isfinite(integral).all(axis=1)
+    # a piece inside the frame (both its ends are), whose points all reached the curve, and not the sliver
+    # between the two sides of a junction
+    gap = (toward[:-1] == -1) & (toward[1:] == 1)
+    ok = keep[1:] & keep[:-1] & np.isfinite(integral).all(axis=1) & ~gap
     pixel = np.clip(np.floor(centre + 0.5).astype(np.int64), 0, [width - 1, height - 1])  # a piece along the
     # frame's last edge belongs to the last pixel
     return Curve(fn.kind, fn.label, np.stack([col, row], axis=1)[ok], jump[ok], rate[ok], length[ok], pixel[ok],
                  integral[ok])
+
+
+def _read_at(fn: _CurveFunction, vx, vy, toward, chord, reach) -> tuple[np.ndarray, np.ndarray]:
+    """Where the integrand is read at each vertex: the vertex, or where ``toward`` says, EDGE_NUDGE of a pixel
+    (at most half the piece) along the curve towards the previous (-1) or the next (1) vertex."""
+    ax, ay = vx.copy(), vy.copy()
+    at = np.flatnonzero(toward)
+    if at.size:
+        other = at + toward[at]
+        piece = np.minimum(at, other)
+        f = np.minimum(EDGE_NUDGE, 0.5 * chord[piece]) / np.maximum(chord[piece], np.finfo(float).tiny)
+        ax[at], ay[at] = _onto(fn, vx[at] + f * (vx[other] - vx[at]), vy[at] + f * (vy[other] - vy[at]),
+                               np.full(at.size, -1), reach)
+    return ax, ay
+
+
+def _beside(scene: Scene, fn: _CurveFunction, x: np.ndarray, y: np.ndarray, hx: float) -> np.ndarray:
+    """The chamber codes on the two sides of the curve at points on it, where the jump is read first
+    (JUMP_OFFSET of a pixel along the normal), (n, 2)."""
+    with np.errstate(invalid="ignore", divide="ignore"):
+        _g, gxv, gyv, _gt = fn.gradient(x, y)
+        norm = np.hypot(gxv, gyv)
+        nx, ny = np.nan_to_num(gxv / norm), np.nan_to_num(gyv / norm)
+    d = JUMP_OFFSET * hx
+    return np.stack([shade_points(scene, x + d * nx, y + d * ny)[1], shade_points(scene, x - d * nx, y - d * ny)[1]],
+                    axis=1)
+
+
+#: the search of a piece whose two ends see other chambers on its sides, in rounds of EDGE_SPLIT points: to
+#: 16^-6 of the piece (a piece is at most about a sub-sample long: 1e-8 of a pixel at 8 sub-samples)
+JUNCTION_ROUNDS = 6
+
+
+def _split_at_junctions(scene: Scene, fn: _CurveFunction, pts, keep, vx, vy, toward, x0, y0, hx, hy, reach):
+    """The vertices with a junction added inside each piece whose ends see different chambers on its sides (a
+    silhouette passing behind another sphere, or where a shadow curve meets it; two shadow curves crossing):
+    there the jump changes along the curve, and Simpson's rule across the change would be off by a part of the
+    piece's length.  Each junction is found by searching the piece, on the curve, for where the chambers beside
+    it change (JUNCTION_ROUNDS), and becomes two vertices: one on either side of the change, each read a little
+    way into its own piece (``toward``), with a sliver between them (about 1e-8 of a pixel) that is dropped."""
+    if len(vx) < 2:
+        return pts, keep, vx, vy, toward
+    chord = np.hypot((vx[1:] - vx[:-1]) / hx, (vy[1:] - vy[:-1]) / hy)
+    sides = _beside(scene, fn, *_read_at(fn, vx, vy, toward, chord, reach), hx)  # where the integrand is read
+    finite = np.isfinite(vx) & np.isfinite(vy)
+    cut = np.flatnonzero((sides[:-1] != sides[1:]).any(axis=1) & keep[:-1] & keep[1:] & finite[:-1] & finite[1:])
+    if not cut.size:
+        return pts, keep, vx, vy, toward
+    ax, ay, bx, by = vx[cut], vy[cut], vx[cut + 1], vy[cut + 1]
+
+    def on_curve(lam):  # (m, K) fractions of each piece's chord, moved onto the curve
+        px = (ax[:, None] + lam * (bx - ax)[:, None]).ravel()
+        py = (ay[:, None] + lam * (by - ay)[:, None]).ravel()
+        return _onto(fn, px, py, np.full(px.size, -1), reach)
+
+    lo, hi = np.zeros(cut.size), np.ones(cut.size)
+    k = np.arange(1, EDGE_SPLIT) / EDGE_SPLIT
+    for _ in range(JUNCTION_ROUNDS):
+        lam = lo[:, None] + (hi - lo)[:, None] * k
+        px, py = on_curve(lam)
+        same = (_beside(scene, fn, px, py, hx).reshape(cut.size, -1, 2) == sides[cut][:, None, :]).all(axis=2)
+        first = np.where(same.all(axis=1), k.size, np.argmin(same, axis=1))  # the first point past the change
+        lo, hi = (lo + (hi - lo) * first / EDGE_SPLIT, lo + (hi - lo) * (first + 1) / EDGE_SPLIT)
+    sx, sy = on_curve(np.stack([lo, hi], axis=1))
+    sx, sy = sx.reshape(-1, 2), sy.reshape(-1, 2)
+    at = np.repeat(cut + 1, 2)  # both new vertices go between the piece's two ends
+    new_pts = np.stack([(sx.ravel() - x0) / hx, (y0 - sy.ravel()) / hy], axis=1)
+    return (np.insert(pts, at, new_pts, axis=0), np.insert(keep, at, True), np.insert(vx, at, sx.ravel()),
+            np.insert(vy, at, sy.ravel()), np.insert(toward, at, np.tile([-1, 1], cut.size)))
 
 
 def _integrand(scene: Scene, fn: _CurveFunction, x, y, hx) -> tuple[np.ndarray, np.ndarray]:

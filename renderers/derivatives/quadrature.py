@@ -371,6 +371,19 @@ def _explained(rounding: Rounding, nodes: dict[int, tuple[np.ndarray, np.ndarray
     return explained, np.where(explained, floor, 0.0)
 
 
+def _unconverged(diff: np.ndarray, parent: np.ndarray | None, stopped: np.ndarray) -> np.ndarray:
+    """Each piece's error estimate: its two orders' difference, and where the rule stopped it unconverged (its
+    depth or its budget) no less than its parent's, the whole interval it halved.
+
+    Near a singularity the rule cannot resolve, the two orders can agree by chance on a piece whose error is
+    larger: at its depth of 6 halvings, the derivative's pixel average at a pixel where a silhouette, a shadow
+    and a highlight meet differed from the value at 12 by 1.8e-3 where the pieces' differences summed to
+    2.3e-4.  A halving that has not converged is taken to have gained nothing on its parent."""
+    if parent is None or not stopped.any():
+        return diff
+    return np.where(stopped[:, None], np.maximum(diff, parent), diff)
+
+
 def line_integrals(f: Integrand, x0: np.ndarray, x1: np.ndarray, ys: np.ndarray, atol: float,
                    depth_x: int = DEPTH_X, extra: np.ndarray | None = None,
                    chambers: Chambers | None = None,
@@ -397,6 +410,7 @@ def line_integrals(f: Integrand, x0: np.ndarray, x1: np.ndarray, ys: np.ndarray,
     width = x1 - x0
     out: np.ndarray | None = None
     err: np.ndarray | None = None
+    parent: np.ndarray | None = None  # each open piece's parent's two-order difference (after the first round)
     while a.size:
         q, nodes_of = {}, {}
         for n in (LOW, HIGH):
@@ -424,7 +438,8 @@ def line_integrals(f: Integrand, x0: np.ndarray, x1: np.ndarray, ys: np.ndarray,
         if 2 * int((~done).sum()) > MAX_PIECES:
             done[:] = True
         np.add.at(out, owner[done], q[HIGH][done])
-        np.add.at(err, owner[done], diff[done] + 2.0 * noise[done, None])
+        np.add.at(err, owner[done], _unconverged(diff, parent, over & done)[done] + 2.0 * noise[done, None])
+        parent = np.tile(diff[~done], (2, 1))
         a, b, owner, depth = a[~done], b[~done], owner[~done], depth[~done]
         mid = 0.5 * (a + b)
         a, b = np.concatenate([a, mid]), np.concatenate([mid, b])
@@ -449,6 +464,7 @@ def box_averages(f: Integrand, x0: np.ndarray, x1: np.ndarray, y0: np.ndarray, y
     depth = np.zeros(len(a), np.int64)
     out: np.ndarray | None = None
     err: np.ndarray | None = None
+    parent: np.ndarray | None = None
     while boxes.size:
         mid, half = 0.5 * (a + b), 0.5 * (b - a)
         ys = [(mid[:, None] + half[:, None] * _GX[n][None, :]).ravel() for n in (LOW_Y, HIGH_Y)]
@@ -465,11 +481,13 @@ def box_averages(f: Integrand, x0: np.ndarray, x1: np.ndarray, y0: np.ndarray, y
         if out is None or err is None:
             out, err = np.zeros((len(x0), q_hi.shape[1])), np.zeros((len(x0), q_hi.shape[1]))
         diff = np.abs(q_hi - q_lo)
-        done = ~(diff.max(axis=1) > atol * 2.0 * share[:, 0]) | (depth >= depth_y)
+        over = diff.max(axis=1) > atol * 2.0 * share[:, 0]
+        done = ~over | (depth >= depth_y)
         if 2 * int((~done).sum()) * (LOW_Y + HIGH_Y) * SEARCH > MAX_PIECES:  # the next round's scan, bounded
             done[:] = True
         np.add.at(out, boxes[done], q_hi[done])
-        np.add.at(err, boxes[done], (diff + e_hi)[done])
+        np.add.at(err, boxes[done], (_unconverged(diff, parent, over & done) + e_hi)[done])
+        parent = np.tile(diff[~done], (2, 1))
         boxes, a, b, depth = boxes[~done], a[~done], b[~done], depth[~done]
         c = 0.5 * (a + b)
         boxes, a, b, depth = np.tile(boxes, 2), np.concatenate([a, c]), np.concatenate([c, b]), np.tile(depth + 1, 2)

@@ -30,7 +30,7 @@ import tomllib
 from dataclasses import dataclass, replace
 from pathlib import Path
 
-from theorems import READING_ORDER
+from theorems import READING_ORDER, profiles
 
 ROOT = Path(__file__).resolve().parents[2]
 #: the argued equivalent mutants (file, line text, index, why), read by :func:`equivalents`
@@ -120,8 +120,9 @@ def tests_for(path: str, root: Path = ROOT) -> tuple[str, ...]:
     if path in CORE:
         return CORE[path]
     name = Path(path).stem
-    theorem_id = importlib.import_module(f"theorems.{name}").THEOREM.id
-    ids = [f"tests/theorems/test_registry.py::{t}[{theorem_id}]" for t in REGISTRY_TESTS]
+    theorem = importlib.import_module(f"theorems.{name}").THEOREM
+    ids = [f"tests/theorems/test_registry.py::{t}[{part}]" for t in REGISTRY_TESTS
+           for part in (profiles.part_ids(theorem, "ci") if t == "test_property" else [theorem.id])]
     ids.append(f"tests/theorems/test_registry.py::test_every_registered_module_is_complete[theorems.{name}]")
     own = root / "tests" / "theorems" / f"test_{name}.py"
     return (*ids, *([f"tests/theorems/{own.name}"] if own.exists() else []))

@@ -104,3 +104,83 @@ def test_the_steps_keep_the_moved_scene_admissible_where_a_tenth_of_a_percent_of
     assert h < unhalved and derivatives.moved(scene, parameter, v + 4 * h).violations()  # halved only as needed
     deriv = derivatives.derivative(scene, parameter, boundary_transport.SIZE)
     assert boundary_transport.check_swept(case, deriv, h)[0]
+
+
+#: the deep profile's scene where a small A, 8e-4 above B, casts its shadow on B right up to its own silhouette: the
+#: shadow curve, traced where B is seen, stopped about a sub-sample short of that silhouette, and the silhouette's
+#: jump changes where the shadow meets it; the total at the junction's pixel was 2e-2 off, against a tolerance of
+#: 5e-4 (boundary_transport's check (c))
+SHADOW_MEETING_A_SILHOUETTE = boundary_transport.Case(Scene(
+    e=0.038570462586314115,
+    spheres=(Sphere("A", (0.0016001484483456271, -0.0013937496105552467, -1.8799294300403368e-118),
+                    0.0016017501985441712, (0.18033091810891747, 0.2766372757663194, 0.9940488565185226)),
+             Sphere("B", (-0.011158398453170815, -1.7771092040473395e-235, -0.8158057815311212), 0.8134051592589039,
+                    (6.352416690467625e-180, 0.15406811956792524, 0.3333333333333333))),
+    lights=(Light((-0.023402781809808454, -0.023402781809808454, 0.061513657366352115),
+                  (0.3333333333333333, 0.3320997355482525, 0.7321740244305047), "L1"),),
+    shading=Shading((0.0, 0.6669579314097884, 0.0), 1.8254173062801806e-161, 0.0, 0.8620928767264455, 32.0,
+                    "blinn")), "e")
+#: the deep profile's scene where the smooth part's average stops at its depth unconverged (A 2e-6 from B, twelve
+#: shadow curves): at pixel (18, 16) the rule's two orders agreed to 2.3e-4 where the average was 1.8e-3 off
+DEPTH_LIMITED_AVERAGE = boundary_transport.Case(Scene(
+    e=0.01807073402525953,
+    spheres=(Sphere("A", (2.0961388764417368e-05, -3.259941156431666e-05, -0.014563741290440085),
+                    9.431224608118217e-05, (0.6194076069825006, 0.03587973403723211, 3.9098222005662864e-70)),
+             Sphere("B", (0.0, -0.00038232023720783867, -0.03272741577230843), 0.01807073402525953,
+                    (0.9356811821333268, 0.6349469793363357, 0.04199839961743224))),
+    lights=(Light((0.024092394503907613, -0.02170113220515335, 0.022519883894128852),
+                  (5.149426116379872e-284, 0.6342490526845427, 0.38959720486823823), "L1"),
+            Light((-0.000957088380974915, 0.0011768861786978014, 0.02205175629671595),
+                  (0.7218834275895009, 0.08154608012064936, 0.5494246685781964), "L2")),
+    shading=Shading((0.984875829303083, 0.847346373245065, 0.5), 0.9762869408267758, 0.3043136601555095,
+                    0.6597729695033819, 8.0, "phong")), "e")
+#: the deep profile's scene where a curve enters a boundary pixel within a few of the reference's steps: its pixel
+#: average is not smooth over them, the difference at h was 6.8e-6 off, and |f_h - f_2h| said 1.5e-6
+CURVE_WITHIN_THE_STEPS = boundary_transport.Case(Scene(
+    e=1.0,
+    spheres=(Sphere("A", (5.99858370545103e-48, -0.1668217679085068, 7.23309752311566e-258), 0.18135000974389412,
+                    (0.23728256148656973, 0.7139487032549735, 0.4100814632479982)),
+             Sphere("B", (-0.03137223634364145, 1.1461010341938236e-236, 0.5849493427822103), 0.20752532860889486,
+                    (0.6415773836453375, 0.6820083076649525, 0.8777438502051138))),
+    lights=(Light((0.0, -0.6228237609219693, 2.6077517030943174),
+                  (0.9989997609453523, 0.7108456500348298, 0.8192983687917226), "L1"),
+            Light((1.0610245365379758, 1.290162284530968, 3.151301173379558),
+                  (0.7433131239741072, 0.9693587049524974, 0.6349469793363357), "L2")),
+    shading=Shading((0.42496781752456225, 0.034074865606476, 1e-07), 0.9058624073138943, 0.2834112527249229,
+                    0.8579950553779347, 8.0, "blinn")), "e")
+
+
+def test_a_shadow_curve_is_traced_up_to_the_silhouette_that_hides_it():
+    case = SHADOW_MEETING_A_SILHOUETTE
+    norm, p, size = case.scene.normalized(), derivatives.parse(case.scene, "e"), boundary_transport.SIZE
+    lengths = [sum(c.lengths.sum() for c in derivatives.trace_curves(norm, p, size, size, oversample)
+                   if c.label == "L1: A on B") for oversample in (8, 16, 32)]
+    # to the silhouette at every oversampling: the contour alone was 0.627 pixels long at 8, 0.638 at 64
+    assert np.ptp(lengths) < 1e-6 * lengths[0], lengths
+    assert boundary_transport.check_case(case)[0]
+
+
+def test_an_average_stopped_at_its_depth_unconverged_says_so_in_its_error_estimate(monkeypatch):
+    case, pixel = DEPTH_LIMITED_AVERAGE, (18, 16)
+    d = derivatives.derivative(case.scene, case.parameter, boundary_transport.SIZE, pixels=[pixel])
+    monkeypatch.setattr(derivatives, "AVERAGE_DEPTH_X", 14)
+    monkeypatch.setattr(derivatives, "AVERAGE_DEPTH_Y", 12)
+    deeper = derivatives.derivative(case.scene, case.parameter, boundary_transport.SIZE, pixels=[pixel])
+    off = np.abs(d.total[pixel] - deeper.total[pixel]) - deeper.quadrature_error[pixel]
+    assert off.max() > 1e-3  # the depth does not reach the average here
+    assert (off <= d.quadrature_error[pixel]).all(), (off, d.quadrature_error[pixel])
+    monkeypatch.undo()
+    assert boundary_transport.check_case(case)[0]
+
+
+def test_the_reference_s_error_sees_a_curve_that_enters_the_pixel_within_its_steps():
+    case = CURVE_WITHIN_THE_STEPS
+    window = [(15, 19)]
+    deriv = derivatives.derivative(case.scene, case.parameter, boundary_transport.SIZE, pixels=window)
+    # the differences at h and 2h alone say the total is off: their Richardson estimate is fooled here
+    reference, tol = boundary_transport.transport_reference(case, deriv, window, both_ways=False)
+    assert (np.abs(deriv.total[15, 19] - reference[0]) > tol[0]).any()
+    # with h / 2 the estimate sees it, and the total is within it: the total is the differences' limit
+    reference, tol = boundary_transport.transport_reference(case, deriv, window)
+    assert (np.abs(deriv.total[15, 19] - reference[0]) <= tol[0]).all(), (deriv.total[15, 19], reference, tol)
+    assert boundary_transport.check_total(case, deriv, window)

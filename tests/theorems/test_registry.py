@@ -31,7 +31,7 @@ CATALOGUE = Path(__file__).resolve().parents[2] / "docs" / "theorems.md"
 DOCUMENTED = [t for t in THEOREMS if theorem_doc.documented_here(t)]
 #: theorems whose ci examples include no hard case, and why
 NO_HARD_CASE_IN_CI = {
-    "3.C6": "its hard cases are pixels whose derivative its check cannot decide; ci's 11 frames have none",
+    "3.C6": "its hard cases are pixels whose derivative its check cannot decide; ci's 105 frames have none",
 }
 
 
@@ -112,18 +112,19 @@ def _line(module: str, n: int) -> str:
     return Path(importlib.import_module(module).__file__).read_text().split("\n")[n - 1].strip()
 
 
-#: the parts of each property check, one test each (``deep``: 8, spread over the workers; otherwise 1, the whole)
-SHARDS = profiles.SHARDS.get(settings.get_current_profile_name(), 1)
-PARTS = [pytest.param(t, k, id=t.id if SHARDS == 1 else f"{t.id}-part{k + 1}of{SHARDS}")
-         for t in THEOREMS for k in range(SHARDS)]
+#: the parts of each property check, one test each (``deep``: 8, spread over the workers; otherwise 1, the whole;
+#: more for a theorem whose examples are costly: profiles.parts)
+PROFILE = settings.get_current_profile_name()
+PARTS = [pytest.param(t, k, id=part_id) for t in THEOREMS for k, part_id in enumerate(profiles.part_ids(t, PROFILE))]
 
 
 @pytest.mark.parametrize(("theorem", "part"), PARTS)
 def test_property(theorem, part):
     n = settings.default.max_examples
-    evidence = theorem.check(n, shard=None if SHARDS == 1 else (part, SHARDS))
+    m = profiles.parts(theorem, PROFILE)
+    evidence = theorem.check(n, shard=None if m == 1 else (part, m))
     assert evidence.failures == 0, f"{evidence.failures} failures; first: {evidence.failure_example}"
-    assert evidence.examples >= math.ceil(theorem.examples_for(n) / SHARDS)
+    assert evidence.examples >= math.ceil(theorem.examples_for(n) / m)
     # the hard cases are counted, and are some of the cases but not all: a count of none or of all says the
     # classification (nearly touching, grazing, past the exponent range, ...) is broken, not that there were none
     # (in the first part, which holds the pinned cases: a later part of a costly check may draw none)
