@@ -247,8 +247,8 @@ def transport_reference(case: Case, deriv: dv.Derivative, pixels: list[tuple[int
     richardson, integrated = np.abs(f_h - f_2h), e_h + e_2h
     if both_ways:
         # for a smooth average, f_h's error is |f_h - f_2h| / 3 and also 4 |f_h/2 - f_h| / 3: the larger is kept.
-        # Where a curve enters the pixel within a few steps the average is not smooth over them, and the two
-        # disagree (a drawn case: f_h was 6.8e-6 off, where |f_h - f_2h| was 1.5e-6)
+        # Where the steps are not yet in that asymptotic range the two disagree (a drawn case: f_h was 6.8e-6
+        # off, where |f_h - f_2h| was 1.5e-6, its error 4.5 times larger at 4h than at h)
         f_half, e_half = fd(h / 2)
         richardson, integrated = np.maximum(richardson, 4.0 * np.abs(f_half - f_h)), integrated + 4.0 * e_half
     finer = dv.boundary_part(case.scene, case.parameter, w, hh, oversample=2 * deriv.oversample)

@@ -134,8 +134,8 @@ DEPTH_LIMITED_AVERAGE = boundary_transport.Case(Scene(
                   (0.7218834275895009, 0.08154608012064936, 0.5494246685781964), "L2")),
     shading=Shading((0.984875829303083, 0.847346373245065, 0.5), 0.9762869408267758, 0.3043136601555095,
                     0.6597729695033819, 8.0, "phong")), "e")
-#: the deep profile's scene where a curve enters a boundary pixel within a few of the reference's steps: its pixel
-#: average is not smooth over them, the difference at h was 6.8e-6 off, and |f_h - f_2h| said 1.5e-6
+#: the deep profile's scene where the reference's steps are not in Richardson's range at a boundary pixel (their
+#: error 4.5 times larger at 4h than at h): the difference at h was 6.8e-6 off, and |f_h - f_2h| said 1.5e-6
 CURVE_WITHIN_THE_STEPS = boundary_transport.Case(Scene(
     e=1.0,
     spheres=(Sphere("A", (5.99858370545103e-48, -0.1668217679085068, 7.23309752311566e-258), 0.18135000974389412,
@@ -173,7 +173,7 @@ def test_an_average_stopped_at_its_depth_unconverged_says_so_in_its_error_estima
     assert boundary_transport.check_case(case)[0]
 
 
-def test_the_reference_s_error_sees_a_curve_that_enters_the_pixel_within_its_steps():
+def test_the_reference_s_error_sees_where_its_steps_are_not_in_richardson_s_range():
     case = CURVE_WITHIN_THE_STEPS
     window = [(15, 19)]
     deriv = derivatives.derivative(case.scene, case.parameter, boundary_transport.SIZE, pixels=window)
