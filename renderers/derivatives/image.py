@@ -24,7 +24,9 @@ computes:
   ``renderers/formulas/generated.py`` by the same code generator;
 * ``boundary``: the curve integral above, on the curves traced as zero
   contours of G (contourpy) on a grid ``oversample`` times finer than the
-  pixels, cut where they cross a pixel's edge; every vertex is moved onto the
+  pixels, a shadow curve's ends carried onto the edge of where its receiver
+  is seen, each curve cut where it crosses a pixel's edge and where the
+  chambers on its two sides change along it; every vertex is moved onto the
   curve by Newton's method (along the edge for a vertex on one), each piece
   integrated by Simpson's rule on its ends and its midpoint with its arc
   length extrapolated from chords, G_theta / |grad G| from the same generated
