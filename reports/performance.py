@@ -79,7 +79,11 @@ def _ratio(m: dict | None, num: str, den: str) -> dict | None:
 
 
 #: the targets: certified / naive on 10^6 generic cases, numeric / fused at N = 128
-PREDICATE_TARGET, SCALE_TARGET = "<= 1.2", ">= 50"
+PREDICATE_TARGET, SCALE_TARGET = "<= 1.1", ">= 50"
+#: one thread / every core on a lattice of 128 spheres and 4 lights at 1024^2 (tests/bench/test_bench_scale.py)
+THREADS_TARGET = ">= 1.8"
+#: Mitsuba 3 / the fused renderer at 1024^2, per scene of tests/bench/test_bench_scale.py's PEER_SCENES
+PEER_TARGETS = {"chapter": ">= 4", "grid-512": ">= 8"}
 
 
 def _target(q: dict | None, target: str) -> dict:
@@ -112,6 +116,19 @@ def claims(measures: dict) -> dict:
             "one_light_speedup": light,
             "one_light": timing.phrase(light, f"{backend}: dropping light 2 saves", f"{backend}: dropping light 2 costs"),
         }
+    for n in (128, 512):
+        m = measures.get(f"threads-grid-{n}")
+        cores = m.get("cores") if m else None
+        q = _ratio(m, "threads 1", f"threads {cores}") if cores and cores > 1 else None
+        out[f"threads_grid_{n}"] = {**(q or {}), "cores": cores, **(_target(q, THREADS_TARGET) if n == 128 else {}),
+                                    "sentence": timing.phrase(
+            q, f"on a lattice of {n}, K = 4, 1024^2, every core is faster than one thread by",
+            f"on a lattice of {n}, K = 4, 1024^2, every core is slower than one thread by")}
+    for name, target in PEER_TARGETS.items():
+        q = _ratio(measures.get(f"peer-1024-{name}"), "mitsuba", "fused")
+        out[f"peer_1024_{name}"] = {**(q or {}), **_target(q, target), "sentence": timing.phrase(
+            q, f"{name} at 1024^2: the fused renderer is faster than Mitsuba 3 by",
+            f"{name} at 1024^2: the fused renderer is slower than Mitsuba 3 by")}
     t = measures.get("scale-target")
     q = _ratio(t, "numeric", "fused")
     out["scale_target"] = {**(q or {}), **_target(q, SCALE_TARGET), "sentence": timing.phrase(

@@ -136,6 +136,15 @@ def performance_blocks(perf: dict) -> list[tuple]:
     if c["scale_target"].get("ratio") is not None:
         rows.append(["numeric / fused, ring N = 128, K = 4, 1024^2", _interval(c["scale_target"]),
                      _target_cell(c["scale_target"]), c["scale_target"]["sentence"]])
+    for n in (128, 512):
+        q = c.get(f"threads_grid_{n}")
+        if q and q.get("ratio") is not None:
+            rows.append([f"one thread / {q['cores']} threads, lattice N = {n}, K = 4, 1024^2", _interval(q),
+                         _target_cell(q) if "target" in q else "", q["sentence"]])
+    for name, label in (("chapter", "the chapter scene"), ("grid-512", "lattice N = 512, K = 4")):
+        q = c.get(f"peer_1024_{name}")
+        if q and q.get("ratio") is not None:
+            rows.append([f"Mitsuba 3 / fused, {label}, 1024^2", _interval(q), _target_cell(q), q["sentence"]])
     out.append(("table", ["ratio", "median [95% interval]", "target", "what it supports"], rows))
     for st in perf.get("startup", []):
         out.append(("p", f"A new process's first frame ({st['scene']}, 256^2): with a cold kernel cache "

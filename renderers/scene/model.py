@@ -31,8 +31,8 @@ import math
 import stat
 import tomllib
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field, replace
-from functools import lru_cache
+from dataclasses import dataclass, field, fields, replace
+from functools import cached_property, lru_cache
 from pathlib import Path
 from typing import Any
 
@@ -97,6 +97,20 @@ class Scene:
     lights: tuple[Light, ...] = ()
     shading: Shading = field(default_factory=Shading)
     effects: Effects = field(default_factory=Effects)
+
+    def __hash__(self) -> int:
+        return self._hash
+
+    @cached_property
+    def _hash(self) -> int:
+        """The hash a frozen dataclass gives, of the fields' tuple, made once: a scene of many spheres is hashed at
+        each cached stage of every render."""
+        return hash(tuple(getattr(self, f.name) for f in fields(self)))
+
+    def __getstate__(self) -> dict[str, Any]:
+        """The fields alone: what is made once a scene stays in its process (a string's hash differs between
+        processes)."""
+        return {f.name: getattr(self, f.name) for f in fields(self)}
 
     # -- construction ---------------------------------------------------------------
     @classmethod
@@ -218,6 +232,12 @@ class Scene:
         image of the scene itself, bit for bit, while no square under- or
         overflows (:func:`renderers.scene.assumptions.length_range` bounds the rest).
         """
+        return self._normalized
+
+    @cached_property
+    def _normalized(self) -> Scene:
+        """:meth:`normalized`, made once a scene (a scene never changes): frames of one scene share it, and with it
+        its cached hash and the renderers' caches keyed by it."""
         k = assumptions.normalizing_exponent(self)
         if k == 0:
             return self

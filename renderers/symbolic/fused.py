@@ -5,7 +5,7 @@ are its arguments, so no scene, size or cull ever compiles anything.  It
 calls the generated functions of ``renderers/formulas/generated.py`` (the text the
 numpy reference backend evaluates on arrays) and the certified filter's
 first stage :func:`renderers.predicates.shadow.stage1`, so both backends evaluate the
-same operations.  Per tile:
+same operations.  A tile with no candidate surface is background, stored at once.  Per other tile:
 
 1. every pixel tries the tile's candidate surfaces nearest-first (Theorem
    3.3c) and stops at the first hit, keeping t and sqrt(Delta);
@@ -83,12 +83,13 @@ def _light_pass(n_own, gx, gy, gt, gq, e, cx, cy, cz, r, lx, ly, lz, specular, m
         for b in range(n_own):
             mu[b] = gen.light_mu(gx[b], gy[b], e, gt[b], cx, cy, cz, r, lx, ly, lz)
             spec[b] = 0.0
+    # a channel a loop: a loop that writes one array and reads three vectorizes after fewer overlap checks
     for b in range(n_own):
-        dif = np.maximum(0.0, mu[b])
-        on = lit[b]
-        c0[b] = c0[b] + (lc0 * (km0 * dif + ks * spec[b]) if on else 0.0)
-        c1[b] = c1[b] + (lc1 * (km1 * dif + ks * spec[b]) if on else 0.0)
-        c2[b] = c2[b] + (lc2 * (km2 * dif + ks * spec[b]) if on else 0.0)
+        c0[b] = c0[b] + (lc0 * (km0 * np.maximum(0.0, mu[b]) + ks * spec[b]) if lit[b] else 0.0)
+    for b in range(n_own):
+        c1[b] = c1[b] + (lc1 * (km1 * np.maximum(0.0, mu[b]) + ks * spec[b]) if lit[b] else 0.0)
+    for b in range(n_own):
+        c2[b] = c2[b] + (lc2 * (km2 * np.maximum(0.0, mu[b]) + ks * spec[b]) if lit[b] else 0.0)
 
 
 #: the shadow tests the kernel runs, by the code it takes (renderers.predicates.shadow.METHODS)
@@ -122,6 +123,16 @@ def _kernel(t0, t1, predicate, xs, ys, size, nx, surface_ptr, surfaces, shadow_p
         i0, j0 = tx * size, ty * size
         w, h = min(i0 + size, width) - i0, min(j0 + size, height) - j0
         npx = w * h
+        if surface_ptr[t] == surface_ptr[t + 1]:  # no candidate surface: every pixel is background
+            for jj in range(h):
+                row_i, row_c, row_f = image[j0 + jj, i0:i0 + w], code[j0 + jj, i0:i0 + w], flag[j0 + jj, i0:i0 + w]
+                for ii in range(w):
+                    row_i[ii, 0] = 0.0
+                    row_i[ii, 1] = 0.0
+                    row_i[ii, 2] = 0.0
+                    row_c[ii] = 0
+                    row_f[ii] = False
+            continue
         for jj in range(h):
             for ii in range(w):
                 a = jj * w + ii
@@ -209,15 +220,17 @@ def _kernel(t0, t1, predicate, xs, ys, size, nx, surface_ptr, surfaces, shadow_p
                 r0[a], r1[a], r2[a] = c0[b], c1[b], c2[b]
                 cd[a] |= bits
                 und[a] = undb[b]
-        # 3. store
+        # 3. store, a row of the tile at a time (views of the frame's rows: no index arithmetic per pixel)
         for jj in range(h):
+            row_i, row_c, row_f = image[j0 + jj, i0:i0 + w], code[j0 + jj, i0:i0 + w], flag[j0 + jj, i0:i0 + w]
+            base = jj * w
             for ii in range(w):
-                a = jj * w + ii
-                image[j0 + jj, i0 + ii, 0] = min(max(r0[a], 0.0), 1.0)
-                image[j0 + jj, i0 + ii, 1] = min(max(r1[a], 0.0), 1.0)
-                image[j0 + jj, i0 + ii, 2] = min(max(r2[a], 0.0), 1.0)
-                code[j0 + jj, i0 + ii] = cd[a]
-                flag[j0 + jj, i0 + ii] = und[a]
+                a = base + ii
+                row_i[ii, 0] = min(max(r0[a], 0.0), 1.0)
+                row_i[ii, 1] = min(max(r1[a], 0.0), 1.0)
+                row_i[ii, 2] = min(max(r2[a], 0.0), 1.0)
+                row_c[ii] = cd[a]
+                row_f[ii] = und[a]
     counts[0] += hit_tests
     counts[1] += shadow_tests
 

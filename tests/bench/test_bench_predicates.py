@@ -1,6 +1,6 @@
 """Every Shadow Predicate formulation on 10^6 generic cases, interleaved (measure "predicate").
 
-The target "certified <= 1.2 x naive" is a paired ratio of these rounds with
+The target "certified <= 1.1 x naive" is a paired ratio of these rounds with
 its bootstrap interval (``symrender report``); it is never asserted as a time.
 """
 

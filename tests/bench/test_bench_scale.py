@@ -5,7 +5,9 @@
   fitted growth exponent in N is not a drift of the machine;
 * numpy numeric on the ring where it finishes in reasonable time (N <= 128, K <= 4);
 * the scale target, fused against numeric at N = 128, K = 4 and 1024^2 (measure "scale-target");
-* Mitsuba 3 on the same rings when it is installed (the extra ``peers``).
+* Mitsuba 3 on the same rings when it is installed (the extra ``peers``), and against the fused renderer at
+  1024^2 on the chapter scene and a lattice of 512 spheres (measure "peer-1024-<scene>");
+* one thread against every core on lattices of 128 and 512 spheres at 1024^2 (measure "threads-grid-<n>").
 """
 
 from __future__ import annotations
@@ -14,7 +16,7 @@ from functools import partial
 
 import pytest
 
-from renderers import render
+from renderers import Scene, render
 from renderers.scene import layouts
 from reports import peers
 from tests.bench._interleave import interleaved
@@ -61,6 +63,21 @@ def test_mitsuba_on_the_same_rings(benchmark, k):
         variants[f"mitsuba {n}"] = peers.renderer(layouts.ring(n, k), SIZE)
     interleaved(benchmark, variants, rounds=rounds(8), measure=f"scale-peer-ring-{k}", layout="ring", lights=k,
                 spheres=list(NS), size=SIZE, peer=f"Mitsuba 3 ({peers.VARIANT})")
+
+
+#: the scenes the fused renderer is timed against Mitsuba 3 on at 1024^2 (measure "peer-1024-<name>")
+PEER_SCENES = {"chapter": Scene.default, "grid-512": partial(layouts.grid, 512, 4)}
+
+
+@pytest.mark.parametrize("name", PEER_SCENES)
+def test_mitsuba_against_the_fused_renderer_at_1024(benchmark, name):
+    if peers.mitsuba() is None:
+        pytest.skip(peers.why_not())
+    scene = PEER_SCENES[name]()
+    variants = {"mitsuba": peers.renderer(scene, 1024),
+                "fused": partial(render, scene, 1024, method="symbolic")}
+    interleaved(benchmark, variants, rounds=rounds(7), measure=f"peer-1024-{name}", size=1024,
+                peer=f"Mitsuba 3 ({peers.VARIANT})")
 
 
 @pytest.mark.parametrize("layout, n", [("grid", 128), ("grid", 512)])

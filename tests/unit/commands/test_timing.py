@@ -97,13 +97,18 @@ def test_the_report_table_gives_each_target_the_verdict_of_its_own_interval():
     naive = list(1e-3 * (1 + 0.01 * rng.random(20)))
     fused = list(1e-2 * (1 + 0.01 * rng.random(20)))
     measures = {"predicate": {"seconds": {"naive": naive, "certified": [1.3 * t for t in naive]}},
-                "scale-target": {"seconds": {"fused": fused, "numeric": [60 * t for t in fused]}}}
+                "scale-target": {"seconds": {"fused": fused, "numeric": [60 * t for t in fused]}},
+                "threads-grid-128": {"cores": 2, "seconds": {"threads 1": [1.5 * t for t in fused], "threads 2": fused}},
+                "peer-1024-chapter": {"seconds": {"mitsuba": [5 * t for t in fused], "fused": fused}}}
     perf = {"benchmarks": {"ran": True}, "claims": performance.claims(measures), "load_before": {"1min": 0.1},
             "load_after": {"1min": 0.1}}
     table = next(b for b in render_doc.performance_blocks(perf) if b[0] == "table")
     cells = {row[0]: row[2] for row in table[2]}
-    assert cells["certified / naive, 10^6 generic cases"].startswith("<= 1.2: not met"), cells
+    assert cells["certified / naive, 10^6 generic cases"].startswith("<= 1.1: not met"), cells
     assert cells["numeric / fused, ring N = 128, K = 4, 1024^2"].startswith(">= 50: met"), cells
+    assert cells["one thread / 2 threads, lattice N = 128, K = 4, 1024^2"].startswith(">= 1.8: not met"), cells
+    assert cells["Mitsuba 3 / fused, the chapter scene, 1024^2"].startswith(">= 4: met"), cells
+    assert "Mitsuba 3 / fused, lattice N = 512, K = 4, 1024^2" not in cells, "a ratio not measured has no row"
 
 
 def test_a_share_whose_interval_reaches_zero_or_below_is_never_stated_as_a_fact():

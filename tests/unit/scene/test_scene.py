@@ -463,3 +463,22 @@ def test_a_scene_file_with_a_byte_order_mark_reads_as_the_same_file_without_it(t
     marked = tmp_path / "marked.toml"
     marked.write_bytes(b"\xef\xbb\xbf" + text)
     assert Scene.from_toml(marked) == Scene.default()
+
+
+def test_a_scene_is_normalized_and_hashed_once_and_sent_to_another_process_without_either():
+    import pickle
+    import subprocess
+    import sys
+
+    from renderers.scene import layouts
+
+    scene = layouts.grid(32, 2)
+    assert scene.normalized() is scene.normalized() and scene.normalized() != scene
+    assert hash(scene) == hash(replace(scene)) and replace(scene) == scene  # a fresh equal scene hashes alike
+    sent = pickle.dumps(scene)
+    assert sorted(pickle.loads(sent).__dict__) == ["e", "effects", "lights", "shading", "spheres"]
+    # a string's hash differs between processes: a hash made here would be wrong there
+    there = subprocess.run([sys.executable, "-c", "import pickle, sys\nfrom renderers.scene import layouts\n"
+                            "print(hash(pickle.loads(sys.stdin.buffer.read())) == hash(layouts.grid(32, 2)))"],
+                           input=sent, capture_output=True, check=True).stdout
+    assert there.strip() == b"True"
