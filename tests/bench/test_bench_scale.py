@@ -78,6 +78,9 @@ def test_mitsuba_against_the_fused_renderer_at_1024(benchmark, name):
                 "fused": partial(render, scene, 1024, method="symbolic")}
     interleaved(benchmark, variants, rounds=rounds(7), measure=f"peer-1024-{name}", size=1024,
                 peer=f"Mitsuba 3 ({peers.VARIANT})")
+    # like for like: both drew the whole 1024^2 frame of the scene
+    assert tuple(variants["mitsuba"]().shape)[:2] == (1024, 1024)
+    assert variants["fused"]().image.shape == (1024, 1024, 3)
 
 
 @pytest.mark.parametrize("layout, n", [("grid", 128), ("grid", 512)])
