@@ -116,9 +116,10 @@ def performance_blocks(perf: dict) -> list[tuple]:
     if not b.get("ran"):
         return [("p", f"Benchmarks not run: {b['reason']}"), ("p", load)]
     c = perf["claims"]
-    out: list[tuple] = [("p", "Every ratio is a median of pairs of rounds timed interleaved (A, B, A, B...) with a "
-                               "95% bootstrap interval; a claim is stated only when its interval is on one side of "
-                               "1. " + load)]
+    out: list[tuple] = [("p", "Every ratio is a median of pairs of rounds timed interleaved (A, B, A, B...), each "
+                               "round started once no other thread of the process was running (a peer's threads may "
+                               "spin on after its call returns), with a 95% bootstrap interval; a claim is stated only "
+                               "when its interval is on one side of 1. " + load)]
     rows = [["certified / naive, 10^6 generic cases", _interval(c["certified_over_naive"]),
              _target_cell(c["certified_over_naive"]), c["certified_over_naive"]["sentence"]]]
     for size in (256, 1024):
