@@ -6,7 +6,7 @@ import math
 import os
 from pathlib import Path
 
-from .memory import control_groups
+from .memory import control_groups, read_file
 
 
 def cpu_quota(proc: Path = Path("/proc/self/cgroup"), root: Path = Path("/sys/fs/cgroup")) -> float | None:
@@ -15,14 +15,14 @@ def cpu_quota(proc: Path = Path("/proc/self/cgroup"), root: Path = Path("/sys/fs
     for controllers, rel in control_groups(proc):
         try:
             if not controllers:  # v2: "max 100000" or "<quota> <period>"
-                quota, period = (root / rel / "cpu.max").read_text().split()
+                quota, period = read_file(root / rel / "cpu.max").split()
                 if quota == "max":
                     return None
                 return int(quota) / int(period)
             if "cpu" in controllers:  # v1
                 base = root / ",".join(controllers) / rel
-                quota_us = int((base / "cpu.cfs_quota_us").read_text())
-                period_us = int((base / "cpu.cfs_period_us").read_text())
+                quota_us = int(read_file(base / "cpu.cfs_quota_us"))
+                period_us = int(read_file(base / "cpu.cfs_period_us"))
                 return None if quota_us < 0 else quota_us / period_us
         except (OSError, ValueError):
             continue

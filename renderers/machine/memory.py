@@ -41,10 +41,23 @@ def rows_per_block(n: int) -> int:
     return max(1, PAIRS_PER_BLOCK // max(n, 1))
 
 
+def read_file(path: Path | str) -> str:
+    """A small file's text, read with two system calls: every render reads a few of ``/proc`` and the control
+    group's files, and ``Path.read_text`` costs several times as much there (its own objects and decoder)."""
+    fd = os.open(path, os.O_RDONLY)
+    try:
+        chunks = []
+        while chunk := os.read(fd, 1 << 16):
+            chunks.append(chunk)
+    finally:
+        os.close(fd)
+    return b"".join(chunks).decode()
+
+
 def control_groups(proc: Path = Path("/proc/self/cgroup")) -> list[tuple[list[str], str]]:
     """This process's control groups: (controllers, path) per line of ``proc``; controllers ``[]`` for cgroup v2."""
     try:
-        lines = proc.read_text().splitlines()
+        lines = read_file(proc).splitlines()
     except OSError:
         return []
     out = []
@@ -67,11 +80,11 @@ def cgroup_limit(proc: Path = Path("/proc/self/cgroup"), root: Path = Path("/sys
         else:
             continue
         try:
-            raw = limit.read_text().strip()
+            raw = read_file(limit).strip()
             if raw == "max":
                 return None
             cap = int(raw)
-            now = int(used.read_text().strip()) if used.exists() else 0
+            now = int(read_file(used).strip()) if used.exists() else 0
         except (OSError, ValueError):
             continue
         if cap >= 1 << 60:  # v1 writes "no limit" as a huge number
@@ -91,7 +104,7 @@ def address_space_left(status: Path = Path("/proc/self/status")) -> int | None:
     if soft == resource.RLIM_INFINITY or soft < 0:
         return None
     try:
-        found = re.search(r"^VmSize:\s+(\d+)\s+kB", status.read_text(), re.M)
+        found = re.search(r"^VmSize:\s+(\d+)\s+kB", read_file(status), re.M)
     except OSError:
         found = None
     size = int(found.group(1)) * 1024 if found else 0
@@ -102,13 +115,11 @@ def available_memory() -> int:
     """Bytes this process can get now: the machine's MemAvailable, within its control group's limit and RLIMIT_AS."""
     have = None
     try:
-        with open("/proc/meminfo") as fh:
-            for line in fh:
-                if line.startswith("MemAvailable:"):
-                    have = int(line.split()[1]) * 1024
-                    break
+        found = re.search(r"^MemAvailable:\s+(\d+)\s+kB", read_file("/proc/meminfo"), re.M)
     except OSError:
-        pass
+        found = None
+    if found:
+        have = int(found.group(1)) * 1024
     if have is None:
         try:
             have = os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")

@@ -118,6 +118,7 @@ def _kernel(t0, t1, predicate, xs, ys, size, nx, surface_ptr, surfaces, shadow_p
     n_lights = plan_lights.shape[0]
     hit_tests = 0
     shadow_tests = 0
+    flagged = 0
     for t in range(t0, t1):
         tx, ty = t % nx, t // nx
         i0, j0 = tx * size, ty * size
@@ -220,6 +221,7 @@ def _kernel(t0, t1, predicate, xs, ys, size, nx, surface_ptr, surfaces, shadow_p
                 r0[a], r1[a], r2[a] = c0[b], c1[b], c2[b]
                 cd[a] |= bits
                 und[a] = undb[b]
+                flagged += undb[b]
         # 3. store, a row of the tile at a time (views of the frame's rows: no index arithmetic per pixel)
         for jj in range(h):
             row_i, row_c, row_f = image[j0 + jj, i0:i0 + w], code[j0 + jj, i0:i0 + w], flag[j0 + jj, i0:i0 + w]
@@ -233,6 +235,7 @@ def _kernel(t0, t1, predicate, xs, ys, size, nx, surface_ptr, surfaces, shadow_p
                 row_f[ii] = und[a]
     counts[0] += hit_tests
     counts[1] += shadow_tests
+    counts[2] += flagged
 
 
 @jit
@@ -357,13 +360,13 @@ def render(arr, plan: Plan, tiles: Tiles, xs: np.ndarray, ys: np.ndarray, shadow
     compile_s = 0.0
     if not compiled():  # load or compile once, on a frame of one pixel with the argument types of the real call
         _kernel(0, 0, predicate, *args, np.empty((1, 1, 3)), np.empty((1, 1), np.int64), np.empty((1, 1), np.bool_),
-                np.zeros(2, np.int64))
+                np.zeros(3, np.int64))
         compile_s = time.perf_counter() - t0
     n = tiles.count
     pieces = 1 if threads <= 1 else min(n, 16 * threads)  # many chunks a thread: the tiles' costs differ
     chunks = np.linspace(0, n, pieces + 1).astype(np.int64) if n else np.zeros(1, np.int64)
     jobs = [(int(a), int(b)) for a, b in pairwise(chunks) if b > a]
-    counts = np.zeros((max(len(jobs), 1), 2), dtype=np.int64)
+    counts = np.zeros((max(len(jobs), 1), 3), dtype=np.int64)  # hit tests, shadow tests, pixels flagged
 
     def run(job):
         i, (a, b) = job
@@ -375,5 +378,6 @@ def render(arr, plan: Plan, tiles: Tiles, xs: np.ndarray, ys: np.ndarray, shadow
     else:
         list(_pool(threads).map(run, enumerate(jobs)))
     total = counts.sum(axis=0)
+    flagged = np.flatnonzero(flag.ravel()) if total[2] else np.zeros(0, dtype=np.intp)  # no scan of a frame none has
     return image, code, {"compile_seconds": compile_s, "surface_tests": int(total[0]),
-                         "shadow_tests": int(total[1]), "flagged": np.flatnonzero(flag.ravel())}
+                         "shadow_tests": int(total[1]), "flagged": flagged}

@@ -331,7 +331,21 @@ def _full_form(scene: Scene) -> tuple[SceneArrays, Plan]:
 
 @lru_cache(maxsize=16)
 def _cached_full_form(scene: Scene) -> tuple[SceneArrays, Plan]:
-    return SceneArrays.of(scene), analyse(scene, cull=False).plan
+    return _arrays(scene), analyse(scene, cull=False).plan
+
+
+def _arrays(scene: Scene) -> SceneArrays:
+    """The scene's arrays, once per scene (about 0.15 ms at 128 spheres): the frames and point calls of one scene
+    share them, and the kernels and the reference only read them."""
+    try:
+        return _cached_arrays(scene)
+    except TypeError:  # an unhashable scene
+        return SceneArrays.of(scene)
+
+
+@lru_cache(maxsize=16)
+def _cached_arrays(scene: Scene) -> SceneArrays:
+    return SceneArrays.of(scene)
 
 
 def _tiles(scene: Scene, cull: bool, width: int, height: int) -> Tiles:
@@ -394,7 +408,7 @@ def render_symbolic(scene: Scene, width: int, height: int, *, assembly: str = "s
         tiles = _tiles(scene, cull, width, height)
     else:
         tiles = build(scene, plan, width, height)
-    arr = SceneArrays.of(scene)
+    arr = _arrays(scene)
     xs, ys = pixel_centres(scene, width, height)
     options = {"assembly": assembly, "shadow": shadow, "cull": cull, "backend": chosen}
     if chosen == "fused":

@@ -25,7 +25,7 @@ from dataclasses import replace
 import mpmath
 import numpy as np
 import pytest
-from hypothesis import event, example, given, settings
+from hypothesis import event, example, find, given, settings
 from hypothesis import strategies as st
 
 from renderers import Light, Scene, Sphere, render
@@ -40,7 +40,7 @@ from renderers.symbolic.renderer import SHADOW_TESTS
 from renderers.symbolic.tiles import TILE, _rect_balls, build, silhouette_boxes
 from renderers.symbolic.tiles import _filter as tile_filter
 from tests._budget import examples
-from theorems.inputs.scenes import crowds, scenes
+from theorems.inputs.scenes import crowds, scenes, shadow_pixel_scenes
 
 
 def assert_culled_equals_full(scene, size=24):
@@ -345,6 +345,25 @@ def test_the_fused_backend_equals_the_numpy_path_on_the_shipped_scenes():
          True, "roots")  # a frame in which no tile lists a surface: the reference indexed an empty list
 def test_the_fused_backend_equals_the_numpy_path_on_random_scenes_with_every_shadow_test(scene, cull, predicate):
     assert_fused_equals_numpy(scene, 16, cull, predicate)
+
+
+@settings(max_examples=examples(0.05))
+@given(shadow_pixel_scenes(), st.booleans())
+def test_the_fused_backend_equals_the_numpy_path_where_a_shadow_segment_grazes_its_blocker(bp, cull):
+    frame = render(bp.scene, bp.width, bp.height, method="symbolic", backend="fused", cull=cull)
+    event(f"pixels the tile kernel's first stage left to the reference: {frame.stats['reference_pixels']}")
+    assert_fused_equals_numpy(bp.scene, bp.width, cull)
+
+
+def test_a_pixel_the_tile_kernel_cannot_decide_is_flagged_and_decided_by_the_reference():
+    # the flagged path must really run (a seeded search for a frame with a pixel the first stage leaves open),
+    # and the frame it gives is the reference's
+    bp = find(shadow_pixel_scenes(), lambda c: render(c.scene, c.width, c.height).stats["reference_pixels"] > 0,
+              settings=settings(database=None, derandomize=True, max_examples=100))
+    frame = render(bp.scene, bp.width, bp.height, method="symbolic", backend="fused")
+    open_ = frame.stats["reference_pixels"]
+    assert 0 < open_ < bp.width * bp.height
+    assert_fused_equals_numpy(bp.scene, bp.width)
 
 
 def _cone_gap_scene(gap: float) -> tuple[Scene, float]:
