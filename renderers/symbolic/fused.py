@@ -67,22 +67,28 @@ def _powers(n_own, cosines, spec, ns):
             spec[b] = algebra.specular_power(cosines[b], ns)
 
 
+#: which light terms :func:`_terms` evaluates: the shading model's (mu, specular cosine), or mu alone
+BLINN, PHONG, MU_ONLY = 0, 1, 2
+
+
 @jit(inline="always")
-def _light_pass(n_own, gx, gy, gt, gq, e, cx, cy, cz, r, lx, ly, lz, specular, model, ns, lit, km0, km1, km2,
-                lc0, lc1, lc2, ks, mu, cosines, spec, c0, c1, c2):
-    """Add one light's terms where it is lit: c += lit ? c_l ((kd m) max(0, mu) + ks spec) : 0 (branch-free)."""
-    if specular and model == 0:
+def _terms(n_own, gx, gy, gt, gq, e, cx, cy, cz, r, lx, ly, lz, which, mu, cosines):
+    """One light's generated terms at the owned points: (mu, cosine) by ``light_terms_blinn`` or
+    ``light_terms_phong``, or mu alone by ``light_mu`` (``cosines`` untouched)."""
+    if which == BLINN:
         for b in range(n_own):
             mu[b], cosines[b] = gen.light_terms_blinn(gx[b], gy[b], e, gt[b], gq[b], cx, cy, cz, r, lx, ly, lz)
-        _powers(n_own, cosines, spec, ns)
-    elif specular:
+    elif which == PHONG:
         for b in range(n_own):
             mu[b], cosines[b] = gen.light_terms_phong(gx[b], gy[b], e, gt[b], gq[b], cx, cy, cz, r, lx, ly, lz)
-        _powers(n_own, cosines, spec, ns)
     else:
         for b in range(n_own):
             mu[b] = gen.light_mu(gx[b], gy[b], e, gt[b], cx, cy, cz, r, lx, ly, lz)
-            spec[b] = 0.0
+
+
+@jit(inline="always")
+def _add_light(n_own, lit, km0, km1, km2, lc0, lc1, lc2, ks, mu, spec, c0, c1, c2):
+    """c += lit ? c_l ((kd m) max(0, mu) + ks spec) : 0, branch-free."""
     # a channel a loop: a loop that writes one array and reads three vectorizes after fewer overlap checks
     for b in range(n_own):
         c0[b] = c0[b] + (lc0 * (km0 * np.maximum(0.0, mu[b]) + ks * spec[b]) if lit[b] else 0.0)
@@ -90,6 +96,76 @@ def _light_pass(n_own, gx, gy, gt, gq, e, cx, cy, cz, r, lx, ly, lz, specular, m
         c1[b] = c1[b] + (lc1 * (km1 * np.maximum(0.0, mu[b]) + ks * spec[b]) if lit[b] else 0.0)
     for b in range(n_own):
         c2[b] = c2[b] + (lc2 * (km2 * np.maximum(0.0, mu[b]) + ks * spec[b]) if lit[b] else 0.0)
+
+
+@jit(inline="always")
+def _light_pass(n_own, gx, gy, gt, gq, e, cx, cy, cz, r, lx, ly, lz, specular, model, ns, lit, km0, km1, km2,
+                lc0, lc1, lc2, ks, mu, cosines, spec, c0, c1, c2):
+    """Add one light's terms where it is lit (:func:`_add_light`): the shading model's where the plan is specular,
+    mu alone elsewhere."""
+    if specular:
+        _terms(n_own, gx, gy, gt, gq, e, cx, cy, cz, r, lx, ly, lz, model, mu, cosines)
+        _powers(n_own, cosines, spec, ns)
+    else:
+        _terms(n_own, gx, gy, gt, gq, e, cx, cy, cz, r, lx, ly, lz, MU_ONLY, mu, cosines)
+        for b in range(n_own):
+            spec[b] = 0.0
+    _add_light(n_own, lit, km0, km1, km2, lc0, lc1, lc2, ks, mu, spec, c0, c1, c2)
+
+
+@jit(inline="always")
+def _first_hits(x, y, n, e, s0, s1, surfaces, centers, radii, slot_of, tt, qq):
+    """Nearest-first (Theorem 3.3c): each point's first surface hit among the slots ``s0 .. s1 - 1`` owns it, with
+    its t and sqrt(Delta); branch-free over the points, stopping once every point is owned.  The hit tests run."""
+    tests = 0
+    for s in range(s0, s1):
+        k = surfaces[s]
+        cx, cy, cz, r = centers[k, 0], centers[k, 1], centers[k, 2], radii[k]
+        tests += n
+        left = 0
+        for a in range(n):
+            delta, tv, qv = gen.camera_hit(x[a], y[a], e, cx, cy, cz, r)
+            take = (slot_of[a] < 0) & (delta >= 0.0)
+            slot_of[a] = s if take else slot_of[a]
+            tt[a] = tv if take else tt[a]
+            qq[a] = qv if take else qq[a]
+            left += slot_of[a] < 0
+        if left == 0:
+            break
+    return tests
+
+
+@jit(inline="always")
+def _owners(slot_of, n, s, own):
+    """The points slot ``s`` owns, listed in ``own``; how many."""
+    n_own = 0
+    for a in range(n):
+        if slot_of[a] == s:
+            own[n_own] = a
+            n_own += 1
+    return n_own
+
+
+@jit(inline="always")
+def _gather(own, n_own, x, y, tt, qq, e, amb, gx, gy, gt, gq, ppx, ppy, ppz, c0, c1, c2):
+    """The owned points' coordinates, t and sqrt(Delta) into contiguous buffers, their hit points, and their
+    colours started at the ambient term."""
+    for b in range(n_own):
+        a = own[b]
+        gx[b], gy[b], gt[b], gq[b] = x[a], y[a], tt[a], qq[a]
+    for b in range(n_own):
+        ppx[b], ppy[b], ppz[b] = gen.hit_point(gx[b], gy[b], e, gt[b])
+        c0[b], c1[b], c2[b] = amb[0], amb[1], amb[2]
+
+
+@jit(inline="always")
+def _stage1_pass(n_own, ppx, ppy, ppz, lx, ly, lz, bx, by, bz, br, lit, undecided):
+    """One blocker's first stage of the certified predicate at the owned points: lit &= not blocked, undecided |=
+    not decided."""
+    for b in range(n_own):
+        decided, blocked = stage1(ppx[b], ppy[b], ppz[b], lx, ly, lz, bx, by, bz, br)
+        lit[b] = lit[b] & (not blocked)
+        undecided[b] = undecided[b] | (not decided)
 
 
 #: the shadow tests the kernel runs, by the code it takes (renderers.predicates.shadow.METHODS)
@@ -146,40 +222,19 @@ def _kernel(t0, t1, predicate, xs, ys, size, nx, surface_ptr, surfaces, shadow_p
             r2[a] = 0.0
             cd[a] = 0
             und[a] = False
-        # 1. nearest-first: the first candidate hit owns the pixel (branch-free over the tile, so it vectorizes;
-        #    the tile stops trying candidates once every pixel is owned)
-        for s in range(surface_ptr[t], surface_ptr[t + 1]):
-            k = surfaces[s]
-            cx, cy, cz, r = centers[k, 0], centers[k, 1], centers[k, 2], radii[k]
-            hit_tests += npx
-            left = 0
-            for a in range(npx):
-                delta, tv, qv = gen.camera_hit(px[a], py[a], e, cx, cy, cz, r)
-                take = (slot_of[a] < 0) & (delta >= 0.0)
-                slot_of[a] = s if take else slot_of[a]
-                tt[a] = tv if take else tt[a]
-                qq[a] = qv if take else qq[a]
-                left += slot_of[a] < 0
-            if left == 0:
-                break
+        # 1. nearest-first: the first candidate hit owns the pixel (branch-free over the tile, so it vectorizes)
+        hit_tests += _first_hits(px, py, npx, e, surface_ptr[t], surface_ptr[t + 1], surfaces, centers, radii, slot_of,
+                                 tt, qq)
         # 2. each candidate surface over the pixels it owns
         for s in range(surface_ptr[t], surface_ptr[t + 1]):
-            n_own = 0
-            for a in range(npx):
-                if slot_of[a] == s:
-                    own[n_own] = a
-                    n_own += 1
+            n_own = _owners(slot_of, npx, s, own)
             if n_own == 0:
                 continue
             k = surfaces[s]
             cx, cy, cz, r = centers[k, 0], centers[k, 1], centers[k, 2], radii[k]
             km0, km1, km2 = kd * materials[k, 0], kd * materials[k, 1], kd * materials[k, 2]
+            _gather(own, n_own, px, py, tt, qq, e, amb, gx, gy, gt, gq, ppx, ppy, ppz, c0, c1, c2)
             for b in range(n_own):
-                a = own[b]
-                gx[b], gy[b], gt[b], gq[b] = px[a], py[a], tt[a], qq[a]
-            for b in range(n_own):
-                ppx[b], ppy[b], ppz[b] = gen.hit_point(gx[b], gy[b], e, gt[b])
-                c0[b], c1[b], c2[b] = amb[0], amb[1], amb[2]
                 undb[b] = False
             bits = np.int64(k + 1)
             for li in range(n_lights):
@@ -193,10 +248,7 @@ def _kernel(t0, t1, predicate, xs, ys, size, nx, surface_ptr, surfaces, shadow_p
                     bx, by, bz, br = centers[bk, 0], centers[bk, 1], centers[bk, 2], radii[bk]
                     shadow_tests += n_own
                     if predicate == 0:  # certified: its first stage here, the undecided flagged for the exact one
-                        for b in range(n_own):
-                            decided, blocked = stage1(ppx[b], ppy[b], ppz[b], lx, ly, lz, bx, by, bz, br)
-                            lit[b] = lit[b] & (not blocked)
-                            undb[b] = undb[b] | (not decided)
+                        _stage1_pass(n_own, ppx, ppy, ppz, lx, ly, lz, bx, by, bz, br, lit, undb)
                     elif predicate == 1:
                         for b in range(n_own):
                             lit[b] = lit[b] & (not gen.shadowed_naive(ppx[b], ppy[b], ppz[b], lx, ly, lz, bx, by, bz,
@@ -249,58 +301,74 @@ def _point_kernel(x, y, s0, s1, surfaces, shadow_ptr, blockers, plan_lights, sha
     blocker undecided and none that it decided blocks (there the mask and so the code and colour are stage 1's
     guess: the caller decides them exactly), and at shaded lights the light terms: ``mu`` the one the plan
     shades with (:func:`renderers.symbolic.renderer.light_terms`' choice) and ``cosine`` the shading model's specular
-    cosine and mu (``light_terms_*``)."""
+    cosine and mu (``light_terms_*``).  The points' lists are walked as the tile kernel walks a tile's pixels
+    (each step over contiguous buffers of the points a surface owns, so the loops vectorize), with the same
+    operations per value; the caller's arrays are written only where a point is owned (colour and code
+    everywhere)."""
+    n = x.shape[0]
     n_lights = plan_lights.shape[0]
-    for a in range(x.shape[0]):
-        xa, ya = x[a], y[a]
-        slot, t, q = -1, 0.0, 0.0
-        for s in range(s0, s1):
-            k = surfaces[s]
-            delta, tv, qv = gen.camera_hit(xa, ya, e, centers[k, 0], centers[k, 1], centers[k, 2], radii[k])
-            if delta >= 0.0:
-                slot, t, q = s, tv, qv
-                break
-        slot_of[a] = slot
+    tt, qq = np.zeros(n), np.zeros(n)
+    for a in range(n):
+        slot_of[a] = -1
         colour[a, 0], colour[a, 1], colour[a, 2] = 0.0, 0.0, 0.0
         code[a] = 0
-        if slot < 0:
+    _first_hits(x, y, n, e, s0, s1, surfaces, centers, radii, slot_of, tt, qq)  # 1. nearest-first
+    own = np.empty(n, np.int64)
+    gx, gy, gt, gq = np.empty(n), np.empty(n), np.empty(n), np.empty(n)
+    ppx, ppy, ppz = np.empty(n), np.empty(n), np.empty(n)
+    on, open_ = np.empty(n, np.bool_), np.empty(n, np.bool_)
+    c0, c1, c2 = np.empty(n), np.empty(n), np.empty(n)
+    tm, tc, spec = np.empty(n), np.empty(n), np.empty(n)
+    cd = np.empty(n, np.int64)
+    # 2. each surface over the points it owns
+    for s in range(s0, s1):
+        n_own = _owners(slot_of, n, s, own)
+        if n_own == 0:
             continue
-        k = surfaces[slot]
+        k = surfaces[s]
         cx, cy, cz, r = centers[k, 0], centers[k, 1], centers[k, 2], radii[k]
         km0, km1, km2 = kd * materials[k, 0], kd * materials[k, 1], kd * materials[k, 2]
-        px, py, pz = gen.hit_point(xa, ya, e, t)
-        hit[a, 0], hit[a, 1], hit[a, 2] = px, py, pz
-        c0, c1, c2 = amb[0], amb[1], amb[2]
-        cd = np.int64(k + 1)
+        _gather(own, n_own, x, y, tt, qq, e, amb, gx, gy, gt, gq, ppx, ppy, ppz, c0, c1, c2)
+        for b in range(n_own):
+            cd[b] = np.int64(k + 1)
         for li in range(n_lights):
             l = plan_lights[li]
             lx, ly, lz = light_pos[l, 0], light_pos[l, 1], light_pos[l, 2]
-            on, open_ = True, False
-            pair = slot * n_lights + li
-            for b in range(shadow_ptr[pair], shadow_ptr[pair + 1]):
-                bk = blockers[b]
-                decided, blocked = stage1(px, py, pz, lx, ly, lz, centers[bk, 0], centers[bk, 1], centers[bk, 2],
-                                          radii[bk])
-                on = on and not blocked
-                open_ = open_ or not decided
-            lit[a, li] = on
-            pending[a, li] = on and open_
-            cd |= (np.int64(1) << np.int64(surface_bits + l)) if on else np.int64(0)
-            if shaded[li]:
-                if model == 0:
-                    tm, tc = gen.light_terms_blinn(xa, ya, e, t, q, cx, cy, cz, r, lx, ly, lz)
-                else:
-                    tm, tc = gen.light_terms_phong(xa, ya, e, t, q, cx, cy, cz, r, lx, ly, lz)
-                cosine[a, li, 0], cosine[a, li, 1] = tc, tm
-                m = tm if specular else gen.light_mu(xa, ya, e, t, cx, cy, cz, r, lx, ly, lz)
-                mu[a, li] = m
-                spec = algebra.specular_power(tc, ns) if specular else 0.0
-                dif = np.maximum(0.0, m)
-                c0 = c0 + (light_col[l, 0] * (km0 * dif + ks * spec) if on else 0.0)
-                c1 = c1 + (light_col[l, 1] * (km1 * dif + ks * spec) if on else 0.0)
-                c2 = c2 + (light_col[l, 2] * (km2 * dif + ks * spec) if on else 0.0)
-        colour[a, 0], colour[a, 1], colour[a, 2] = c0, c1, c2
-        code[a] = cd
+            for b in range(n_own):
+                on[b] = True
+                open_[b] = False
+            pair = s * n_lights + li
+            for q_ in range(shadow_ptr[pair], shadow_ptr[pair + 1]):
+                bk = blockers[q_]
+                _stage1_pass(n_own, ppx, ppy, ppz, lx, ly, lz, centers[bk, 0], centers[bk, 1], centers[bk, 2],
+                             radii[bk], on, open_)
+            bit = np.int64(1) << np.int64(surface_bits + l)
+            for b in range(n_own):
+                a = own[b]
+                lit[a, li] = on[b]
+                pending[a, li] = on[b] & open_[b]
+                cd[b] |= bit if on[b] else np.int64(0)
+            if not shaded[li]:
+                continue
+            _terms(n_own, gx, gy, gt, gq, e, cx, cy, cz, r, lx, ly, lz, model, tm, tc)  # the model's, always
+            for b in range(n_own):
+                a = own[b]
+                cosine[a, li, 0], cosine[a, li, 1] = tc[b], tm[b]
+            if specular:
+                _powers(n_own, tc, spec, ns)  # spec = algebra.specular_power(tc, ns); tc is spent
+            else:
+                _terms(n_own, gx, gy, gt, gq, e, cx, cy, cz, r, lx, ly, lz, MU_ONLY, tm, tc)
+                for b in range(n_own):
+                    spec[b] = 0.0
+            for b in range(n_own):
+                mu[own[b], li] = tm[b]
+            _add_light(n_own, on, km0, km1, km2, light_col[l, 0], light_col[l, 1], light_col[l, 2], ks, tm, spec,
+                       c0, c1, c2)
+        for b in range(n_own):
+            a = own[b]
+            hit[a, 0], hit[a, 1], hit[a, 2] = ppx[b], ppy[b], ppz[b]
+            colour[a, 0], colour[a, 1], colour[a, 2] = c0[b], c1[b], c2[b]
+            code[a] = cd[b]
 
 
 def points(arr, plan: Plan, tiles: Tiles, x: np.ndarray, y: np.ndarray) -> dict[str, np.ndarray]:
