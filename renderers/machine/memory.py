@@ -42,8 +42,8 @@ def rows_per_block(n: int) -> int:
 
 
 def read_file(path: Path | str) -> str:
-    """A small file's text, read with two system calls: every render reads a few of ``/proc`` and the control
-    group's files, and ``Path.read_text`` costs several times as much there (its own objects and decoder)."""
+    """A small file's text, read with bare system calls: every render reads a few of ``/proc``'s and the control
+    group's files, where ``Path.read_text`` (its file object and decoder) cost about three times as much."""
     fd = os.open(path, os.O_RDONLY)
     try:
         chunks = []
