@@ -32,7 +32,7 @@ QUIET_SAMPLES, QUIET_STEP, QUIET_LIMIT = 5, 0.001, 1.0
 
 def running_threads() -> int:
     """How many threads of this process other than the calling one are running or runnable (Linux's
-    ``/proc/self/task/*/stat`` state R).  Elsewhere 0: the wait is then skipped."""
+    ``/proc/self/task/*/stat`` state R).  Elsewhere 0: the wait is then only its samples, about 5 ms."""
     tasks = Path("/proc/self/task")
     if not tasks.is_dir():
         return 0
