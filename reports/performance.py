@@ -177,22 +177,23 @@ def scale(measures: dict) -> dict:
     return {"series": series, "peer_missing": peer_missing}
 
 
+def _processes(recs: list[dict]) -> dict:
+    over = [r["process_to_first_frame_s"] - r["render_s"] for r in recs]
+    return {"runs": len(recs), "median_compile_s": float(np.median([r["compile_s"] for r in recs])),
+            "median_to_first_frame_s": float(np.median([r["process_to_first_frame_s"] for r in recs])),
+            "median_overhead_s": float(np.median(over)), "max_overhead_s": float(np.max(over)),
+            "median_render_s": float(np.median([r["render_s"] for r in recs]))}
+
+
 def startup(measures: dict) -> list[dict]:
-    out = []
-    for name, m in sorted(measures.items()):
-        if not name.startswith("startup-"):
-            continue
-        row = {"scene": name.removeprefix("startup-")}
-        for kind in ("cold", "warm"):
-            recs = m["records"][kind]
-            over = [r["process_to_first_frame_s"] - r["render_s"] for r in recs]
-            row[kind] = {"runs": len(recs),
-                         "median_compile_s": float(np.median([r["compile_s"] for r in recs])),
-                         "median_to_first_frame_s": float(np.median([r["process_to_first_frame_s"] for r in recs])),
-                         "median_overhead_s": float(np.median(over)), "max_overhead_s": float(np.max(over)),
-                         "median_render_s": float(np.median([r["render_s"] for r in recs]))}
-        out.append(row)
-    return out
+    """A row per scene: its warm processes, and for the scene the cold rounds drew, the cold ones (``cold`` is
+    None for the others: their warm processes loaded the cache that scene's first cold process filled)."""
+    m = measures.get("startup")
+    if not m:
+        return []
+    return [{"scene": scene, "warm": _processes(warm),
+             "cold": _processes(m["records"]["cold"]) if scene == m["cold_scene"] else None}
+            for scene, warm in sorted(m["records"]["warm"].items(), key=lambda kv: kv[0] != m["cold_scene"])]
 
 
 def section(quick: bool, progress, cores: int) -> dict:

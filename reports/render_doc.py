@@ -148,11 +148,18 @@ def performance_blocks(perf: dict) -> list[tuple]:
             rows.append([f"Mitsuba 3 / fused, {label}, 1024^2", _interval(q), _target_cell(q), q["sentence"]])
     out.append(("table", ["ratio", "median [95% interval]", "target", "what it supports"], rows))
     for st in perf.get("startup", []):
-        out.append(("p", f"A new process's first frame ({st['scene']}, 256^2): with a cold kernel cache "
-                         f"{st['cold']['median_to_first_frame_s']:.2f} s (compiling {st['cold']['median_compile_s']:.1f} s"
-                         f"), with a warm one {st['warm']['median_to_first_frame_s']:.2f} s, of which "
-                         f"{st['warm']['median_overhead_s']:.2f} s (at most {st['warm']['max_overhead_s']:.2f} s) is "
-                         f"not the render (import, analysis, kernel load); medians of {st['warm']['runs']} processes."))
+        warm = (f"{st['warm']['median_to_first_frame_s']:.2f} s, of which {st['warm']['median_overhead_s']:.2f} s (at "
+                f"most {st['warm']['max_overhead_s']:.2f} s) is not the render (import, analysis, kernel load); "
+                f"medians of {st['warm']['runs']} processes")
+        if st["cold"] is not None:
+            out.append(("p", f"A new process's first frame ({st['scene']}, 256^2): with a cold kernel cache "
+                             f"{st['cold']['median_to_first_frame_s']:.2f} s (compiling "
+                             f"{st['cold']['median_compile_s']:.1f} s; medians of {st['cold']['runs']} processes), "
+                             f"with a warm one {warm}."))
+        else:
+            out.append(("p", f"A new process's first frame ({st['scene']}, 256^2), with the cache a process of "
+                             f"another scene filled (the kernel is the same machine code for every scene, and these "
+                             f"processes added nothing to the cache): {warm}."))
     for h in perf.get("help", []):
         out.append(("p", f"A new process answers `{h['command']}` in a median {h['median_s']:.2f} s (at most "
                          f"{h['max_s']:.2f} s over {h['runs']} processes): the command line loads no numba, sympy or "

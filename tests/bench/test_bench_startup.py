@@ -3,7 +3,12 @@
 Each round is a fresh ``python`` process that imports the package and draws
 one frame of a scene; the process reports its own import, first-frame and
 render seconds (``extra_info``).  The cold rounds give each process an empty
-``SYMRENDER_CACHE``; the warm ones share the one the first cold round filled.
+``SYMRENDER_CACHE`` and draw the chapter scene; the warm ones, one per scene,
+share the cache the first cold round filled.  The kernel is data-driven (its
+argument types are the same for every scene), so a cold process compiles the
+same machine code whichever scene it draws: the cold rounds time it once, and
+the other scenes' warm processes show that a cache filled by one scene serves
+them all, adding nothing to it.
 """
 
 from __future__ import annotations
@@ -44,30 +49,39 @@ def _run(scene: str, cache: str, size: int = 256) -> dict:
     return json.loads(proc.stdout.strip().splitlines()[-1])
 
 
+def _entries(cache: Path) -> set[tuple[str, int, int]]:
+    """Every file of a kernel cache, with its size and modification time."""
+    return {(str(p.relative_to(cache)), p.stat().st_size, p.stat().st_mtime_ns) for p in cache.rglob("*") if p.is_file()}
+
+
 @pytest.mark.slow
-@pytest.mark.parametrize("scene", sorted(SCENES))
-def test_a_new_process_draws_its_first_frame(benchmark, scene, tmp_path):
-    records: dict[str, list[dict]] = {"cold": [], "warm": []}
+def test_a_new_process_compiles_the_kernel_once_and_every_scene_loads_it(benchmark, tmp_path):
+    cold_scene, others = "chapter", sorted(set(SCENES) - {"chapter"})
+    records: dict = {"cold": [], "warm": {scene: [] for scene in SCENES}}
     warm = tmp_path / "warm"  # the cache the first cold process fills, and every warm one loads
+    filled: set[tuple[str, int, int]] = set()
 
     def cold():
         if not warm.exists():
-            records["cold"].append(_run(scene, str(warm)))
+            records["cold"].append(_run(cold_scene, str(warm)))
+            filled.update(_entries(warm))
             return
         with tempfile.TemporaryDirectory(dir=tmp_path) as fresh:
-            records["cold"].append(_run(scene, fresh))
+            records["cold"].append(_run(cold_scene, fresh))
 
-    def warm_run():
-        records["warm"].append(_run(scene, str(warm)))
+    def warm_run(scene):
+        return lambda: records["warm"][scene].append(_run(scene, str(warm)))
 
-    if benchmark.disabled:  # one of each, through the fixture, as a smoke test
-        benchmark.pedantic(lambda: (cold(), warm_run()))
+    steps = [cold, warm_run(cold_scene), *(warm_run(scene) for scene in others)]
+    if benchmark.disabled:  # one round, through the fixture, as a smoke test
+        benchmark.pedantic(lambda: [step() for step in steps])
     else:
-        plan = iter(["cold", "warm"] * rounds(4))
-        benchmark.pedantic(lambda: (cold if next(plan) == "cold" else warm_run)(), rounds=2 * rounds(4),
-                           iterations=1)
-        benchmark.extra_info.update(measure=f"startup-{scene}", records=records)
-    assert records["cold"][0]["compile_s"] > 0 and records["warm"][-1]["compile_s"] < records["cold"][0]["compile_s"]
+        plan = iter(steps * rounds(4))
+        benchmark.pedantic(lambda: next(plan)(), rounds=len(steps) * rounds(4), iterations=1)
+        benchmark.extra_info.update(measure="startup", cold_scene=cold_scene, records=records)
+    assert filled and _entries(warm) == filled, "a warm process compiled what the cold one had not"
+    first_compile = records["cold"][0]["compile_s"]
+    assert all(r["compile_s"] < first_compile for runs in records["warm"].values() for r in runs)
 
 
 @pytest.mark.parametrize("argv", [["--help"], ["render", "--help"]])

@@ -111,6 +111,25 @@ def test_the_report_table_gives_each_target_the_verdict_of_its_own_interval():
     assert "Mitsuba 3 / fused, lattice N = 512, K = 4, 1024^2" not in cells, "a ratio not measured has no row"
 
 
+def _process(compile_s: float, first: float, render_s: float) -> dict:
+    return {"import_s": 0.2, "first_frame_s": first - 0.2, "compile_s": compile_s, "render_s": render_s,
+            "process_to_first_frame_s": first}
+
+
+def test_the_startup_rows_give_the_compile_once_and_every_scene_s_warm_processes():
+    records = {"cold": [_process(6.0, 6.5, 0.01), _process(6.4, 6.9, 0.01), _process(6.2, 6.7, 0.01)],
+               "warm": {"field": [_process(0.2, 0.8, 0.05)] * 3, "chapter": [_process(0.1, 0.5, 0.01)] * 3}}
+    rows = performance.startup({"startup": {"cold_scene": "chapter", "records": records}})
+    assert [r["scene"] for r in rows] == ["chapter", "field"], "the scene the cold rounds drew comes first"
+    assert rows[0]["cold"]["median_compile_s"] == 6.2 and rows[0]["cold"]["runs"] == 3
+    assert rows[1]["cold"] is None and rows[1]["warm"]["median_overhead_s"] == pytest.approx(0.75)
+    text = [b[1] for b in render_doc.performance_blocks({"benchmarks": {"ran": True}, "claims": performance.claims({}), "load_before": {"1min": 0.1},
+                                                   "load_after": {"1min": 0.1}, "startup": rows})
+            if b[0] == "p" and "first frame" in b[1]]
+    assert "cold kernel cache 6.70 s (compiling 6.2 s" in text[0] and "(field, 256^2), with the cache" in text[1]
+    assert performance.startup({}) == [], "no startup measure, no rows"
+
+
 def test_a_share_whose_interval_reaches_zero_or_below_is_never_stated_as_a_fact():
     assert "within noise" in timing.share_phrase({"ratio": -0.31, "low": -0.5, "high": 0.1}, "shadow tests")
     assert "within noise" in timing.share_phrase({"ratio": 0.05, "low": -0.01, "high": 0.1}, "shadow tests")
