@@ -15,6 +15,7 @@ from collections.abc import Callable, Iterator
 import numpy as np
 
 from .derivatives import image as derivatives
+from .derivatives import quadrature
 from .predicates import shadow
 from .scene.model import Scene
 from .symbolic import fused
@@ -48,12 +49,19 @@ def _gradients() -> None:
         derivatives._compiled(fn, x, x, 2.0, 0.0, 0.0, 5.0, 1.0, 2.0, 2.0, 0.0)
 
 
+def _halvings() -> None:
+    # a bracket [0, 1] halved twice onto the step at 0.3
+    zero = np.zeros(1)
+    quadrature._descend(lambda x, y: (x > 0.3).astype(np.int64), zero, np.ones(1), zero, np.zeros(1, np.int64), 2)
+
+
 #: (what the step loads or compiles, the call that does it)
 STEPS: tuple[tuple[str, Callable[[], None]], ...] = (
     ("the fused tile kernel", _tile_kernel),
     ("the fused point kernel", _point_kernel),
     ("the filtered shadow predicates", _predicates),
     ("the light gradients", _gradients),
+    ("the quadrature's halvings", _halvings),
 )
 
 

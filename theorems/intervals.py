@@ -39,10 +39,11 @@ def _quiet() -> np.errstate:
 
 
 def _outward(lo: np.ndarray, hi: np.ndarray) -> Interval:
-    """One step outward from round-to-nearest ends; an undefined end (NaN) is unbounded."""
+    """One step outward from round-to-nearest ends; an undefined end (NaN) is unbounded (fmax and fmin return
+    their other operand for a NaN, and every other value unchanged)."""
     lo = np.nextafter(lo, _DOWN)
     hi = np.nextafter(hi, _UP)
-    return Interval(np.where(np.isnan(lo), _DOWN, lo), np.where(np.isnan(hi), _UP, hi))
+    return Interval(np.fmax(lo, _DOWN), np.fmin(hi, _UP))
 
 
 def _corners(products: list[np.ndarray]) -> Interval:

@@ -165,7 +165,9 @@ def root_ahead(q: algebra.Quadratic) -> tuple[bool, int]:
 
 def _clipped(scene, x, y):
     colour, code = shade_points(scene, x, y)
-    return np.clip(np.nan_to_num(colour), 0.0, 1.0), code
+    clipped = np.clip(colour, 0.0, 1.0)  # np.clip(np.nan_to_num(colour), 0, 1), in two passes instead of six
+    np.copyto(clipped, 0.0, where=np.isnan(clipped))
+    return clipped, code
 
 
 def _clipped_rounding(scene) -> quadrature.Rounding:

@@ -35,6 +35,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..machine.jit import jit
+
 #: Gauss-Legendre orders of the adaptive rules (each one's error estimate is the difference of its two orders).
 #: Along a line the rule integrates (pi / 2) sin(pi u) (the substitution's weight) even for a constant, at every
 #: scale alike, so its lower order must already be exact to far below any tolerance: 10 points leave 4e-15 of it
@@ -122,26 +124,48 @@ def _descend(chambers: Chambers, inside: np.ndarray, outside: np.ndarray, ys: np
     would have reached, and the chamber is a function of the point alone.  A round takes as many levels as keep
     the call within ``budget`` points (one level at the least)."""
     n = inside.size
-    rows = np.arange(n)
     done = 0
+    inside, outside = np.array(inside, dtype=np.float64), np.array(outside, dtype=np.float64)
     while n and done < levels:
         m = max(1, min(levels - done, int(np.log2(budget / n + 1))))
-        grid = np.stack([inside, outside], axis=1)  # from inside (column 0) to outside (column 2^m), level by level
-        for _ in range(m):
-            finer = np.empty((n, 2 * grid.shape[1] - 1))
-            finer[:, 0::2] = grid
-            finer[:, 1::2] = 0.5 * (grid[:, :-1] + grid[:, 1:])
-            grid = finer
+        grid = _halvings(inside, outside, m)
         inner = grid[:, 1:-1]
         same = _codes(chambers, inner.ravel(), np.repeat(ys, inner.shape[1])).reshape(inner.shape) == code[:, None]
-        a, b = np.zeros(n, dtype=np.int64), np.full(n, 1 << m, dtype=np.int64)
-        for _ in range(m):  # the halvings one at a time, read off the evaluated grid
-            mid = (a + b) // 2
-            keep = same[rows, mid - 1]
-            a, b = np.where(keep, mid, a), np.where(keep, b, mid)
-        inside, outside = grid[rows, a], grid[rows, b]
+        _follow(grid, same, m, inside, outside)
         done += m
     return inside, outside
+
+
+@jit
+def _halvings(inside, outside, m):
+    """(n, 2^m + 1): each bracket's m levels of midpoints, from inside (column 0) to outside (column 2^m), each
+    0.5 (a + b) of its two neighbours of the level before."""
+    n, w = inside.shape[0], (1 << m) + 1
+    grid = np.empty((n, w))
+    for r in range(n):
+        grid[r, 0], grid[r, w - 1] = inside[r], outside[r]
+        step = w - 1
+        while step > 1:
+            half = step // 2
+            for k in range(half, w - 1, step):
+                grid[r, k] = 0.5 * (grid[r, k - half] + grid[r, k + half])
+            step = half
+    return grid
+
+
+@jit
+def _follow(grid, same, m, inside, outside):
+    """The m halvings one at a time, read off the evaluated grid (``same``: whether each inner point is in the
+    chamber): the end whose side the midpoint is on moves to it.  Writes the final brackets."""
+    for r in range(grid.shape[0]):
+        a, b = 0, 1 << m
+        for _ in range(m):
+            mid = (a + b) // 2
+            if same[r, mid - 1]:
+                a = mid
+            else:
+                b = mid
+        inside[r], outside[r] = grid[r, a], grid[r, b]
 
 
 def _codes_of(f: Integrand) -> Chambers:
@@ -213,7 +237,14 @@ def _recentre(chambers: Chambers, ys: np.ndarray, sx: np.ndarray, code: np.ndarr
     n, w = sx.shape
     idx = np.arange(n)
     here = np.argmax(sx == site[:, None], axis=1)
-    new = np.array([~np.isin(code[m], poorer[m]) if rows[m] else np.zeros(w, dtype=bool) for m in range(n)])
+    # the chambers each row's poorer line misses: its sequence (never empty) as a row of a table, padded with
+    # its own first chamber
+    chosen = np.flatnonzero(rows)
+    crossed = np.zeros((n, max((len(poorer[r]) for r in chosen), default=1)), dtype=code.dtype)
+    for r in chosen:
+        crossed[r] = poorer[r][0]
+        crossed[r, :len(poorer[r])] = poorer[r]
+    new = rows[:, None] & ~(code[:, :, None] == crossed[:, None, :]).any(axis=2)
     rows = rows & new.any(axis=1)
     cols = np.arange(w)[None, :]
     k = np.argmin(np.where(new, np.abs(cols - here[:, None]), w + 1), axis=1)  # the new chamber nearest the site
@@ -420,7 +451,8 @@ def line_integrals(f: Integrand, x0: np.ndarray, x1: np.ndarray, ys: np.ndarray,
             vals, codes = _evaluate(f, px, py)
             nodes_of[n] = (px, py, codes)
             vals = vals.reshape(a.size, n, -1)
-            q[n] = (vals * weights[None, :, None]).sum(axis=1) * ((b - a) / width[owner])[:, None]
+            # the weighted sum over each piece's nodes, in their order (einsum: no (pieces, n, c) temporary)
+            q[n] = np.einsum("knc,n->kc", vals, weights) * ((b - a) / width[owner])[:, None]
         if out is None or err is None:
             out, err = np.zeros((len(ys), q[HIGH].shape[1])), np.zeros((len(ys), q[HIGH].shape[1]))
         diff = np.abs(q[HIGH] - q[LOW])

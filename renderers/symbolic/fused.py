@@ -293,13 +293,13 @@ def _kernel(t0, t1, predicate, xs, ys, size, nx, surface_ptr, surfaces, shadow_p
 @jit
 def _point_kernel(x, y, s0, s1, surfaces, shadow_ptr, blockers, plan_lights, shaded, specular, model, e, ns, centers,
                   radii, materials, light_pos, light_col, amb, kd, ks, surface_bits, colour, code, slot_of, hit, lit,
-                  pending, mu, cosine):
+                  pending, unsure, mu, cosine):
     """Steps 1 and 2 of the tile kernel at any points, every one in the tile whose slots are ``s0 .. s1 - 1``.
 
     Per point: the slot of its first surface hit (-1: background), the hit point, the unclipped colour and the
     chamber code, with stage 1's lit masks.  Per plan light: the lit mask, ``pending`` where stage 1 left a
     blocker undecided and none that it decided blocks (there the mask and so the code and colour are stage 1's
-    guess: the caller decides them exactly), and at shaded lights the light terms: ``mu`` the one the plan
+    guess: the caller decides them exactly), ``unsure`` where any light is pending, and at shaded lights the light terms: ``mu`` the one the plan
     shades with (:func:`renderers.symbolic.renderer.light_terms`' choice) and ``cosine`` the shading model's specular
     cosine and mu (``light_terms_*``).  The points' lists are walked as the tile kernel walks a tile's pixels
     (each step over contiguous buffers of the points a surface owns, so the loops vectorize), with the same
@@ -312,6 +312,7 @@ def _point_kernel(x, y, s0, s1, surfaces, shadow_ptr, blockers, plan_lights, sha
         slot_of[a] = -1
         colour[a, 0], colour[a, 1], colour[a, 2] = 0.0, 0.0, 0.0
         code[a] = 0
+        unsure[a] = False
     _first_hits(x, y, n, e, s0, s1, surfaces, centers, radii, slot_of, tt, qq)  # 1. nearest-first
     own = np.empty(n, np.int64)
     gx, gy, gt, gq = np.empty(n), np.empty(n), np.empty(n), np.empty(n)
@@ -347,6 +348,7 @@ def _point_kernel(x, y, s0, s1, surfaces, shadow_ptr, blockers, plan_lights, sha
                 a = own[b]
                 lit[a, li] = on[b]
                 pending[a, li] = on[b] & open_[b]
+                unsure[a] |= on[b] & open_[b]
                 cd[b] |= bit if on[b] else np.int64(0)
             if not shaded[li]:
                 continue
@@ -374,10 +376,12 @@ def _point_kernel(x, y, s0, s1, surfaces, shadow_ptr, blockers, plan_lights, sha
 def points(arr, plan: Plan, tiles: Tiles, x: np.ndarray, y: np.ndarray) -> dict[str, np.ndarray]:
     """:func:`_point_kernel` at the points (float64, one dimension), in the first tile of ``tiles`` (for a
     full-form tile list, every surface and blocker): ``colour`` (n, 3), ``code``, ``slot`` (n,), ``hit``
-    (n, 3), and per plan light ``lit``, ``pending`` (n, L), ``mu`` (n, L) and ``cosine`` (n, L, 2)."""
+    (n, 3), ``unsure`` (n,) (a light is pending), and per plan light ``lit``, ``pending`` (n, L), ``mu`` (n, L) and
+    ``cosine`` (n, L, 2)."""
     n, n_l = x.shape[0], len(plan.lights)
     out = {"colour": np.empty((n, 3)), "code": np.empty(n, np.int64), "slot": np.empty(n, np.int64),
            "hit": np.zeros((n, 3)), "lit": np.zeros((n, n_l), np.bool_), "pending": np.zeros((n, n_l), np.bool_),
+           "unsure": np.empty(n, np.bool_),
            "mu": np.zeros((n, n_l)), "cosine": np.zeros((n, n_l, 2))}
     lights = np.asarray(plan.lights, dtype=np.int64)
     shaded = np.array([l in plan.shaded for l in plan.lights], dtype=np.bool_)
@@ -385,7 +389,7 @@ def points(arr, plan: Plan, tiles: Tiles, x: np.ndarray, y: np.ndarray) -> dict[
                   lights, shaded, bool(plan.specular), np.int64(arr.model), arr.e, arr.shininess, arr.centers,
                   arr.radii, arr.materials, arr.light_pos, arr.light_col, arr.ambient, arr.kd, arr.ks,
                   np.int64(arr.surface_bits), out["colour"], out["code"], out["slot"], out["hit"], out["lit"],
-                  out["pending"], out["mu"], out["cosine"])
+                  out["pending"], out["unsure"], out["mu"], out["cosine"])
     return out
 
 

@@ -294,7 +294,7 @@ def shade_points(scene: Scene, x: np.ndarray, y: np.ndarray, *, backend: str = "
 
     raw = fused.points(arr, plan, tiles, x, y)
     image, code, lit = raw["colour"], raw["code"], raw["lit"]
-    open_ = np.flatnonzero(raw["pending"].any(axis=1))
+    open_ = np.flatnonzero(raw["unsure"])
     if open_.size:  # what stage 1 left open, decided by the reference's own certified lit masks
         masks = lit_masks(arr, plan, tiles, raw["slot"][open_], tuple(raw["hit"][open_, m] for m in range(3)),
                           "certified", {})

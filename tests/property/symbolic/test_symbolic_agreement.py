@@ -139,6 +139,7 @@ def test_points_on_a_shadow_boundary_are_left_open_by_stage_one_and_decided_exac
     x, y = _boundary_points(norm)
     raw = fused.points(SceneArrays.of(norm), analyse(norm, cull=False).plan, _tiles(norm, False, 1, 1), x, y)
     assert raw["pending"].sum() >= 4
+    assert np.array_equal(raw["unsure"], raw["pending"].any(axis=1)), "a point is unsure where some light is pending"
     reference = shade_points(norm, x, y, backend="numpy")[1]
     assert (raw["code"] != reference).any()  # stage 1's guess is wrong somewhere: the exact step is needed
     _assert_points_agree(norm, x, y)

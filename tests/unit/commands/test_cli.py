@@ -124,22 +124,25 @@ def test_warm_loads_or_compiles_every_kernel_and_says_where_they_are(capsys):
     code, out, _ = run(["warm"], capsys)
     lines = out.splitlines()
     assert code == 0 and [line.split(":")[0] for line in lines[:-1]] == [
-        "the fused tile kernel", "the fused point kernel", "the filtered shadow predicates", "the light gradients"]
+        "the fused tile kernel", "the fused point kernel", "the filtered shadow predicates", "the light gradients",
+        "the quadrature's halvings"]
     assert str(cache_root()) in lines[-1]
 
 
 def test_warm_leaves_no_kernel_of_the_runtime_to_compile_later():
+    import importlib
+    import pkgutil
+
     from numba.core.registry import CPUDispatcher
 
+    import renderers
     from renderers import _warm
-    from renderers.derivatives import image as derivatives
-    from renderers.predicates import shadow
-    from renderers.symbolic import fused
-    from renderers.symbolic import renderer as symbolic
 
     list(_warm.warm())
-    kernels = {f"{m.__name__}.{name}": fn for m in (fused, shadow, derivatives, symbolic)
-               for name, fn in vars(m).items() if isinstance(fn, CPUDispatcher)}
+    modules = [importlib.import_module(info.name)
+               for info in pkgutil.walk_packages(renderers.__path__, "renderers.")]  # every module of the runtime
+    kernels = {f"{m.__name__}.{name}": fn for m in modules for name, fn in vars(m).items()
+               if isinstance(fn, CPUDispatcher) and fn.py_func.__module__ == m.__name__}
     called = {name: bool(fn.signatures) for name, fn in kernels.items() if fn.targetoptions.get("inline") != "always"}
     assert len(called) >= 10 and all(called.values()), [name for name, ok in called.items() if not ok]
 
