@@ -48,7 +48,6 @@ derivatives include.
 
 from __future__ import annotations
 
-import itertools
 import math
 from dataclasses import dataclass
 
@@ -286,7 +285,8 @@ def _sides(l: int, lit: np.ndarray, mu: np.ndarray, cos: np.ndarray) -> np.ndarr
 
 def _piece(scene: Scene, code: np.ndarray, sides: np.ndarray, unclipped: np.ndarray) -> np.ndarray:
     """The piece code: the chamber, each shaded light's (mu > 0, cos > 0) bits, and each channel's unclipped bit."""
-    clip_bits = (unclipped.astype(np.int64) << np.arange(3)).sum(axis=-1) << (2 * len(scene.lights))
+    bits = unclipped.astype(np.int64)  # a channel a bit, without a reduction over an axis of 3
+    clip_bits = (bits[..., 0] | (bits[..., 1] << 1) | (bits[..., 2] << 2)) << (2 * len(scene.lights))
     return code * (np.int64(8) << (2 * len(scene.lights))) + (sides | clip_bits)  # wraps on overflow: a rare
     # collision only merges two pieces (slower quadrature, never a wrong value)
 
@@ -761,23 +761,35 @@ def smooth_average(scene: Scene, p: Parameter, xs, ys, hx, hy, pixels: np.ndarra
 
 def _split_at_pixel_edges(pts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """The polyline with a vertex added wherever a segment crosses a pixel edge (half-integer coordinates), and
-    for each vertex the coordinate an edge fixes: 0 (a column edge), 1 (a row edge) or -1 (none)."""
-    out, fixed = [pts[:1]], [np.array([-1])]
-    for a, b in itertools.pairwise(pts):
-        ts = []
-        for axis in (0, 1):
-            lo, hi = sorted((a[axis], b[axis]))
-            for edge in np.arange(np.ceil(lo - 0.5), np.floor(hi - 0.5) + 1) + 0.5:
-                if lo < edge < hi:
-                    ts.append(((edge - a[axis]) / (b[axis] - a[axis]), axis, edge))
-        for t, axis, edge in sorted(ts):
-            v = a + t * (b - a)
-            v[axis] = edge  # exactly on the edge
-            out.append(v[None, :])
-            fixed.append(np.array([axis]))
-        out.append(b[None, :])
-        fixed.append(np.array([-1]))
-    return np.concatenate(out), np.concatenate(fixed)
+    for each vertex the coordinate an edge fixes: 0 (a column edge), 1 (a row edge) or -1 (none).
+
+    Each segment's crossings come in order along it (by their parameter t, then column edges first, then by the
+    edge), each the point a + t (b - a) with its fixed coordinate set exactly on the edge."""
+    a, b = pts[:-1], pts[1:]
+    segs, ts, axes, edges = [], [], [], []
+    for axis in (0, 1):
+        lo, hi = np.minimum(a[:, axis], b[:, axis]), np.maximum(a[:, axis], b[:, axis])
+        first = np.ceil(lo - 0.5)
+        count = np.maximum(np.floor(hi - 0.5) + 1 - first, 0).astype(np.int64)  # the candidate edges k + 0.5
+        seg = np.repeat(np.arange(a.shape[0]), count)
+        k = first[seg] + (np.arange(seg.size) - np.repeat(np.cumsum(count) - count, count))
+        edge = k + 0.5
+        strict = (lo[seg] < edge) & (edge < hi[seg])
+        seg, edge = seg[strict], edge[strict]
+        segs.append(seg)
+        ts.append((edge - a[seg, axis]) / (b[seg, axis] - a[seg, axis]))
+        axes.append(np.full(seg.size, axis))
+        edges.append(edge)
+    seg, t, axis_of, edge = (np.concatenate(v) for v in (segs, ts, axes, edges))
+    order = np.lexsort((edge, axis_of, t, seg))
+    seg, t, axis_of, edge = seg[order], t[order], axis_of[order], edge[order]
+    cross = a[seg] + t[:, None] * (b[seg] - a[seg])
+    cross[np.arange(seg.size), axis_of] = edge  # exactly on the edge
+    # after the first point, each segment's crossings and then its end (a stable sort keeps the crossings' order)
+    place = np.lexsort((np.r_[np.zeros(seg.size), np.ones(b.shape[0])], np.r_[seg, np.arange(b.shape[0])]))
+    out = np.concatenate([pts[:1], np.concatenate([cross, b])[place]])
+    fixed = np.concatenate([[-1], np.r_[axis_of, np.full(b.shape[0], -1)][place]])
+    return out, fixed
 
 
 def boundary_image(curves: list[Curve], width: int, height: int) -> np.ndarray:

@@ -178,23 +178,25 @@ def shading_radius(scene: Scene, x: np.ndarray, y: np.ndarray, owner: np.ndarray
         cam = camera_radii(scene, k, xs, ys)
         p, rho_p = hit_point_radius(scene, xs, ys, cam)
         c = np.asarray(s.center)
-        dn_ = (rho_p + G * (_norm(p) + _norm(c))) / s.radius + G
+        pn = _norm(p)
+        dn_ = (rho_p + G * (pn + _norm(c))) / s.radius + G
         v = eye - p
         vn = _norm(v)
-        dv = (rho_p + G * (_norm(p) + e)) / vn + G
+        dv = (rho_p + G * (pn + e)) / vn + G
         bound = np.zeros(xs.shape)
         total = np.full(xs.shape, sh.ka * max(sh.ambient))
         nrm = (p - c) / s.radius
         vh = v / vn[:, None]
+        lit_here = lit[sel]
         for l, light in enumerate(scene.lights):
             if not light.enabled:
                 continue
-            on = lit[sel][:, l]
+            on = lit_here[:, l]
             lp = np.asarray(light.position)
             w = lp - p
             wn = _norm(w)
             wh = w / wn[:, None]
-            dw = (rho_p + G * (_norm(lp) + _norm(p))) / wn + G
+            dw = (rho_p + G * (_norm(lp) + pn)) / wn + G
             dmu = dn_ + dw + G
             mu = _dot(nrm, wh)
             if sh.model == "phong":
