@@ -297,14 +297,14 @@ def _point_kernel(x, y, s0, s1, surfaces, shadow_ptr, blockers, plan_lights, sha
     """Steps 1 and 2 of the tile kernel at any points, every one in the tile whose slots are ``s0 .. s1 - 1``.
 
     Per point: the slot of its first surface hit (-1: background), the hit point, the unclipped colour and the
-    chamber code, with stage 1's lit masks.  Per plan light: the lit mask, ``pending`` where stage 1 left a
-    blocker undecided and none that it decided blocks (there the mask and so the code and colour are stage 1's
-    guess: the caller decides them exactly), ``unsure`` where any light is pending, and at shaded lights the light terms: ``mu`` the one the plan
-    shades with (:func:`renderers.symbolic.renderer.light_terms`' choice) and ``cosine`` the shading model's specular
-    cosine and mu (``light_terms_*``).  The points' lists are walked as the tile kernel walks a tile's pixels
-    (each step over contiguous buffers of the points a surface owns, so the loops vectorize), with the same
-    operations per value; the caller's arrays are written only where a point is owned (colour and code
-    everywhere)."""
+    chamber code, with stage 1's lit masks, and ``unsure`` where any light is pending.  Per plan light: the lit
+    mask, ``pending`` where stage 1 left a blocker undecided and none that it decided blocks (there the mask and
+    so the code and colour are stage 1's guess: the caller decides them exactly), and at shaded lights the light
+    terms: ``mu`` the one the plan shades with (:func:`renderers.symbolic.renderer.light_terms`' choice) and
+    ``cosine`` the shading model's specular cosine and mu (``light_terms_*``).  The points' lists are walked as the
+    tile kernel walks a tile's pixels (each step over contiguous buffers of the points a surface owns, so the loops
+    vectorize), with the same operations per value; the caller's arrays are written only where a point is owned
+    (colour, code and ``unsure`` everywhere)."""
     n = x.shape[0]
     n_lights = plan_lights.shape[0]
     tt, qq = np.zeros(n), np.zeros(n)
