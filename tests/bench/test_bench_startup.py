@@ -51,7 +51,8 @@ def _run(scene: str, cache: str, size: int = 256) -> dict:
 
 def _entries(cache: Path) -> set[tuple[str, int, int]]:
     """Every file of a kernel cache, with its size and modification time."""
-    return {(str(p.relative_to(cache)), p.stat().st_size, p.stat().st_mtime_ns) for p in cache.rglob("*") if p.is_file()}
+    return {(str(p.relative_to(cache)), p.stat().st_size, p.stat().st_mtime_ns)
+            for p in cache.rglob("*") if p.is_file()}
 
 
 @pytest.mark.slow

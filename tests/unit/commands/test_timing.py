@@ -123,9 +123,9 @@ def test_the_startup_rows_give_the_compile_once_and_every_scene_s_warm_processes
     assert [r["scene"] for r in rows] == ["chapter", "field"], "the scene the cold rounds drew comes first"
     assert rows[0]["cold"]["median_compile_s"] == 6.2 and rows[0]["cold"]["runs"] == 3
     assert rows[1]["cold"] is None and rows[1]["warm"]["median_overhead_s"] == pytest.approx(0.75)
-    text = [b[1] for b in render_doc.performance_blocks({"benchmarks": {"ran": True}, "claims": performance.claims({}), "load_before": {"1min": 0.1},
-                                                   "load_after": {"1min": 0.1}, "startup": rows})
-            if b[0] == "p" and "first frame" in b[1]]
+    perf = {"benchmarks": {"ran": True}, "claims": performance.claims({}), "load_before": {"1min": 0.1},
+            "load_after": {"1min": 0.1}, "startup": rows}
+    text = [b[1] for b in render_doc.performance_blocks(perf) if b[0] == "p" and "first frame" in b[1]]
     assert "cold kernel cache 6.70 s (compiling 6.2 s" in text[0] and "(field, 256^2), with the cache" in text[1]
     assert performance.startup({}) == [], "no startup measure, no rows"
 
